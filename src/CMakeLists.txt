@@ -1,0 +1,36 @@
+# One static library per pipeline stage; each links only the stages above it,
+# so the dependency direction (core → io → signal → model → fit → tables → report)
+# is enforced by the build, not by convention.
+function(mrid_stage name)
+  cmake_parse_arguments(S "" "" "DEPS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  if(NOT sources)  # a stage still being written
+    add_library(mrid_${name} INTERFACE)
+    target_link_libraries(mrid_${name} INTERFACE ${S_DEPS})
+    return()
+  endif()
+  add_library(mrid_${name} STATIC ${sources})
+  target_include_directories(mrid_${name} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+    $<INSTALL_INTERFACE:include/mrid>)
+  target_compile_options(mrid_${name} PRIVATE -Wall -Wextra)
+  set_target_properties(mrid_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(mrid_${name} PUBLIC ${S_DEPS})
+endfunction()
+
+mrid_stage(core DEPS Eigen3::Eigen Threads::Threads)
+mrid_stage(io DEPS mrid_core PkgConfig::MATIO tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+mrid_stage(signal DEPS mrid_io)
+mrid_stage(model DEPS mrid_core SUNDIALS::cvodes SUNDIALS::nvecserial)
+mrid_stage(fit DEPS mrid_signal mrid_model Ceres::ceres nlohmann_json::nlohmann_json)
+mrid_stage(tables DEPS mrid_fit mrid_io)
+mrid_stage(report DEPS mrid_tables)
+
+add_library(mrid_all INTERFACE)
+target_link_libraries(mrid_all INTERFACE mrid_report)
+
+file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(mrid ${cli_sources})
+target_link_libraries(mrid PRIVATE mrid_all CLI11::CLI11)
+target_compile_definitions(mrid PRIVATE MRID_VERSION="${PROJECT_VERSION}")
+target_compile_options(mrid PRIVATE -Wall -Wextra)

@@ -1,0 +1,227 @@
+// Steps 1–3 for a whole campaign: per-run fits in parallel, polynomials, and
+// the joint current-dependent model.
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "core/error.h"
+#include "fit/fit.h"
+#include "fit/residual.h"
+
+namespace mrid {
+
+using namespace fit_internal;
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+int thread_count(int requested, std::size_t jobs) {
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned n = requested > 0 ? static_cast<unsigned>(requested) : hw;
+  return static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(n, jobs)));
+}
+
+// Runs body(i) for i in [0, count) on `threads` threads; rethrows the first error.
+template <typename F>
+void parallel_for(std::size_t count, int threads, F body) {
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&] {
+    for (std::size_t i; (i = next++) < count;) {
+      try {
+        body(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double weighted_mean(const std::vector<RunFit>& runs, double BoucWenParams::*field) {
+  double sw = 0, s = 0;
+  for (const RunFit& r : runs) {
+    const double se = r.params.std_error.*field;
+    const double w = (std::isfinite(se) && se > 0) ? 1.0 / (se * se) : 1.0;
+    sw += w;
+    s += w * (r.params.value.*field);
+  }
+  return s / sw;
+}
+
+// Thesis mode keeps the seed's construction: polynomials through the per-run
+// values, every other parameter constant (the runs' median), no joint refit.
+JointFit thesis_model(const FitSummary& s) {
+  JointFit j;
+  auto med = [&](double BoucWenParams::*f) {
+    std::vector<double> v;
+    for (const RunFit& r : s.runs) v.push_back(r.params.value.*f);
+    return median(v);
+  };
+  j.model.shape = {med(&BoucWenParams::gamma), med(&BoucWenParams::beta),
+                   med(&BoucWenParams::A), 2.0};
+  j.model.c0 = med(&BoucWenParams::c0);
+  j.model.f0 = med(&BoucWenParams::f0);
+  j.model.alpha = s.alpha_poly.poly;
+  j.model.k0 = s.k0_poly.poly;
+  j.converged = true;
+  j.termination = "thesis mode: no joint fit (per-run medians and polynomials)";
+  return j;
+}
+
+JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
+                   const FitOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ShapeCoding coding{ShapeGauge::kSaturation, o.free_n};
+  std::vector<double> As, rs, ns;
+  for (const RunFit& r : s.runs) {
+    As.push_back(r.params.value.A);
+    rs.push_back((r.params.value.gamma - r.params.value.beta) / r.params.value.A);
+    ns.push_back(r.params.value.n);
+  }
+  HysteresisShape start{0, 0, median(As), median(ns)};
+  const double r0 = median(rs);
+  start.gamma = 0.5 * start.A * (1 + r0);
+  start.beta = 0.5 * start.A * (1 - r0);
+  std::vector<double> shape = encode_shape(coding, start);
+  double c0f0[2] = {weighted_mean(s.runs, &BoucWenParams::c0),
+                    weighted_mean(s.runs, &BoucWenParams::f0)};
+  std::vector<double> a_poly = s.alpha_poly.poly.coefficients;
+  std::vector<double> k_poly = s.k0_poly.poly.coefficients;
+  const int degree = static_cast<int>(a_poly.size()) - 1;
+
+  std::vector<FitData> data;
+  int substeps = 1;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    data.push_back(make_fit_data(runs[i], false, std::max(1, s.runs[i].prelude_cycles)));
+    substeps = std::max(substeps, s.runs[i].substeps);
+  }
+  ceres::Problem problem;
+  for (const FitData& d : data)
+    problem.AddResidualBlock(new JointRunCost(d, coding, substeps, degree), nullptr, shape.data(),
+                             c0f0, a_poly.data(), k_poly.data());
+  problem.SetParameterLowerBound(shape.data(), 0, 1e-6);
+  if (coding.free_n) {
+    problem.SetParameterLowerBound(shape.data(), 2, 1.0);
+    problem.SetParameterUpperBound(shape.data(), 2, 5.0);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = o.max_iterations;
+  so.function_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-14;
+  so.parameter_tolerance = 1e-10;
+  so.num_threads = thread_count(o.threads, runs.size());
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+
+  JointFit j;
+  j.model.shape = decode_shape(coding, shape.data());
+  j.model.c0 = c0f0[0];
+  j.model.f0 = c0f0[1];
+  j.model.alpha.coefficients = a_poly;
+  j.model.k0.coefficients = k_poly;
+  j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
+  j.termination = summary.message;
+  j.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  std::size_t total = 0;
+  for (const FitData& d : data) total += d.f.size();
+  j.rmse_n = std::sqrt(2.0 * summary.final_cost / static_cast<double>(total));
+  j.seconds = seconds_since(t0);
+  return j;
+}
+
+}  // namespace
+
+FitSummary fit_campaign(const std::vector<ConditionedRun>& runs, const FitOptions& o) {
+  if (runs.empty()) throw Error("fit_campaign: the campaign has no runs");
+  const auto t0 = std::chrono::steady_clock::now();
+  FitSummary s;
+  s.runs.resize(runs.size());
+  parallel_for(runs.size(), thread_count(o.threads, runs.size()),
+               [&](std::size_t i) { s.runs[i] = fit_run(runs[i], o); });
+
+  std::vector<double> I, alpha, alpha_se, k0, k0_se;
+  for (const RunFit& r : s.runs) {
+    I.push_back(r.current_a);
+    alpha.push_back(r.params.value.alpha);
+    alpha_se.push_back(r.params.std_error.alpha);
+    k0.push_back(r.params.value.k0);
+    k0_se.push_back(r.params.std_error.k0);
+  }
+  s.alpha_poly = fit_polynomial(I, alpha, alpha_se);
+  s.k0_poly = fit_polynomial(I, k0, k0_se);
+  s.joint = o.thesis ? thesis_model(s) : joint_fit(runs, s, o);
+  s.seconds = seconds_since(t0);
+  return s;
+}
+
+bool FitSummary::all_converged() const {
+  for (const RunFit& r : runs)
+    if (!r.converged) return false;
+  return joint.converged;
+}
+
+std::string FitSummary::BriefReport() const {
+  std::ostringstream o;
+  char line[512];
+  std::snprintf(line, sizeof line, "%7s %-14s %9s %9s %9s %7s %8s %9s %9s %7s %7s %8s %4s %4s\n",
+                "I [A]", "file", "gamma", "beta", "A", "c0", "k0", "alpha", "f0", "rmse N",
+                "nrmse%", "R2", "it", "ok");
+  o << line;
+  for (const RunFit& r : runs) {
+    const BoucWenParams& p = r.params.value;
+    std::snprintf(line, sizeof line,
+                  "%7.3f %-14s %9.4f %9.4f %9.4f %7.4f %8.4f %9.3f %9.3f %7.3f %7.3f %8.5f %4d %4s\n",
+                  r.current_a, r.file.substr(r.file.find_last_of('/') + 1).c_str(), p.gamma,
+                  p.beta, p.A, p.c0, p.k0, p.alpha, p.f0, r.rmse_n, 100 * r.nrmse, r.r2,
+                  r.iterations, r.converged ? "yes" : "NO");
+    o << line;
+  }
+  const CurrentModel& m = joint.model;
+  std::snprintf(line, sizeof line,
+                "joint model: gamma %.5g  beta %.5g  A %.5g  n %.3g  c0 %.5g  f0 %.5g  rmse %.3f N  "
+                "(%s, %d iterations)\n",
+                m.shape.gamma, m.shape.beta, m.shape.A, m.shape.n, m.c0, m.f0, joint.rmse_n,
+                joint.converged ? "converged" : "NOT converged", joint.iterations);
+  o << line;
+  auto poly = [&](const char* name, const Polynomial& p) {
+    o << "  " << name << "(I) =";
+    for (std::size_t j = 0; j < p.coefficients.size(); ++j) {
+      std::snprintf(line, sizeof line, " %+.5g I^%zu", p.coefficients[j], j);
+      o << line;
+    }
+    o << "\n";
+  };
+  poly("alpha", m.alpha);
+  poly("k0", m.k0);
+  std::snprintf(line, sizeof line, "total %.1f ms\n", 1e3 * seconds);
+  o << line;
+  return o.str();
+}
+
+}  // namespace mrid

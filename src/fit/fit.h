@@ -1,0 +1,108 @@
+// Bouc-Wen identification: per-run fits, the α(I) and k0(I) polynomials, and
+// the joint current-dependent model (Options in, Summary out).
+//
+// Gauge. (A, α, β, γ) have a scale symmetry: z → s·z with A → s·A,
+// β → β/s^(n−1), γ → γ/s^(n−1), α → α/s leaves the force unchanged, so one
+// of them must be fixed before per-run values can be compared. mrid fixes the
+// saturation value of z to 1, i.e. A = β + γ: then α is the hysteretic force
+// amplitude in newtons, the same physical quantity for every run. Internally
+// the shape is parameterised as (A, r) with γ = A(1+r)/2, β = A(1−r)/2, which
+// keeps β + γ = A > 0 (a bounded z) a simple box constraint.
+#pragma once
+#include <Eigen/Core>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/boucwen.h"
+#include "signal/condition.h"
+
+namespace mrid {
+
+inline constexpr const char* kGaugeDescription =
+    "z saturation fixed to 1 (A = beta + gamma): alpha is the hysteretic force amplitude in N";
+
+struct FitOptions {
+  bool free_n = false;        // fit n as well (default: n = 2, as in the seed)
+  int max_iterations = 200;   // Levenberg–Marquardt iterations per solve
+  int multistart = 1;         // LM solves from the best start-grid points, best kept; more
+                              // (up to 4) are tried while the fit is unconverged or R² < 0.95
+  bool thesis = false;        // the seed's procedure: z(0) = 0 at the span start, all seven
+                              // parameters free (no gauge), the seed's start vector par0,
+                              // fit to the causally filtered force
+  int threads = 0;            // 0 = all cores
+  // User start values and bounds by parameter name (gamma, beta, A, c0, k0,
+  // alpha, f0, n), in any gauge: start values are rescaled to mrid's gauge.
+  std::map<std::string, double> start, lower, upper;
+};
+
+struct ParameterSet {
+  BoucWenParams value;
+  BoucWenParams std_error;  // Ceres covariance with a Newey–West (HAC) correction
+};
+
+struct RunFit {
+  double current_a = 0.0;
+  std::string file;
+  ParameterSet params;
+  double rmse_n = 0.0;        // RMS residual against the measured (unfiltered) force
+  double nrmse = 0.0;         // rmse / peak |measured force|
+  double r2 = 0.0;
+  bool converged = false;
+  std::string termination;    // Ceres's message
+  int iterations = 0;
+  double seconds = 0.0;
+  int substeps = 0;           // RK4 substeps per sample interval used
+  int prelude_cycles = 0;     // stroke cycles simulated before the span (periodic steady state)
+};
+
+// Cubic (by default) in current, ascending powers: p(I) = c[0] + c[1] I + …
+struct Polynomial {
+  std::vector<double> coefficients;
+  double operator()(double current_a) const;
+};
+
+struct PolynomialFit {
+  Polynomial poly;
+  std::vector<double> residuals;  // per-run value − poly(current)
+};
+
+// Weighted least squares (weights 1/σ²) of degree `degree`.
+PolynomialFit fit_polynomial(const std::vector<double>& currents, const std::vector<double>& values,
+                             const std::vector<double>& std_errors, int degree = 3);
+
+// The current-dependent model: shared shape, c0, f0; α(I), k0(I) polynomials.
+struct CurrentModel {
+  HysteresisShape shape;
+  double c0 = 0.0, f0 = 0.0;
+  Polynomial alpha, k0;
+  BoucWenParams at(double current_a) const;
+};
+
+struct JointFit {
+  CurrentModel model;
+  bool converged = false;
+  std::string termination;
+  int iterations = 0;
+  double seconds = 0.0;
+  double rmse_n = 0.0;  // over all runs
+};
+
+struct FitSummary {
+  std::vector<RunFit> runs;
+  PolynomialFit alpha_poly, k0_poly;
+  JointFit joint;
+  double seconds = 0.0;
+  bool all_converged() const;
+  std::string BriefReport() const;  // the table printed by `mrid fit`
+};
+
+// One run (uses run.span; the record before the span, when there is one cycle
+// of it, brings z to its periodic steady state).
+RunFit fit_run(const ConditionedRun& run, const FitOptions& options);
+
+// All three steps for a campaign, runs in parallel.
+FitSummary fit_campaign(const std::vector<ConditionedRun>& runs, const FitOptions& options);
+
+}  // namespace mrid

@@ -1,0 +1,229 @@
+#include "fit/residual.h"
+
+#include <ceres/jet.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+
+namespace mrid::fit_internal {
+
+namespace {
+
+template <typename T>
+struct ShapeT {
+  T gamma, beta, A, n;
+};
+
+template <typename T>
+ShapeT<T> decode_shape_t(const ShapeCoding& c, const T* s) {
+  const T two(2.0);
+  if (c.gauge == ShapeGauge::kSaturation) {
+    const T A = s[0], r = s[1];
+    return {T(0.5) * A * (T(1.0) + r), T(0.5) * A * (T(1.0) - r), A, c.free_n ? s[2] : two};
+  }
+  return {s[0], s[1], s[2], c.free_n ? s[3] : two};
+}
+
+template <int K>
+void z_with_jets(const FitData& d, const ShapeCoding& coding, const double* shape, int substeps,
+                 Eigen::VectorXd& z, Eigen::MatrixXd& dz) {
+  using J = ceres::Jet<double, K>;
+  J s[K];
+  for (int i = 0; i < K; ++i) s[i] = J(shape[i], i);
+  const ShapeT<J> sh = decode_shape_t<J>(coding, s);
+  // One buffer per thread: fits run in parallel and Ceres calls this in its
+  // inner loop, where a fresh large allocation costs page faults each time.
+  thread_local std::vector<J> zp;
+  zp.resize(d.x_path.size());
+  integrate_z_along_path<J>(d.x_path.data(), d.x_path.size(), substeps, sh.gamma, sh.beta, sh.A,
+                            sh.n, !coding.free_n, J(0.0), zp.data());
+  const Eigen::Index n = d.x.size();
+  z.resize(n);
+  dz.resize(n, K);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const J& zi = zp[d.prelude + i];
+    z[i] = zi.a;
+    for (int k = 0; k < K; ++k) dz(i, k) = zi.v[k];
+  }
+}
+
+}  // namespace
+
+HysteresisShape decode_shape(const ShapeCoding& coding, const double* block) {
+  const ShapeT<double> s = decode_shape_t<double>(coding, block);
+  return {s.gamma, s.beta, s.A, s.n};
+}
+
+std::vector<double> encode_shape(const ShapeCoding& coding, const HysteresisShape& s) {
+  std::vector<double> b;
+  if (coding.gauge == ShapeGauge::kSaturation) {
+    b = {s.A, (s.gamma - s.beta) / s.A};
+  } else {
+    b = {s.gamma, s.beta, s.A};
+  }
+  if (coding.free_n) b.push_back(s.n);
+  return b;
+}
+
+BoucWenParams to_saturation_gauge(const BoucWenParams& p) {
+  const double zs = z_saturation(shape_of(p));
+  if (!(zs > 0.0) || !std::isfinite(zs)) return p;  // unbounded z: leave as given
+  BoucWenParams q = p;
+  const double s = 1.0 / zs;  // z' = s·z saturates at 1
+  q.A = p.A * s;
+  q.beta = p.beta / std::pow(s, p.n - 1.0);
+  q.gamma = p.gamma / std::pow(s, p.n - 1.0);
+  q.alpha = p.alpha / s;
+  return q;
+}
+
+FitData make_fit_data(const ConditionedRun& run, bool thesis, int prelude_cycles) {
+  FitData d;
+  d.current_a = run.current_a;
+  d.file = run.file;
+  const Eigen::Index first = run.span.first, count = run.span.count;
+  d.x = run.x_mm.segment(first, count);
+  d.v = run.v_mm_s.segment(first, count);
+  d.f = thesis ? run.force_n.segment(first, count) : run.force_raw_n.segment(first, count);
+  const auto period = static_cast<Eigen::Index>(
+      std::lround(run.sample_rate_hz / run.stroke_frequency_hz));
+  Eigen::VectorXd prelude;
+  if (thesis) {
+    prelude.resize(0);  // the seed starts z = 0 at the span's first sample
+  } else if (first >= period) {
+    const Eigen::Index len = std::min<Eigen::Index>(first, prelude_cycles * period);
+    prelude = run.x_mm.segment(first - len, len);
+  } else {
+    // Not a cycle of record before the span: repeat the span's last whole
+    // cycle, which ends where the span begins (the span holds whole cycles).
+    const Eigen::Index len = std::min(period, count);
+    prelude.resize(len * prelude_cycles);
+    for (int c = 0; c < prelude_cycles; ++c)
+      prelude.segment(c * len, len) = d.x.tail(len);
+  }
+  d.prelude = prelude.size();
+  d.x_path.resize(d.prelude + count);
+  d.x_path << prelude, d.x;
+  d.dx_max = d.x_path.size() > 1
+                 ? (d.x_path.tail(d.x_path.size() - 1) - d.x_path.head(d.x_path.size() - 1))
+                       .cwiseAbs()
+                       .maxCoeff()
+                 : 0.0;
+  return d;
+}
+
+void z_and_sensitivities(const FitData& d, const ShapeCoding& coding, const double* shape,
+                         int substeps, Eigen::VectorXd& z, Eigen::MatrixXd& dz) {
+  switch (coding.size()) {
+    case 2: return z_with_jets<2>(d, coding, shape, substeps, z, dz);
+    case 3: return z_with_jets<3>(d, coding, shape, substeps, z, dz);
+    case 4: return z_with_jets<4>(d, coding, shape, substeps, z, dz);
+  }
+  throw Error("internal: unsupported shape block size");
+}
+
+RunCost::RunCost(const FitData& data, ShapeCoding coding, int substeps)
+    : data_(data), coding_(coding), substeps_(substeps) {
+  set_num_residuals(static_cast<int>(data.x.size()));
+  mutable_parameter_block_sizes()->push_back(coding.size());
+  mutable_parameter_block_sizes()->push_back(4);
+}
+
+namespace {
+
+// Residual-only evaluations (Ceres's trial steps) need no sensitivities.
+Eigen::VectorXd z_only(const FitData& d, const ShapeCoding& coding, const double* shape,
+                       int substeps) {
+  return simulate_z(decode_shape(coding, shape), d.x_path, 0.0, substeps).segment(d.prelude,
+                                                                                 d.x.size());
+}
+
+}  // namespace
+
+bool RunCost::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
+  Eigen::VectorXd z;
+  Eigen::MatrixXd dz;
+  const bool want_shape_jacobian = jacobians && jacobians[0];
+  if (want_shape_jacobian)
+    z_and_sensitivities(data_, coding_, p[0], substeps_, z, dz);
+  else
+    z = z_only(data_, coding_, p[0], substeps_);
+  const double c0 = p[1][0], k0 = p[1][1], alpha = p[1][2], f0 = p[1][3];
+  const Eigen::Index n = data_.x.size();
+  Eigen::Map<Eigen::VectorXd> r(residuals, n);
+  r = (c0 * data_.v + k0 * data_.x + alpha * z).array() + f0 - data_.f.array();
+  if (!r.allFinite()) return false;
+  if (!jacobians) return true;
+  const int ks = coding_.size();
+  if (jacobians[0]) {
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(
+        jacobians[0], n, ks);
+    J = alpha * dz;
+  }
+  if (jacobians[1]) {
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>> J(jacobians[1], n, 4);
+    J.col(0) = data_.v;
+    J.col(1) = data_.x;
+    J.col(2) = z;
+    J.col(3).setOnes();
+  }
+  return true;
+}
+
+JointRunCost::JointRunCost(const FitData& data, ShapeCoding coding, int substeps, int degree)
+    : data_(data), coding_(coding), substeps_(substeps), degree_(degree) {
+  set_num_residuals(static_cast<int>(data.x.size()));
+  auto& sizes = *mutable_parameter_block_sizes();
+  sizes = {coding.size(), 2, degree + 1, degree + 1};
+}
+
+bool JointRunCost::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
+  Eigen::VectorXd z;
+  Eigen::MatrixXd dz;
+  if (jacobians && jacobians[0])
+    z_and_sensitivities(data_, coding_, p[0], substeps_, z, dz);
+  else
+    z = z_only(data_, coding_, p[0], substeps_);
+  const int m = degree_ + 1;
+  Eigen::VectorXd powers(m);
+  for (int j = 0; j < m; ++j) powers[j] = std::pow(data_.current_a, j);
+  const Eigen::Map<const Eigen::VectorXd> a_poly(p[2], m), k_poly(p[3], m);
+  const double c0 = p[1][0], f0 = p[1][1];
+  const double alpha = a_poly.dot(powers), k0 = k_poly.dot(powers);
+  const Eigen::Index n = data_.x.size();
+  Eigen::Map<Eigen::VectorXd> r(residuals, n);
+  r = (c0 * data_.v + k0 * data_.x + alpha * z).array() + f0 - data_.f.array();
+  if (!r.allFinite()) return false;
+  if (!jacobians) return true;
+  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  if (jacobians[0]) Eigen::Map<RowMat>(jacobians[0], n, coding_.size()) = alpha * dz;
+  if (jacobians[1]) {
+    Eigen::Map<RowMat> J(jacobians[1], n, 2);
+    J.col(0) = data_.v;
+    J.col(1).setOnes();
+  }
+  if (jacobians[2]) Eigen::Map<RowMat>(jacobians[2], n, m) = z * powers.transpose();
+  if (jacobians[3]) Eigen::Map<RowMat>(jacobians[3], n, m) = data_.x * powers.transpose();
+  return true;
+}
+
+Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, const Eigen::MatrixXd& J,
+                               const Eigen::VectorXd& r) {
+  const Eigen::Index n = J.rows();
+  const Eigen::MatrixXd g = J.array().colwise() * r.array();  // n × p scores
+  // Newey–West automatic bandwidth 4 (n/100)^(2/9), widened to cover a
+  // 2nd-order low-pass's correlation length.
+  const int lags = static_cast<int>(std::ceil(4.0 * std::pow(n / 100.0, 2.0 / 9.0))) + 8;
+  Eigen::MatrixXd meat = g.transpose() * g;
+  for (int l = 1; l <= lags && l < n; ++l) {
+    const double w = 1.0 - static_cast<double>(l) / (lags + 1);
+    const Eigen::MatrixXd gamma_l = g.bottomRows(n - l).transpose() * g.topRows(n - l);
+    meat += w * (gamma_l + gamma_l.transpose());
+  }
+  const double dof = static_cast<double>(n) / std::max<double>(1.0, n - J.cols());
+  return dof * bread * meat * bread;
+}
+
+}  // namespace mrid::fit_internal

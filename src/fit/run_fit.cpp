@@ -1,0 +1,273 @@
+// Step 1: one run's seven parameters.
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "core/error.h"
+#include "fit/fit.h"
+#include "fit/residual.h"
+#include "fit/start_values.h"
+
+namespace mrid {
+
+using namespace fit_internal;
+
+namespace {
+
+// The seed's hand-tuned start vector (appendix), used only in thesis mode.
+// R² below which more start points are tried: a converged Bouc-Wen fit of
+// bench data explains far more than 95 % of the force variance.
+constexpr double kGoodFitR2 = 0.95;
+constexpr int kMaxStartPoints = 4;
+
+constexpr double kThesisPar0[7] = {2.0005, 0.0992, 30.0404, 2.3690, 5.7678, 66.5138, -31.2081};
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct Solve {
+  std::vector<double> shape;
+  double lin[4];
+  ceres::Solver::Summary summary;
+};
+
+BoucWenParams apply_user_start(BoucWenParams p, const std::map<std::string, double>& start) {
+  auto set = [&](const char* key, double& field) {
+    if (auto it = start.find(key); it != start.end()) field = it->second;
+  };
+  set("gamma", p.gamma);
+  set("beta", p.beta);
+  set("A", p.A);
+  set("c0", p.c0);
+  set("k0", p.k0);
+  set("alpha", p.alpha);
+  set("f0", p.f0);
+  set("n", p.n);
+  return p;
+}
+
+void apply_bounds(ceres::Problem& problem, double* shape, double* lin, const ShapeCoding& coding,
+                  const FitOptions& o) {
+  if (coding.gauge == ShapeGauge::kSaturation) {
+    // A = β + γ > 0 keeps z bounded; |r| ≤ 50 only stops runaway iterates.
+    problem.SetParameterLowerBound(shape, 0, 1e-6);
+    problem.SetParameterLowerBound(shape, 1, -50.0);
+    problem.SetParameterUpperBound(shape, 1, 50.0);
+  }
+  const int n_index = coding.size() - 1;
+  if (coding.free_n) {
+    problem.SetParameterLowerBound(shape, n_index, 1.0);
+    problem.SetParameterUpperBound(shape, n_index, 5.0);
+  }
+  const char* lin_names[4] = {"c0", "k0", "alpha", "f0"};
+  for (int i = 0; i < 4; ++i) {
+    if (auto it = o.lower.find(lin_names[i]); it != o.lower.end())
+      problem.SetParameterLowerBound(lin, i, it->second);
+    if (auto it = o.upper.find(lin_names[i]); it != o.upper.end())
+      problem.SetParameterUpperBound(lin, i, it->second);
+  }
+  if (coding.gauge == ShapeGauge::kNone) {
+    const char* shape_names[3] = {"gamma", "beta", "A"};
+    for (int i = 0; i < 3; ++i) {
+      if (auto it = o.lower.find(shape_names[i]); it != o.lower.end())
+        problem.SetParameterLowerBound(shape, i, it->second);
+      if (auto it = o.upper.find(shape_names[i]); it != o.upper.end())
+        problem.SetParameterUpperBound(shape, i, it->second);
+    }
+  }
+  if (coding.free_n) {
+    if (auto it = o.lower.find("n"); it != o.lower.end())
+      problem.SetParameterLowerBound(shape, n_index, it->second);
+    if (auto it = o.upper.find("n"); it != o.upper.end())
+      problem.SetParameterUpperBound(shape, n_index, it->second);
+  }
+}
+
+ceres::Solver::Options solver_options(const FitOptions& o) {
+  ceres::Solver::Options s;
+  s.linear_solver_type = ceres::DENSE_QR;
+  s.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  s.max_num_iterations = o.max_iterations;
+  s.function_tolerance = 1e-12;
+  s.gradient_tolerance = 1e-14;
+  s.parameter_tolerance = 1e-10;
+  s.num_threads = 1;  // runs are fitted in parallel instead
+  s.logging_type = ceres::SILENT;
+  return s;
+}
+
+Solve solve_from(const FitData& d, const ShapeCoding& coding, const BoucWenParams& start,
+                 int substeps, const FitOptions& o) {
+  Solve s;
+  s.shape = encode_shape(coding, shape_of(start));
+  s.lin[0] = start.c0;
+  s.lin[1] = start.k0;
+  s.lin[2] = start.alpha;
+  s.lin[3] = start.f0;
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  problem.AddResidualBlock(new RunCost(d, coding, substeps), nullptr, s.shape.data(), s.lin);
+  apply_bounds(problem, s.shape.data(), s.lin, coding, o);
+  ceres::Solve(solver_options(o), &problem, &s.summary);
+  return s;
+}
+
+BoucWenParams params_of(const ShapeCoding& coding, const Solve& s) {
+  const HysteresisShape sh = decode_shape(coding, s.shape.data());
+  return {sh.gamma, sh.beta, sh.A, s.lin[0], s.lin[1], s.lin[2], s.lin[3], sh.n};
+}
+
+// Standard errors: Ceres's covariance (JᵀJ)⁻¹ as the bread of a Newey–West
+// sandwich, then the delta method from the solver's coding to (γ, β, A, …).
+BoucWenParams standard_errors(const FitData& d, const ShapeCoding& coding, Solve& s,
+                              int substeps) {
+  RunCost cost(d, coding, substeps);
+  const int ks = coding.size(), p = ks + 4;
+  const Eigen::Index n = d.x.size();
+  Eigen::VectorXd r(n);
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J0(n, ks), J1(n, 4);
+  const double* params[2] = {s.shape.data(), s.lin};
+  double* jac[2] = {J0.data(), J1.data()};
+  BoucWenParams se;
+  se.gamma = se.beta = se.A = se.c0 = se.k0 = se.alpha = se.f0 = se.n = NAN;
+  if (!cost.Evaluate(params, r.data(), jac)) return se;
+  Eigen::MatrixXd J(n, p);
+  J << J0, J1;
+
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  problem.AddResidualBlock(&cost, nullptr, s.shape.data(), s.lin);
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = -1;  // pseudo-inverse if the problem is rank deficient (thesis mode)
+  ceres::Covariance cov(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {
+      {s.shape.data(), s.shape.data()}, {s.shape.data(), s.lin}, {s.lin, s.lin}};
+  if (!cov.Compute(blocks, &problem)) return se;
+  Eigen::MatrixXd bread(p, p);
+  std::vector<const double*> all = {s.shape.data(), s.lin};
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> b(p, p);
+  cov.GetCovarianceMatrix(all, b.data());
+  bread = b;
+  const Eigen::MatrixXd C = hac_covariance(bread, J, r);
+
+  // Rows: γ, β, A, n, c0, k0, α, f0 as functions of the coded parameters.
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(8, p);
+  if (coding.gauge == ShapeGauge::kSaturation) {
+    const double A = s.shape[0], rr = s.shape[1];
+    G(0, 0) = 0.5 * (1 + rr), G(0, 1) = 0.5 * A;
+    G(1, 0) = 0.5 * (1 - rr), G(1, 1) = -0.5 * A;
+    G(2, 0) = 1.0;
+  } else {
+    G(0, 0) = G(1, 1) = G(2, 2) = 1.0;
+  }
+  if (coding.free_n) G(3, ks - 1) = 1.0;
+  for (int i = 0; i < 4; ++i) G(4 + i, ks + i) = 1.0;
+  const Eigen::VectorXd var = (G * C * G.transpose()).diagonal();
+  auto sd = [&](int i) { return std::sqrt(std::max(0.0, var[i])); };
+  se = {sd(0), sd(1), sd(2), sd(4), sd(5), sd(6), sd(7), coding.free_n ? sd(3) : 0.0};
+  return se;
+}
+
+std::vector<BoucWenParams> start_candidates(const FitData& d, const ConditionedRun& run,
+                                            const ShapeCoding& coding, const FitOptions& o) {
+  if (o.thesis) {
+    BoucWenParams p{kThesisPar0[0], kThesisPar0[1], kThesisPar0[2], kThesisPar0[3],
+                    kThesisPar0[4], kThesisPar0[5], kThesisPar0[6], 2.0};
+    return {apply_user_start(p, o.start)};
+  }
+  const bool user_shape = o.start.count("gamma") || o.start.count("beta") || o.start.count("A");
+  if (user_shape) {
+    BoucWenParams p = apply_user_start(BoucWenParams{}, o.start);
+    p = to_saturation_gauge(p);
+    const StartPoint lin = linear_head_fit(d, shape_of(p), rk4_substeps(shape_of(p), d.dx_max));
+    if (!o.start.count("c0")) p.c0 = lin.c0;
+    if (!o.start.count("k0")) p.k0 = lin.k0;
+    if (!o.start.count("alpha")) p.alpha = lin.alpha;
+    if (!o.start.count("f0")) p.f0 = lin.f0;
+    return {p};
+  }
+  const double samples_per_cycle = run.sample_rate_hz / run.stroke_frequency_hz;
+  std::vector<BoucWenParams> out;
+  for (const StartPoint& sp :
+       grid_start_points(d, run.stroke_amplitude_mm, samples_per_cycle,
+                         std::max(o.multistart, kMaxStartPoints))) {
+    BoucWenParams p{sp.shape.gamma, sp.shape.beta, sp.shape.A, sp.c0, sp.k0, sp.alpha, sp.f0, 2.0};
+    out.push_back(apply_user_start(p, o.start));  // user values for c0, k0, … still win
+  }
+  (void)coding;
+  return out;
+}
+
+// Prelude long enough for z to forget its zero start: loading decays the
+// deviation from saturation like exp(−2A·travel) in mrid's gauge.
+int prelude_cycles_for(const BoucWenParams& start, double amplitude) {
+  const HysteresisShape s = shape_of(to_saturation_gauge(start));
+  const double decay_per_cycle = 2.0 * std::max(s.A, 1e-6) * 2.0 * amplitude;
+  return static_cast<int>(std::clamp(std::ceil(30.0 / decay_per_cycle), 1.0, 20.0));
+}
+
+}  // namespace
+
+RunFit fit_run(const ConditionedRun& run, const FitOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ShapeCoding coding{o.thesis ? ShapeGauge::kNone : ShapeGauge::kSaturation, o.free_n};
+  const FitData probe = make_fit_data(run, o.thesis, 1);
+  const std::vector<BoucWenParams> starts = start_candidates(probe, run, coding, o);
+  const int prelude_cycles = prelude_cycles_for(starts.front(), run.stroke_amplitude_mm);
+  const FitData d = make_fit_data(run, o.thesis, prelude_cycles);
+
+  Solve best;
+  int best_substeps = 0;
+  bool have_best = false;
+  const double sst = (d.f.array() - d.f.mean()).square().sum();
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    const BoucWenParams& start = starts[i];
+    int substeps = rk4_substeps(shape_of(start), d.dx_max);
+    Solve s = solve_from(d, coding, start, substeps, o);
+    // With RK4 (n ≠ 2) the step count follows the shape; if the solution
+    // needs finer steps than its start did, polish it once with them.
+    const int needed = rk4_substeps(shape_of(params_of(coding, s)), d.dx_max);
+    if (o.free_n && needed > substeps) {
+      substeps = needed;
+      s = solve_from(d, coding, params_of(coding, s), substeps, o);
+    }
+    if (!have_best || s.summary.final_cost < best.summary.final_cost) {
+      best = s;
+      best_substeps = substeps;
+      have_best = true;
+    }
+    // Further start points only when this one did not give a good, converged fit.
+    const double r2 = 1.0 - 2.0 * best.summary.final_cost / sst;
+    if (i + 1 >= static_cast<std::size_t>(std::max(1, o.multistart)) &&
+        best.summary.termination_type == ceres::CONVERGENCE && r2 > kGoodFitR2)
+      break;
+  }
+
+  RunFit fit;
+  fit.current_a = run.current_a;
+  fit.file = run.file;
+  fit.params.value = params_of(coding, best);
+  fit.params.std_error = standard_errors(d, coding, best, best_substeps);
+  fit.substeps = best_substeps;
+  fit.prelude_cycles = o.thesis ? 0 : prelude_cycles;
+  const double ssr = 2.0 * best.summary.final_cost;
+  const Eigen::Index n = d.f.size();
+  fit.rmse_n = std::sqrt(ssr / n);
+  fit.nrmse = fit.rmse_n / d.f.cwiseAbs().maxCoeff();
+  fit.r2 = 1.0 - ssr / (d.f.array() - d.f.mean()).square().sum();
+  fit.converged = best.summary.IsSolutionUsable() &&
+                  best.summary.termination_type == ceres::CONVERGENCE;
+  fit.termination = best.summary.message;
+  fit.iterations = static_cast<int>(best.summary.iterations.size()) - 1;
+  fit.seconds = seconds_since(t0);
+  return fit;
+}
+
+}  // namespace mrid

@@ -1,0 +1,61 @@
+// campaign.toml: how a rig other than the reference bench describes its runs.
+// Every key is documented in README.md ("campaign.toml reference").
+#pragma once
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace mrid {
+
+struct ManifestRun {
+  std::filesystem::path file;  // absolute (resolved against the manifest's folder)
+  double current_a = 0.0;
+};
+
+struct FilterSettings {
+  std::optional<double> cutoff_hz;   // [filter] cutoff_hz
+  std::optional<bool> zero_phase;    // [filter] zero_phase (false = the seed's causal filter)
+};
+
+struct SpanSettings {
+  std::optional<long> first_sample;  // [span] first_sample (0-based, inclusive)
+  std::optional<long> last_sample;   // [span] last_sample (0-based, inclusive)
+  std::optional<int> cycles;         // [span] cycles: whole stroke cycles to keep
+  std::optional<double> skip_cycles; // [span] skip_cycles: start-up transient to drop
+};
+
+struct FitSettings {
+  std::map<std::string, double> start;  // [fit.start]  gamma = …, c0 = … (per-run start values)
+  std::map<std::string, double> lower;  // [fit.lower]  bounds
+  std::map<std::string, double> upper;  // [fit.upper]
+  std::optional<bool> free_n;           // [fit] free_n
+  std::optional<int> multistart;        // [fit] multistart: number of start points
+  std::optional<int> max_iterations;    // [fit] max_iterations
+};
+
+struct Manifest {
+  std::filesystem::path file;                // the manifest itself
+  std::optional<double> sample_rate_hz;      // or a time column
+  double displacement_mm_per_volt = 1.0;     // [calibration]
+  double force_n_per_volt = 1000.0;          // [calibration]
+  std::string displacement_column = "C1V";   // [columns] (CSV header or .mat variable)
+  std::string force_column = "C2V";
+  std::optional<std::string> time_column;    // [columns] time (seconds)
+  std::optional<double> stroke_frequency_hz; // [stroke] frequency_hz (detected when absent)
+  std::optional<double> stroke_amplitude_mm; // [stroke] amplitude_mm (detected when absent)
+  std::optional<std::string> name;           // campaign name (default: folder name)
+  std::vector<ManifestRun> runs;             // [[run]]
+  FilterSettings filter;
+  SpanSettings span;
+  FitSettings fit;
+  std::vector<std::string> warnings;         // unknown keys etc., "file: key: why"
+};
+
+// Parses and validates a manifest. Throws mrid::Error naming the file and the
+// key (or the line for TOML syntax errors): missing run files, duplicate
+// currents, non-positive sample rate, wrong types. Unknown keys are warnings.
+Manifest parse_manifest(const std::filesystem::path& file);
+
+}  // namespace mrid

@@ -1,0 +1,36 @@
+// MATLAB .mat files through matio: the bench's traces (C1V, C2V) and the
+// lookup tables controllers `load` (DataLookup.mat, CurrentLookup.mat).
+#pragma once
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace mrid {
+
+enum class MatVersion { v5, v73 };
+
+// A named real double matrix, stored column-major like MATLAB.
+struct MatVariable {
+  std::string name;
+  Eigen::MatrixXd value;
+};
+
+// Names of all variables in the file. Throws mrid::Error naming the file when it
+// is missing, empty, truncated or not a MAT file.
+std::vector<std::string> list_mat_variables(const std::filesystem::path& file);
+
+// Reads one real numeric variable (any numeric class, converted to double).
+// Throws mrid::Error naming the file and the variable; when the variable is
+// missing the message lists the variables the file does have.
+Eigen::MatrixXd read_mat_matrix(const std::filesystem::path& file, const std::string& name);
+
+// Reads a vector variable (1×N or N×1) as a column vector.
+Eigen::VectorXd read_mat_vector(const std::filesystem::path& file, const std::string& name);
+
+// Writes all variables atomically (temporary file + rename).
+void write_mat(const std::filesystem::path& file, const std::vector<MatVariable>& vars,
+               MatVersion version = MatVersion::v5);
+
+}  // namespace mrid

@@ -1,0 +1,17 @@
+// One bench run as loaded from disk, already calibrated to engineering units.
+#pragma once
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+
+namespace mrid {
+
+struct RunTrace {
+  double current_a = 0.0;             // coil current [A]
+  std::filesystem::path file;         // the file it came from (named in every error)
+  double sample_rate_hz = 0.0;        // [Hz]
+  Eigen::VectorXd displacement_mm;    // LVDT channel after calibration [mm]
+  Eigen::VectorXd force_n;            // load-cell channel after calibration [N]
+};
+
+}  // namespace mrid

@@ -1,0 +1,64 @@
+// Synthetic runs for fitter tests: known parameters, ideal stroke, white noise.
+#pragma once
+#include <cmath>
+#include <random>
+
+#include "fit/fit.h"
+#include "model/boucwen.h"
+
+namespace mrid::testing {
+
+// The thesis's shared values (NOTES.md) with α(I), k0(I) from eq. 3.4/3.5.
+inline BoucWenParams thesis_truth(double current_a) {
+  const double I = current_a;
+  return {2.0915, -0.4165, 31.7313, 2.3264,
+          0.01 * I * I * I + 0.16 * I * I - 1.40 * I + 1.90,
+          -0.23 * I * I * I + 5.10 * I * I + 8.10 * I + 44.00, -29.4830, 2.0};
+}
+
+// A run with exact displacement and velocity (so only the force is noisy)
+// and z integrated with 64 RK4 substeps per sample from z = 0 at t = 0.
+inline ConditionedRun synthetic_run(const BoucWenParams& p, double current_a, double noise_n,
+                                    unsigned seed, double fs = 800.0, double duration_s = 2.5,
+                                    Stroke stroke = {}) {
+  const auto n = static_cast<Eigen::Index>(std::lround(duration_s * fs));
+  const double w = 2 * M_PI * stroke.frequency_hz;
+  ConditionedRun r;
+  r.current_a = current_a;
+  r.file = "synthetic.mat";
+  r.sample_rate_hz = fs;
+  r.x_mm.resize(n);
+  r.v_mm_s.resize(n);
+  r.a_mm_s2.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double t = k / fs;
+    r.x_mm[k] = stroke.amplitude_mm * std::sin(w * t);
+    r.v_mm_s[k] = stroke.amplitude_mm * w * std::cos(w * t);
+    r.a_mm_s2[k] = -stroke.amplitude_mm * w * w * std::sin(w * t);
+  }
+  const Eigen::VectorXd f = simulate_force(p, r.x_mm, r.v_mm_s, 0.0, 64);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, noise_n);
+  r.force_raw_n = f;
+  for (Eigen::Index k = 0; k < n; ++k) r.force_raw_n[k] += noise(rng);
+  r.force_n = r.force_raw_n;
+  r.stroke_frequency_hz = stroke.frequency_hz;
+  r.stroke_amplitude_mm = stroke.amplitude_mm;
+  const auto period = static_cast<Eigen::Index>(std::lround(fs / stroke.frequency_hz));
+  r.span.first = period;
+  r.span.cycles = static_cast<int>((n - period) / period);
+  r.span.count = r.span.cycles * period;
+  return r;
+}
+
+// RMS difference of two models' steady-state loops under the stroke, as a
+// fraction of the first one's peak |force|.
+inline double loop_error_fraction(const BoucWenParams& truth, const BoucWenParams& fitted,
+                                  const Stroke& stroke = {}) {
+  const SteadyLoop a = steady_state_loop(truth, stroke, 2000);
+  const SteadyLoop b = steady_state_loop(fitted, stroke, 2000);
+  const double rms = std::sqrt((a.force_n - b.force_n).squaredNorm() / a.force_n.size());
+  return rms / a.force_n.cwiseAbs().maxCoeff();
+}
+
+}  // namespace mrid::testing
