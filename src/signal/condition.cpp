@@ -1,0 +1,333 @@
+#include "signal/condition.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "core/error.h"
+#include "signal/butterworth.h"
+
+namespace mrid {
+
+namespace {
+
+// A run of identical samples at the record's extreme at least this long means the
+// load cell sat at a rail. 16-bit quantisation flattens a noisy 4 Hz peak at 800 Hz
+// for only 1–3 samples, so 5 does not fire on healthy records.
+constexpr Eigen::Index kClipRunSamples = 5;
+
+// The displacement counts as "not moving" below this peak-to-peak, relative to
+// (|mean| + 1 mm): far below any LVDT noise floor, so only dead channels trip it.
+constexpr double kNoExcitationRelative = 1e-6;
+
+// An upward zero crossing counts only after the mean-removed displacement went below
+// this fraction of its amplitude, so noise around zero cannot add crossings.
+constexpr double kHysteresisFraction = 0.10;
+
+// The seed's conditioning: butter(2, 0.09) → cut-off 0.09 × Nyquist = 0.045 × fs, and
+// MATLAB span 100:350 at 800 Hz.
+constexpr double kThesisCutoffPerSampleRate = 0.045;
+constexpr double kThesisSampleRateHz = 800.0;
+constexpr double kThesisFirstSample = 99.0;   // MATLAB 100, 0-based
+constexpr double kThesisSpanSamples = 251.0;  // 100:350 inclusive
+
+// Automatic cut-off: 9 × stroke frequency (36 Hz on the 4 Hz bench, as in the seed)
+// keeps the first harmonics of the hysteresis loop, capped below Nyquist.
+constexpr double kCutoffPerStrokeFrequency = 9.0;
+constexpr double kMaxCutoffPerSampleRate = 0.4;
+
+std::string str(double value) {
+  std::ostringstream out;
+  out.precision(10);
+  out << value;
+  return out.str();
+}
+
+std::string str(Eigen::Index value) { return std::to_string(value); }
+
+void require_sample_rate(double sample_rate_hz, const std::string& file) {
+  if (!std::isfinite(sample_rate_hz) || sample_rate_hz <= 0.0) {
+    throw Error(file + ": sample rate " + str(sample_rate_hz) + " Hz must be finite and positive");
+  }
+}
+
+// Runs a file-agnostic step (filter design, filtfilt, derivative) and prefixes any
+// error with the run's file, so the user knows which record it was.
+template <typename Step>
+auto with_file(const std::string& file, Step step) {
+  try {
+    return step();
+  } catch (const Error& e) {
+    throw Error(file + ": " + e.what());
+  }
+}
+
+void require_finite(const Eigen::VectorXd& y, const std::string& file, const std::string& channel) {
+  for (Eigen::Index k = 0; k < y.size(); ++k) {
+    if (!std::isfinite(y[k])) {
+      throw Error(file + ": " + channel + " sample " + str(k) + " (0-based) is " +
+                  (std::isnan(y[k]) ? "NaN" : "infinite") +
+                  " — every sample must be a finite number");
+    }
+  }
+}
+
+// Sub-sample positions (in samples) of upward zero crossings of `centred`, each
+// counted only after the signal dropped below `arm_level` (< 0) since the last one.
+std::vector<double> upward_crossings(const Eigen::VectorXd& centred, double arm_level) {
+  std::vector<double> crossings;
+  bool armed = false;
+  for (Eigen::Index k = 0; k < centred.size(); ++k) {
+    if (!armed) {
+      armed = centred[k] < arm_level;
+    } else if (centred[k] >= 0.0) {
+      // armed implies k ≥ 1 and centred[k-1] < 0: interpolate linearly between them.
+      const double below = centred[k - 1], above = centred[k];
+      crossings.push_back(static_cast<double>(k - 1) + (-below) / (above - below));
+      armed = false;
+    }
+  }
+  return crossings;
+}
+
+Eigen::Index longest_run_at(const Eigen::VectorXd& y, double value) {
+  Eigen::Index longest = 0, current = 0;
+  for (Eigen::Index k = 0; k < y.size(); ++k) {
+    current = (y[k] == value) ? current + 1 : 0;
+    longest = std::max(longest, current);
+  }
+  return longest;
+}
+
+void require_force_not_clipped(const Eigen::VectorXd& force_n, const std::string& file) {
+  const double high = force_n.maxCoeff(), low = force_n.minCoeff();
+  if (high == low) {
+    throw Error(file + ": force channel is constant at " + str(high) + " N over all " +
+                str(force_n.size()) +
+                " samples — the load cell is disconnected or was not recorded");
+  }
+  for (const double rail : {high, low}) {
+    const Eigen::Index run = longest_run_at(force_n, rail);
+    if (run >= kClipRunSamples) {
+      throw Error(file + ": force channel clipped at " + str(rail) + " N (" + str(run) +
+                  " consecutive samples at the rail) — the load cell saturated; "
+                  "re-record with a larger range");
+    }
+  }
+}
+
+void validate_run(const RunTrace& run, const std::string& file) {
+  require_sample_rate(run.sample_rate_hz, file);
+  if (run.displacement_mm.size() != run.force_n.size()) {
+    throw Error(file + ": displacement has " + str(run.displacement_mm.size()) +
+                " samples but force has " + str(run.force_n.size()) +
+                " — the two channels must have the same length");
+  }
+  if (run.displacement_mm.size() == 0) {
+    throw Error(file + ": the record has no samples");
+  }
+  require_finite(run.displacement_mm, file, "displacement");
+  require_finite(run.force_n, file, "force");
+  require_force_not_clipped(run.force_n, file);
+}
+
+// v[k] = (y[k] − y[k−1]) / dt with v[0] = v[1]: the seed's diff()-based derivative,
+// first-order accurate and delayed by half a sample.
+Eigen::VectorXd backward_difference(const Eigen::VectorXd& y, double dt, const std::string& file) {
+  const Eigen::Index n = y.size();
+  if (n < 2) {
+    throw Error(file + ": backward difference needs at least 2 samples, got " + str(n));
+  }
+  Eigen::VectorXd d(n);
+  d.tail(n - 1) = (y.tail(n - 1) - y.head(n - 1)) / dt;
+  d[0] = d[1];
+  return d;
+}
+
+bool has_explicit_range(const SpanOptions& span) {
+  return span.first_sample.has_value() || span.last_sample.has_value();
+}
+
+Span explicit_span(Eigen::Index n, const SpanOptions& options, const std::string& file) {
+  const Eigen::Index first = options.first_sample.value_or(0);
+  const Eigen::Index last = options.last_sample.value_or(n - 1);
+  for (const auto& [name, index] : {std::pair{"first", first}, std::pair{"last", last}}) {
+    if (index < 0 || index >= n) {
+      throw Error(file + ": span " + name + " sample " + str(index) +
+                  " is outside the record (0-based samples 0 … " + str(n - 1) + ")");
+    }
+  }
+  const Eigen::Index count = last - first + 1;
+  if (count < 3) {
+    throw Error(file + ": span " + str(first) + " … " + str(last) + " has " + str(count) +
+                " samples, needs at least 3 (first ≤ last − 2)");
+  }
+  return Span{first, count, 0};
+}
+
+Span thesis_span(Eigen::Index n, double sample_rate_hz, const std::string& file) {
+  const double scale = sample_rate_hz / kThesisSampleRateHz;
+  const auto first = static_cast<Eigen::Index>(std::lround(kThesisFirstSample * scale));
+  const auto count = static_cast<Eigen::Index>(std::lround(kThesisSpanSamples * scale));
+  if (count < 3 || first + count > n) {
+    throw Error(file + ": the thesis span (MATLAB 100:350 at 800 Hz = 0-based samples " +
+                str(first) + " … " + str(first + count - 1) + " at " + str(sample_rate_hz) +
+                " Hz) needs " + str(first + count) + " samples, the record has " + str(n));
+  }
+  return Span{first, count, 0};
+}
+
+double automatic_cutoff_hz(double stroke_frequency_hz, double sample_rate_hz) {
+  return std::min(kCutoffPerStrokeFrequency * stroke_frequency_hz,
+                  kMaxCutoffPerSampleRate * sample_rate_hz);
+}
+
+double chosen_cutoff_hz(const ConditionOptions& options, double stroke_frequency_hz,
+                        double sample_rate_hz, const std::string& file) {
+  if (options.thesis) return kThesisCutoffPerSampleRate * sample_rate_hz;
+  if (std::isnan(options.cutoff_hz) || options.cutoff_hz < 0.0) {
+    throw Error(file + ": cut-off " + str(options.cutoff_hz) +
+                " Hz is invalid — use a positive frequency, or 0 for automatic");
+  }
+  if (options.cutoff_hz == 0.0) return automatic_cutoff_hz(stroke_frequency_hz, sample_rate_hz);
+  return options.cutoff_hz;
+}
+
+}  // namespace
+
+Eigen::VectorXd differentiate(const Eigen::VectorXd& y, double dt) {
+  const Eigen::Index n = y.size();
+  if (n < 3) {
+    throw Error("differentiate: needs at least 3 samples for 2nd-order differences, got " + str(n));
+  }
+  if (!std::isfinite(dt) || dt <= 0.0) {
+    throw Error("differentiate: sample interval " + str(dt) + " s must be finite and positive");
+  }
+  // Central: (y[k+1] − y[k−1]) / 2dt = y' + h²/6·y''' + O(h⁴).
+  // Ends: (∓3y0 ± 4y1 ∓ y2) / 2dt = y' − h²/3·y''' + O(h³), same order as inside.
+  Eigen::VectorXd d(n);
+  d.segment(1, n - 2) = (y.tail(n - 2) - y.head(n - 2)) / (2.0 * dt);
+  d[0] = (-3.0 * y[0] + 4.0 * y[1] - y[2]) / (2.0 * dt);
+  d[n - 1] = (3.0 * y[n - 1] - 4.0 * y[n - 2] + y[n - 3]) / (2.0 * dt);
+  return d;
+}
+
+double estimate_stroke_period(const Eigen::VectorXd& x_mm, double sample_rate_hz,
+                              const std::string& file) {
+  require_sample_rate(sample_rate_hz, file);
+  const Eigen::Index n = x_mm.size();
+  if (n == 0) throw Error(file + ": displacement has no samples");
+  require_finite(x_mm, file, "displacement");
+
+  const double mean = x_mm.mean();
+  const Eigen::VectorXd centred = x_mm.array() - mean;
+  const double peak_to_peak = centred.maxCoeff() - centred.minCoeff();
+  if (peak_to_peak <= kNoExcitationRelative * (std::abs(mean) + 1.0)) {
+    throw Error(file + ": no excitation — displacement peak-to-peak is " + str(peak_to_peak) +
+                " mm around a mean of " + str(mean) + " mm; the actuator did not move");
+  }
+  const double amplitude = peak_to_peak / 2.0;
+  const std::vector<double> crossings = upward_crossings(centred, -kHysteresisFraction * amplitude);
+  if (crossings.size() < 2) {
+    throw Error(file + ": fewer samples than one stroke cycle: " + str(n) + " samples contain " +
+                str(static_cast<Eigen::Index>(crossings.size())) +
+                " upward zero crossing(s) of the mean-removed displacement, need ≥ 2 "
+                "(one whole cycle)");
+  }
+  const double samples_per_cycle =
+      (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
+  return samples_per_cycle / sample_rate_hz;
+}
+
+Span select_span(const Eigen::VectorXd& x_mm, double sample_rate_hz, double period_s,
+                 const SpanOptions& options, const std::string& file) {
+  const Eigen::Index n = x_mm.size();
+  if (has_explicit_range(options)) return explicit_span(n, options, file);
+
+  require_sample_rate(sample_rate_hz, file);
+  if (!std::isfinite(period_s) || period_s <= 0.0) {
+    throw Error(file + ": stroke period " + str(period_s) + " s must be finite and positive");
+  }
+  if (!std::isfinite(options.skip_cycles) || options.skip_cycles < 0.0) {
+    throw Error(file + ": skip_cycles " + str(options.skip_cycles) +
+                " must be a finite number ≥ 0");
+  }
+  if (options.cycles < 0) {
+    throw Error(file + ": cycles " + std::to_string(options.cycles) +
+                " must be ≥ 0 (0 = as many whole cycles as fit)");
+  }
+  const double samples_per_cycle = period_s * sample_rate_hz;
+  const auto first =
+      static_cast<Eigen::Index>(std::lround(options.skip_cycles * samples_per_cycle));
+  const Eigen::Index available = std::max<Eigen::Index>(0, n - first);
+  // floor keeps round(cycles × samples_per_cycle) ≤ available.
+  const int fitting =
+      static_cast<int>(std::floor(static_cast<double>(available) / samples_per_cycle));
+  if (fitting < 1) {
+    throw Error(file + ": not even one whole stroke cycle (" + str(samples_per_cycle) +
+                " samples) fits after skipping " + str(options.skip_cycles) +
+                " cycle(s) = " + str(first) + " samples; the record has " + str(n) + " samples");
+  }
+  if (options.cycles > fitting) {
+    throw Error(file + ": " + std::to_string(options.cycles) + " whole cycles requested but only " +
+                std::to_string(fitting) + " fit after skipping " + str(options.skip_cycles) +
+                " cycle(s) (" + str(n) + " samples, " + str(samples_per_cycle) +
+                " samples per cycle)");
+  }
+  const int cycles = options.cycles == 0 ? fitting : options.cycles;
+  const auto count = static_cast<Eigen::Index>(std::lround(cycles * samples_per_cycle));
+  if (count < 3) {
+    throw Error(file + ": the span of " + std::to_string(cycles) + " cycle(s) has only " +
+                str(count) + " samples, needs at least 3");
+  }
+  return Span{first, count, cycles};
+}
+
+ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& options) {
+  const std::string file = run.file.string();
+  validate_run(run, file);
+
+  ConditionedRun out;
+  out.current_a = run.current_a;
+  out.file = file;
+  out.sample_rate_hz = run.sample_rate_hz;
+  out.force_raw_n = run.force_n;
+  const double period_s = estimate_stroke_period(run.displacement_mm, run.sample_rate_hz, file);
+  out.stroke_frequency_hz = 1.0 / period_s;
+
+  // Thesis mode fixes the seed's causal filter whatever zero_phase/cutoff_hz say.
+  out.zero_phase = options.thesis ? false : options.zero_phase;
+  out.cutoff_hz = chosen_cutoff_hz(options, out.stroke_frequency_hz, run.sample_rate_hz, file);
+  const Biquad lowpass = with_file(
+      file, [&] { return design_butterworth_lowpass2(out.cutoff_hz, run.sample_rate_hz); });
+  const auto apply = [&](const Eigen::VectorXd& y) {
+    return with_file(
+        file, [&] { return out.zero_phase ? filtfilt(lowpass, y) : filter_causal(lowpass, y); });
+  };
+  out.x_mm = apply(run.displacement_mm);
+  out.force_n = apply(run.force_n);
+
+  const double dt = 1.0 / run.sample_rate_hz;
+  if (options.thesis) {
+    out.v_mm_s = backward_difference(out.x_mm, dt, file);
+    out.a_mm_s2 = backward_difference(out.v_mm_s, dt, file);
+  } else {
+    out.v_mm_s = with_file(file, [&] { return differentiate(out.x_mm, dt); });
+    out.a_mm_s2 = with_file(file, [&] { return differentiate(out.v_mm_s, dt); });
+  }
+
+  const Eigen::Index n = out.x_mm.size();
+  if (has_explicit_range(options.span)) {
+    out.span = explicit_span(n, options.span, file);
+  } else if (options.thesis) {
+    out.span = thesis_span(n, run.sample_rate_hz, file);
+  } else {
+    out.span = select_span(out.x_mm, run.sample_rate_hz, period_s, options.span, file);
+  }
+  const Eigen::VectorXd x_span = out.x_mm.segment(out.span.first, out.span.count);
+  out.stroke_amplitude_mm = (x_span.maxCoeff() - x_span.minCoeff()) / 2.0;
+  return out;
+}
+
+}  // namespace mrid
