@@ -1,14 +1,31 @@
-// mrid command line: maps flags onto the stages' Options structs.
+// mrid command line.
 #include <CLI/CLI.hpp>
 
 #include <iostream>
 
+#include "cli/commands.h"
 #include "core/error.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"mrid — MR damper identification: bench traces to Bouc-Wen models and lookup tables"};
   app.set_version_flag("--version", std::string("mrid ") + MRID_VERSION);
   app.require_subcommand(1);
-  CLI11_PARSE(app, argc, argv);
+  mrid::cli::add_fit_command(app);
+  mrid::cli::add_tables_command(app);
+  mrid::cli::add_synth_command(app);
+  mrid::cli::add_compare_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const mrid::cli::ExitCode& e) {
+    return e.code;
+  } catch (const mrid::Error& e) {
+    std::cerr << "mrid: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "mrid: internal error: " << e.what() << "\n";
+    return 3;
+  }
   return 0;
 }

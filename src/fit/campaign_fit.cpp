@@ -89,6 +89,7 @@ JointFit thesis_model(const FitSummary& s) {
   j.model.k0 = s.k0_poly.poly;
   j.converged = true;
   j.termination = "thesis mode: no joint fit (per-run medians and polynomials)";
+  j.rmse_n = NAN;
   return j;
 }
 

@@ -323,7 +323,15 @@ ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& option
   } else if (options.thesis) {
     out.span = thesis_span(n, run.sample_rate_hz, file);
   } else {
-    out.span = select_span(out.x_mm, run.sample_rate_hz, period_s, options.span, file);
+    // Keep the automatic span clear of both record ends, where the filter's
+    // edge transients and the one-sided derivatives live (seen: velocity
+    // errors of 38 mm/s in the last samples): two time constants of the
+    // low-pass, 2·fs/cutoff samples, at each end.
+    const auto margin = std::min<Eigen::Index>(
+        n / 4, static_cast<Eigen::Index>(std::ceil(2.0 * run.sample_rate_hz / out.cutoff_hz)));
+    out.span = select_span(out.x_mm.segment(margin, n - 2 * margin), run.sample_rate_hz, period_s,
+                           options.span, file);
+    out.span.first += margin;
   }
   const Eigen::VectorXd x_span = out.x_mm.segment(out.span.first, out.span.count);
   out.stroke_amplitude_mm = (x_span.maxCoeff() - x_span.minCoeff()) / 2.0;

@@ -1,0 +1,115 @@
+// mrid fit <campaign folder | campaign.toml> -o OUT: conditions every run,
+// fits the Bouc-Wen model per run, the α(I)/k0(I) polynomials and the joint
+// current-dependent model, and writes OUT/fit.json (then the report).
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <set>
+
+#include "cli/commands.h"
+#include "core/error.h"
+#include "fit/pipeline.h"
+
+namespace mrid::cli {
+
+namespace {
+
+struct FitArgs {
+  std::string campaign;
+  std::string out;
+  CampaignSettings settings;
+  bool causal = false;
+  bool allow_unconverged = false;
+  bool no_report = false;
+  bool quiet = false;
+  std::vector<std::string> start, lower, upper;  // name=value
+};
+
+std::map<std::string, double> parse_assignments(const std::vector<std::string>& items,
+                                                const char* flag) {
+  static const std::set<std::string> known = {"gamma", "beta", "A",  "c0",
+                                              "k0",    "alpha", "f0", "n"};
+  std::map<std::string, double> out;
+  for (const std::string& item : items) {
+    const auto eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    if (eq == std::string::npos || !known.count(key))
+      throw Error(std::string(flag) + " '" + item +
+                  "': expected NAME=VALUE with NAME one of gamma, beta, A, c0, k0, alpha, f0, n");
+    try {
+      out[key] = std::stod(item.substr(eq + 1));
+    } catch (const std::exception&) {
+      throw Error(std::string(flag) + " '" + item + "': value is not a number");
+    }
+  }
+  return out;
+}
+
+void run_fit(FitArgs& a) {
+  if (a.causal) a.settings.filter.zero_phase = false;
+  a.settings.fit.start = parse_assignments(a.start, "--start");
+  a.settings.fit.lower = parse_assignments(a.lower, "--lower");
+  a.settings.fit.upper = parse_assignments(a.upper, "--upper");
+  const Campaign campaign = load_campaign(a.campaign);
+  for (const std::string& w : campaign.warnings) std::cerr << "mrid: warning: " << w << "\n";
+  const FitRecord record = fit_campaign_record(campaign, a.settings, MRID_VERSION);
+
+  // Everything is computed before anything is written: a failed fit leaves
+  // OUT as it was.
+  const std::filesystem::path out(a.out);
+  std::filesystem::create_directories(out);
+  write_fit_json(out / "fit.json", record);
+  if (!a.quiet) {
+    std::cout << "campaign " << campaign.name << " (" << campaign.runs.size() << " runs, "
+              << (record.thesis ? "thesis mode" : "mrid method") << ")\n"
+              << record.summary.BriefReport() << "wrote " << (out / "fit.json").string() << "\n";
+  }
+  if (!record.summary.all_converged()) {
+    for (const RunFit& r : record.summary.runs)
+      if (!r.converged)
+        std::cerr << "mrid: fit did not converge for " << r.file << " (" << r.termination << ")\n";
+    if (!record.summary.joint.converged)
+      std::cerr << "mrid: joint model did not converge (" << record.summary.joint.termination
+                << ")\n";
+    if (!a.allow_unconverged) {
+      std::cerr << "mrid: fit.json records the unconverged fit; pass --allow-unconverged to "
+                   "accept it\n";
+      throw ExitCode{4};
+    }
+  }
+}
+
+}  // namespace
+
+void add_fit_command(CLI::App& app) {
+  auto args = std::make_shared<FitArgs>();
+  auto* cmd = app.add_subcommand("fit", "Fit the Bouc-Wen model to a campaign and write fit.json");
+  cmd->add_option("campaign", args->campaign,
+                  "Folder of bench .mat files, a folder with campaign.toml, or a campaign.toml")
+      ->required();
+  cmd->add_option("-o,--out", args->out, "Output folder")->required();
+  cmd->add_flag("--thesis", args->settings.thesis,
+                "Reproduce the seed's procedure (causal filter, span 100:350, z(0) = 0, par0)");
+  cmd->add_option("--cutoff-hz", args->settings.filter.cutoff_hz,
+                  "Low-pass cut-off [Hz] (default 9 x stroke frequency)");
+  cmd->add_flag("--causal", args->causal, "Causal filter (the seed's filter) instead of zero-phase");
+  cmd->add_option("--first-sample", args->settings.span.first_sample, "First sample of the span (0-based)");
+  cmd->add_option("--last-sample", args->settings.span.last_sample, "Last sample of the span (inclusive)");
+  cmd->add_option("--cycles", args->settings.span.cycles, "Whole stroke cycles to fit (default: all)");
+  cmd->add_option("--skip-cycles", args->settings.span.skip_cycles, "Start-up cycles to drop (default 1)");
+  cmd->add_flag("--free-n", args->settings.fit.free_n, "Fit the exponent n too (default n = 2)");
+  cmd->add_option("--multistart", args->settings.fit.multistart, "Start points per run");
+  cmd->add_option("--max-iterations", args->settings.fit.max_iterations, "LM iterations per solve");
+  cmd->add_option("--start", args->start, "Start value NAME=VALUE (repeatable)");
+  cmd->add_option("--lower", args->lower, "Lower bound NAME=VALUE (repeatable)");
+  cmd->add_option("--upper", args->upper, "Upper bound NAME=VALUE (repeatable)");
+  cmd->add_option("--threads", args->settings.threads, "Threads (default: all cores)");
+  cmd->add_flag("--allow-unconverged", args->allow_unconverged,
+                "Exit 0 even if a fit did not converge");
+  cmd->add_flag("--no-report", args->no_report, "Do not write report.html");
+  cmd->add_flag("-q,--quiet", args->quiet, "No summary table");
+  cmd->callback([args] { run_fit(*args); });
+}
+
+}  // namespace mrid::cli

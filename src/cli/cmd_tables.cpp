@@ -1,0 +1,71 @@
+// `mrid tables FIT_JSON -o DIR`: lookup tables from a fit.json.
+#include <iostream>
+#include <string>
+
+#include "cli/commands.h"
+#include "core/error.h"
+#include "fit/fit_json.h"
+#include "tables/tables.h"
+
+namespace mrid::cli {
+
+namespace {
+
+struct TablesArgs {
+  std::string fit_json;
+  std::string out_dir;
+  TableOptions options;
+};
+
+void add_axis_flags(CLI::App* cmd, const std::string& name, const std::string& unit,
+                    AxisRange& axis) {
+  cmd->add_option("--" + name + "-min", axis.min, "lowest " + name + " of the grid [" + unit + "]")
+      ->capture_default_str();
+  cmd->add_option("--" + name + "-max", axis.max, "highest " + name + " of the grid [" + unit + "]")
+      ->capture_default_str();
+  cmd->add_option("--" + name + "-step", axis.step, name + " step of the grid [" + unit + "]")
+      ->capture_default_str();
+}
+
+std::size_t count_saturated(const FlagGrid<std::uint8_t>& g) {
+  std::size_t n = 0;
+  for (auto s : g.values) n += s != kAchieved;
+  return n;
+}
+
+void run_tables(const TablesArgs& args) {
+  const FitRecord record = read_fit_json(args.fit_json);
+  const TableSet tables = build_tables(record, args.options);
+  TableProvenance provenance;
+  provenance.fit_json = args.fit_json;
+  provenance.model = table_model_json(record.summary.joint.model);
+  provenance.options = args.options;
+  provenance.stroke = record.stroke;
+  write_tables(args.out_dir, tables, provenance);
+  std::cout << "mrid tables: wrote " << table_file_names().size() << " files to " << args.out_dir
+            << " (source " << tables.source << "; forward " << tables.current_a.size() << " x "
+            << tables.velocity_mm_s.size() << ", inverse " << tables.velocity_mm_s.size() << " x "
+            << tables.force_n.size() << "; saturated inverse cells: accelerating "
+            << count_saturated(tables.current_accel_saturation) << ", decelerating "
+            << count_saturated(tables.current_decel_saturation) << ")\n";
+}
+
+}  // namespace
+
+void add_tables_command(CLI::App& app) {
+  auto args = std::make_shared<TablesArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "tables", "Forward F(I, v) and inverse I(v, F) lookup tables from a fit.json");
+  cmd->add_option("FIT_JSON", args->fit_json, "fit.json written by `mrid fit`")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", args->out_dir, "output folder")->required();
+  add_axis_flags(cmd, "v", "mm/s", args->options.velocity_mm_s);
+  add_axis_flags(cmd, "i", "A", args->options.current_a);
+  add_axis_flags(cmd, "f", "N", args->options.force_n);
+  cmd->add_flag("--from-data", args->options.from_data,
+                "forward grids from the measured, conditioned runs instead of the model");
+  cmd->callback([args] { run_tables(*args); });
+}
+
+}  // namespace mrid::cli

@@ -1,0 +1,182 @@
+#include "fit/fit_json.h"
+
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace mrid {
+
+using nlohmann::json;
+
+namespace {
+
+// JSON has no NaN: unknown values (e.g. a standard error that could not be
+// computed) are written as null and read back as NaN.
+json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json params_json(const BoucWenParams& p) {
+  return {{"gamma", number(p.gamma)}, {"beta", number(p.beta)}, {"A", number(p.A)},
+          {"c0", number(p.c0)},       {"k0", number(p.k0)},     {"alpha", number(p.alpha)},
+          {"f0", number(p.f0)},       {"n", number(p.n)}};
+}
+
+struct Reader {
+  const std::string& file;
+
+  const json& at(const json& j, const std::string& key, const std::string& where) const {
+    if (!j.is_object() || !j.contains(key))
+      throw Error(file + ": missing key '" + where + key + "'");
+    return j.at(key);
+  }
+  double num(const json& j, const std::string& key, const std::string& where = "") const {
+    const json& v = at(j, key, where);
+    if (v.is_null()) return NAN;
+    if (!v.is_number()) throw Error(file + ": key '" + where + key + "' is not a number");
+    return v.get<double>();
+  }
+  std::vector<double> nums(const json& j, const std::string& key, const std::string& where) const {
+    const json& v = at(j, key, where);
+    if (!v.is_array()) throw Error(file + ": key '" + where + key + "' is not an array");
+    std::vector<double> out;
+    for (const json& e : v) {
+      if (!e.is_number()) throw Error(file + ": key '" + where + key + "' holds a non-number");
+      out.push_back(e.get<double>());
+    }
+    return out;
+  }
+  BoucWenParams params(const json& j, const std::string& where) const {
+    return {num(j, "gamma", where), num(j, "beta", where), num(j, "A", where),
+            num(j, "c0", where),    num(j, "k0", where),   num(j, "alpha", where),
+            num(j, "f0", where),    num(j, "n", where)};
+  }
+};
+
+}  // namespace
+
+json to_json(const FitRecord& r) {
+  json runs = json::array();
+  for (const RunFit& f : r.summary.runs) {
+    runs.push_back({{"current_a", f.current_a},
+                    {"file", f.file},
+                    {"params", params_json(f.params.value)},
+                    {"std_error", params_json(f.params.std_error)},
+                    {"rmse_n", number(f.rmse_n)},
+                    {"nrmse", number(f.nrmse)},
+                    {"r2", number(f.r2)},
+                    {"converged", f.converged},
+                    {"termination", f.termination},
+                    {"iterations", f.iterations},
+                    {"seconds", f.seconds},
+                    {"prelude_cycles", f.prelude_cycles}});
+  }
+  const CurrentModel& m = r.summary.joint.model;
+  auto residuals = [&](const PolynomialFit& p) { return json(p.residuals); };
+  return {
+      {"tool", {{"name", "mrid"}, {"version", r.tool_version}}},
+      {"campaign", {{"name", r.campaign_name}, {"source", r.campaign_source.string()}}},
+      {"conditioning",
+       {{"cutoff_hz", r.cutoff_hz}, {"zero_phase", r.zero_phase}, {"thesis", r.thesis},
+        {"filter", "2nd-order Butterworth low-pass"},
+        {"velocity", r.thesis ? "backward differences" : "central differences"}}},
+      {"gauge", r.thesis ? "none (thesis mode: all seven parameters free)" : kGaugeDescription},
+      {"units", {{"displacement", "mm"}, {"velocity", "mm/s"}, {"force", "N"},
+                 {"current", "A"}, {"time", "s"}}},
+      {"stroke", {{"frequency_hz", r.stroke.frequency_hz},
+                  {"amplitude_mm", r.stroke.amplitude_mm}}},
+      {"runs", runs},
+      {"polynomials",
+       {{"alpha", {{"coefficients", r.summary.alpha_poly.poly.coefficients},
+                   {"residuals", residuals(r.summary.alpha_poly)}}},
+        {"k0", {{"coefficients", r.summary.k0_poly.poly.coefficients},
+                {"residuals", residuals(r.summary.k0_poly)}}}}},
+      {"model",
+       {{"n", m.shape.n}, {"A", m.shape.A}, {"beta", m.shape.beta}, {"gamma", m.shape.gamma},
+        {"c0", m.c0}, {"f0", m.f0}, {"alpha_poly", m.alpha.coefficients},
+        {"k0_poly", m.k0.coefficients}, {"converged", r.summary.joint.converged},
+        {"termination", r.summary.joint.termination},
+        {"iterations", r.summary.joint.iterations}, {"rmse_n", number(r.summary.joint.rmse_n)},
+        {"seconds", r.summary.joint.seconds}}},
+      {"converged", r.summary.all_converged()},
+      {"seconds", r.summary.seconds}};
+}
+
+FitRecord fit_record_from_json(const json& j, const std::string& file) {
+  const Reader rd{file};
+  FitRecord r;
+  r.tool_version = rd.at(rd.at(j, "tool", ""), "version", "tool.").get<std::string>();
+  if (j.contains("campaign")) {
+    r.campaign_name = j["campaign"].value("name", "");
+    r.campaign_source = j["campaign"].value("source", "");
+  }
+  const json& cond = rd.at(j, "conditioning", "");
+  r.cutoff_hz = rd.num(cond, "cutoff_hz", "conditioning.");
+  r.zero_phase = cond.value("zero_phase", true);
+  r.thesis = cond.value("thesis", false);
+  const json& stroke = rd.at(j, "stroke", "");
+  r.stroke = {rd.num(stroke, "frequency_hz", "stroke."), rd.num(stroke, "amplitude_mm", "stroke.")};
+  const json& runs = rd.at(j, "runs", "");
+  if (!runs.is_array()) throw Error(file + ": key 'runs' is not an array");
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const std::string where = "runs[" + std::to_string(i) + "].";
+    const json& jr = runs[i];
+    RunFit f;
+    f.current_a = rd.num(jr, "current_a", where);
+    f.file = jr.value("file", "");
+    f.params.value = rd.params(rd.at(jr, "params", where), where + "params.");
+    if (jr.contains("std_error"))
+      f.params.std_error = rd.params(jr["std_error"], where + "std_error.");
+    f.rmse_n = jr.contains("rmse_n") ? rd.num(jr, "rmse_n", where) : NAN;
+    f.nrmse = jr.contains("nrmse") ? rd.num(jr, "nrmse", where) : NAN;
+    f.r2 = jr.contains("r2") ? rd.num(jr, "r2", where) : NAN;
+    f.converged = jr.value("converged", false);
+    f.termination = jr.value("termination", "");
+    f.iterations = jr.value("iterations", 0);
+    f.seconds = jr.value("seconds", 0.0);
+    f.prelude_cycles = jr.value("prelude_cycles", 0);
+    r.summary.runs.push_back(f);
+  }
+  if (j.contains("polynomials")) {
+    const json& p = j["polynomials"];
+    r.summary.alpha_poly.poly.coefficients = rd.nums(p["alpha"], "coefficients", "polynomials.alpha.");
+    r.summary.alpha_poly.residuals = rd.nums(p["alpha"], "residuals", "polynomials.alpha.");
+    r.summary.k0_poly.poly.coefficients = rd.nums(p["k0"], "coefficients", "polynomials.k0.");
+    r.summary.k0_poly.residuals = rd.nums(p["k0"], "residuals", "polynomials.k0.");
+  }
+  const json& m = rd.at(j, "model", "");
+  CurrentModel& cm = r.summary.joint.model;
+  cm.shape = {rd.num(m, "gamma", "model."), rd.num(m, "beta", "model."), rd.num(m, "A", "model."),
+              rd.num(m, "n", "model.")};
+  cm.c0 = rd.num(m, "c0", "model.");
+  cm.f0 = rd.num(m, "f0", "model.");
+  cm.alpha.coefficients = rd.nums(m, "alpha_poly", "model.");
+  cm.k0.coefficients = rd.nums(m, "k0_poly", "model.");
+  r.summary.joint.converged = m.value("converged", true);
+  r.summary.joint.termination = m.value("termination", "");
+  r.summary.joint.iterations = m.value("iterations", 0);
+  r.summary.joint.rmse_n = m.contains("rmse_n") ? rd.num(m, "rmse_n", "model.") : NAN;
+  r.summary.joint.seconds = m.value("seconds", 0.0);
+  r.summary.seconds = j.value("seconds", 0.0);
+  return r;
+}
+
+void write_fit_json(const std::filesystem::path& file, const FitRecord& record) {
+  const json j = to_json(record);
+  write_text_atomically(file, [&](std::ostream& out) { out << std::setw(2) << j << "\n"; });
+}
+
+FitRecord read_fit_json(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw Error(file.string() + ": cannot open fit record");
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
+  }
+  return fit_record_from_json(j, file.string());
+}
+
+}  // namespace mrid

@@ -1,0 +1,31 @@
+// fit.json: the record `mrid fit` writes and `mrid tables` / `mrid report` read.
+// Units mm, mm/s, N, A, s; polynomial coefficients in ascending powers of current.
+#pragma once
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "fit/fit.h"
+
+namespace mrid {
+
+struct FitRecord {
+  std::string tool_version;
+  std::string campaign_name;
+  std::filesystem::path campaign_source;  // folder or manifest the runs came from
+  double cutoff_hz = 0.0;                 // conditioning actually used (first run's)
+  bool zero_phase = true;
+  bool thesis = false;
+  Stroke stroke;                          // the campaign's stroke (median over runs)
+  FitSummary summary;
+};
+
+nlohmann::json to_json(const FitRecord& record);
+
+// Throws mrid::Error naming `file` and the missing or mistyped key.
+FitRecord fit_record_from_json(const nlohmann::json& j, const std::string& file);
+
+void write_fit_json(const std::filesystem::path& file, const FitRecord& record);
+FitRecord read_fit_json(const std::filesystem::path& file);
+
+}  // namespace mrid

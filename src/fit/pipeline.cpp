@@ -1,0 +1,102 @@
+#include "fit/pipeline.h"
+
+#include <algorithm>
+
+#include "core/error.h"
+
+namespace mrid {
+
+namespace {
+
+template <typename T>
+std::optional<T> first_set(const std::optional<T>& a, const std::optional<T>& b) {
+  return a ? a : b;
+}
+
+std::map<std::string, double> overlay(std::map<std::string, double> base,
+                                      const std::map<std::string, double>& top) {
+  for (const auto& [k, v] : top) base[k] = v;
+  return base;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+CampaignSettings merge_settings(const CampaignSettings& cli, const Campaign& c) {
+  CampaignSettings s = cli;
+  s.filter.cutoff_hz = first_set(cli.filter.cutoff_hz, c.filter.cutoff_hz);
+  s.filter.zero_phase = first_set(cli.filter.zero_phase, c.filter.zero_phase);
+  s.span.first_sample = first_set(cli.span.first_sample, c.span.first_sample);
+  s.span.last_sample = first_set(cli.span.last_sample, c.span.last_sample);
+  s.span.cycles = first_set(cli.span.cycles, c.span.cycles);
+  s.span.skip_cycles = first_set(cli.span.skip_cycles, c.span.skip_cycles);
+  s.fit.free_n = first_set(cli.fit.free_n, c.fit.free_n);
+  s.fit.multistart = first_set(cli.fit.multistart, c.fit.multistart);
+  s.fit.max_iterations = first_set(cli.fit.max_iterations, c.fit.max_iterations);
+  s.fit.start = overlay(c.fit.start, cli.fit.start);
+  s.fit.lower = overlay(c.fit.lower, cli.fit.lower);
+  s.fit.upper = overlay(c.fit.upper, cli.fit.upper);
+  return s;
+}
+
+ConditionOptions condition_options(const CampaignSettings& s) {
+  ConditionOptions o;
+  o.cutoff_hz = s.filter.cutoff_hz.value_or(0.0);
+  o.zero_phase = s.filter.zero_phase.value_or(true);
+  o.thesis = s.thesis;
+  if (s.span.first_sample) o.span.first_sample = *s.span.first_sample;
+  if (s.span.last_sample) o.span.last_sample = *s.span.last_sample;
+  o.span.cycles = s.span.cycles.value_or(0);
+  o.span.skip_cycles = s.span.skip_cycles.value_or(1.0);
+  return o;
+}
+
+FitOptions fit_options(const CampaignSettings& s) {
+  FitOptions o;
+  o.free_n = s.fit.free_n.value_or(false);
+  if (s.fit.multistart) o.multistart = *s.fit.multistart;
+  if (s.fit.max_iterations) o.max_iterations = *s.fit.max_iterations;
+  o.thesis = s.thesis;
+  o.threads = s.threads;
+  o.start = s.fit.start;
+  o.lower = s.fit.lower;
+  o.upper = s.fit.upper;
+  return o;
+}
+
+std::vector<ConditionedRun> condition_campaign(const Campaign& c, const ConditionOptions& o) {
+  std::vector<ConditionedRun> runs;
+  runs.reserve(c.runs.size());
+  for (const RunTrace& r : c.runs) runs.push_back(condition_run(r, o));
+  return runs;
+}
+
+FitRecord fit_campaign_record(const Campaign& campaign, const CampaignSettings& cli,
+                              const std::string& tool_version) {
+  if (campaign.runs.empty()) throw Error(campaign.source.string() + ": the campaign has no runs");
+  const CampaignSettings s = merge_settings(cli, campaign);
+  const std::vector<ConditionedRun> runs = condition_campaign(campaign, condition_options(s));
+  FitRecord r;
+  r.tool_version = tool_version;
+  r.campaign_name = campaign.name;
+  r.campaign_source = campaign.source;
+  r.cutoff_hz = runs.front().cutoff_hz;
+  r.zero_phase = runs.front().zero_phase;
+  r.thesis = s.thesis;
+  std::vector<double> f, a;
+  for (const ConditionedRun& run : runs) {
+    f.push_back(run.stroke_frequency_hz);
+    a.push_back(run.stroke_amplitude_mm);
+  }
+  r.stroke = {campaign.stroke_frequency_hz.value_or(median(f)),
+              campaign.stroke_amplitude_mm.value_or(median(a))};
+  r.summary = fit_campaign(runs, fit_options(s));
+  return r;
+}
+
+}  // namespace mrid

@@ -1,0 +1,35 @@
+// From a loaded campaign to a fit record: settings from the manifest, with
+// command-line values taking precedence, then conditioning and all fit steps.
+// Shared by `mrid fit` and `mrid batch`.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "fit/fit_json.h"
+#include "io/campaign.h"
+
+namespace mrid {
+
+// Everything a user can set for a campaign fit; unset optionals fall back to
+// the manifest, then to the stage defaults.
+struct CampaignSettings {
+  FilterSettings filter;
+  SpanSettings span;
+  FitSettings fit;
+  bool thesis = false;
+  int threads = 0;  // 0 = all cores
+};
+
+// CLI settings over manifest settings.
+CampaignSettings merge_settings(const CampaignSettings& cli, const Campaign& campaign);
+ConditionOptions condition_options(const CampaignSettings& s);
+FitOptions fit_options(const CampaignSettings& s);
+
+// Conditions every run (errors name the run's file).
+std::vector<ConditionedRun> condition_campaign(const Campaign& c, const ConditionOptions& o);
+
+// Conditions and fits; the record is ready for write_fit_json.
+FitRecord fit_campaign_record(const Campaign& campaign, const CampaignSettings& cli,
+                              const std::string& tool_version);
+
+}  // namespace mrid
