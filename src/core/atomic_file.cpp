@@ -10,8 +10,10 @@ namespace mrid {
 
 std::filesystem::path temporary_path_for(const std::filesystem::path& target) {
   static std::atomic<unsigned> counter{0};
-  auto name = "." + target.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
-              std::to_string(counter++);
+  // Hidden, and unique per process and call, so concurrent writers never collide.
+  std::string name = ".";
+  name += target.filename().string();
+  name += ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
   return target.parent_path() / name;
 }
 

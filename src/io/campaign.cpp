@@ -1,0 +1,292 @@
+#include "io/campaign.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <regex>
+#include <sstream>
+
+#include "core/error.h"
+#include "io/csv.h"
+#include "io/mat.h"
+
+namespace mrid {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string number_text(double value) {
+  std::ostringstream out;
+  out.precision(10);
+  out << value;
+  return out.str();
+}
+
+// MATLAB's num2str for the bench's values: at most 4 decimals, no trailing
+// zeros, so 0.30000000000000004 → "0.3" and 1.0 → "1".
+std::string num2str(double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.4f", value);
+  std::string text(buffer);
+  text.erase(text.find_last_not_of('0') + 1);
+  if (text.back() == '.') text.pop_back();
+  if (text == "-0") text = "0";
+  return text;
+}
+
+bool has_extension(const fs::path& file, const std::string& wanted) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == wanted;
+}
+
+// The first bad sample is named so the user can find it in MATLAB (index + 1)
+// or in the CSV (its line).
+void check_finite(const Eigen::VectorXd& values, const fs::path& file, const std::string& label) {
+  for (Eigen::Index i = 0; i < values.size(); ++i)
+    if (!std::isfinite(values[i]))
+      throw Error(file.string() + ": " + label + ": sample " + std::to_string(i) +
+                  " (0-based) is " + number_text(values[i]) + "; traces must be finite");
+}
+
+void check_channels(const RunTrace& run, const std::string& displacement_label,
+                    const std::string& force_label) {
+  const auto n_d = run.displacement_mm.size();
+  const auto n_f = run.force_n.size();
+  if (n_d != n_f)
+    throw Error(run.file.string() + ": " + displacement_label + " has " + std::to_string(n_d) +
+                " samples but " + force_label + " has " + std::to_string(n_f));
+  if (n_d < 2)
+    throw Error(run.file.string() + ": " + displacement_label + " has " + std::to_string(n_d) +
+                " samples; at least 2 are needed");
+}
+
+// Sample rate from a time channel [s]. Every step must be within 1 % of the
+// median step: the model integrates on a uniform grid, and a rig that drops or
+// duplicates samples would silently distort the fit. The median (not the mean)
+// is the reference so that the one odd step is the one reported. `where(i)`
+// names sample i.
+template <typename Where>
+double sample_rate_from_time(const Eigen::VectorXd& t, const fs::path& file, Where where) {
+  if (t.size() < 2)
+    throw Error(file.string() + ": time channel has " + std::to_string(t.size()) +
+                " samples; at least 2 are needed");
+  std::vector<double> steps(static_cast<size_t>(t.size() - 1));
+  for (size_t i = 0; i < steps.size(); ++i) steps[i] = t[i + 1] - t[i];
+  std::vector<double> sorted = steps;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median_step = sorted[sorted.size() / 2];
+  if (!(median_step > 0))
+    throw Error(file.string() + ": time channel does not increase (first " + number_text(t[0]) +
+                " s, last " + number_text(t[t.size() - 1]) + " s)");
+  for (size_t i = 0; i < steps.size(); ++i) {
+    if (std::abs(steps[i] - median_step) > 0.01 * median_step)
+      throw Error(where(static_cast<Eigen::Index>(i + 1)) + ": time step " + number_text(steps[i]) +
+                  " s (from the previous sample) differs from the typical step " +
+                  number_text(median_step) + " s by more than 1 %; traces must be uniformly sampled");
+  }
+  // All steps agree to 1 %, so the mean step is the best estimate of the period.
+  const double mean_step = (t[t.size() - 1] - t[0]) / static_cast<double>(t.size() - 1);
+  return 1.0 / mean_step;
+}
+
+// Both a manifest sample rate and a time channel: they must agree (1 %, the
+// same tolerance as the uniformity check) or one of them is wrong.
+double reconcile_sample_rate(const Manifest& m, double from_time, const fs::path& run_file) {
+  if (m.sample_rate_hz && std::abs(*m.sample_rate_hz - from_time) > 0.01 * *m.sample_rate_hz)
+    throw Error(run_file.string() + ": time column '" + *m.time_column + "' gives " +
+                number_text(from_time) + " Hz but " + m.file.string() + " sets sample_rate_hz = " +
+                number_text(*m.sample_rate_hz));
+  return from_time;
+}
+
+RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry) {
+  const CsvTable table = read_csv(entry.file);
+  RunTrace run;
+  run.file = entry.file;
+  run.current_a = entry.current_a;
+  run.displacement_mm = table.column(m.displacement_column, entry.file) * m.displacement_mm_per_volt;
+  run.force_n = table.column(m.force_column, entry.file) * m.force_n_per_volt;
+  if (m.time_column) {
+    const auto& time = table.column(*m.time_column, entry.file);
+    const auto where = [&](Eigen::Index row) {
+      return entry.file.string() + ":" + std::to_string(table.row_lines[static_cast<size_t>(row)]);
+    };
+    run.sample_rate_hz = reconcile_sample_rate(m, sample_rate_from_time(time, entry.file, where), entry.file);
+  } else {
+    run.sample_rate_hz = *m.sample_rate_hz;
+  }
+  // read_csv has already rejected non-finite cells, naming their line.
+  check_channels(run, "column '" + m.displacement_column + "'", "column '" + m.force_column + "'");
+  return run;
+}
+
+RunTrace load_mat_run(const fs::path& file, double current_a, const std::string& displacement_var,
+                      const std::string& force_var, double mm_per_volt, double n_per_volt) {
+  RunTrace run;
+  run.file = file;
+  run.current_a = current_a;
+  const Eigen::VectorXd volts_d = read_mat_vector(file, displacement_var);
+  const Eigen::VectorXd volts_f = read_mat_vector(file, force_var);
+  check_finite(volts_d, file, "variable '" + displacement_var + "'");
+  check_finite(volts_f, file, "variable '" + force_var + "'");
+  run.displacement_mm = volts_d * mm_per_volt;
+  run.force_n = volts_f * n_per_volt;
+  check_channels(run, "variable '" + displacement_var + "'", "variable '" + force_var + "'");
+  return run;
+}
+
+RunTrace load_manifest_mat_run(const Manifest& m, const ManifestRun& entry) {
+  RunTrace run = load_mat_run(entry.file, entry.current_a, m.displacement_column, m.force_column,
+                              m.displacement_mm_per_volt, m.force_n_per_volt);
+  if (m.time_column) {
+    const Eigen::VectorXd time = read_mat_vector(entry.file, *m.time_column);
+    check_finite(time, entry.file, "variable '" + *m.time_column + "'");
+    const auto where = [&](Eigen::Index i) {
+      return entry.file.string() + ": variable '" + *m.time_column + "' sample " + std::to_string(i) +
+             " (0-based)";
+    };
+    run.sample_rate_hz = reconcile_sample_rate(m, sample_rate_from_time(time, entry.file, where), entry.file);
+    if (time.size() != run.displacement_mm.size())
+      throw Error(entry.file.string() + ": variable '" + *m.time_column + "' has " +
+                  std::to_string(time.size()) + " samples but '" + m.displacement_column + "' has " +
+                  std::to_string(run.displacement_mm.size()));
+  } else {
+    run.sample_rate_hz = *m.sample_rate_hz;
+  }
+  return run;
+}
+
+std::string folder_name(const fs::path& folder) {
+  return fs::weakly_canonical(fs::absolute(folder)).filename().string();
+}
+
+Campaign load_manifest_campaign(const fs::path& manifest_file) {
+  const Manifest m = parse_manifest(manifest_file);
+  Campaign campaign;
+  campaign.source = manifest_file;
+  campaign.name = m.name ? *m.name : folder_name(fs::absolute(manifest_file).parent_path());
+  campaign.stroke_frequency_hz = m.stroke_frequency_hz;
+  campaign.stroke_amplitude_mm = m.stroke_amplitude_mm;
+  campaign.filter = m.filter;
+  campaign.span = m.span;
+  campaign.fit = m.fit;
+  campaign.warnings = m.warnings;
+  for (const auto& entry : m.runs) {
+    if (has_extension(entry.file, ".mat"))
+      campaign.runs.push_back(load_manifest_mat_run(m, entry));
+    else if (has_extension(entry.file, ".csv") || has_extension(entry.file, ".txt"))
+      campaign.runs.push_back(load_csv_run(m, entry));
+    else
+      throw Error(entry.file.string() + ": unsupported run file type '" +
+                  entry.file.extension().string() + "' (expected .csv or .mat), listed in " +
+                  manifest_file.string());
+  }
+  return campaign;
+}
+
+struct BenchFile {
+  fs::path path;
+  BenchFileName name;
+};
+
+std::vector<BenchFile> find_bench_files(const fs::path& folder, std::vector<std::string>& warnings) {
+  std::vector<BenchFile> files;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (!entry.is_regular_file() || !has_extension(entry.path(), ".mat")) continue;
+    if (auto parsed = parse_bench_file_name(entry.path().filename().string()))
+      files.push_back({entry.path(), *parsed});
+    else
+      warnings.push_back(entry.path().string() +
+                         ": ignored (not a bench file name like 0.1A4Hz.mat)");
+  }
+  std::sort(files.begin(), files.end(), [](const BenchFile& a, const BenchFile& b) {
+    return a.name.current_a < b.name.current_a;
+  });
+  return files;
+}
+
+// Names are typed by hand: "0.10A4Hz.mat" and "0.1A4Hz.mat" are the same
+// current, and one folder must hold a single stroke frequency.
+void check_bench_files_consistent(const fs::path& folder, const std::vector<BenchFile>& files) {
+  for (size_t i = 1; i < files.size(); ++i) {
+    if (std::abs(files[i].name.current_a - files[i - 1].name.current_a) < 1e-9)
+      throw Error(folder.string() + ": " + files[i - 1].path.filename().string() + " and " +
+                  files[i].path.filename().string() + " are both " +
+                  number_text(files[i].name.current_a) + " A; keep one file per current");
+  }
+  for (const auto& file : files) {
+    if (std::abs(file.name.frequency_hz - files.front().name.frequency_hz) > 1e-9)
+      throw Error(folder.string() + ": bench files disagree on the stroke frequency: " +
+                  files.front().path.filename().string() + " is " +
+                  number_text(files.front().name.frequency_hz) + " Hz, " +
+                  file.path.filename().string() + " is " + number_text(file.name.frequency_hz) +
+                  " Hz; put each frequency in its own folder");
+  }
+}
+
+Campaign load_bench_folder(const fs::path& folder) {
+  Campaign campaign;
+  campaign.source = folder;
+  campaign.name = folder_name(folder);
+  const auto files = find_bench_files(folder, campaign.warnings);
+  if (files.empty())
+    throw Error(folder.string() +
+                ": no campaign.toml and no bench files named <current>A<frequency>Hz.mat "
+                "(like 0.1A4Hz.mat); expected one or the other in this folder");
+  check_bench_files_consistent(folder, files);
+  campaign.stroke_frequency_hz = files.front().name.frequency_hz;
+  for (const auto& file : files) {
+    RunTrace run = load_mat_run(file.path, file.name.current_a, "C1V", "C2V", kBenchMmPerVolt,
+                                kBenchNewtonPerVolt);
+    run.sample_rate_hz = kBenchSampleRateHz;
+    campaign.runs.push_back(std::move(run));
+  }
+  return campaign;
+}
+
+}  // namespace
+
+std::optional<BenchFileName> parse_bench_file_name(const std::string& filename) {
+  static const std::regex pattern(R"(^(\d+(\.\d+)?)A(\d+(\.\d+)?)Hz\.mat$)");
+  std::smatch match;
+  if (!std::regex_match(filename, match, pattern)) return std::nullopt;
+  // The pattern admits only plain decimals, which strtod reads exactly as written.
+  return BenchFileName{std::strtod(match[1].str().c_str(), nullptr),
+                       std::strtod(match[3].str().c_str(), nullptr)};
+}
+
+std::string bench_file_name(double current_a, double frequency_hz) {
+  if (!std::isfinite(current_a) || current_a < 0)
+    throw Error("bench file name: current must be finite and >= 0 A, got " + number_text(current_a));
+  if (!std::isfinite(frequency_hz) || frequency_hz <= 0)
+    throw Error("bench file name: frequency must be finite and > 0 Hz, got " +
+                number_text(frequency_hz));
+  return num2str(current_a) + "A" + num2str(frequency_hz) + "Hz.mat";
+}
+
+Campaign load_campaign(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto status = fs::status(path, ec);
+  if (!fs::exists(status)) throw Error(path.string() + ": no such file or folder");
+  Campaign campaign;
+  if (fs::is_directory(status)) {
+    const fs::path manifest = path / "campaign.toml";
+    campaign = fs::is_regular_file(manifest, ec) ? load_manifest_campaign(manifest)
+                                                 : load_bench_folder(path);
+  } else if (has_extension(path, ".toml")) {
+    campaign = load_manifest_campaign(path);
+  } else {
+    throw Error(path.string() +
+                ": expected a folder (of bench .mat files, or with a campaign.toml) or a .toml "
+                "manifest");
+  }
+  std::stable_sort(campaign.runs.begin(), campaign.runs.end(),
+                   [](const RunTrace& a, const RunTrace& b) { return a.current_a < b.current_a; });
+  return campaign;
+}
+
+}  // namespace mrid

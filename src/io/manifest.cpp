@@ -1,0 +1,353 @@
+#include "io/manifest.h"
+
+#include <cmath>
+#include <cstdint>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "core/error.h"
+
+namespace mrid {
+namespace {
+
+// Messages look like "campaign.toml:12: key 'run[3].file': file 'x.csv' does
+// not exist". Runs are numbered from 1 in the order of their [[run]] blocks.
+struct Context {
+  std::filesystem::path file;
+  std::vector<std::string>* warnings;
+};
+
+std::string prefix(const Context& ctx, const toml::node* node) {
+  std::string out = ctx.file.string();
+  if (node && node->source().begin.line > 0) out += ":" + std::to_string(node->source().begin.line);
+  return out;
+}
+
+[[noreturn]] void fail(const Context& ctx, const toml::node* node, const std::string& key,
+                       const std::string& why) {
+  throw Error(prefix(ctx, node) + ": key '" + key + "': " + why);
+}
+
+std::string number_text(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+std::string type_name(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a number";
+    case toml::node_type::boolean: return "a boolean";
+    default: return "a date/time";
+  }
+}
+
+std::string joined_key(const std::string& parent, std::string_view name) {
+  return parent.empty() ? std::string(name) : parent + "." + std::string(name);
+}
+
+// Warns about keys mrid does not know: a typo ("filtr") must not silently
+// change the analysis, but it should not stop a run either.
+void warn_unknown_keys(const Context& ctx, const toml::table& table, const std::string& parent,
+                       const std::set<std::string, std::less<>>& known) {
+  for (auto&& [key, node] : table) {
+    if (known.count(key.str())) continue;
+    std::string where = ctx.file.string();
+    if (key.source().begin.line > 0) where.append(":").append(std::to_string(key.source().begin.line));
+    ctx.warnings->push_back(where + ": unknown key '" + joined_key(parent, key.str()) + "' (ignored)");
+  }
+}
+
+const toml::table* section(const Context& ctx, const toml::table& root, std::string_view name) {
+  const toml::node* node = root.get(name);
+  if (!node) return nullptr;
+  if (!node->is_table())
+    fail(ctx, node, std::string(name),
+         "expected a table ([" + std::string(name) + "]), got " + type_name(*node));
+  return node->as_table();
+}
+
+std::optional<double> number(const Context& ctx, const toml::table& table, std::string_view name,
+                             const std::string& key) {
+  const toml::node* node = table.get(name);
+  if (!node) return std::nullopt;
+  if (const auto* i = node->as_integer()) return static_cast<double>(i->get());
+  if (const auto* f = node->as_floating_point()) {
+    if (!std::isfinite(f->get())) fail(ctx, node, key, "must be finite, got " + number_text(f->get()));
+    return f->get();
+  }
+  fail(ctx, node, key, "expected a number, got " + type_name(*node));
+}
+
+std::optional<std::int64_t> integer(const Context& ctx, const toml::table& table,
+                                    std::string_view name, const std::string& key) {
+  const toml::node* node = table.get(name);
+  if (!node) return std::nullopt;
+  if (const auto* i = node->as_integer()) return i->get();
+  fail(ctx, node, key, "expected an integer, got " + type_name(*node));
+}
+
+std::optional<bool> boolean(const Context& ctx, const toml::table& table, std::string_view name,
+                            const std::string& key) {
+  const toml::node* node = table.get(name);
+  if (!node) return std::nullopt;
+  if (const auto* b = node->as_boolean()) return b->get();
+  fail(ctx, node, key, "expected true or false, got " + type_name(*node));
+}
+
+std::optional<std::string> text(const Context& ctx, const toml::table& table, std::string_view name,
+                                const std::string& key) {
+  const toml::node* node = table.get(name);
+  if (!node) return std::nullopt;
+  const auto* s = node->as_string();
+  if (!s) fail(ctx, node, key, "expected a string, got " + type_name(*node));
+  if (s->get().empty()) fail(ctx, node, key, "must not be empty");
+  return s->get();
+}
+
+// Checks a present value; `rule` describes the allowed range ("must be > 0").
+template <typename T, typename Predicate>
+void check(const Context& ctx, const toml::table& table, std::string_view name,
+           const std::string& key, const std::optional<T>& value, Predicate ok,
+           const std::string& rule) {
+  if (value && !ok(*value))
+    fail(ctx, table.get(name), key, rule + ", got " + number_text(static_cast<double>(*value)));
+}
+
+std::optional<double> positive(const Context& ctx, const toml::table& table, std::string_view name,
+                               const std::string& key) {
+  auto value = number(ctx, table, name, key);
+  check(ctx, table, name, key, value, [](double v) { return v > 0; }, "must be > 0");
+  return value;
+}
+
+void read_top_level(const Context& ctx, const toml::table& root, Manifest& m) {
+  warn_unknown_keys(ctx, root, "",
+                    {"sample_rate_hz", "name", "calibration", "columns", "stroke", "filter", "span",
+                     "fit", "run"});
+  m.sample_rate_hz = positive(ctx, root, "sample_rate_hz", "sample_rate_hz");
+  m.name = text(ctx, root, "name", "name");
+}
+
+void read_calibration(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::table* t = section(ctx, root, "calibration");
+  if (!t) return;
+  warn_unknown_keys(ctx, *t, "calibration", {"displacement_mm_per_volt", "force_n_per_volt"});
+  // A negative factor is a legitimate sign flip (load cell mounted the other
+  // way round); zero would erase the channel.
+  const auto nonzero = [](double v) { return v != 0.0; };
+  const auto d = number(ctx, *t, "displacement_mm_per_volt", "calibration.displacement_mm_per_volt");
+  check(ctx, *t, "displacement_mm_per_volt", "calibration.displacement_mm_per_volt", d, nonzero,
+        "must not be 0");
+  const auto f = number(ctx, *t, "force_n_per_volt", "calibration.force_n_per_volt");
+  check(ctx, *t, "force_n_per_volt", "calibration.force_n_per_volt", f, nonzero, "must not be 0");
+  if (d) m.displacement_mm_per_volt = *d;
+  if (f) m.force_n_per_volt = *f;
+}
+
+void read_columns(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::table* t = section(ctx, root, "columns");
+  if (!t) return;
+  warn_unknown_keys(ctx, *t, "columns", {"displacement", "force", "time"});
+  if (auto d = text(ctx, *t, "displacement", "columns.displacement")) m.displacement_column = *d;
+  if (auto f = text(ctx, *t, "force", "columns.force")) m.force_column = *f;
+  m.time_column = text(ctx, *t, "time", "columns.time");
+  if (m.displacement_column == m.force_column)
+    fail(ctx, t->get("force"), "columns.force",
+         "names the same column as columns.displacement ('" + m.force_column + "')");
+  if (m.time_column && (*m.time_column == m.displacement_column || *m.time_column == m.force_column))
+    fail(ctx, t->get("time"), "columns.time",
+         "names the same column as the displacement or force ('" + *m.time_column + "')");
+}
+
+void read_stroke(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::table* t = section(ctx, root, "stroke");
+  if (!t) return;
+  warn_unknown_keys(ctx, *t, "stroke", {"frequency_hz", "amplitude_mm"});
+  m.stroke_frequency_hz = positive(ctx, *t, "frequency_hz", "stroke.frequency_hz");
+  m.stroke_amplitude_mm = positive(ctx, *t, "amplitude_mm", "stroke.amplitude_mm");
+}
+
+void read_filter(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::table* t = section(ctx, root, "filter");
+  if (!t) return;
+  warn_unknown_keys(ctx, *t, "filter", {"cutoff_hz", "zero_phase"});
+  m.filter.cutoff_hz = positive(ctx, *t, "cutoff_hz", "filter.cutoff_hz");
+  m.filter.zero_phase = boolean(ctx, *t, "zero_phase", "filter.zero_phase");
+  if (m.filter.cutoff_hz && m.sample_rate_hz && *m.filter.cutoff_hz >= *m.sample_rate_hz / 2)
+    fail(ctx, t->get("cutoff_hz"), "filter.cutoff_hz",
+         "must be below half the sample rate (" + number_text(*m.sample_rate_hz / 2) + " Hz), got " +
+             number_text(*m.filter.cutoff_hz));
+}
+
+void read_span(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::table* t = section(ctx, root, "span");
+  if (!t) return;
+  warn_unknown_keys(ctx, *t, "span", {"first_sample", "last_sample", "cycles", "skip_cycles"});
+  const auto first = integer(ctx, *t, "first_sample", "span.first_sample");
+  check(ctx, *t, "first_sample", "span.first_sample", first, [](auto v) { return v >= 0; },
+        "must be >= 0");
+  const auto last = integer(ctx, *t, "last_sample", "span.last_sample");
+  check(ctx, *t, "last_sample", "span.last_sample", last,
+        [&](auto v) { return v > first.value_or(0); },
+        "must be > span.first_sample (" + std::to_string(first.value_or(0)) + ")");
+  const auto cycles = integer(ctx, *t, "cycles", "span.cycles");
+  check(ctx, *t, "cycles", "span.cycles", cycles, [](auto v) { return v >= 1 && v <= 1000000; },
+        "must be a whole number of cycles >= 1");
+  const auto skip = number(ctx, *t, "skip_cycles", "span.skip_cycles");
+  check(ctx, *t, "skip_cycles", "span.skip_cycles", skip, [](double v) { return v >= 0; },
+        "must be >= 0");
+  if (first) m.span.first_sample = static_cast<long>(*first);
+  if (last) m.span.last_sample = static_cast<long>(*last);
+  if (cycles) m.span.cycles = static_cast<int>(*cycles);
+  m.span.skip_cycles = skip;
+}
+
+const std::set<std::string, std::less<>> kFitParameters = {"gamma", "beta", "A",     "c0",
+                                                           "k0",    "alpha", "f0", "n"};
+
+std::map<std::string, double> read_parameter_table(const Context& ctx, const toml::table& fit,
+                                                   std::string_view name) {
+  std::map<std::string, double> values;
+  const std::string key = "fit." + std::string(name);
+  const toml::node* node = fit.get(name);
+  if (!node) return values;
+  if (!node->is_table())
+    fail(ctx, node, key, "expected a table ([" + key + "]), got " + type_name(*node));
+  for (auto&& [param, value] : *node->as_table()) {
+    const std::string param_key = key + "." + std::string(param.str());
+    if (!kFitParameters.count(param.str()))
+      fail(ctx, &value, param_key,
+           "unknown parameter; expected one of gamma, beta, A, c0, k0, alpha, f0, n");
+    values[std::string(param.str())] = *number(ctx, *node->as_table(), param.str(), param_key);
+  }
+  return values;
+}
+
+void check_bounds(const Context& ctx, const toml::table& fit, const FitSettings& s) {
+  const toml::table* upper_table = fit.get_as<toml::table>("upper");
+  const toml::table* start_table = fit.get_as<toml::table>("start");
+  for (const auto& [param, lo] : s.lower) {
+    if (const auto up = s.upper.find(param); up != s.upper.end() && !(lo < up->second))
+      fail(ctx, upper_table->get(param), "fit.upper." + param,
+           "must be greater than fit.lower." + param + " (" + number_text(lo) + "), got " +
+               number_text(up->second));
+  }
+  for (const auto& [param, start] : s.start) {
+    const auto lo = s.lower.find(param);
+    const auto up = s.upper.find(param);
+    if ((lo != s.lower.end() && start < lo->second) || (up != s.upper.end() && start > up->second))
+      fail(ctx, start_table->get(param), "fit.start." + param,
+           "start value " + number_text(start) + " lies outside its bounds");
+  }
+}
+
+void read_fit(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::table* t = section(ctx, root, "fit");
+  if (!t) return;
+  warn_unknown_keys(ctx, *t, "fit",
+                    {"free_n", "multistart", "max_iterations", "start", "lower", "upper"});
+  m.fit.free_n = boolean(ctx, *t, "free_n", "fit.free_n");
+  const auto multistart = integer(ctx, *t, "multistart", "fit.multistart");
+  check(ctx, *t, "multistart", "fit.multistart", multistart,
+        [](auto v) { return v >= 1 && v <= 100000; }, "must be between 1 and 100000");
+  const auto iterations = integer(ctx, *t, "max_iterations", "fit.max_iterations");
+  check(ctx, *t, "max_iterations", "fit.max_iterations", iterations,
+        [](auto v) { return v >= 1 && v <= 100000000; }, "must be >= 1");
+  if (multistart) m.fit.multistart = static_cast<int>(*multistart);
+  if (iterations) m.fit.max_iterations = static_cast<int>(*iterations);
+  m.fit.start = read_parameter_table(ctx, *t, "start");
+  m.fit.lower = read_parameter_table(ctx, *t, "lower");
+  m.fit.upper = read_parameter_table(ctx, *t, "upper");
+  check_bounds(ctx, *t, m.fit);
+}
+
+std::filesystem::path resolve_run_file(const Context& ctx, const toml::table& run,
+                                       const std::string& key) {
+  const auto name = text(ctx, run, "file", key);
+  if (!name) fail(ctx, &run, key, "missing (each [[run]] needs file = \"…\")");
+  std::filesystem::path path(*name);
+  if (path.is_relative()) {
+    const auto folder = ctx.file.parent_path();
+    path = (folder.empty() ? std::filesystem::path(".") : folder) / path;
+  }
+  path = std::filesystem::absolute(path).lexically_normal();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    fail(ctx, run.get("file"), key,
+         "file '" + *name + "' does not exist (looked for " + path.string() + ")");
+  return path;
+}
+
+void read_runs(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::node* node = root.get("run");
+  if (!node)
+    throw Error(ctx.file.string() +
+                ": no runs; add one [[run]] block per coil current (file = \"…\", current_a = …)");
+  const toml::array* runs = node->as_array();
+  if (!runs)
+    fail(ctx, node, "run", "expected [[run]] blocks (an array of tables), got " + type_name(*node));
+  if (runs->empty()) fail(ctx, node, "run", "no runs; add one [[run]] block per coil current");
+  for (size_t i = 0; i < runs->size(); ++i) {
+    const std::string key = "run[" + std::to_string(i + 1) + "]";
+    const toml::node& entry = *runs->get(i);
+    const toml::table* run = entry.as_table();
+    if (!run) fail(ctx, &entry, key, "expected a table, got " + type_name(entry));
+    warn_unknown_keys(ctx, *run, key, {"file", "current_a"});
+    const auto current = number(ctx, *run, "current_a", key + ".current_a");
+    if (!current) fail(ctx, run, key + ".current_a", "missing (each [[run]] needs current_a = …)");
+    check(ctx, *run, "current_a", key + ".current_a", current, [](double v) { return v >= 0; },
+          "must be >= 0 A");
+    const auto file = resolve_run_file(ctx, *run, key + ".file");
+    for (size_t j = 0; j < m.runs.size(); ++j) {
+      // Currents are typed by hand to a few decimals: 0.1 and 0.10 are one current.
+      if (std::abs(m.runs[j].current_a - *current) < 1e-9)
+        fail(ctx, run->get("current_a"), key + ".current_a",
+             "current " + number_text(*current) + " A of " + file.filename().string() +
+                 " is also used by run[" + std::to_string(j + 1) + "] (" +
+                 m.runs[j].file.filename().string() + "); one run per current");
+    }
+    m.runs.push_back({file, *current});
+  }
+}
+
+toml::table parse_toml(const std::filesystem::path& file) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) throw Error(file.string() + ": no such file");
+  try {
+    return toml::parse_file(file.string());
+  } catch (const toml::parse_error& e) {
+    throw Error(file.string() + ":" + std::to_string(e.source().begin.line) + ":" +
+                std::to_string(e.source().begin.column) +
+                ": TOML syntax error: " + std::string(e.description()));
+  }
+}
+
+}  // namespace
+
+Manifest parse_manifest(const std::filesystem::path& file) {
+  Manifest m;
+  m.file = file;
+  const toml::table root = parse_toml(file);
+  const Context ctx{file, &m.warnings};
+  read_top_level(ctx, root, m);
+  read_calibration(ctx, root, m);
+  read_columns(ctx, root, m);
+  read_stroke(ctx, root, m);
+  read_filter(ctx, root, m);
+  read_span(ctx, root, m);
+  read_fit(ctx, root, m);
+  read_runs(ctx, root, m);
+  if (!m.sample_rate_hz && !m.time_column)
+    throw Error(file.string() +
+                ": neither 'sample_rate_hz' nor '[columns] time' is set; one is needed to know "
+                "the sample rate");
+  return m;
+}
+
+}  // namespace mrid

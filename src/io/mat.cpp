@@ -1,0 +1,273 @@
+#include "io/mat.h"
+
+#include <hdf5.h>
+#include <matio.h>
+
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <set>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace mrid {
+namespace {
+
+// matio (and HDF5 underneath it, for v7.3 files) print their own diagnostics to
+// stderr. Users should see one mrid message naming the file instead, so both
+// are silenced the first time this module touches a file: matio's logger by a
+// no-op (matio then routes HDF5's errors through it too), and HDF5's automatic
+// error printing for the H5Fopen check below.
+void ignore_matio_message(int /*level*/, char* /*message*/) {}
+
+void silence_library_loggers() {
+  static const bool silenced = [] {
+    Mat_LogInitFunc("mrid", ignore_matio_message);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    return true;
+  }();
+  (void)silenced;
+}
+
+struct MatCloser {
+  void operator()(mat_t* mat) const { Mat_Close(mat); }
+};
+using MatFile = std::unique_ptr<mat_t, MatCloser>;
+
+struct VarFreer {
+  void operator()(matvar_t* var) const { Mat_VarFree(var); }
+};
+using MatVar = std::unique_ptr<matvar_t, VarFreer>;
+
+std::uint32_t byte_swapped(std::uint32_t v) {
+  return (v >> 24) | ((v >> 8) & 0xFF00u) | ((v << 8) & 0xFF0000u) | (v << 24);
+}
+
+// matio reads a truncated v5 file without complaint and fills the missing
+// samples with zeros (or leftover memory), so the top-level element tags are
+// walked here: each variable must end inside the file.
+void check_v5_not_truncated(const std::filesystem::path& file) {
+  constexpr std::uint32_t kMiMatrix = 14;
+  constexpr std::uint64_t kHeaderBytes = 128;
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw Error(file.string() + ": cannot open for reading");
+  const std::uint64_t size = std::filesystem::file_size(file);
+  std::array<char, kHeaderBytes> header{};
+  if (!in.read(header.data(), header.size()))
+    throw Error(file.string() + ": truncated MAT file (shorter than its 128-byte header)");
+  // Bytes 126-127 hold 'M','I' written as a 16-bit integer: read back as "IM"
+  // the file has this machine's byte order.
+  const bool swap = !(header[126] == 'I' && header[127] == 'M');
+  std::uint64_t offset = kHeaderBytes;
+  for (int index = 1; offset < size; ++index) {
+    if (size - offset < 8)
+      throw Error(file.string() + ": truncated MAT file (variable #" + std::to_string(index) +
+                  " has an incomplete tag at byte " + std::to_string(offset) + ")");
+    std::array<std::uint32_t, 2> tag{};
+    in.seekg(static_cast<std::streamoff>(offset));
+    in.read(reinterpret_cast<char*>(tag.data()), sizeof(tag));
+    if (!in) throw Error(file.string() + ": read error at byte " + std::to_string(offset));
+    const std::uint32_t type = swap ? byte_swapped(tag[0]) : tag[0];
+    const std::uint64_t bytes = swap ? byte_swapped(tag[1]) : tag[1];
+    const std::uint64_t end = offset + 8 + bytes;
+    if (end > size)
+      throw Error(file.string() + ": truncated MAT file (variable #" + std::to_string(index) +
+                  " needs " + std::to_string(end) + " bytes, the file has " +
+                  std::to_string(size) + ")");
+    // Uncompressed matrices are padded to 8 bytes; compressed elements are not.
+    offset = type == kMiMatrix ? (end + 7) / 8 * 8 : end;
+  }
+}
+
+// matio "opens" a truncated v7.3 file (its MAT header is intact) and then
+// finds no variables, so the HDF5 layer is asked directly.
+void check_v73_opens(const std::filesystem::path& file) {
+  const hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (id < 0)
+    throw Error(file.string() + ": truncated or corrupt MAT v7.3 (HDF5) file");
+  H5Fclose(id);
+}
+
+MatFile open_for_reading(const std::filesystem::path& file) {
+  silence_library_loggers();
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (!std::filesystem::exists(status)) throw Error(file.string() + ": no such file");
+  if (std::filesystem::is_directory(status))
+    throw Error(file.string() + ": is a folder, expected a MAT file");
+  // matio accepts an empty file as an empty v4 MAT file; for mrid it is an error.
+  if (std::filesystem::file_size(file, ec) == 0)
+    throw Error(file.string() + ": file is empty (0 bytes), expected a MAT file");
+  MatFile mat(Mat_Open(file.c_str(), MAT_ACC_RDONLY));
+  if (!mat) throw Error(file.string() + ": not a MAT file (or unreadable)");
+  switch (Mat_GetVersion(mat.get())) {
+    case MAT_FT_MAT5: check_v5_not_truncated(file); break;
+    case MAT_FT_MAT73: check_v73_opens(file); break;
+    default: break;  // v4 has no structure to check beyond what matio does
+  }
+  return mat;
+}
+
+std::vector<std::string> variable_names(mat_t* mat) {
+  std::vector<std::string> names;
+  Mat_Rewind(mat);
+  while (MatVar var{Mat_VarReadNextInfo(mat)}) {
+    if (var->name) names.emplace_back(var->name);
+  }
+  return names;
+}
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& name : names) out += (out.empty() ? "" : ", ") + name;
+  return out;
+}
+
+std::string class_description(const matvar_t& var) {
+  if (var.isComplex) return "complex";
+  if (var.isLogical) return "logical";
+  switch (var.class_type) {
+    case MAT_C_CELL: return "a cell array";
+    case MAT_C_STRUCT: return "a struct";
+    case MAT_C_OBJECT: return "an object";
+    case MAT_C_CHAR: return "a char array";
+    case MAT_C_SPARSE: return "sparse";
+    case MAT_C_FUNCTION: return "a function handle";
+    case MAT_C_OPAQUE: return "an opaque object";
+    case MAT_C_EMPTY: return "empty";
+    default: return "";  // a real numeric class
+  }
+}
+
+template <typename T>
+void copy_converted(const void* data, Eigen::MatrixXd& out) {
+  const T* values = static_cast<const T*>(data);
+  for (Eigen::Index i = 0; i < out.size(); ++i) out.data()[i] = static_cast<double>(values[i]);
+}
+
+// matio stores the data of a read variable in the C type of its MATLAB class.
+bool convert_numeric(const matvar_t& var, Eigen::MatrixXd& out) {
+  switch (var.class_type) {
+    case MAT_C_DOUBLE: copy_converted<double>(var.data, out); return true;
+    case MAT_C_SINGLE: copy_converted<float>(var.data, out); return true;
+    case MAT_C_INT8: copy_converted<std::int8_t>(var.data, out); return true;
+    case MAT_C_UINT8: copy_converted<std::uint8_t>(var.data, out); return true;
+    case MAT_C_INT16: copy_converted<std::int16_t>(var.data, out); return true;
+    case MAT_C_UINT16: copy_converted<std::uint16_t>(var.data, out); return true;
+    case MAT_C_INT32: copy_converted<std::int32_t>(var.data, out); return true;
+    case MAT_C_UINT32: copy_converted<std::uint32_t>(var.data, out); return true;
+    case MAT_C_INT64: copy_converted<std::int64_t>(var.data, out); return true;
+    case MAT_C_UINT64: copy_converted<std::uint64_t>(var.data, out); return true;
+    default: return false;
+  }
+}
+
+std::string variable_label(const std::filesystem::path& file, const std::string& name) {
+  return file.string() + ": variable '" + name + "'";
+}
+
+void check_real_matrix(const std::filesystem::path& file, const std::string& name,
+                       const matvar_t& info) {
+  const std::string kind = class_description(info);
+  if (!kind.empty())
+    throw Error(variable_label(file, name) + " is not a real numeric matrix (it is " + kind + ")");
+  if (info.rank > 2) {
+    std::string dims;
+    for (int d = 0; d < info.rank; ++d) {
+      if (d) dims += 'x';
+      dims += std::to_string(info.dims[d]);
+    }
+    throw Error(variable_label(file, name) + " is a " + dims +
+                " array, expected a matrix (2 dimensions)");
+  }
+}
+
+bool is_matlab_identifier(const std::string& name) {
+  if (name.empty() || name.size() > 63 || !std::isalpha(static_cast<unsigned char>(name[0])))
+    return false;
+  for (char c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_') return false;
+  return true;
+}
+
+void check_variables_writable(const std::filesystem::path& file,
+                              const std::vector<MatVariable>& vars) {
+  std::set<std::string> seen;
+  for (const auto& var : vars) {
+    if (!is_matlab_identifier(var.name))
+      throw Error(file.string() + ": cannot write variable '" + var.name +
+                  "': not a valid MATLAB name (letter, then letters, digits or '_', at most 63)");
+    if (!seen.insert(var.name).second)
+      throw Error(file.string() + ": variable '" + var.name + "' given twice");
+  }
+}
+
+void write_variable(mat_t* mat, const std::filesystem::path& file, const MatVariable& var) {
+  std::array<size_t, 2> dims{static_cast<size_t>(var.value.rows()),
+                             static_cast<size_t>(var.value.cols())};
+  // MAT_F_DONT_COPY_DATA: matio only borrows the Eigen buffer (column-major,
+  // like MATLAB) and does not free it in Mat_VarFree.
+  MatVar out{Mat_VarCreate(var.name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims.data(),
+                           const_cast<double*>(var.value.data()), MAT_F_DONT_COPY_DATA)};
+  if (!out) throw Error(variable_label(file, var.name) + ": matio could not create it");
+  if (Mat_VarWrite(mat, out.get(), MAT_COMPRESSION_NONE) != 0)
+    throw Error(variable_label(file, var.name) + ": write failed (disk full?)");
+}
+
+}  // namespace
+
+std::vector<std::string> list_mat_variables(const std::filesystem::path& file) {
+  const MatFile mat = open_for_reading(file);
+  return variable_names(mat.get());
+}
+
+Eigen::MatrixXd read_mat_matrix(const std::filesystem::path& file, const std::string& name) {
+  const MatFile mat = open_for_reading(file);
+  const MatVar info{Mat_VarReadInfo(mat.get(), name.c_str())};
+  if (!info) {
+    const auto present = variable_names(mat.get());
+    throw Error(file.string() + ": no variable '" + name + "'; " +
+                (present.empty() ? std::string("the file has no variables")
+                                 : "the file has: " + joined(present)));
+  }
+  check_real_matrix(file, name, *info);
+  const MatVar var{Mat_VarRead(mat.get(), name.c_str())};
+  const size_t rows = info->rank >= 1 ? info->dims[0] : 0;
+  const size_t cols = info->rank >= 2 ? info->dims[1] : 1;
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+  if (out.size() == 0) return out;
+  if (!var || !var->data)
+    throw Error(variable_label(file, name) + ": its data cannot be read (file truncated or corrupt)");
+  if (!convert_numeric(*var, out))
+    throw Error(variable_label(file, name) + " is not a real numeric matrix (unsupported class)");
+  return out;
+}
+
+Eigen::VectorXd read_mat_vector(const std::filesystem::path& file, const std::string& name) {
+  Eigen::MatrixXd m = read_mat_matrix(file, name);
+  if (m.rows() != 1 && m.cols() != 1)
+    throw Error(variable_label(file, name) + " is " + std::to_string(m.rows()) + "x" +
+                std::to_string(m.cols()) + ", expected a vector (1xN or Nx1)");
+  return Eigen::Map<const Eigen::VectorXd>(m.data(), m.size());
+}
+
+void write_mat(const std::filesystem::path& file, const std::vector<MatVariable>& vars,
+               MatVersion version) {
+  silence_library_loggers();
+  check_variables_writable(file, vars);
+  write_atomically(file, [&](const std::filesystem::path& tmp) {
+    const mat_ft format = version == MatVersion::v73 ? MAT_FT_MAT73 : MAT_FT_MAT5;
+    mat_t* raw = Mat_CreateVer(tmp.c_str(), nullptr, format);
+    if (!raw) throw Error(file.string() + ": cannot create MAT file (folder missing or not writable?)");
+    MatFile mat(raw);
+    for (const auto& var : vars) write_variable(mat.get(), file, var);
+    // Mat_Close flushes (and, for v7.3, finalises the HDF5 file): check it.
+    if (Mat_Close(mat.release()) != 0) throw Error(file.string() + ": write failed on close (disk full?)");
+  });
+}
+
+}  // namespace mrid

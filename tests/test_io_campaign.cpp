@@ -1,0 +1,306 @@
+// Campaign loading: bench file names, bench folders, manifests with CSV and
+// MAT runs, calibration, sample-rate detection and per-run validation.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+
+#include "io/campaign.h"
+#include "io/csv.h"
+#include "io/mat.h"
+#include "test_io_support.h"
+
+using Catch::Matchers::Contains;
+using mrid::testing::error_of;
+using mrid::testing::TempDir;
+using mrid::testing::write_file;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Bench-like channels in volts: 4 Hz, 4 mm stroke, a force proportional to
+// velocity plus the current (so each run is recognisable), sampled at `rate`.
+struct Volts {
+  Eigen::VectorXd time_s, c1v, c2v;
+};
+
+Volts synthetic_volts(double current_a, double rate_hz, Eigen::Index n = 400) {
+  Volts v;
+  v.time_s = Eigen::VectorXd::LinSpaced(n, 0.0, static_cast<double>(n - 1) / rate_hz);
+  v.c1v = (2 * kPi * 4.0 * v.time_s.array()).sin() * 4.0;
+  v.c2v = (2 * kPi * 4.0 * v.time_s.array()).cos() * 0.5 + current_a;
+  return v;
+}
+
+void write_bench_file(const fs::path& folder, double current_a, double frequency_hz = 4.0) {
+  const auto v = synthetic_volts(current_a, mrid::kBenchSampleRateHz);
+  mrid::write_mat(folder / mrid::bench_file_name(current_a, frequency_hz),
+                  {{"C1V", v.c1v.transpose()}, {"C2V", v.c2v.transpose()}});
+}
+
+}  // namespace
+
+TEST_CASE("bench file names follow MATLAB num2str for 0:0.1:1.1 A", "[io][campaign]") {
+  const std::vector<std::string> expected = {
+      "0A4Hz.mat",   "0.1A4Hz.mat", "0.2A4Hz.mat", "0.3A4Hz.mat", "0.4A4Hz.mat", "0.5A4Hz.mat",
+      "0.6A4Hz.mat", "0.7A4Hz.mat", "0.8A4Hz.mat", "0.9A4Hz.mat", "1A4Hz.mat",   "1.1A4Hz.mat"};
+  // Both ways a script produces the currents: k * 0.1 and repeated addition
+  // (which gives 0.30000000000000004, 0.7999999999999999, ...).
+  double summed = 0.0;
+  for (size_t k = 0; k < expected.size(); ++k) {
+    CHECK(mrid::bench_file_name(static_cast<double>(k) * 0.1, 4.0) == expected[k]);
+    CHECK(mrid::bench_file_name(summed, 4) == expected[k]);
+    summed += 0.1;
+    const auto parsed = mrid::parse_bench_file_name(expected[k]);
+    REQUIRE(parsed);
+    // strtod of "0.3" is the double nearest 3/10, as is 3.0 / 10.
+    CHECK(parsed->current_a == static_cast<double>(k) / 10.0);
+    CHECK(parsed->frequency_hz == 4.0);
+  }
+  CHECK(mrid::bench_file_name(0.25, 2.5) == "0.25A2.5Hz.mat");
+  CHECK(mrid::bench_file_name(2, 10) == "2A10Hz.mat");
+  CHECK(mrid::bench_file_name(-0.0, 4) == "0A4Hz.mat");
+  CHECK_THAT(error_of([] { mrid::bench_file_name(-0.1, 4); }), Contains("-0.1"));
+  CHECK_THAT(error_of([] { mrid::bench_file_name(0.1, 0); }), Contains("frequency"));
+}
+
+TEST_CASE("names that are not bench files are not parsed", "[io][campaign]") {
+  for (const char* name : {"A4Hz.mat", "1.A4Hz.mat", "-1A4Hz.mat", "1A4Hz.mat.bak", "1A4hz.mat",
+                           "1A4Hz.MAT", "1A4Hz.csv", "1.1A.mat", "x1A4Hz.mat", "DataLookup.mat",
+                           "1e1A4Hz.mat", ""}) {
+    INFO(name);
+    CHECK_FALSE(mrid::parse_bench_file_name(name));
+  }
+  const auto parsed = mrid::parse_bench_file_name("12.75A0.5Hz.mat");
+  REQUIRE(parsed);
+  CHECK(parsed->current_a == 12.75);
+  CHECK(parsed->frequency_hz == 0.5);
+}
+
+TEST_CASE("a bench folder loads with the bench defaults, sorted by current", "[io][campaign]") {
+  TempDir dir;
+  const fs::path folder = dir / "rd1005";
+  fs::create_directory(folder);
+  for (double current : {1.0, 0.0, 0.5}) write_bench_file(folder, current);
+  mrid::write_mat(folder / "DataLookup.mat", {{"Fqa", Eigen::MatrixXd::Zero(2, 2)}});
+
+  const auto campaign = mrid::load_campaign(folder);
+  CHECK(campaign.name == "rd1005");
+  CHECK(campaign.source == folder);
+  CHECK(campaign.stroke_frequency_hz == 4.0);
+  CHECK_FALSE(campaign.stroke_amplitude_mm);
+  REQUIRE(campaign.runs.size() == 3);
+  CHECK(campaign.runs[0].current_a == 0.0);
+  CHECK(campaign.runs[1].current_a == 0.5);
+  CHECK(campaign.runs[2].current_a == 1.0);
+  for (const auto& run : campaign.runs) {
+    const auto volts = synthetic_volts(run.current_a, 800);
+    CHECK(run.file == folder / mrid::bench_file_name(run.current_a, 4));
+    CHECK(run.sample_rate_hz == 800.0);
+    // Calibration is a multiplication by 1 and by 1000, exact up to one rounding.
+    CHECK(run.displacement_mm.isApprox(volts.c1v * 1.0, 1e-15));
+    CHECK(run.force_n.isApprox(volts.c2v * 1000.0, 1e-15));
+  }
+  REQUIRE(campaign.warnings.size() == 1);
+  CHECK_THAT(campaign.warnings[0], Contains("DataLookup.mat") && Contains("ignored"));
+}
+
+TEST_CASE("bench folders with inconsistent names are rejected", "[io][campaign]") {
+  TempDir dir;
+  std::vector<std::string> expected;
+  SECTION("two frequencies") {
+    write_bench_file(dir.path(), 0.0, 4.0);
+    write_bench_file(dir.path(), 0.1, 2.0);
+    expected = {"0A4Hz.mat", "0.1A2Hz.mat", "stroke frequency"};
+  }
+  SECTION("one current spelt two ways") {
+    write_bench_file(dir.path(), 0.1);
+    fs::copy_file(dir / "0.1A4Hz.mat", dir / "0.10A4Hz.mat");
+    expected = {"0.1A4Hz.mat", "0.10A4Hz.mat", "0.1 A"};
+  }
+  SECTION("neither a manifest nor bench files") {
+    write_file(dir / "notes.txt", "hello");
+    expected = {"campaign.toml", "A<frequency>Hz.mat"};
+  }
+  SECTION("C2V missing") {
+    mrid::write_mat(dir / "0A4Hz.mat", {{"C1V", Eigen::VectorXd::Zero(10)}});
+    expected = {"0A4Hz.mat", "no variable 'C2V'", "C1V"};
+  }
+  SECTION("channels of different lengths") {
+    mrid::write_mat(dir / "0A4Hz.mat",
+                    {{"C1V", Eigen::VectorXd::Zero(10)}, {"C2V", Eigen::VectorXd::Zero(9)}});
+    expected = {"0A4Hz.mat", "'C1V' has 10 samples", "'C2V' has 9"};
+  }
+  SECTION("a single sample") {
+    mrid::write_mat(dir / "0A4Hz.mat",
+                    {{"C1V", Eigen::VectorXd::Zero(1)}, {"C2V", Eigen::VectorXd::Zero(1)}});
+    expected = {"0A4Hz.mat", "1 samples; at least 2"};
+  }
+  SECTION("a NaN sample") {
+    Eigen::VectorXd force = Eigen::VectorXd::Zero(10);
+    force[7] = std::numeric_limits<double>::quiet_NaN();
+    mrid::write_mat(dir / "0A4Hz.mat", {{"C1V", Eigen::VectorXd::Zero(10)}, {"C2V", force}});
+    expected = {"0A4Hz.mat", "variable 'C2V'", "sample 7 (0-based)", "nan"};
+  }
+  const auto message = error_of([&] { mrid::load_campaign(dir.path()); });
+  CHECK_THAT(message, Contains(dir.path().string()));
+  for (const auto& part : expected) CHECK_THAT(message, Contains(part));
+}
+
+TEST_CASE("a missing path or an unsupported file is reported", "[io][campaign]") {
+  TempDir dir;
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir / "nowhere"); }),
+             Contains("nowhere") && Contains("no such file or folder"));
+  write_file(dir / "0A4Hz.csv", "a\n1\n");
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir / "0A4Hz.csv"); }),
+             Contains("0A4Hz.csv") && Contains("expected a folder"));
+}
+
+TEST_CASE("a manifest campaign of CSV runs derives the sample rate from time", "[io][campaign]") {
+  TempDir dir;
+  for (double current : {0.8, 0.2}) {
+    const auto v = synthetic_volts(current, 1000.0);
+    mrid::write_csv(dir / ("run_" + std::to_string(static_cast<int>(current * 10)) + ".csv"),
+                    {"t", "x_volts", "f_volts"}, {v.time_s, v.c1v, v.c2v}, 17);
+  }
+  write_file(dir / "campaign.toml", R"(
+name = "rig B"
+[calibration]
+displacement_mm_per_volt = 2.0
+force_n_per_volt = -250.0
+[columns]
+displacement = "x_volts"
+force = "f_volts"
+time = "t"
+[stroke]
+frequency_hz = 4
+amplitude_mm = 8
+[filter]
+cutoff_hz = 20
+[span]
+cycles = 1
+[fit]
+multistart = 3
+[junk]
+[[run]]
+file = "run_8.csv"
+current_a = 0.8
+[[run]]
+file = "run_2.csv"
+current_a = 0.2
+)");
+  // Both the folder and the manifest itself are accepted.
+  const bool via_folder = GENERATE(true, false);
+  const auto campaign = mrid::load_campaign(via_folder ? dir.path() : dir / "campaign.toml");
+  CHECK(campaign.source == dir / "campaign.toml");
+  CHECK(campaign.name == "rig B");
+  CHECK(campaign.stroke_frequency_hz == 4.0);
+  CHECK(campaign.stroke_amplitude_mm == 8.0);
+  CHECK(campaign.filter.cutoff_hz == 20.0);
+  CHECK(campaign.span.cycles == 1);
+  CHECK(campaign.fit.multistart == 3);
+  REQUIRE(campaign.warnings.size() == 1);
+  CHECK_THAT(campaign.warnings[0], Contains("'junk'"));
+  REQUIRE(campaign.runs.size() == 2);
+  CHECK(campaign.runs[0].current_a == 0.2);
+  CHECK(campaign.runs[1].current_a == 0.8);
+  for (const auto& run : campaign.runs) {
+    const auto v = synthetic_volts(run.current_a, 1000.0);
+    // The time column spans 399 steps of 1 ms written with 17 digits, so the
+    // mean step is 1 ms to within a few ulps.
+    CHECK(run.sample_rate_hz == Approx(1000.0).epsilon(1e-12));
+    CHECK(run.displacement_mm.isApprox(v.c1v * 2.0, 1e-15));
+    CHECK(run.force_n.isApprox(v.c2v * -250.0, 1e-15));
+  }
+}
+
+TEST_CASE("a manifest campaign of MAT runs uses the named variables", "[io][campaign]") {
+  TempDir dir;
+  const auto v = synthetic_volts(0.3, 500.0);
+  mrid::write_mat(dir / "r.mat", {{"lvdt", v.c1v}, {"cell", v.c2v}, {"tt", v.time_s}},
+                  mrid::MatVersion::v73);
+  write_file(dir / "campaign.toml", R"(
+sample_rate_hz = 500
+[columns]
+displacement = "lvdt"
+force = "cell"
+[[run]]
+file = "r.mat"
+current_a = 0.3
+)");
+  const auto campaign = mrid::load_campaign(dir.path());
+  CHECK(campaign.name == dir.path().filename().string());
+  REQUIRE(campaign.runs.size() == 1);
+  CHECK(campaign.runs[0].sample_rate_hz == 500.0);
+  CHECK(campaign.runs[0].force_n.isApprox(v.c2v * 1000.0, 1e-15));
+  CHECK_FALSE(campaign.stroke_frequency_hz);
+}
+
+TEST_CASE("bad runs in a manifest campaign are reported naming the run file", "[io][campaign]") {
+  TempDir dir;
+  const auto run_file = dir / "r.csv";
+  std::string manifest_extra;
+  std::vector<std::string> expected;
+  const auto v = synthetic_volts(0.0, 1000.0, 10);
+  SECTION("a gap in the time column") {
+    Eigen::VectorXd t = v.time_s;
+    t.tail(5).array() += 0.0005;  // the step into row 6 is 1.5 ms, not 1 ms
+    mrid::write_csv(run_file, {"t", "C1V", "C2V"}, {t, v.c1v, v.c2v}, 17);
+    manifest_extra = "[columns]\ntime = \"t\"\n";
+    expected = {run_file.string() + ":7: time step 0.0015", "1 %"};
+  }
+  SECTION("time running backwards") {
+    Eigen::VectorXd t = v.time_s.reverse();
+    mrid::write_csv(run_file, {"t", "C1V", "C2V"}, {t, v.c1v, v.c2v}, 17);
+    manifest_extra = "[columns]\ntime = \"t\"\n";
+    expected = {run_file.string(), "time channel does not increase"};
+  }
+  SECTION("time disagreeing with sample_rate_hz") {
+    mrid::write_csv(run_file, {"t", "C1V", "C2V"}, {v.time_s, v.c1v, v.c2v}, 17);
+    manifest_extra = "sample_rate_hz = 800\n[columns]\ntime = \"t\"\n";
+    expected = {run_file.string(), "gives 1000 Hz", "sample_rate_hz = 800"};
+  }
+  SECTION("a column missing") {
+    mrid::write_csv(run_file, {"C1V", "force"}, {v.c1v, v.c2v});
+    manifest_extra = "sample_rate_hz = 1000\n";
+    expected = {run_file.string(), "no column 'C2V'", "'C1V', 'force'"};
+  }
+  SECTION("a NaN cell") {
+    write_file(run_file, "C1V,C2V\n0,0\n1,nan\n");
+    manifest_extra = "sample_rate_hz = 1000\n";
+    expected = {run_file.string() + ":3:3: non-finite value 'nan' in column 'C2V'"};
+  }
+  SECTION("a single row") {
+    write_file(run_file, "C1V,C2V\n0,0\n");
+    manifest_extra = "sample_rate_hz = 1000\n";
+    expected = {run_file.string(), "1 samples; at least 2"};
+  }
+  write_file(dir / "campaign.toml",
+             manifest_extra + "[[run]]\nfile = \"r.csv\"\ncurrent_a = 0\n");
+  const auto message = error_of([&] { mrid::load_campaign(dir.path()); });
+  for (const auto& part : expected) CHECK_THAT(message, Contains(part));
+}
+
+TEST_CASE("a MAT run's time variable is checked like a CSV time column", "[io][campaign]") {
+  TempDir dir;
+  const auto v = synthetic_volts(0.0, 1000.0, 10);
+  Eigen::VectorXd t = v.time_s;
+  t[4] += 0.0003;
+  mrid::write_mat(dir / "r.mat", {{"C1V", v.c1v}, {"C2V", v.c2v}, {"time", t}});
+  write_file(dir / "campaign.toml",
+             "[columns]\ntime = \"time\"\n[[run]]\nfile = \"r.mat\"\ncurrent_a = 0\n");
+  const auto message = error_of([&] { mrid::load_campaign(dir.path()); });
+  CHECK_THAT(message, Contains((dir / "r.mat").string()) && Contains("variable 'time' sample 4") &&
+                          Contains("1 %"));
+}
+
+TEST_CASE("a run file of an unknown type is reported", "[io][campaign]") {
+  TempDir dir;
+  write_file(dir / "r.dat", "1 2\n");
+  write_file(dir / "campaign.toml",
+             "sample_rate_hz = 800\n[[run]]\nfile = \"r.dat\"\ncurrent_a = 0\n");
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains("r.dat") && Contains("expected .csv or .mat") && Contains("campaign.toml"));
+}

@@ -1,0 +1,316 @@
+// campaign.toml parsing and validation: every key, defaults, warnings, errors.
+#include <catch2/catch.hpp>
+
+#include "io/manifest.h"
+#include "test_io_support.h"
+
+using Catch::Matchers::Contains;
+using mrid::testing::error_of;
+using mrid::testing::TempDir;
+using mrid::testing::write_file;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A folder with campaign.toml = `toml` and empty run files a.csv, b.csv, c.mat.
+struct ManifestFolder {
+  TempDir dir;
+  fs::path manifest = dir / "campaign.toml";
+  explicit ManifestFolder(const std::string& toml) {
+    for (const char* name : {"a.csv", "b.csv", "c.mat"}) write_file(dir / name, "");
+    write_file(manifest, toml);
+  }
+  mrid::Manifest parse() const { return mrid::parse_manifest(manifest); }
+  std::string error() const {
+    return error_of([&] { mrid::parse_manifest(manifest); });
+  }
+};
+
+const std::string kRuns = R"(
+[[run]]
+file = "a.csv"
+current_a = 0.0
+
+[[run]]
+file = "b.csv"
+current_a = 0.5
+)";
+
+}  // namespace
+
+TEST_CASE("every documented key is read", "[io][manifest]") {
+  ManifestFolder folder(R"(
+name = "rig B damper 7"
+sample_rate_hz = 1000
+
+[calibration]
+displacement_mm_per_volt = 2.5
+force_n_per_volt = -500   # load cell mounted upside down
+
+[columns]
+displacement = "disp_mm"
+force = "force_kN"
+time = "t"
+
+[stroke]
+frequency_hz = 2
+amplitude_mm = 10.5
+
+[filter]
+cutoff_hz = 30.0
+zero_phase = false
+
+[span]
+first_sample = 100
+last_sample = 9000
+cycles = 3
+skip_cycles = 1.5
+
+[fit]
+free_n = true
+multistart = 8
+max_iterations = 200
+
+[fit.start]
+gamma = 2.0
+A = 30
+
+[fit.lower]
+k0 = 0.0
+n = 1.0
+
+[fit.upper]
+k0 = 50
+n = 3
+)" + kRuns);
+  const auto m = folder.parse();
+  CHECK(m.file == folder.manifest);
+  CHECK(m.name == "rig B damper 7");
+  CHECK(m.sample_rate_hz == 1000.0);
+  CHECK(m.displacement_mm_per_volt == 2.5);
+  CHECK(m.force_n_per_volt == -500.0);
+  CHECK(m.displacement_column == "disp_mm");
+  CHECK(m.force_column == "force_kN");
+  CHECK(m.time_column == "t");
+  CHECK(m.stroke_frequency_hz == 2.0);
+  CHECK(m.stroke_amplitude_mm == 10.5);
+  CHECK(m.filter.cutoff_hz == 30.0);
+  CHECK(m.filter.zero_phase == false);
+  CHECK(m.span.first_sample == 100);
+  CHECK(m.span.last_sample == 9000);
+  CHECK(m.span.cycles == 3);
+  CHECK(m.span.skip_cycles == 1.5);
+  CHECK(m.fit.free_n == true);
+  CHECK(m.fit.multistart == 8);
+  CHECK(m.fit.max_iterations == 200);
+  CHECK(m.fit.start == std::map<std::string, double>{{"gamma", 2.0}, {"A", 30.0}});
+  CHECK(m.fit.lower == std::map<std::string, double>{{"k0", 0.0}, {"n", 1.0}});
+  CHECK(m.fit.upper == std::map<std::string, double>{{"k0", 50.0}, {"n", 3.0}});
+  REQUIRE(m.runs.size() == 2);
+  CHECK(m.runs[0].file == fs::absolute(folder.dir / "a.csv").lexically_normal());
+  CHECK(m.runs[0].current_a == 0.0);
+  CHECK(m.runs[1].file == fs::absolute(folder.dir / "b.csv").lexically_normal());
+  CHECK(m.runs[1].current_a == 0.5);
+  CHECK(m.warnings.empty());
+}
+
+TEST_CASE("a minimal manifest gets the bench defaults", "[io][manifest]") {
+  ManifestFolder folder("sample_rate_hz = 800\n" + kRuns);
+  const auto m = folder.parse();
+  CHECK(m.displacement_mm_per_volt == 1.0);
+  CHECK(m.force_n_per_volt == 1000.0);
+  CHECK(m.displacement_column == "C1V");
+  CHECK(m.force_column == "C2V");
+  CHECK_FALSE(m.time_column);
+  CHECK_FALSE(m.name);
+  CHECK_FALSE(m.stroke_frequency_hz);
+  CHECK_FALSE(m.filter.cutoff_hz);
+  CHECK_FALSE(m.span.cycles);
+  CHECK_FALSE(m.fit.multistart);
+  CHECK(m.fit.start.empty());
+  CHECK(m.warnings.empty());
+}
+
+TEST_CASE("a time column can replace sample_rate_hz", "[io][manifest]") {
+  ManifestFolder folder("[columns]\ntime = \"t\"\n" + kRuns);
+  const auto m = folder.parse();
+  CHECK_FALSE(m.sample_rate_hz);
+  CHECK(m.time_column == "t");
+}
+
+TEST_CASE("run files are resolved against the manifest's folder", "[io][manifest]") {
+  TempDir dir;
+  fs::create_directories(dir / "rig" / "data");
+  write_file(dir / "rig" / "data" / "r0.csv", "");
+  write_file(dir / "shared.mat", "");
+  write_file(dir / "rig" / "campaign.toml", R"(sample_rate_hz = 800
+[[run]]
+file = "data/r0.csv"
+current_a = 0
+[[run]]
+file = "../shared.mat"
+current_a = 1
+)");
+  const auto m = mrid::parse_manifest(dir / "rig" / "campaign.toml");
+  REQUIRE(m.runs.size() == 2);
+  CHECK(m.runs[0].file == fs::absolute(dir / "rig" / "data" / "r0.csv").lexically_normal());
+  CHECK(m.runs[1].file == fs::absolute(dir / "shared.mat").lexically_normal());
+  CHECK(m.runs[1].file.is_absolute());
+}
+
+TEST_CASE("unknown keys are warnings naming the key, not errors", "[io][manifest]") {
+  ManifestFolder folder(R"(sample_rate_hz = 800
+samplerate = 900
+[filtr]
+cutoff_hz = 6
+[filter]
+cutof_hz = 6
+[fit]
+multi_start = 4
+[[run]]
+file = "a.csv"
+current_a = 0.0
+comment = "warm-up run"
+)");
+  const auto m = folder.parse();
+  REQUIRE(m.warnings.size() == 5);
+  const auto has = [&](const std::string& text) {
+    return std::any_of(m.warnings.begin(), m.warnings.end(), [&](const std::string& w) {
+      return w.find(folder.manifest.string()) == 0 && w.find(text) != std::string::npos;
+    });
+  };
+  CHECK(has(":2: unknown key 'samplerate' (ignored)"));
+  CHECK(has(":3: unknown key 'filtr' (ignored)"));
+  CHECK(has(":6: unknown key 'filter.cutof_hz' (ignored)"));
+  CHECK(has(":8: unknown key 'fit.multi_start' (ignored)"));
+  CHECK(has(":12: unknown key 'run[1].comment' (ignored)"));
+  CHECK_FALSE(m.filter.cutoff_hz);
+}
+
+TEST_CASE("TOML syntax errors name the line and column", "[io][manifest]") {
+  ManifestFolder folder("sample_rate_hz = 800\n[calibration\nforce_n_per_volt = 1000\n");
+  const auto message = folder.error();
+  CHECK_THAT(message, Contains(folder.manifest.string() + ":2:") && Contains("TOML syntax error"));
+}
+
+TEST_CASE("invalid values are errors naming the file and the key", "[io][manifest]") {
+  std::string toml;
+  std::vector<std::string> expected;
+  SECTION("sample rate zero") {
+    toml = "sample_rate_hz = 0\n" + kRuns;
+    expected = {":1: key 'sample_rate_hz': must be > 0, got 0"};
+  }
+  SECTION("sample rate negative") {
+    toml = "sample_rate_hz = -800.0\n" + kRuns;
+    expected = {"key 'sample_rate_hz': must be > 0"};
+  }
+  SECTION("sample rate not finite") {
+    toml = "sample_rate_hz = nan\n" + kRuns;
+    expected = {"key 'sample_rate_hz': must be finite"};
+  }
+  SECTION("sample rate wrong type") {
+    toml = "sample_rate_hz = \"800\"\n" + kRuns;
+    expected = {"key 'sample_rate_hz': expected a number, got a string"};
+  }
+  SECTION("zero calibration") {
+    toml = "sample_rate_hz = 800\n[calibration]\nforce_n_per_volt = 0\n" + kRuns;
+    expected = {":3: key 'calibration.force_n_per_volt': must not be 0"};
+  }
+  SECTION("section of the wrong type") {
+    toml = "sample_rate_hz = 800\ncalibration = 5\n" + kRuns;
+    expected = {"key 'calibration': expected a table ([calibration]), got an integer"};
+  }
+  SECTION("boolean of the wrong type") {
+    toml = "sample_rate_hz = 800\n[filter]\nzero_phase = \"yes\"\n" + kRuns;
+    expected = {"key 'filter.zero_phase': expected true or false, got a string"};
+  }
+  SECTION("cutoff above Nyquist") {
+    toml = "sample_rate_hz = 800\n[filter]\ncutoff_hz = 400\n" + kRuns;
+    expected = {"key 'filter.cutoff_hz': must be below half the sample rate (400 Hz)"};
+  }
+  SECTION("integer given as a float") {
+    toml = "sample_rate_hz = 800\n[fit]\nmultistart = 4.5\n" + kRuns;
+    expected = {"key 'fit.multistart': expected an integer, got a number"};
+  }
+  SECTION("span out of order") {
+    toml = "sample_rate_hz = 800\n[span]\nfirst_sample = 500\nlast_sample = 100\n" + kRuns;
+    expected = {"key 'span.last_sample': must be > span.first_sample (500), got 100"};
+  }
+  SECTION("negative first sample") {
+    toml = "sample_rate_hz = 800\n[span]\nfirst_sample = -1\n" + kRuns;
+    expected = {"key 'span.first_sample': must be >= 0"};
+  }
+  SECTION("zero cycles") {
+    toml = "sample_rate_hz = 800\n[span]\ncycles = 0\n" + kRuns;
+    expected = {"key 'span.cycles'"};
+  }
+  SECTION("unknown fit parameter") {
+    toml = "sample_rate_hz = 800\n[fit.start]\nalfa = 50\n" + kRuns;
+    expected = {":3: key 'fit.start.alfa': unknown parameter",
+                "gamma, beta, A, c0, k0, alpha, f0, n"};
+  }
+  SECTION("bounds crossed") {
+    toml = "sample_rate_hz = 800\n[fit.lower]\nc0 = 5\n[fit.upper]\nc0 = 1\n" + kRuns;
+    expected = {"key 'fit.upper.c0': must be greater than fit.lower.c0 (5), got 1"};
+  }
+  SECTION("start outside bounds") {
+    toml = "sample_rate_hz = 800\n[fit.start]\nk0=9\n[fit.upper]\nk0 = 1\n" + kRuns;
+    expected = {"key 'fit.start.k0': start value 9 lies outside its bounds"};
+  }
+  SECTION("same column twice") {
+    toml = "sample_rate_hz = 800\n[columns]\ndisplacement = \"x\"\nforce = \"x\"\n" + kRuns;
+    expected = {"key 'columns.force': names the same column as columns.displacement ('x')"};
+  }
+  SECTION("neither sample rate nor time column") {
+    toml = kRuns;
+    expected = {"neither 'sample_rate_hz' nor '[columns] time'"};
+  }
+  SECTION("no runs") {
+    toml = "sample_rate_hz = 800\n";
+    expected = {"no runs", "[[run]]"};
+  }
+  SECTION("a single [run] table instead of [[run]] blocks") {
+    toml = "sample_rate_hz = 800\n[run]\nfile = \"a.csv\"\ncurrent_a = 0\n";
+    expected = {"key 'run': expected [[run]] blocks"};
+  }
+  SECTION("run without a file") {
+    toml = "sample_rate_hz = 800\n[[run]]\ncurrent_a = 0\n";
+    expected = {"key 'run[1].file': missing"};
+  }
+  SECTION("run without a current") {
+    toml = "sample_rate_hz = 800\n[[run]]\nfile = \"a.csv\"\n";
+    expected = {"key 'run[1].current_a': missing"};
+  }
+  SECTION("negative current") {
+    toml = "sample_rate_hz = 800\n" + kRuns + "[[run]]\nfile = \"c.mat\"\ncurrent_a = -0.1\n";
+    expected = {"key 'run[3].current_a': must be >= 0 A, got -0.1"};
+  }
+  SECTION("current of the wrong type") {
+    toml = "sample_rate_hz = 800\n[[run]]\nfile = \"a.csv\"\ncurrent_a = \"0.1 A\"\n";
+    expected = {"key 'run[1].current_a': expected a number, got a string"};
+  }
+  SECTION("duplicate currents") {
+    toml = "sample_rate_hz = 800\n" + kRuns + "[[run]]\nfile = \"c.mat\"\ncurrent_a = 0.50\n";
+    expected = {"key 'run[3].current_a': current 0.5 A of c.mat is also used by run[2] (b.csv)"};
+  }
+  SECTION("missing run file") {
+    toml = "sample_rate_hz = 800\n" + kRuns + "[[run]]\nfile = \"x.csv\"\ncurrent_a = 1\n";
+    expected = {":11: key 'run[3].file': file 'x.csv' does not exist"};
+  }
+  ManifestFolder folder(toml);
+  const auto message = folder.error();
+  CHECK_THAT(message, Contains(folder.manifest.string()));
+  for (const auto& part : expected) CHECK_THAT(message, Contains(part));
+}
+
+TEST_CASE("a negative calibration factor is a sign flip, not an error", "[io][manifest]") {
+  ManifestFolder folder("sample_rate_hz = 800\n[calibration]\ndisplacement_mm_per_volt = -1\n" + kRuns);
+  CHECK(folder.parse().displacement_mm_per_volt == -1.0);
+}
+
+TEST_CASE("a missing manifest is reported naming it", "[io][manifest]") {
+  TempDir dir;
+  const auto file = dir / "campaign.toml";
+  CHECK_THAT(error_of([&] { mrid::parse_manifest(file); }),
+             Contains(file.string()) && Contains("no such file"));
+}
