@@ -261,7 +261,9 @@ void write_mat(const std::filesystem::path& file, const std::vector<MatVariable>
   check_variables_writable(file, vars);
   write_atomically(file, [&](const std::filesystem::path& tmp) {
     const mat_ft format = version == MatVersion::v73 ? MAT_FT_MAT73 : MAT_FT_MAT5;
-    mat_t* raw = Mat_CreateVer(tmp.c_str(), nullptr, format);
+    // A fixed header text: matio's default embeds the creation time, which
+    // would make regenerated fixtures and tables differ byte for byte.
+    mat_t* raw = Mat_CreateVer(tmp.c_str(), "MATLAB 5.0 MAT-file, written by mrid", format);
     if (!raw) throw Error(file.string() + ": cannot create MAT file (folder missing or not writable?)");
     MatFile mat(raw);
     for (const auto& var : vars) write_variable(mat.get(), file, var);
