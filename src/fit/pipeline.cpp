@@ -1,6 +1,7 @@
 #include "fit/pipeline.h"
 
 #include <algorithm>
+#include <filesystem>
 
 #include "core/error.h"
 
@@ -96,6 +97,13 @@ FitRecord fit_campaign_record(const Campaign& campaign, const CampaignSettings& 
   r.stroke = {campaign.stroke_frequency_hz.value_or(median(f)),
               campaign.stroke_amplitude_mm.value_or(median(a))};
   r.summary = fit_campaign(runs, fit_options(s));
+  // Run files relative to the campaign (as the fit.json shows), so
+  // records do not depend on where an archive is mounted.
+  const auto base = std::filesystem::is_directory(campaign.source)
+                        ? campaign.source
+                        : campaign.source.parent_path();
+  for (RunFit& f : r.summary.runs)
+    f.file = std::filesystem::path(f.file).lexically_relative(base).string();
   return r;
 }
 

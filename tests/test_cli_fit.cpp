@@ -1,0 +1,101 @@
+// `mrid fit`, `mrid synth` and `mrid compare` end to end on the shipped fixtures.
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "cli_support.h"
+#include "fit/fit_json.h"
+#include "report/truth_compare.h"
+
+using namespace mrid;
+using namespace mrid::testing;
+
+TEST_CASE("mrid fit on the bench folder writes fit.json in the documented layout") {
+  TempDir out;
+  const auto r = run_mrid("fit " + quoted(source_path("fixtures/bench")) + " -o " +
+                          quoted(out.path()) + " --no-report");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("1.1A4Hz.mat") && Catch::Contains("joint model"));
+  const auto j = nlohmann::json::parse(read_file(out / "fit.json"));
+  CHECK(j["tool"]["name"] == "mrid");
+  CHECK(j["conditioning"]["zero_phase"] == true);
+  CHECK(j["conditioning"]["cutoff_hz"].get<double>() == Approx(36.0).epsilon(1e-3));
+  CHECK_THAT(j["gauge"].get<std::string>(), Catch::Contains("A = beta + gamma"));
+  CHECK(j["stroke"]["frequency_hz"] == 4.0);
+  REQUIRE(j["runs"].size() == 12);
+  CHECK(j["runs"][1]["file"] == "0.1A4Hz.mat");
+  for (const char* key : {"gamma", "beta", "A", "c0", "k0", "alpha", "f0", "n"}) {
+    CHECK(j["runs"][0]["params"].contains(key));
+    CHECK(j["runs"][0]["std_error"].contains(key));
+  }
+  CHECK(j["model"]["alpha_poly"].size() == 4);
+  CHECK(j["model"]["k0_poly"].size() == 4);
+  CHECK(j["converged"] == true);
+
+  // Fidelity on the shipped noisy fixture: 1 % of peak is the bar.
+  const Fidelity f = compare_with_truth(read_fit_json(out / "fit.json"),
+                                        read_truth_json(source_path("fixtures/bench/truth.json")));
+  CHECK(f.worst_run_loop_error < 0.01);
+  CHECK(f.worst_joint_loop_error < 0.01);
+  CHECK(f.worst_abs_k0_error < 0.15);
+  CHECK(f.worst_abs_amplitude_error < 0.02);
+}
+
+TEST_CASE("mrid fit reads a campaign.toml with its own calibration and rate") {
+  TempDir out;
+  const auto r = run_mrid("fit " + quoted(source_path("fixtures/csv/campaign.toml")) + " -o " +
+                          quoted(out.path()) + " --no-report -q");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const Fidelity f = compare_with_truth(read_fit_json(out / "fit.json"),
+                                        read_truth_json(source_path("fixtures/csv/truth.json")));
+  CHECK(f.worst_joint_loop_error < 0.01);
+}
+
+TEST_CASE("an unconverged fit is recorded, reported and exits non-zero unless allowed") {
+  TempDir out;
+  const std::string base = "fit " + quoted(source_path("fixtures/bench")) + " -o " +
+                           quoted(out.path()) + " --no-report -q --max-iterations 1";
+  const auto r = run_mrid(base);
+  CHECK(r.exit_code == 4);
+  CHECK_THAT(r.err, Catch::Contains("did not converge") && Catch::Contains("--allow-unconverged"));
+  const auto j = nlohmann::json::parse(read_file(out / "fit.json"));
+  CHECK(j["converged"] == false);
+  CHECK(run_mrid(base + " --allow-unconverged").exit_code == 0);
+}
+
+TEST_CASE("a failed fit names the input and leaves a previous fit.json untouched") {
+  TempDir out;
+  write_file(out / "fit.json", "previous good result");
+  const auto r = run_mrid("fit " + quoted(out / "no-such-campaign") + " -o " + quoted(out.path()));
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Catch::Contains("no-such-campaign"));
+  CHECK(read_file(out / "fit.json") == "previous good result");
+  CHECK(files_below(out.path()) == std::vector<std::string>{"fit.json"});
+}
+
+TEST_CASE("mrid synth regenerates the shipped fixtures byte for byte") {
+  TempDir out;
+  const auto r = run_mrid("synth -o " + quoted(out.path()));
+  REQUIRE(r.exit_code == 0);
+  const auto names = files_below(source_path("fixtures"));
+  REQUIRE(names.size() >= 26);
+  CHECK(files_below(out.path()) == names);
+  for (const std::string& name : names) {
+    INFO(name);
+    CHECK(read_file(out / name) == read_file(source_path("fixtures") / name));
+  }
+}
+
+TEST_CASE("mrid compare scores a fit against truth and can gate on it") {
+  TempDir out;
+  REQUIRE(run_mrid("fit " + quoted(source_path("fixtures/bench")) + " -o " + quoted(out.path()) +
+                   " --no-report -q")
+              .exit_code == 0);
+  const std::string cmp = "compare " + quoted(out / "fit.json") + " " +
+                          quoted(source_path("fixtures/bench/truth.json"));
+  const auto ok = run_mrid(cmp + " --max-loop-error 1");
+  CHECK(ok.exit_code == 0);
+  CHECK_THAT(ok.out, Catch::Contains("worst"));
+  CHECK(run_mrid(cmp + " --max-loop-error 0.000001").exit_code == 5);
+}
