@@ -1,0 +1,58 @@
+"""Helpers shared by bench/run and bench/scaling.py: measured child processes,
+medians, log-log slopes, markdown tables."""
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+
+class Measurement:
+    """One child process: wall time, CPU time (user+sys) and peak RSS."""
+
+    def __init__(self, wall_s, cpu_s, max_rss_kb, stdout):
+        self.wall_s, self.cpu_s, self.max_rss_kb, self.stdout = wall_s, cpu_s, max_rss_kb, stdout
+
+
+def run_measured(cmd, cwd=None):
+    """Runs `cmd`, returns its Measurement; exits with the child's stderr on failure.
+
+    os.wait4 gives the rusage of exactly this child, so peak RSS and CPU time
+    are not mixed with earlier children (unlike RUSAGE_CHILDREN, whose
+    ru_maxrss is a maximum over all children ever waited for). Output goes to
+    temporary files, so a chatty child can never block on a full pipe."""
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        start = time.perf_counter()
+        proc = subprocess.Popen([str(c) for c in cmd], cwd=cwd, stdout=out, stderr=err)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - start
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        stdout, stderr = out.read(), err.read()
+    if proc.returncode != 0:
+        sys.exit(f"bench: command failed (exit {proc.returncode}): "
+                 f"{' '.join(map(str, cmd))}\n{stderr}")
+    return Measurement(wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss, stdout)
+
+
+def repeat_measured(cmd, repetitions):
+    """Median wall and CPU time over `repetitions` runs; peak RSS is the maximum."""
+    runs = [run_measured(cmd) for _ in range(repetitions)]
+    return Measurement(statistics.median(r.wall_s for r in runs),
+                       statistics.median(r.cpu_s for r in runs),
+                       max(r.max_rss_kb for r in runs), runs[-1].stdout)
+
+
+def loglog_slope(xs, ys):
+    """Least-squares exponent p of y = c·x^p."""
+    return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
+
+
+def markdown_table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
