@@ -17,26 +17,38 @@ class Measurement:
         self.wall_s, self.cpu_s, self.max_rss_kb, self.stdout = wall_s, cpu_s, max_rss_kb, stdout
 
 
+TIME = "/usr/bin/time"  # GNU time (Debian package `time`)
+
+
 def run_measured(cmd, cwd=None):
     """Runs `cmd`, returns its Measurement; exits with the child's stderr on failure.
 
-    os.wait4 gives the rusage of exactly this child, so peak RSS and CPU time
-    are not mixed with earlier children (unlike RUSAGE_CHILDREN, whose
-    ru_maxrss is a maximum over all children ever waited for). Output goes to
-    temporary files, so a chatty child can never block on a full pipe."""
-    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+    Wall time from this process; CPU time from os.wait4, which on Linux
+    includes the child's own reaped children. Peak RSS comes from GNU time's
+    %M, because ru_maxrss of a child forked from this Python process keeps
+    the Python process's pre-exec high-water mark (~30 MB with numpy loaded),
+    which would hide everything below it. Output goes to temporary files, so
+    a chatty child can never block on a full pipe."""
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err, \
+            tempfile.NamedTemporaryFile("r", suffix=".rss") as rss:
+        wrapped = [str(c) for c in cmd]
+        if os.access(TIME, os.X_OK):
+            wrapped = [TIME, "-f", "%M", "-o", rss.name] + wrapped
         start = time.perf_counter()
-        proc = subprocess.Popen([str(c) for c in cmd], cwd=cwd, stdout=out, stderr=err)
+        proc = subprocess.Popen(wrapped, cwd=cwd, stdout=out, stderr=err)
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - start
         proc.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
         err.seek(0)
         stdout, stderr = out.read(), err.read()
+        rss_text = rss.read().strip().splitlines()
     if proc.returncode != 0:
         sys.exit(f"bench: command failed (exit {proc.returncode}): "
                  f"{' '.join(map(str, cmd))}\n{stderr}")
-    return Measurement(wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss, stdout)
+    # GNU time writes its figure last (after any "Command exited ..." line).
+    max_rss_kb = int(rss_text[-1]) if rss_text else usage.ru_maxrss
+    return Measurement(wall, usage.ru_utime + usage.ru_stime, max_rss_kb, stdout)
 
 
 def repeat_measured(cmd, repetitions):

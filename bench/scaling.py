@@ -47,25 +47,33 @@ def versus_samples(mrid, work, quick):
         campaign = synth(mrid, folder, rate, f"{duration:g}", ["0.5"])
         m = fit(mrid, campaign, os.path.join(folder, "out"), threads=1,
                 reps=3 if n <= 30000 else 1)
-        rows.append([f"{n:,}", f"{rate:g}", f"{duration:g}", f"{m.wall_s:.3f}", f"{m.cpu_s:.3f}",
-                     f"{1e6 * m.cpu_s / n:.2f}", f"{m.max_rss_kb / 1024:.1f}"])
+        rows.append([n, rate, duration, m])
         if rate == 800.0:
             points.append((n, m.wall_s, m.cpu_s, m.max_rss_kb / 1024))
         print(f"  {n} samples at {rate:g} Hz: {m.cpu_s:.3f} s CPU, "
               f"{m.max_rss_kb / 1024:.1f} MB", flush=True)
+    base_rss_kb = rows[0][3].max_rss_kb  # the smallest campaign: libraries + fixed buffers
+    table = [[f"{n:,}", f"{rate:g}", f"{duration:g}", f"{m.wall_s:.3f}", f"{m.cpu_s:.3f}",
+              f"{1e6 * m.cpu_s / n:.2f}", f"{m.max_rss_kb / 1024:.1f}",
+              f"{1024 * (m.max_rss_kb - base_rss_kb) / (n - rows[0][0]):.0f}" if n > rows[0][0]
+              else "-"] for n, rate, duration, m in rows]
     print("\n## Fit time and peak memory versus samples per run (one run, --threads 1)\n")
     print(markdown_table(["samples", "rate [Hz]", "duration [s]", "wall [s]", "CPU [s]",
-                          "CPU µs / sample", "peak RSS [MB]"], rows))
+                          "CPU µs / sample", "peak RSS [MB]",
+                          f"RSS growth [B / sample] over {rows[0][0]:,}"], table))
     n, wall, cpu, rss = map(np.array, zip(*points))
-    large = n >= 10000  # above this the fixed start-up cost (start grid, process) is small
+    top = n >= n[-3]  # the three largest sizes, where the fixed start-up cost is small
+    result = {"cpu_exponent": loglog_slope(n, cpu), "cpu_exponent_top": loglog_slope(n[top], cpu[top]),
+              "wall_exponent": loglog_slope(n, wall), "wall_exponent_top": loglog_slope(n[top], wall[top]),
+              "max_samples": int(n[-1]), "rss_mb_at_max": float(rss[-1])}
     print(f"\nexponent of time vs samples (log-log least squares, 800 Hz points):"
-          f"\n  CPU all sizes {loglog_slope(n, cpu):.3f}, CPU >= 10k samples "
-          f"{loglog_slope(n[large], cpu[large]):.3f}; wall all sizes {loglog_slope(n, wall):.3f}"
-          f", wall >= 10k {loglog_slope(n[large], wall[large]):.3f}")
+          f"\n  all sizes: CPU {result['cpu_exponent']:.3f}, wall {result['wall_exponent']:.3f}"
+          f"\n  {n[top][0]:,} samples and up: CPU {result['cpu_exponent_top']:.3f}, "
+          f"wall {result['wall_exponent_top']:.3f}")
     slope, base = np.polyfit(n, rss, 1)
-    print(f"peak memory: {base:.1f} MB + {slope * 1e5:.2f} MB per 100k samples "
-          f"(linear fit); {rss[-1]:.1f} MB at {n[-1]:,} samples; "
-          f"exponent of (RSS - base) {loglog_slope(n[n > 1000], np.maximum(rss[n > 1000] - base, 1e-3)):.2f}")
+    print(f"peak memory: {base:.1f} MB + {slope * 1e5:.1f} MB per 100k samples (linear fit); "
+          f"{rss[-1]:.1f} MB at {n[-1]:,} samples")
+    return result
 
 
 def versus_runs(mrid, work, quick):
@@ -110,11 +118,12 @@ def versus_threads(mrid, work, campaigns, quick):
 def run_all(mrid, work, quick):
     os.makedirs(work, exist_ok=True)
     print("\nScaling:", flush=True)
-    versus_samples(mrid, work, quick)
+    result = versus_samples(mrid, work, quick)
     biggest, count = versus_runs(mrid, work, quick)
     fixture = os.path.join(os.path.dirname(HERE), "fixtures", "bench")
     versus_threads(mrid, work, [("fixtures/bench (12 runs)", fixture),
                                 (f"synthetic, {count} runs", biggest)], quick)
+    return result
 
 
 def main():
