@@ -130,7 +130,7 @@ JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
     problem.SetParameterUpperBound(shape.data(), 2, 5.0);
   }
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 12 parameters, ~20 000 residuals
   so.max_num_iterations = o.max_iterations;
   so.function_tolerance = 1e-12;
   so.gradient_tolerance = 1e-14;

@@ -89,7 +89,9 @@ void apply_bounds(ceres::Problem& problem, double* shape, double* lin, const Sha
 
 ceres::Solver::Options solver_options(const FitOptions& o) {
   ceres::Solver::Options s;
-  s.linear_solver_type = ceres::DENSE_QR;
+  // Normal equations: 6–7 parameters, well scaled; QR of the 1600×7
+  // Jacobian costs several times more for no accuracy that matters here.
+  s.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
   s.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   s.max_num_iterations = o.max_iterations;
   s.function_tolerance = 1e-12;
@@ -143,18 +145,19 @@ BoucWenParams standard_errors(const FitData& d, const ShapeCoding& coding, Solve
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(po);
   problem.AddResidualBlock(&cost, nullptr, s.shape.data(), s.lin);
+  // Dense SVD: the thesis mode's seven free parameters are rank deficient
+  // (the gauge), and the pseudo-inverse handles that; for 6–7 parameters it
+  // is also the cheapest of Ceres's algorithms here (measured).
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = -1;  // pseudo-inverse if the problem is rank deficient (thesis mode)
+  co.null_space_rank = -1;
   ceres::Covariance cov(co);
   std::vector<std::pair<const double*, const double*>> blocks = {
       {s.shape.data(), s.shape.data()}, {s.shape.data(), s.lin}, {s.lin, s.lin}};
   if (!cov.Compute(blocks, &problem)) return se;
-  Eigen::MatrixXd bread(p, p);
   std::vector<const double*> all = {s.shape.data(), s.lin};
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> b(p, p);
-  cov.GetCovarianceMatrix(all, b.data());
-  bread = b;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bread(p, p);
+  cov.GetCovarianceMatrix(all, bread.data());
   const Eigen::MatrixXd C = hac_covariance(bread, J, r);
 
   // Rows: γ, β, A, n, c0, k0, α, f0 as functions of the coded parameters.

@@ -113,7 +113,8 @@ T riccati_step(const T& z0, double h, double dir, const T& gamma, const T& beta,
   const double sz = z0 > T(0.0) ? 1.0 : (z0 < T(0.0) ? -1.0 : dir);
   const T c = beta + gamma * (dir * sz);
   const T q = A * c;
-  const T z1 = (z0 + A * riccati_t(q, T(h))) / (T(1.0) + c * riccati_t(q, T(h)) * z0);
+  const T t = riccati_t(q, T(h));
+  const T z1 = (z0 + A * t) / (T(1.0) + c * t * z0);
   const bool crossed = (sz > 0 && z1 < T(0.0)) || (sz < 0 && z1 > T(0.0));
   if (!crossed || z0 == T(0.0)) return z1;
   // Beyond the crossing z starts again from 0 on the other branch's c.

@@ -1,0 +1,39 @@
+// Whole-campaign fit time: the 12-run bench fixture (2.5 s at 800 Hz per run;
+// fitted span 1600 samples), all three steps (per-run fits, polynomials, joint
+// model), median of repeated runs. Usage: bench_fit [threads] [repetitions]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "fit/pipeline.h"
+
+int main(int argc, char** argv) {
+  const int threads = argc > 1 ? std::atoi(argv[1]) : 0;
+  const int reps = argc > 2 ? std::atoi(argv[2]) : 15;
+  const mrid::Campaign campaign = mrid::load_campaign(MRID_SOURCE_DIR "/fixtures/bench");
+  const auto runs = mrid::condition_campaign(campaign, {});
+  mrid::FitOptions options;
+  options.threads = threads;
+  std::vector<double> ms, load_ms;
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const mrid::FitSummary s = mrid::fit_campaign(runs, options);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!s.all_converged()) std::fprintf(stderr, "warning: not converged\n");
+    ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+  }
+  for (int i = 0; i < 3; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto c = mrid::load_campaign(MRID_SOURCE_DIR "/fixtures/bench");
+    const auto r = mrid::condition_campaign(c, {});
+    const auto t1 = std::chrono::steady_clock::now();
+    load_ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  std::sort(load_ms.begin(), load_ms.end());
+  std::printf("fit_campaign, 12 runs, threads=%d: median %.1f ms, min %.1f ms, max %.1f ms (%d reps)\n",
+              threads, ms[ms.size() / 2], ms.front(), ms.back(), reps);
+  std::printf("load + condition 12 runs: median %.1f ms\n", load_ms[load_ms.size() / 2]);
+}
