@@ -17,13 +17,14 @@ struct TablesArgs {
   TableOptions options;
 };
 
-void add_axis_flags(CLI::App* cmd, const std::string& name, const std::string& unit,
-                    AxisRange& axis) {
-  cmd->add_option("--" + name + "-min", axis.min, "lowest " + name + " of the grid [" + unit + "]")
+void add_axis_flags(CLI::App* cmd, const std::string& flag, const std::string& quantity,
+                    const std::string& unit, AxisRange& axis) {
+  const std::string u = " [" + unit + "]";
+  cmd->add_option("--" + flag + "-min", axis.min, "lowest " + quantity + " of the grid" + u)
       ->capture_default_str();
-  cmd->add_option("--" + name + "-max", axis.max, "highest " + name + " of the grid [" + unit + "]")
+  cmd->add_option("--" + flag + "-max", axis.max, "highest " + quantity + " of the grid" + u)
       ->capture_default_str();
-  cmd->add_option("--" + name + "-step", axis.step, name + " step of the grid [" + unit + "]")
+  cmd->add_option("--" + flag + "-step", axis.step, quantity + " step of the grid" + u)
       ->capture_default_str();
 }
 
@@ -60,9 +61,9 @@ void add_tables_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", args->out_dir, "output folder")->required();
-  add_axis_flags(cmd, "v", "mm/s", args->options.velocity_mm_s);
-  add_axis_flags(cmd, "i", "A", args->options.current_a);
-  add_axis_flags(cmd, "f", "N", args->options.force_n);
+  add_axis_flags(cmd, "v", "velocity", "mm/s", args->options.velocity_mm_s);
+  add_axis_flags(cmd, "i", "current", "A", args->options.current_a);
+  add_axis_flags(cmd, "f", "force demand", "N", args->options.force_n);
   cmd->add_flag("--from-data", args->options.from_data,
                 "forward grids from the measured, conditioned runs instead of the model");
   cmd->callback([args] { run_tables(*args); });

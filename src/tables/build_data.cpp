@@ -1,0 +1,192 @@
+// Building the grids from measured, conditioned runs (the seed's appendix
+// method, made cycle-aware), and from a fit.json record.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <sstream>
+
+#include "core/error.h"
+#include "io/campaign.h"
+#include "tables/tables.h"
+
+namespace mrid {
+
+namespace {
+
+// Force of one run's branch at each grid velocity, with flags.
+struct BranchRow {
+  std::vector<double> force;
+  std::vector<std::uint8_t> flags;
+};
+
+// Every time the branch's velocity passes a grid velocity between two
+// consecutive samples of the span, the force is interpolated there; the
+// crossings of all cycles are averaged. (The seed's interp1 on the raw,
+// unsorted samples mixes cycles; this is what it means to do.)
+BranchRow sample_branch(const ConditionedRun& run, bool accelerating,
+                        const std::vector<double>& grid) {
+  const std::size_t nv = grid.size();
+  std::vector<double> sum(nv, 0.0);
+  std::vector<int> count(nv, 0);
+  const Eigen::Index first = run.span.first, last = run.span.first + run.span.count;
+  const auto on_branch = [&](Eigen::Index k) { return (run.a_mm_s2[k] > 0) == accelerating; };
+  Eigen::Index vmin_k = -1, vmax_k = -1;
+  for (Eigen::Index k = first; k < last; ++k) {
+    if (!on_branch(k)) continue;
+    if (vmin_k < 0 || run.v_mm_s[k] < run.v_mm_s[vmin_k]) vmin_k = k;
+    if (vmax_k < 0 || run.v_mm_s[k] > run.v_mm_s[vmax_k]) vmax_k = k;
+    if (k + 1 >= last || !on_branch(k + 1)) continue;
+    const double v0 = run.v_mm_s[k], v1 = run.v_mm_s[k + 1];
+    if (v0 == v1) continue;
+    const auto lo = std::lower_bound(grid.begin(), grid.end(), std::min(v0, v1));
+    const auto hi = std::upper_bound(grid.begin(), grid.end(), std::max(v0, v1));
+    for (auto it = lo; it != hi; ++it) {
+      const double w = (*it - v0) / (v1 - v0);
+      const auto j = static_cast<std::size_t>(it - grid.begin());
+      sum[j] += (1 - w) * run.force_n[k] + w * run.force_n[k + 1];
+      ++count[j];
+    }
+  }
+  if (vmin_k < 0)
+    throw Error(run.file + ": no " + std::string(accelerating ? "accelerating" : "decelerating") +
+                " samples in the span");
+  BranchRow row{std::vector<double>(nv), std::vector<std::uint8_t>(nv, kForwardExact)};
+  for (std::size_t j = 0; j < nv; ++j) {
+    if (count[j] > 0) {
+      row.force[j] = sum[j] / count[j];
+    } else {
+      // Beyond the measured branch: hold the force at its extreme velocity.
+      const Eigen::Index k = grid[j] > run.v_mm_s[vmax_k] ? vmax_k : vmin_k;
+      row.force[j] = run.force_n[k];
+      row.flags[j] = kBeyondPeakVelocity;
+    }
+  }
+  return row;
+}
+
+// Linear interpolation across the runs' currents, held constant beyond them.
+void fill_data_forward(const std::vector<ConditionedRun>& runs, const std::vector<double>& rows_I,
+                       bool accelerating, const std::vector<double>& grid_v, Grid& force,
+                       FlagGrid<std::uint8_t>& flags) {
+  std::vector<BranchRow> per_run;
+  std::vector<double> run_I;
+  for (const auto& r : runs) {
+    per_run.push_back(sample_branch(r, accelerating, grid_v));
+    run_I.push_back(r.current_a);
+  }
+  const std::size_t ni = rows_I.size(), nv = grid_v.size();
+  force = {ni, nv, std::vector<double>(ni * nv)};
+  flags = {ni, nv, std::vector<std::uint8_t>(ni * nv)};
+  for (std::size_t i = 0; i < ni; ++i) {
+    const double I = std::clamp(rows_I[i], run_I.front(), run_I.back());
+    const auto [r, w] = lookup_detail::locate(run_I, I);
+    const std::size_t r1 = std::min(r + 1, runs.size() - 1);
+    const bool outside = rows_I[i] < run_I.front() - 1e-9 || rows_I[i] > run_I.back() + 1e-9;
+    for (std::size_t j = 0; j < nv; ++j) {
+      force.values[i * nv + j] = (1 - w) * per_run[r].force[j] + w * per_run[r1].force[j];
+      flags.values[i * nv + j] = per_run[r].flags[j] | per_run[r1].flags[j] |
+                                 (outside ? kOutsideRunCurrents : 0);
+    }
+  }
+}
+
+// Inverse cells from a forward grid: F(I) is piecewise linear between the
+// current nodes, so each piece is monotone and the nodes are the breakpoints.
+void fill_inverse_from_forward(const TableSet& t, const Grid& force, Grid& current,
+                               FlagGrid<std::uint8_t>& saturation) {
+  const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size(), nf = t.force_n.size();
+  current = {nv, nf, std::vector<double>(nv * nf)};
+  saturation = {nv, nf, std::vector<std::uint8_t>(nv * nf)};
+  std::vector<double> column(ni);
+  for (std::size_t j = 0; j < nv; ++j) {
+    for (std::size_t i = 0; i < ni; ++i) column[i] = force(i, j);
+    for (std::size_t k = 0; k < nf; ++k) {
+      const auto [I, sat] = lookup_detail::invert_piecewise_linear(t.current_a, column, t.force_n[k]);
+      current.values[j * nf + k] = I;
+      saturation.values[j * nf + k] = sat;
+    }
+  }
+}
+
+std::vector<ConditionedRun> sorted_runs(std::vector<ConditionedRun> runs) {
+  if (runs.empty()) throw Error("build_tables_from_data: no runs");
+  std::sort(runs.begin(), runs.end(),
+            [](const auto& a, const auto& b) { return a.current_a < b.current_a; });
+  for (std::size_t k = 1; k < runs.size(); ++k)
+    if (runs[k].current_a == runs[k - 1].current_a)
+      throw Error(runs[k].file + " and " + runs[k - 1].file + " have the same current " +
+                  std::to_string(runs[k].current_a) + " A; the data tables need one run per current");
+  return runs;
+}
+
+std::string range_text(double lo, double hi) {
+  std::ostringstream s;
+  s << lo << " to " << hi << " A";
+  return s.str();
+}
+
+// Warns (in the set and on stderr) and flags forward rows when the table's
+// current range extends beyond the runs the model was fitted to.
+void check_current_range(TableSet& t, const std::vector<double>& run_currents,
+                         const std::string& what) {
+  if (run_currents.empty()) return;
+  const auto [lo, hi] = std::minmax_element(run_currents.begin(), run_currents.end());
+  const double tol = 1e-9;
+  if (t.current_a.front() >= *lo - tol && t.current_a.back() <= *hi + tol) return;
+  const std::string w = "table current range " +
+                        range_text(t.current_a.front(), t.current_a.back()) +
+                        " extends beyond the " + what + " (" + range_text(*lo, *hi) +
+                        "); rows outside are extrapolated and flagged";
+  t.warnings.push_back(w);
+  std::cerr << "mrid: warning: " << w << "\n";
+  for (auto* flags : {&t.force_accel_flags, &t.force_decel_flags})
+    for (std::size_t i = 0; i < flags->rows; ++i)
+      if (t.current_a[i] < *lo - tol || t.current_a[i] > *hi + tol)
+        for (std::size_t j = 0; j < flags->cols; ++j)
+          flags->values[i * flags->cols + j] |= kOutsideRunCurrents;
+}
+
+}  // namespace
+
+TableSet build_tables_from_data(const std::vector<ConditionedRun>& unsorted,
+                                const TableOptions& options) {
+  const std::vector<ConditionedRun> runs = sorted_runs(unsorted);
+  TableSet t;
+  t.velocity_mm_s = axis_values(options.velocity_mm_s, "velocity");
+  t.current_a = axis_values(options.current_a, "current");
+  t.force_n = axis_values(options.force_n, "force");
+  t.source = "data";
+  for (const auto& r : runs)
+    for (Eigen::Index k = r.span.first; k < r.span.first + r.span.count; ++k)
+      t.peak_velocity_mm_s = std::max(t.peak_velocity_mm_s, std::abs(r.v_mm_s[k]));
+  fill_data_forward(runs, t.current_a, true, t.velocity_mm_s, t.force_accel_n,
+                    t.force_accel_flags);
+  fill_data_forward(runs, t.current_a, false, t.velocity_mm_s, t.force_decel_n,
+                    t.force_decel_flags);
+  fill_inverse_from_forward(t, t.force_accel_n, t.current_accel_a, t.current_accel_saturation);
+  fill_inverse_from_forward(t, t.force_decel_n, t.current_decel_a, t.current_decel_saturation);
+  std::vector<double> currents;
+  for (const auto& r : runs) currents.push_back(r.current_a);
+  check_current_range(t, currents, "measured runs' currents");
+  return t;
+}
+
+TableSet build_tables(const FitRecord& record, const TableOptions& options) {
+  if (options.from_data) {
+    const Campaign campaign = load_campaign(record.campaign_source);
+    ConditionOptions cond;
+    cond.cutoff_hz = record.cutoff_hz;
+    cond.zero_phase = record.zero_phase;
+    cond.thesis = record.thesis;
+    std::vector<ConditionedRun> runs;
+    for (const RunTrace& trace : campaign.runs) runs.push_back(condition_run(trace, cond));
+    return build_tables_from_data(runs, options);
+  }
+  TableSet t = build_tables(record.summary.joint.model, record.stroke, options);
+  std::vector<double> currents;
+  for (const auto& r : record.summary.runs) currents.push_back(r.current_a);
+  check_current_range(t, currents, "fitted runs' currents");
+  return t;
+}
+
+}  // namespace mrid

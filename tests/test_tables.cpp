@@ -1,0 +1,361 @@
+// The table builder: forward grids against independently simulated steady
+// loops, inverse grids against the model, round trips through the lookup API,
+// the data method against noise-free truth, and every output format.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "fit/fit_json.h"
+#include "fit_test_support.h"
+#include "io/mat.h"
+#include "tables/lookup.h"
+#include "tables/tables.h"
+
+namespace fs = std::filesystem;
+using namespace mrid;
+
+namespace {
+
+// The thesis truth (NOTES.md) as a current-dependent model.
+CurrentModel truth_model() {
+  CurrentModel m;
+  m.shape = {2.0915, -0.4165, 31.7313, 2.0};
+  m.c0 = 2.3264;
+  m.f0 = -29.4830;
+  m.alpha.coefficients = {44.00, 8.10, 5.10, -0.23};
+  m.k0.coefficients = {1.90, -1.40, 0.16, 0.01};
+  return m;
+}
+
+const Stroke kBench{4.0, 4.0};
+
+// Force of a branch of an independently simulated steady loop at velocity v:
+// linear interpolation between the two loop samples that bracket v on that
+// branch (accelerating: phase in (π, 2π), where v rises monotonically;
+// decelerating: phase in [0, π], where it falls).
+double loop_branch_force(const SteadyLoop& loop, double v, bool accelerating) {
+  const Eigen::Index n = loop.v_mm_s.size();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index k1 = (k + 1) % n;
+    const bool on_branch = accelerating ? (loop.a_mm_s2[k] > 0 && loop.a_mm_s2[k1] > 0)
+                                        : (loop.a_mm_s2[k] <= 0 && loop.a_mm_s2[k1] <= 0);
+    const double v0 = loop.v_mm_s[k], v1 = loop.v_mm_s[k1];
+    if (!on_branch || (v - v0) * (v - v1) > 0 || v0 == v1) continue;
+    const double w = (v - v0) / (v1 - v0);
+    return (1 - w) * loop.force_n[k] + w * loop.force_n[k1];
+  }
+  FAIL("velocity " << v << " not on the loop's branch");
+  return 0;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("mrid_test_tables_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int run(const std::string& cmd) { return std::system((cmd + " >/dev/null 2>&1").c_str()); }
+
+bool all_finite(const Grid& g) {
+  return std::all_of(g.values.begin(), g.values.end(), [](double v) { return std::isfinite(v); });
+}
+
+}  // namespace
+
+TEST_CASE("axis ranges: defaults are the seed's grids, bad ranges are rejected") {
+  const TableOptions o;
+  CHECK(axis_values(o.velocity_mm_s, "velocity").size() == 196);
+  CHECK(axis_values(o.current_a, "current").size() == 111);
+  CHECK(axis_values(o.force_n, "force").size() == 103);
+  CHECK(axis_values(o.current_a, "current")[7] == 0.07);
+  CHECK_THROWS_WITH(axis_values({0, 1, 0.3}, "current"), Catch::Contains("whole number of steps"));
+  CHECK_THROWS_WITH(axis_values({0, 1, 0}, "force"), Catch::Contains("'force'"));
+  CHECK_THROWS_WITH(axis_values({1, 0, 0.1}, "velocity"), Catch::Contains("max must exceed min"));
+}
+
+TEST_CASE("solve_current: smallest root of a non-monotone force, else the closest force") {
+  // F(I) = 100·(I − 0.5)² on [0, 1.1]: minimum 0 at 0.5, F(0) = 25, F(1.1) = 36.
+  const auto F = [](double I) { return 100 * (I - 0.5) * (I - 0.5); };
+  const std::vector<double> breaks{0.0, 0.5, 1.1};
+  const InverseResult two_roots = solve_current(F, breaks, 1.0);  // I = 0.4 and 0.6
+  CHECK(two_roots.current_a == Approx(0.4).margin(1e-12));
+  CHECK(two_roots.saturation == kAchieved);
+  const InverseResult below = solve_current(F, breaks, -5.0);  // closest is the minimum
+  CHECK(below.current_a == Approx(0.5).margin(1e-12));
+  CHECK(below.saturation == kBelowAchievable);
+  const InverseResult above = solve_current(F, breaks, 50.0);
+  CHECK(above.current_a == 1.1);
+  CHECK(above.saturation == kAboveAchievable);
+  CHECK(solve_current(F, breaks, 30.0).current_a == Approx(0.5 + std::sqrt(0.3)).margin(1e-12));
+}
+
+TEST_CASE("forward grids are within 1 N of independently simulated steady loops") {
+  const CurrentModel m = truth_model();
+  const TableSet t = build_tables(m, kBench, {});
+  REQUIRE(t.force_accel_n.rows == 111);
+  REQUIRE(t.force_accel_n.cols == 196);
+  CHECK(all_finite(t.force_accel_n));
+  CHECK(all_finite(t.force_decel_n));
+  double worst = 0.0;
+  for (std::size_t i = 0; i < t.current_a.size(); i += 10) {
+    // 20000 samples per cycle: linear interpolation of the loop at the grid
+    // velocity is then accurate to ~0.01 N except within ~0.2 mm/s of the
+    // turning points; the 1 N tolerance is the issue's and leaves room for
+    // that and for the two integrations' different phase grids.
+    const SteadyLoop loop = steady_state_loop(m.at(t.current_a[i]), kBench, 20000);
+    for (std::size_t j = 0; j < t.velocity_mm_s.size(); ++j)
+      for (bool acc : {true, false}) {
+        const double ref = loop_branch_force(loop, t.velocity_mm_s[j], acc);
+        const double got = (acc ? t.force_accel_n : t.force_decel_n)(i, j);
+        worst = std::max(worst, std::abs(got - ref));
+      }
+  }
+  INFO("largest forward error against the steady loop: " << worst << " N");
+  CHECK(worst < 1.0);
+  WARN("forward grid vs independent steady loop: max |error| = " << worst << " N");
+}
+
+TEST_CASE("inverse grids: exact where achievable, the closest achievable force elsewhere, no NaN") {
+  const CurrentModel m = truth_model();
+  const TableSet t = build_tables(m, kBench, {});
+  const BranchStates s = steady_branch_states(m.shape, kBench, t.velocity_mm_s);
+  std::size_t achieved = 0, saturated = 0;
+  for (bool acc : {true, false}) {
+    const Grid& inv = acc ? t.current_accel_a : t.current_decel_a;
+    const auto& sat = acc ? t.current_accel_saturation : t.current_decel_saturation;
+    CHECK(all_finite(inv));
+    for (std::size_t j = 0; j < t.velocity_mm_s.size(); ++j) {
+      const double v = t.velocity_mm_s[j];
+      const double x = acc ? s.x_accel_mm[j] : s.x_decel_mm[j];
+      const double z = acc ? s.z_accel[j] : s.z_decel[j];
+      const auto F = [&](double I) { return bouc_wen_force(m.at(I), x, v, z); };
+      // Dense scan for the closest achievable force (10001 points: the force
+      // changes < 0.02 N between them, the tolerance below).
+      for (std::size_t k = 0; k < t.force_n.size(); ++k) {
+        const double target = t.force_n[k], I = inv(j, k);
+        REQUIRE(I >= 0.0);
+        REQUIRE(I <= 1.1);
+        double closest = INFINITY;
+        for (int q = 0; q <= 10000; ++q)
+          closest = std::min(closest, std::abs(F(1.1 * q / 10000) - target));
+        if (sat(j, k) == kAchieved) {
+          ++achieved;
+          CHECK(std::abs(F(I) - target) < 1e-6);  // a root, to bisection precision
+        } else {
+          ++saturated;
+          CHECK(std::abs(F(I) - target) <= closest + 1e-9);
+          CHECK(closest > 0.0);
+          CHECK((sat(j, k) == kBelowAchievable) == (F(I) > target));
+        }
+      }
+    }
+  }
+  CHECK(achieved > 1000);
+  CHECK(saturated > 1000);
+  // Positive velocity, a large negative demand (wrong sign): 0 A, not I_max.
+  const std::size_t j80 = 176, kneg = 0;  // v = 80 mm/s, F = −540 N
+  REQUIRE(t.velocity_mm_s[j80] == 80.0);
+  CHECK(t.current_accel_a(j80, kneg) == 0.0);
+  CHECK(t.current_decel_a(j80, kneg) == 0.0);
+  CHECK(t.current_accel_a(j80, t.force_n.size() - 1) == 1.1);  // 480 N: beyond the 1.1 A force
+}
+
+TEST_CASE("round trip force(v, current(F, v)) at grid nodes and random off-grid points") {
+  const TableSet t = build_tables(truth_model(), kBench, {});
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uv(-96, 99), uf(-540, 480);
+  double worst_achieved = 0.0, worst_closest = 0.0;
+  const auto check_point = [&](double v, double F, bool acc) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (double I : t.current_a) {
+      lo = std::min(lo, t.force(v, I, acc));
+      hi = std::max(hi, t.force(v, I, acc));
+    }
+    const double back = t.force(v, t.current(F, v, acc), acc);
+    if (F >= lo && F <= hi)
+      worst_achieved = std::max(worst_achieved, std::abs(back - F));
+    else
+      worst_closest = std::max(worst_closest, std::abs(back - std::clamp(F, lo, hi)));
+  };
+  for (bool acc : {true, false}) {
+    for (double v : t.velocity_mm_s)
+      for (double F : t.force_n) check_point(v, F, acc);
+    for (int n = 0; n < 20000; ++n) check_point(uv(rng), uf(rng), acc);
+  }
+  // 1 N (the issue's tolerance). Bilinear interpolation of the inverse grid
+  // inside the achievable region errs by curvature·h²/8: I(F) over 10 N steps
+  // (|I''| ≈ 1e-3 A/N², ≈ 35 N/A) gives ≈ 0.4 N, I(v) over 1 mm/s ≈ 0.2 N;
+  // cells at the saturation edge are inverted exactly.
+  INFO("achievable: " << worst_achieved << " N, unachievable: " << worst_closest << " N");
+  CHECK(worst_achieved < 1.0);
+  CHECK(worst_closest < 1.0);
+  WARN("round trip: max |F - force(v, current(F, v))| = " << worst_achieved
+                                                          << " N (achievable), " << worst_closest
+                                                          << " N from the closest achievable force");
+}
+
+TEST_CASE("forward grids from noise-free measured runs are within 5 N of the truth for |v| <= 90") {
+  const CurrentModel m = truth_model();
+  std::vector<ConditionedRun> runs;
+  for (int r = 0; r <= 11; ++r) {
+    const double I = 0.1 * r;
+    runs.push_back(testing::synthetic_run(m.at(I), I, 0.0, 1, 800.0, 2.5, kBench));
+  }
+  TableOptions o;
+  o.from_data = true;
+  const TableSet data = build_tables_from_data(runs, o);
+  const TableSet model = build_tables(m, kBench, o);
+  CHECK(data.source == "data");
+  double worst = 0.0;
+  for (std::size_t i = 0; i < data.current_a.size(); ++i)
+    for (std::size_t j = 0; j < data.velocity_mm_s.size(); ++j) {
+      if (std::abs(data.velocity_mm_s[j]) > 90) continue;
+      worst = std::max(worst, std::abs(data.force_accel_n(i, j) - model.force_accel_n(i, j)));
+      worst = std::max(worst, std::abs(data.force_decel_n(i, j) - model.force_decel_n(i, j)));
+    }
+  // 5 N (the issue's): 800 Hz samples, linear in time between them, near the
+  // velocity reversals where z swings fastest, plus linear interpolation over
+  // the 0.1 A run spacing (≈ 0.05 N for this α(I)).
+  INFO("data vs truth: " << worst << " N");
+  CHECK(worst < 5.0);
+  WARN("data-method forward grid vs truth (|v| <= 90): max |error| = " << worst << " N");
+  CHECK(all_finite(data.current_accel_a));
+  CHECK(all_finite(data.current_decel_a));
+}
+
+TEST_CASE("beyond the stroke's peak velocity cells hold the peak value and are flagged") {
+  TableOptions o;
+  o.velocity_mm_s = {-120, 120, 1};
+  const TableSet t = build_tables(truth_model(), kBench, o);  // peak ≈ 100.5 mm/s
+  const std::size_t j110 = 230, j119 = 239;
+  REQUIRE(t.velocity_mm_s[j110] == 110.0);
+  CHECK(t.force_accel_flags(5, j110) == kBeyondPeakVelocity);
+  CHECK(t.force_accel_flags(5, 120) == kForwardExact);  // v = 0
+  CHECK(t.force_decel_n(5, j110) == t.force_decel_n(5, j119));
+}
+
+TEST_CASE("write_tables: MATLAB layout, tables.json round trip, CSV, C header") {
+  const CurrentModel m = truth_model();
+  const TableSet t = build_tables(m, kBench, {});
+  const fs::path dir = fresh_dir("write");
+  TableProvenance p;
+  p.model = table_model_json(m);
+  p.stroke = kBench;
+  write_tables(dir, t, p);
+  for (const auto& name : table_file_names()) CHECK(fs::exists(dir / name));
+  // No staging folder left behind.
+  for (const auto& e : fs::directory_iterator(dir))
+    CHECK(e.path().filename().string().rfind(".mrid", 0) != 0);
+
+  const Eigen::MatrixXd vq = read_mat_matrix(dir / "DataLookup.mat", "vq");
+  const Eigen::MatrixXd iq = read_mat_matrix(dir / "DataLookup.mat", "iq");
+  const Eigen::MatrixXd Fqa = read_mat_matrix(dir / "DataLookup.mat", "Fqa");
+  CHECK(vq.rows() == 111);
+  CHECK(vq.cols() == 196);
+  CHECK(vq(3, 0) == -96.0);
+  CHECK(vq(3, 195) == 99.0);
+  CHECK(iq(110, 4) == 1.1);
+  CHECK(iq(0, 4) == 0.0);
+  CHECK(Fqa(37, 150) == t.force_accel_n(37, 150));
+  CHECK(read_mat_matrix(dir / "DataLookup.mat", "Fqd")(2, 3) == t.force_decel_n(2, 3));
+  const Eigen::MatrixXd Fia = read_mat_matrix(dir / "CurrentLookup.mat", "Fia");
+  const Eigen::MatrixXd via = read_mat_matrix(dir / "CurrentLookup.mat", "via");
+  const Eigen::MatrixXd Ia = read_mat_matrix(dir / "CurrentLookup.mat", "Ia");
+  CHECK(Fia.rows() == 1);
+  CHECK(Fia.cols() == 103);
+  CHECK(via.rows() == 196);
+  CHECK(via.cols() == 1);
+  CHECK(Ia.rows() == 196);
+  CHECK(Ia.cols() == 103);
+  CHECK(Ia(100, 60) == t.current_accel_a(100, 60));
+  CHECK(read_mat_matrix(dir / "CurrentLookup.mat", "Id")(9, 8) == t.current_decel_a(9, 8));
+  CHECK(read_mat_matrix(dir / "CurrentLookup.mat", "vid").rows() == 196);
+  CHECK(read_mat_matrix(dir / "CurrentLookup.mat", "Fid").cols() == 103);
+
+  const TableSet back = load_table_set(dir);
+  CHECK(back.velocity_mm_s == t.velocity_mm_s);
+  CHECK(back.current_a == t.current_a);
+  CHECK(back.force_n == t.force_n);
+  CHECK(back.force_accel_n.values == t.force_accel_n.values);
+  CHECK(back.current_decel_a.values == t.current_decel_a.values);
+  CHECK(back.current_accel_saturation.values == t.current_accel_saturation.values);
+  CHECK(back.force(12.3, 0.456, true) == t.force(12.3, 0.456, true));
+
+  const std::string csv = read_text(dir / "force_accel.csv");
+  CHECK(csv.find("current_A,velocity_mm_s,force_N,flags\n") != std::string::npos);
+  CHECK(read_text(dir / "current_decel.csv").find("velocity_mm_s,force_N,current_A,saturation\n") !=
+        std::string::npos);
+
+  const fs::path h = dir / "mrid_tables.h";
+  CHECK(run("cc -std=c99 -pedantic -Wall -Wextra -Werror -fsyntax-only -x c " + h.string()) == 0);
+  CHECK(run("c++ -std=c++17 -Wall -Wextra -Werror -fsyntax-only -x c++ " + h.string()) == 0);
+  CHECK(read_text(h).find("#define MRID_TABLES_N_VELOCITY 196") != std::string::npos);
+}
+
+TEST_CASE("load_table_set names the file and key of a malformed tables.json") {
+  const fs::path dir = fresh_dir("bad");
+  std::ofstream(dir / "tables.json") << R"({"axes": {"velocity_mm_s": [0, 1], "current_a": [0, 1]}})";
+  CHECK_THROWS_WITH(load_table_set(dir), Catch::Contains("tables.json") &&
+                                             Catch::Contains("axes.force_n"));
+  CHECK_THROWS_WITH(load_table_set(dir / "missing.json"), Catch::Contains("missing.json"));
+}
+
+TEST_CASE("mrid tables CLI: writes every file, warns beyond fitted currents, writes nothing on error") {
+  const fs::path dir = fresh_dir("cli");
+  FitRecord rec;
+  rec.tool_version = "test";
+  rec.stroke = kBench;
+  rec.summary.joint.model = truth_model();
+  for (int r = 0; r <= 10; ++r) {
+    RunFit f;
+    f.current_a = 0.1 * r;  // fitted up to 1.0 A: the default 1.1 A range goes beyond
+    f.file = "run.mat";
+    rec.summary.runs.push_back(f);
+  }
+  write_fit_json(dir / "fit.json", rec);
+  const std::string mrid = MRID_BINARY;
+  CHECK(run(mrid + " tables " + (dir / "fit.json").string() + " -o " + (dir / "out").string()) == 0);
+  for (const auto& name : table_file_names()) CHECK(fs::exists(dir / "out" / name));
+  const TableSet t = load_table_set(dir / "out");
+  REQUIRE(t.warnings.size() == 1);
+  CHECK(t.warnings[0].find("fitted runs") != std::string::npos);
+  CHECK((t.force_accel_flags(110, 50) & kOutsideRunCurrents) != 0);
+  CHECK((t.force_accel_flags(100, 50) & kOutsideRunCurrents) == 0);
+
+  CHECK(run(mrid + " tables " + (dir / "fit.json").string() + " -o " + (dir / "bad").string() +
+            " --v-step 0.7") == 2 * 256);
+  CHECK(!fs::exists(dir / "bad" / "tables.json"));
+  CHECK(run(mrid + " tables " + (dir / "fit.json").string() + " -o " + (dir / "small").string() +
+            " --i-max 1.0 --i-step 0.1 --f-min -100 --f-max 100 --f-step 50") == 0);
+  // --from-data reloads the campaign recorded in fit.json (the synthetic bench
+  // fixture) and conditions it as recorded.
+  rec.campaign_source = fs::path(MRID_SOURCE_DIR) / "fixtures" / "bench";
+  write_fit_json(dir / "fit_data.json", rec);
+  CHECK(run(mrid + " tables " + (dir / "fit_data.json").string() + " -o " +
+            (dir / "data").string() + " --from-data") == 0);
+  const TableSet data = load_table_set(dir / "data");
+  CHECK(data.source == "data");
+  CHECK(data.warnings.empty());  // the fixture has runs from 0 to 1.1 A
+  // Loose bound: a smoke test of the CLI path, not of accuracy (that is the
+  // noise-free test above); this fixture has 3.3 N force noise and its 36 Hz
+  // low-pass rounds the loop, and data-vs-model differences measured 16 N RMS.
+  CHECK(std::abs(data.force(50, 0.5, true) - t.force(50, 0.5, true)) < 30.0);
+
+  const TableSet small = load_table_set(dir / "small");
+  CHECK(small.current_a.size() == 11);
+  CHECK(small.force_n.size() == 5);
+  CHECK(small.warnings.empty());
+}
