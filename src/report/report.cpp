@@ -1,0 +1,342 @@
+#include "report/report.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <map>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "report/report_data.h"
+#include "report/report_figures.h"
+#include "tables/lookup.h"
+
+namespace mrid {
+
+namespace fs = std::filesystem;
+using namespace report_internal;
+
+namespace {
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+std::string value_with_error(double value, double std_error) {
+  return fmt("%.5g", value) + "<span class=\"se\"> ± " + fmt("%.2g", std_error) + "</span>";
+}
+
+// "191.47 + 35.224·I + 22.781·I² − 1.5337·I³"
+std::string polynomial_text(const Polynomial& p) {
+  static const char* powers[] = {"", "·I", "·I²", "·I³", "·I⁴", "·I⁵"};
+  std::string s;
+  for (std::size_t k = 0; k < p.coefficients.size(); ++k) {
+    const double c = p.coefficients[k];
+    const std::string pow = k < 6 ? powers[k] : "·I^" + std::to_string(k);
+    if (k == 0)
+      s += fmt("%.5g", c);
+    else
+      s += (c < 0 ? " − " : " + ") + fmt("%.5g", std::abs(c)) + pow;
+  }
+  return s;
+}
+
+std::string fit_json_time(const fs::path& file) {
+  std::error_code ec;
+  const auto ftime = fs::last_write_time(file, ec);
+  if (ec) return "unknown";
+  const std::time_t t =
+      std::chrono::system_clock::to_time_t(std::chrono::file_clock::to_sys(ftime));
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S UTC", &tm);
+  return buf;
+}
+
+constexpr const char* kStyle = R"(
+body{font-family:system-ui,-apple-system,"Segoe UI",sans-serif;margin:1.5em auto;max-width:1320px;padding:0 1em;color:#222}
+h1{font-size:1.5em;margin-bottom:.2em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
+h3{font-size:1.05em;margin:1.2em 0 .3em}
+table{border-collapse:collapse;font-size:.85em}td,th{padding:.2em .5em;border-bottom:1px solid #e4e4e4;text-align:right;white-space:nowrap}
+th{background:#f3f3f3}td.l,th.l{text-align:left}
+table.meta td{text-align:left;border:none;padding:.1em .8em .1em 0}table.meta td:first-child{color:#666}
+.se{color:#777;font-size:.9em}.bad{color:#b00020;font-weight:bold}.ok{color:#1b7a1b}
+.warn{background:#fdecea;border:2px solid #d93025;border-radius:4px;padding:.6em 1em;margin:1em 0}
+.warn h2{border:none;margin:0 0 .3em;color:#b00020;font-size:1.15em}
+.note{background:#fff8e1;border:1px solid #f0c36d;border-radius:4px;padding:.5em 1em;margin:1em 0}
+.grid2{display:grid;grid-template-columns:repeat(auto-fit,minmax(420px,1fr));gap:10px}
+.grid3{display:grid;grid-template-columns:repeat(3,minmax(0,1fr));gap:6px}
+@media (max-width:900px){.grid3{grid-template-columns:1fr}}
+figure{margin:0}figcaption{font-size:.8em;color:#555;text-align:center}
+svg{width:100%;height:auto;display:block}
+.scroll{overflow-x:auto}
+code{background:#f3f3f3;padding:0 .2em}
+)";
+
+struct Page {
+  const FitRecord& record;
+  const fs::path& fit_json;
+  const RebuiltCampaign& campaign;
+  const std::optional<TableSet>& tables;
+  const std::string& tables_error;
+  const std::map<std::string, std::string>& svg;
+  const ReportOptions& options;
+};
+
+std::string figure(const Page& p, const std::string& name, const std::string& caption) {
+  return "<figure>" + p.svg.at(name) + "<figcaption>" + caption + "</figcaption></figure>\n";
+}
+
+void header(std::ostream& o, const Page& p) {
+  const FitRecord& r = p.record;
+  const auto row = [&o](const std::string& k, const std::string& v) {
+    o << "<tr><td>" << k << "</td><td>" << v << "</td></tr>\n";
+  };
+  o << "<h1>Fit report: " << html_escape(r.campaign_name) << "</h1>\n<table class=\"meta\">\n";
+  row("Campaign", html_escape(r.campaign_name));
+  row("Source", "<code>" + html_escape(r.campaign_source.string()) + "</code>");
+  row("Fit record", "<code>" + html_escape(p.fit_json.string()) + "</code>");
+  row("Fitted with", "mrid " + html_escape(r.tool_version));
+  if (!p.options.tool_version.empty())
+    row("Report by", "mrid " + html_escape(p.options.tool_version));
+  row("Method", r.thesis ? "thesis mode (the seed's procedure)" : "mrid method");
+  std::string cond = "2nd-order Butterworth low-pass at " + fmt("%.4g", r.cutoff_hz) + " Hz, " +
+                     (r.zero_phase ? "zero-phase (forward-backward)" : "causal (the seed's filter)");
+  cond += r.thesis ? "; velocity by backward differences" : "; velocity by central differences";
+  row("Conditioning", cond);
+  row("Gauge", r.thesis ? "none: all seven parameters free (the seed's procedure); α values are "
+                          "not comparable between runs"
+                        : html_escape(kGaugeDescription));
+  row("Stroke", fmt("%.4g", r.stroke.frequency_hz) + " Hz, amplitude " +
+                    fmt("%.4g", r.stroke.amplitude_mm) + " mm, peak velocity " +
+                    fmt("%.4g", r.stroke.peak_velocity_mm_s()) + " mm/s");
+  row("Fit time", fmt("%.3f", r.summary.seconds) + " s (fit.json written " +
+                      fit_json_time(p.fit_json) + ")");
+  row("Runs", std::to_string(r.summary.runs.size()));
+  o << "</table>\n";
+}
+
+void banners(std::ostream& o, const Page& p) {
+  const FitSummary& s = p.record.summary;
+  if (!s.all_converged()) {
+    o << "<div class=\"warn\"><h2>⚠ Not every fit converged</h2><ul>\n";
+    for (std::size_t i = 0; i < s.runs.size(); ++i)
+      if (const RunFit& r = s.runs[i]; !r.converged)
+        o << "<li><b>" << html_escape(p.campaign.runs[i].file) << "</b> (" << fmt("%.3g", r.current_a)
+          << " A): " << html_escape(r.termination) << "</li>\n";
+    if (!s.joint.converged)
+      o << "<li><b>joint model</b>: " << html_escape(s.joint.termination) << "</li>\n";
+    o << "</ul>Parameters of these fits are not reliable.</div>\n";
+  }
+  std::vector<std::string> notes = p.campaign.warnings;
+  if (p.tables) notes.insert(notes.end(), p.tables->warnings.begin(), p.tables->warnings.end());
+  if (!p.tables_error.empty()) notes.push_back(p.tables_error);
+  if (notes.empty()) return;
+  o << "<div class=\"note\"><b>Warnings</b><ul>\n";
+  for (const std::string& n : notes) o << "<li>" << html_escape(n) << "</li>\n";
+  o << "</ul></div>\n";
+}
+
+bool any_free_n(const FitSummary& s) {
+  for (const RunFit& r : s.runs)
+    if (r.params.value.n != 2.0 || r.params.std_error.n != 0.0) return true;
+  return false;
+}
+
+void parameter_table(std::ostream& o, const Page& p) {
+  const FitSummary& s = p.record.summary;
+  const bool show_n = any_free_n(s);
+  const std::string zu = show_n ? "mm⁻ⁿ" : "mm⁻²";
+  o << "<h2 id=\"parameters\">Per-run parameters</h2>\n<div class=\"scroll\"><table>\n<tr>"
+    << "<th>I [A]</th><th class=\"l\">file</th><th>γ [" << zu << "]</th><th>β [" << zu
+    << "]</th><th>A</th>" << (show_n ? "<th>n</th>" : "")
+    << "<th>c0 [N·s/mm]</th><th>k0 [N/mm]</th><th>α [" << (p.record.thesis ? "N per unit z" : "N")
+    << "]</th><th>f0 [N]</th>"
+    << "<th>RMSE [N]</th><th>NRMSE [%]</th><th>R²</th><th>iterations</th><th>converged</th></tr>\n";
+  for (std::size_t i = 0; i < s.runs.size(); ++i) {
+    const RunFit& r = s.runs[i];
+    const BoucWenParams& v = r.params.value;
+    const BoucWenParams& e = r.params.std_error;
+    o << "<tr><td>" << fmt("%.3g", r.current_a) << "</td><td class=\"l\">"
+      << html_escape(p.campaign.runs[i].file)
+      << "</td><td>" << value_with_error(v.gamma, e.gamma) << "</td><td>"
+      << value_with_error(v.beta, e.beta) << "</td><td>" << value_with_error(v.A, e.A) << "</td>";
+    if (show_n) o << "<td>" << value_with_error(v.n, e.n) << "</td>";
+    o << "<td>" << value_with_error(v.c0, e.c0) << "</td><td>" << value_with_error(v.k0, e.k0)
+      << "</td><td>" << value_with_error(v.alpha, e.alpha) << "</td><td>"
+      << value_with_error(v.f0, e.f0) << "</td><td>" << fmt("%.3f", r.rmse_n) << "</td><td>"
+      << fmt("%.3f", 100.0 * r.nrmse) << "</td><td>" << fmt("%.5f", r.r2) << "</td><td>"
+      << r.iterations << "</td><td>"
+      << (r.converged ? "<span class=\"ok\">yes</span>" : "<span class=\"bad\">NO</span>")
+      << "</td></tr>\n";
+  }
+  o << "</table></div>\n<p class=\"se\">± values are standard errors (Newey–West corrected "
+       "covariance). RMSE is against the "
+    << (p.record.thesis ? "filtered" : "unfiltered measured") << " force over the fitted span; "
+    << "NRMSE = RMSE / peak |measured force|.</p>\n";
+}
+
+void joint_model(std::ostream& o, const Page& p) {
+  const FitSummary& s = p.record.summary;
+  const JointFit& j = s.joint;
+  const HysteresisShape& sh = j.model.shape;
+  o << "<h3>Joint current-dependent model</h3>\n<table class=\"meta\">\n"
+    << "<tr><td>shape</td><td>γ = " << fmt("%.5g", sh.gamma) << ", β = " << fmt("%.5g", sh.beta)
+    << ", A = " << fmt("%.5g", sh.A) << ", n = " << fmt("%.4g", sh.n) << "</td></tr>\n"
+    << "<tr><td>c0, f0</td><td>c0 = " << fmt("%.5g", j.model.c0)
+    << " N·s/mm, f0 = " << fmt("%.5g", j.model.f0) << " N</td></tr>\n"
+    << "<tr><td>α(I) [N]</td><td>" << polynomial_text(j.model.alpha) << "</td></tr>\n"
+    << "<tr><td>k0(I) [N/mm]</td><td>" << polynomial_text(j.model.k0) << "</td></tr>\n"
+    << "<tr><td>fit</td><td>RMSE " << fmt("%.3f", j.rmse_n) << " N over all runs, "
+    << j.iterations << " iterations, "
+    << (j.converged ? "<span class=\"ok\">converged</span>"
+                    : "<span class=\"bad\">NOT converged</span>")
+    << "</td></tr>\n"
+    << "<tr><td>cubic fits to the per-run values</td><td>α(I) = "
+    << polynomial_text(s.alpha_poly.poly) << "<br>k0(I) = " << polynomial_text(s.k0_poly.poly)
+    << "</td></tr>\n</table>\n";
+}
+
+void current_section(std::ostream& o, const Page& p) {
+  if (p.record.summary.runs.empty()) return;
+  o << "<h2 id=\"current\">Current dependence</h2>\n<div class=\"grid2\">\n"
+    << figure(p, kAlphaFigure, "α per run (±1 standard error), its cubic fit and the joint model")
+    << figure(p, kK0Figure, "k0 per run (±1 standard error), its cubic fit and the joint model")
+    << "</div>\n";
+}
+
+void run_sections(std::ostream& o, const Page& p) {
+  o << "<h2 id=\"runs\">Runs</h2>\n<p>Loops: conditioned (filtered) measured force and the "
+       "fitted model simulated along the measured displacement, hysteretic state at its periodic "
+       "steady state. Residual: fitted − "
+    << (p.record.thesis ? "filtered" : "unfiltered measured")
+    << " force, the fit's own residuals. Long spans are thinned to at most "
+    << p.options.max_points_per_plot << " points per curve (residuals keep their extremes).</p>\n";
+  const auto& runs = p.record.summary.runs;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const RunFit& r = runs[i];
+    o << "<h3>" << html_escape(p.campaign.runs[i].file) << " — " << fmt("%.3g", r.current_a) << " A, RMSE "
+      << fmt("%.3f", r.rmse_n) << " N, R² " << fmt("%.5f", r.r2)
+      << (r.converged ? "" : " <span class=\"bad\">NOT converged</span>") << "</h3>\n"
+      << "<div class=\"grid3\">\n"
+      << figure(p, run_figure(i, "fx"), "force–displacement")
+      << figure(p, run_figure(i, "fv"), "force–velocity")
+      << figure(p, run_figure(i, "res"), "residual over time") << "</div>\n";
+  }
+}
+
+std::size_t count_saturated(const FlagGrid<std::uint8_t>& g) {
+  std::size_t n = 0;
+  for (auto v : g.values) n += v != kAchieved;
+  return n;
+}
+
+void table_section(std::ostream& o, const Page& p) {
+  o << "<h2 id=\"tables\">Lookup tables</h2>\n";
+  if (!p.tables) {
+    o << "<p>No tables in this folder (no tables.json). Build them with <code>mrid tables "
+      << html_escape((p.fit_json).string()) << " -o " << html_escape(p.fit_json.parent_path().string())
+      << "</code>, then run <code>mrid report</code> again.</p>\n";
+    return;
+  }
+  const TableSet& t = *p.tables;
+  o << "<p>From tables.json (source: " << html_escape(t.source) << "). Forward F(I, v): "
+    << t.current_a.size() << " currents × " << t.velocity_mm_s.size()
+    << " velocities; inverse I(v, F): " << t.velocity_mm_s.size() << " velocities × "
+    << t.force_n.size() << " forces. ";
+  const double v_lo = t.velocity_mm_s.front(), v_hi = t.velocity_mm_s.back();
+  if (-t.peak_velocity_mm_s > v_lo || t.peak_velocity_mm_s < v_hi)
+    o << "Dashed lines: ±" << fmt("%.4g", t.peak_velocity_mm_s)
+      << " mm/s, the stroke's peak velocity, beyond which the table holds the value at the "
+         "peak. ";
+  o << "Inverse cells the damper cannot reach (saturated): accelerating "
+    << count_saturated(t.current_accel_saturation) << ", decelerating "
+    << count_saturated(t.current_decel_saturation) << " of "
+    << t.current_accel_saturation.values.size() << ".</p>\n<div class=\"grid2\">\n"
+    << figure(p, kTableFigures[0], "forward table F(I, v), accelerating (a &gt; 0)")
+    << figure(p, kTableFigures[1], "forward table F(I, v), decelerating (a ≤ 0)")
+    << figure(p, kTableFigures[2], "inverse table I(v, F), accelerating (a &gt; 0)")
+    << figure(p, kTableFigures[3], "inverse table I(v, F), decelerating (a ≤ 0)") << "</div>\n";
+}
+
+std::string render(const Page& p) {
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+    << "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+    << "<title>mrid fit report — " << html_escape(p.record.campaign_name) << "</title>\n<style>"
+    << kStyle << "</style>\n</head>\n<body>\n";
+  header(o, p);
+  banners(o, p);
+  parameter_table(o, p);
+  joint_model(o, p);
+  current_section(o, p);
+  run_sections(o, p);
+  table_section(o, p);
+  o << "</body>\n</html>\n";
+  return o.str();
+}
+
+FitRecord load_record(const fs::path& fit_json) {
+  if (!fs::exists(fit_json))
+    throw Error(fit_json.string() + ": no fit record here (run `mrid fit` first)");
+  return read_fit_json(fit_json);
+}
+
+// The tables are optional: a folder without them gets a note; a tables.json
+// that cannot be read gets a warning instead of costing the whole report.
+std::optional<TableSet> load_tables(const fs::path& out_dir, std::string& error) {
+  const fs::path file = out_dir / "tables.json";
+  if (!fs::exists(file)) return std::nullopt;
+  try {
+    return load_table_set(file);
+  } catch (const std::exception& e) {
+    error = std::string("tables not shown: ") + e.what();
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
+void write_report(const fs::path& out_dir, const ReportOptions& options) {
+  const fs::path fit_json = options.fit_json.empty() ? out_dir / "fit.json" : options.fit_json;
+  const FitRecord record = load_record(fit_json);
+  const RebuiltCampaign campaign =
+      rebuild_campaign(record, fit_json, options.campaign, options.settings);
+  std::string tables_error;
+  const std::optional<TableSet> tables = load_tables(out_dir, tables_error);
+
+  std::map<std::string, std::string> svg;
+  {
+    const ScratchFolder scratch("mrid-report-");
+    FigureOptions fo;
+    fo.gnuplot = {options.gnuplot, options.gnuplot_timeout_s};
+    fo.max_points_per_plot = options.max_points_per_plot;
+    svg = draw_figures(record, campaign, tables, scratch.path(), fo);
+  }
+  const Page page{record, fit_json, campaign, tables, tables_error, svg, options};
+  const std::string html = render(page);
+  write_text_atomically(out_dir / "report.html", [&html](std::ostream& out) { out << html; });
+}
+
+}  // namespace mrid

@@ -1,0 +1,167 @@
+#include "report/report_data.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "core/error.h"
+#include "fit/residual.h"
+#include "io/campaign.h"
+
+namespace mrid::report_internal {
+
+namespace fs = std::filesystem;
+
+double RunCurves::rmse_n() const {
+  const Eigen::VectorXd r = residual_n();
+  return r.size() ? std::sqrt(r.squaredNorm() / static_cast<double>(r.size())) : 0.0;
+}
+
+namespace {
+
+fs::path campaign_path(const FitRecord& record, const fs::path& fit_json,
+                       const std::optional<fs::path>& campaign_override) {
+  const fs::path source = campaign_override ? *campaign_override : record.campaign_source;
+  if (source.empty())
+    throw Error(fit_json.string() + ": records no campaign source; pass the campaign with --campaign");
+  if (!fs::exists(source)) {
+    std::string m = fit_json.string() + ": the campaign '" + source.string() + "' does not exist";
+    if (!campaign_override && source.is_relative())
+      m += " (the path is relative to the folder `mrid fit` ran in: run `mrid report` there, or "
+           "pass the campaign with --campaign)";
+    throw Error(m);
+  }
+  return source;
+}
+
+// The run's file as fit.json records it: relative to the campaign's folder.
+std::string recorded_name(const RunTrace& run, const Campaign& c) {
+  const fs::path base = fs::is_directory(c.source) ? c.source : c.source.parent_path();
+  fs::path rel = run.file.lexically_relative(base);
+  if (rel.empty()) {  // one path absolute, the other relative
+    std::error_code ec;
+    rel = fs::weakly_canonical(run.file, ec).lexically_relative(fs::weakly_canonical(base, ec));
+  }
+  return (rel.empty() ? run.file : rel).string();
+}
+
+bool same_current(const RunTrace& run, const RunFit& fit) {
+  return std::abs(run.current_a - fit.current_a) < 1e-9;
+}
+
+const RunTrace& find_run(const Campaign& c, const RunFit& fit, const fs::path& fit_json) {
+  if (!fit.file.empty()) {
+    for (const RunTrace& run : c.runs)
+      if (recorded_name(run, c) == fit.file || run.file == fs::path(fit.file)) return run;
+    // Older records hold other path forms; the file name and current still identify the run.
+    for (const RunTrace& run : c.runs)
+      if (run.file.filename() == fs::path(fit.file).filename() && same_current(run, fit))
+        return run;
+  }
+  // A record without the file name: the current identifies the run if no other shares it.
+  const RunTrace* match = nullptr;
+  int matches = 0;
+  for (const RunTrace& run : c.runs)
+    if (same_current(run, fit)) match = &run, ++matches;
+  if (fit.file.empty() && matches == 1) return *match;
+  throw Error(fit_json.string() + ": run '" + fit.file + "' (" + std::to_string(fit.current_a) +
+              " A) is not in the campaign '" + c.source.string() + "'");
+}
+
+ConditionOptions conditioning_as_fitted(const FitRecord& record, const Campaign& campaign,
+                                        const std::optional<CampaignSettings>& settings) {
+  CampaignSettings cli = settings.value_or(CampaignSettings{});
+  if (!settings) {
+    // Standalone report: fit.json records the filter the fit used, not the
+    // command line; the cut-off stays automatic when that reproduces it.
+    cli.thesis = record.thesis;
+    cli.filter.zero_phase = record.zero_phase;
+  }
+  return condition_options(merge_settings(cli, campaign));
+}
+
+RunCurves curves_of(const ConditionedRun& run, const RunFit& fit, bool thesis,
+                    const std::string& file) {
+  using fit_internal::make_fit_data;
+  const fit_internal::FitData d = make_fit_data(run, thesis, fit.prelude_cycles);
+  const BoucWenParams& p = fit.params.value;
+  // RK4 substeps only matter for n ≠ 2 (n = 2 is solved exactly); the fitter's
+  // own count is not in fit.json, so take the count its accuracy rule asks for.
+  const int substeps = std::max({1, fit.substeps, rk4_substeps(shape_of(p), d.dx_max)});
+  const Eigen::VectorXd z =
+      simulate_z(shape_of(p), d.x_path, 0.0, substeps).segment(d.prelude, d.x.size());
+  RunCurves c;
+  c.file = file;
+  c.current_a = fit.current_a;
+  const Eigen::Index first = run.span.first, count = run.span.count;
+  c.t_s = Eigen::VectorXd::LinSpaced(count, static_cast<double>(first),
+                                     static_cast<double>(first + count - 1)) /
+          run.sample_rate_hz;
+  c.x_mm = d.x;
+  c.v_mm_s = d.v;
+  c.force_filtered_n = run.force_n.segment(first, count);
+  c.force_target_n = d.f;
+  c.force_model_n = (p.c0 * d.v + p.k0 * d.x + p.alpha * z).array() + p.f0;
+  return c;
+}
+
+}  // namespace
+
+RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_json,
+                                 const std::optional<fs::path>& campaign_override,
+                                 const std::optional<CampaignSettings>& settings) {
+  const Campaign campaign = load_campaign(campaign_path(record, fit_json, campaign_override));
+  ConditionOptions options = conditioning_as_fitted(record, campaign, settings);
+  RebuiltCampaign out;
+  out.warnings = campaign.warnings;
+  for (const RunFit& fit : record.summary.runs) {
+    const RunTrace& trace = find_run(campaign, fit, fit_json);
+    ConditionedRun run = condition_run(trace, options);
+    if (&fit == &record.summary.runs.front() && record.cutoff_hz > 0 &&
+        std::abs(run.cutoff_hz - record.cutoff_hz) > 1e-9 * record.cutoff_hz) {
+      options.cutoff_hz = record.cutoff_hz;  // the automatic choice differs: use the recorded one
+      run = condition_run(trace, options);
+    }
+    const std::string file = fit.file.empty() ? recorded_name(trace, campaign) : fit.file;
+    out.runs.push_back(curves_of(run, fit, record.thesis, file));
+    const double rebuilt = out.runs.back().rmse_n();
+    // The fit's RMSE comes from Ceres's final cost; the same residual vector
+    // rebuilt here agrees to rounding. A larger gap means the data or the span
+    // settings (not recorded in fit.json) changed since the fit.
+    if (std::abs(rebuilt - fit.rmse_n) > 1e-3 * std::max(fit.rmse_n, 1e-12)) {
+      std::ostringstream m;
+      m << file << ": the residuals rebuilt from the campaign (RMSE " << rebuilt
+        << " N) differ from the fit's (RMSE " << fit.rmse_n
+        << " N): the data or the span settings changed since the fit, so the plots may not "
+           "show what was fitted";
+      out.warnings.push_back(m.str());
+    }
+  }
+  return out;
+}
+
+std::vector<Eigen::Index> thinned_indices(Eigen::Index n, int max_points) {
+  const Eigen::Index stride = std::max<Eigen::Index>(1, (n + max_points - 1) / std::max(1, max_points));
+  std::vector<Eigen::Index> idx;
+  for (Eigen::Index i = 0; i < n; i += stride) idx.push_back(i);
+  return idx;
+}
+
+std::vector<Eigen::Index> envelope_indices(const Eigen::VectorXd& y, int max_points) {
+  const Eigen::Index n = y.size();
+  if (n <= max_points) return thinned_indices(n, max_points);
+  const Eigen::Index buckets = std::max(1, max_points / 2);
+  std::vector<Eigen::Index> idx;
+  for (Eigen::Index b = 0; b < buckets; ++b) {
+    const Eigen::Index lo = b * n / buckets, hi = (b + 1) * n / buckets;
+    if (hi <= lo) continue;
+    Eigen::Index imin = 0, imax = 0;
+    y.segment(lo, hi - lo).minCoeff(&imin);
+    y.segment(lo, hi - lo).maxCoeff(&imax);
+    idx.push_back(lo + std::min(imin, imax));
+    if (imin != imax) idx.push_back(lo + std::max(imin, imax));
+  }
+  return idx;
+}
+
+}  // namespace mrid::report_internal

@@ -1,0 +1,34 @@
+// Internal to the report stage: every figure of the page, drawn by one
+// gnuplot run over data files in a scratch folder.
+#pragma once
+#include <map>
+#include <optional>
+#include <string>
+
+#include "report/gnuplot.h"
+#include "report/report_data.h"
+#include "tables/lookup.h"
+
+namespace mrid::report_internal {
+
+// Figure names (keys of the map draw_figures returns).
+std::string run_figure(std::size_t run_index, const char* kind);  // kind: "fx", "fv", "res"
+inline constexpr const char* kAlphaFigure = "alpha";
+inline constexpr const char* kK0Figure = "k0";
+inline constexpr const char* kTableFigures[] = {"fwd_accel", "fwd_decel", "inv_accel",
+                                                "inv_decel"};
+
+struct FigureOptions {
+  GnuplotOptions gnuplot;
+  int max_points_per_plot = 2000;
+};
+
+// Writes the data files and the script into `scratch`, runs gnuplot and
+// returns each figure's inline-ready SVG by name.
+std::map<std::string, std::string> draw_figures(const FitRecord& record,
+                                                const RebuiltCampaign& campaign,
+                                                const std::optional<TableSet>& tables,
+                                                const std::filesystem::path& scratch,
+                                                const FigureOptions& options);
+
+}  // namespace mrid::report_internal

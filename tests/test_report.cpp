@@ -1,0 +1,356 @@
+// mrid report: the page's content and self-containment, and that every
+// failure leaves neither report.html nor scratch files behind.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <optional>
+#include <random>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "core/error.h"
+#include "fit/pipeline.h"
+#include "report/report.h"
+#include "report/report_data.h"
+#include "tables/tables.h"
+
+namespace fs = std::filesystem;
+using namespace mrid;
+
+namespace {
+
+const fs::path kBench = fs::path(MRID_SOURCE_DIR) / "fixtures" / "bench";
+constexpr std::size_t kBenchRuns = 12;
+constexpr std::size_t kFiguresPerRun = 3;  // F–x, F–v, residual
+constexpr std::size_t kCurrentFigures = 2; // α(I), k0(I)
+constexpr std::size_t kTableFigures = 4;   // forward/inverse × accelerating/decelerating
+
+// A fresh folder, removed at the end of the test.
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::random_device rd;
+    path = fs::temp_directory_path() / ("mrid-test-report-" + std::to_string(rd()) + "-" +
+                                        std::to_string(rd()));
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+// Sets an environment variable for the scope of a test.
+struct ScopedEnv {
+  std::string name;
+  std::optional<std::string> old;
+  ScopedEnv(const std::string& n, const std::string& value) : name(n) {
+    if (const char* v = std::getenv(n.c_str())) old = v;
+    setenv(n.c_str(), value.c_str(), 1);
+  }
+  ~ScopedEnv() {
+    if (old)
+      setenv(name.c_str(), old->c_str(), 1);
+    else
+      unsetenv(name.c_str());
+  }
+};
+
+// Scratch folders go into a private TMPDIR so the test can see leftovers.
+struct PrivateTmp {
+  TempDir dir;
+  ScopedEnv env{"TMPDIR", dir.path.string()};
+  // No scratch folder of the report left (test folders live here too).
+  bool no_scratch_left() const {
+    for (const auto& e : fs::directory_iterator(dir.path))
+      if (e.path().filename().string().rfind("mrid-report-", 0) == 0) return false;
+    return true;
+  }
+};
+
+const FitRecord& bench_record() {
+  static const FitRecord record = fit_campaign_record(load_campaign(kBench), {}, "test");
+  return record;
+}
+
+fs::path write_fit(const fs::path& dir, const FitRecord& record = bench_record()) {
+  write_fit_json(dir / "fit.json", record);
+  return dir / "fit.json";
+}
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+  return n;
+}
+
+std::string fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+void require_self_contained(const std::string& html) {
+  CHECK(count(html, "http://") == 0);
+  CHECK(count(html, "https://") == 0);
+  CHECK(count(html, "src=") == 0);
+  CHECK(count(html, "<script") == 0);
+  CHECK(count(html, "<link") == 0);
+  CHECK(count(html, "@import") == 0);
+  // Every reference is to an id in the page or to inline data.
+  const std::regex href(R"(href=['"]([^'"]*)['"])");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), href); it != std::sregex_iterator();
+       ++it) {
+    const std::string target = (*it)[1];
+    INFO(target.substr(0, 40));
+    CHECK((target.rfind("#", 0) == 0 || target.rfind("data:image/png;base64,", 0) == 0));
+  }
+  const std::regex url(R"(url\(([^)]*)\))");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), url); it != std::sregex_iterator();
+       ++it)
+    CHECK(std::string((*it)[1]).rfind("#", 0) == 0);
+}
+
+// Ids must be unique within a page, although every gnuplot SVG defines the same ones.
+void require_unique_ids(const std::string& html) {
+  const std::regex id(R"( id=['"]([^'"]*)['"])");
+  std::set<std::string> seen;
+  std::size_t duplicates = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), id); it != std::sregex_iterator();
+       ++it)
+    duplicates += !seen.insert((*it)[1]).second;
+  CHECK(duplicates == 0);
+  CHECK(seen.size() > 0);
+}
+
+}  // namespace
+
+TEST_CASE("the bench report is self-contained, with every figure, run and parameter") {
+  PrivateTmp tmp;
+  TempDir out;
+  write_fit(out.path);
+  write_report(out.path);
+  const std::string html = read_text(out.path / "report.html");
+  REQUIRE(!html.empty());
+  CHECK(count(html, "<svg") == kBenchRuns * kFiguresPerRun + kCurrentFigures);
+  CHECK(count(html, "</svg>") == count(html, "<svg"));
+  require_self_contained(html);
+  require_unique_ids(html);
+  CHECK(count(html, "No tables in this folder") == 1);
+  CHECK(count(html, "Not every fit converged") == 0);
+
+  const FitRecord& record = bench_record();
+  REQUIRE(record.summary.runs.size() == kBenchRuns);
+  for (const RunFit& r : record.summary.runs) {
+    INFO(r.file);
+    const BoucWenParams& v = r.params.value;
+    const BoucWenParams& e = r.params.std_error;
+    // Table row (header, caption of the run's figures): at least twice.
+    CHECK(count(html, r.file) >= 2);
+    for (double p : {v.gamma, v.beta, v.A, v.c0, v.k0, v.alpha, v.f0})
+      CHECK(count(html, ">" + fmt("%.5g", p) + "<") >= 1);
+    for (double se : {e.gamma, e.beta, e.A, e.c0, e.k0, e.alpha, e.f0})
+      CHECK(count(html, "± " + fmt("%.2g", se) + "<") >= 1);
+    CHECK(count(html, ">" + fmt("%.3f", r.rmse_n) + "<") >= 1);
+    CHECK(count(html, ">" + fmt("%.3f", 100 * r.nrmse) + "<") >= 1);
+    CHECK(count(html, ">" + fmt("%.5f", r.r2) + "<") >= 1);
+  }
+  CHECK(count(html, kBench.string()) >= 1);  // the campaign source in the header
+  CHECK(count(html, "mrid test") >= 1);      // the fitting version
+  CHECK(tmp.no_scratch_left());
+}
+
+TEST_CASE("with tables.json the report adds the forward and inverse heat maps") {
+  PrivateTmp tmp;
+  TempDir out;
+  const fs::path fit_json = write_fit(out.path);
+  TableOptions o;  // a coarse grid keeps the test quick; the figures are the same kind
+  o.velocity_mm_s = {-90.0, 90.0, 10.0};
+  o.current_a = {0.0, 1.1, 0.1};
+  o.force_n = {-500.0, 500.0, 50.0};
+  const TableSet tables = build_tables(bench_record(), o);
+  TableProvenance provenance;
+  provenance.fit_json = fit_json;
+  provenance.model = table_model_json(bench_record().summary.joint.model);
+  provenance.options = o;
+  provenance.stroke = bench_record().stroke;
+  write_tables(out.path, tables, provenance);
+
+  write_report(out.path);
+  const std::string html = read_text(out.path / "report.html");
+  CHECK(count(html, "<svg") ==
+        kBenchRuns * kFiguresPerRun + kCurrentFigures + kTableFigures);
+  CHECK(count(html, "No tables in this folder") == 0);
+  CHECK(count(html, "inverse table I(v, F), decelerating") == 1);
+  require_self_contained(html);
+  require_unique_ids(html);
+  CHECK(tmp.no_scratch_left());
+}
+
+TEST_CASE("the plotted residuals are the fit's residuals") {
+  const FitRecord& record = bench_record();
+  const report_internal::RebuiltCampaign rebuilt =
+      report_internal::rebuild_campaign(record, "fit.json", std::nullopt, std::nullopt);
+  REQUIRE(rebuilt.runs.size() == record.summary.runs.size());
+  CHECK(rebuilt.warnings.empty());
+  for (std::size_t i = 0; i < rebuilt.runs.size(); ++i) {
+    INFO(record.summary.runs[i].file);
+    // Same path, same parameters, same residual vector as the fitter's final
+    // cost: agreement to rounding, far inside 1e-6 relative.
+    CHECK(rebuilt.runs[i].rmse_n() ==
+          Approx(record.summary.runs[i].rmse_n).epsilon(1e-6));
+    CHECK(rebuilt.runs[i].x_mm.size() == rebuilt.runs[i].force_model_n.size());
+  }
+
+  SECTION("a span other than the fitted one is flagged") {
+    CampaignSettings other;
+    other.span.cycles = 2;
+    const auto mismatched =
+        report_internal::rebuild_campaign(record, "fit.json", std::nullopt, other);
+    REQUIRE(mismatched.warnings.size() == record.summary.runs.size());
+    CHECK(mismatched.warnings.front().find("differ from the fit's") != std::string::npos);
+  }
+}
+
+TEST_CASE("a manifest campaign's runs are found and rebuilt as fitted") {
+  const fs::path manifest = fs::path(MRID_SOURCE_DIR) / "fixtures" / "csv" / "campaign.toml";
+  const FitRecord record = fit_campaign_record(load_campaign(manifest), {}, "test");
+  const auto rebuilt =
+      report_internal::rebuild_campaign(record, "fit.json", std::nullopt, std::nullopt);
+  REQUIRE(rebuilt.runs.size() == record.summary.runs.size());
+  CHECK(rebuilt.warnings.empty());
+  for (std::size_t i = 0; i < rebuilt.runs.size(); ++i) {
+    INFO(rebuilt.runs[i].file);
+    CHECK(rebuilt.runs[i].current_a == record.summary.runs[i].current_a);
+    CHECK(fs::path(rebuilt.runs[i].file).extension() == ".csv");
+    CHECK(rebuilt.runs[i].rmse_n() == Approx(record.summary.runs[i].rmse_n).epsilon(1e-6));
+  }
+}
+
+TEST_CASE("unconverged fits get a warning banner; names are HTML-escaped") {
+  PrivateTmp tmp;
+  TempDir out;
+  FitRecord record = bench_record();
+  record.campaign_name = "rig <A&B>";
+  record.summary.runs[2].converged = false;
+  record.summary.runs[2].termination = "No convergence <max iterations>";
+  write_fit(out.path, record);
+  write_report(out.path);
+  const std::string html = read_text(out.path / "report.html");
+  CHECK(count(html, "Not every fit converged") == 1);
+  CHECK(count(html, "No convergence &lt;max iterations&gt;") == 1);
+  CHECK(count(html, "rig &lt;A&amp;B&gt;") >= 2);
+  CHECK(count(html, "rig <A&B>") == 0);
+  CHECK(count(html, "NOT converged") == 1);  // the run's heading (the joint model converged)
+}
+
+TEST_CASE("report errors name the missing file and leave nothing behind") {
+  PrivateTmp tmp;
+  TempDir out;
+
+  SECTION("no fit.json") {
+    try {
+      write_report(out.path);
+      FAIL("expected mrid::Error");
+    } catch (const Error& e) {
+      CHECK(std::string(e.what()).find((out.path / "fit.json").string()) != std::string::npos);
+    }
+  }
+
+  SECTION("a campaign that moved") {
+    FitRecord record = bench_record();
+    record.campaign_source = "moved/away/bench";
+    write_fit(out.path, record);
+    try {
+      write_report(out.path);
+      FAIL("expected mrid::Error");
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      CHECK(m.find("moved/away/bench") != std::string::npos);
+      CHECK(m.find("--campaign") != std::string::npos);
+    }
+    ReportOptions o;
+    o.campaign = kBench;
+    write_report(out.path, o);
+    CHECK(fs::exists(out.path / "report.html"));
+  }
+  CHECK(tmp.no_scratch_left());
+}
+
+TEST_CASE("without a working gnuplot no report.html and no scratch files remain") {
+  PrivateTmp tmp;
+  TempDir out;
+  TempDir bin;
+  write_fit(out.path);
+
+  SECTION("gnuplot not on PATH") {
+    ScopedEnv path("PATH", bin.path.string());
+    CHECK_THROWS_WITH(write_report(out.path), Catch::Contains("gnuplot not found") &&
+                                                  Catch::Contains("apt-get install gnuplot-nox"));
+    CHECK(!fs::exists(out.path / "report.html"));
+  }
+
+  SECTION("gnuplot fails: its message is reported, the previous report stays") {
+    const fs::path fake = bin.path / "gnuplot";
+    std::ofstream(fake) << "#!/bin/sh\necho 'report.gp, line 7: undefined variable: boom' >&2\n"
+                           "exit 1\n";
+    fs::permissions(fake, fs::perms::owner_all);
+    std::ofstream(out.path / "report.html") << "previous";
+    ReportOptions o;
+    o.gnuplot = fake.string();
+    CHECK_THROWS_WITH(write_report(out.path, o),
+                      Catch::Contains("exit status 1") && Catch::Contains("undefined variable: boom"));
+    CHECK(read_text(out.path / "report.html") == "previous");
+  }
+
+  SECTION("gnuplot hangs: it is stopped at the timeout") {
+    const fs::path fake = bin.path / "gnuplot";
+    std::ofstream(fake) << "#!/bin/sh\nexec sleep 30\n";
+    fs::permissions(fake, fs::perms::owner_all);
+    ReportOptions o;
+    o.gnuplot = fake.string();
+    o.gnuplot_timeout_s = 0.3;
+    CHECK_THROWS_WITH(write_report(out.path, o), Catch::Contains("did not finish within 0.3 s"));
+    CHECK(!fs::exists(out.path / "report.html"));
+  }
+  CHECK(tmp.no_scratch_left());
+}
+
+TEST_CASE("long spans are thinned to the point budget") {
+  using report_internal::envelope_indices;
+  using report_internal::thinned_indices;
+  CHECK(thinned_indices(100, 2000).size() == 100);
+  CHECK(thinned_indices(5000, 2000).size() <= 2000);
+  CHECK(thinned_indices(5000, 2000).size() >= 1000);
+  // The envelope keeps the extremes a stride would skip.
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(10001);
+  y[4321] = 7.0;
+  y[777] = -3.0;
+  const auto idx = envelope_indices(y, 100);
+  CHECK(idx.size() <= 100);
+  CHECK(std::count(idx.begin(), idx.end(), 4321) == 1);
+  CHECK(std::count(idx.begin(), idx.end(), 777) == 1);
+  CHECK(std::is_sorted(idx.begin(), idx.end()));
+}
+
+TEST_CASE("mrid report CLI writes the page") {
+  PrivateTmp tmp;
+  TempDir out;
+  write_fit(out.path);
+  const std::string cmd = std::string("'") + MRID_BINARY + "' report '" + out.path.string() +
+                          "' > '" + (out.path / "stdout.txt").string() + "' 2>&1";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  CHECK(fs::exists(out.path / "report.html"));
+  CHECK(read_text(out.path / "stdout.txt").find("report.html") != std::string::npos);
+}
