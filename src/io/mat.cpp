@@ -47,6 +47,35 @@ std::uint32_t byte_swapped(std::uint32_t v) {
   return (v >> 24) | ((v >> 8) & 0xFF00u) | ((v << 8) & 0xFF0000u) | (v << 24);
 }
 
+// matio trusts the sizes in a matrix's first sub-elements (array flags,
+// dimensions, name) and allocates what they claim: a corrupt dimensions tag of
+// 0x70000008 bytes made it malloc 3.7 GB (found by fuzz/fuzz_mat). Each of
+// them must lie inside its variable's element [begin, end).
+void check_matrix_header(std::ifstream& in, const std::filesystem::path& file, int index,
+                         std::uint64_t begin, std::uint64_t end, bool swap) {
+  std::uint64_t offset = begin;
+  for (int sub = 0; sub < 3 && offset < end; ++sub) {
+    std::array<std::uint32_t, 2> tag{};
+    if (end - offset < 8)
+      throw Error(file.string() + ": corrupt MAT file (variable #" + std::to_string(index) +
+                  " has an incomplete sub-element tag at byte " + std::to_string(offset) + ")");
+    in.seekg(static_cast<std::streamoff>(offset));
+    in.read(reinterpret_cast<char*>(tag.data()), sizeof(tag));
+    if (!in) throw Error(file.string() + ": read error at byte " + std::to_string(offset));
+    const std::uint32_t first = swap ? byte_swapped(tag[0]) : tag[0];
+    // A "small data element" packs its size into the tag's upper 16 bits and
+    // its data into the tag's second word: 8 bytes in all.
+    const std::uint64_t bytes = (first >> 16) != 0 ? 0 : (swap ? byte_swapped(tag[1]) : tag[1]);
+    const std::uint64_t next = offset + 8 + (bytes + 7) / 8 * 8;
+    if (next > end)
+      throw Error(file.string() + ": corrupt MAT file (variable #" + std::to_string(index) +
+                  ": a sub-element at byte " + std::to_string(offset) + " claims " +
+                  std::to_string(bytes) + " bytes, past the variable's end at byte " +
+                  std::to_string(end) + ")");
+    offset = next;
+  }
+}
+
 // matio reads a truncated v5 file without complaint and fills the missing
 // samples with zeros (or leftover memory), so the top-level element tags are
 // walked here: each variable must end inside the file.
@@ -78,6 +107,7 @@ void check_v5_not_truncated(const std::filesystem::path& file) {
       throw Error(file.string() + ": truncated MAT file (variable #" + std::to_string(index) +
                   " needs " + std::to_string(end) + " bytes, the file has " +
                   std::to_string(size) + ")");
+    if (type == kMiMatrix) check_matrix_header(in, file, index, offset + 8, end, swap);
     // Uncompressed matrices are padded to 8 bytes; compressed elements are not.
     offset = type == kMiMatrix ? (end + 7) / 8 * 8 : end;
   }
@@ -186,6 +216,24 @@ void check_real_matrix(const std::filesystem::path& file, const std::string& nam
   }
 }
 
+// matio allocates rows × cols elements as the header says before reading any
+// data: a corrupt dimension of 0xFFFFFFF3 made it malloc 32 GB (found by
+// fuzz/fuzz_mat). Data cannot be larger than the file times deflate's best
+// ratio (1032:1), so anything larger is refused before matio is asked to read it.
+void check_size_plausible(const std::filesystem::path& file, const std::string& name,
+                          const matvar_t& info) {
+  constexpr long double kDeflateMaxRatio = 1032.0L;
+  long double bytes = static_cast<long double>(Mat_SizeOfClass(info.class_type));
+  for (int d = 0; d < info.rank; ++d) bytes *= static_cast<long double>(info.dims[d]);
+  std::error_code ec;
+  const auto file_bytes = static_cast<long double>(std::filesystem::file_size(file, ec));
+  if (!ec && bytes > kDeflateMaxRatio * file_bytes + 1024.0L)
+    throw Error(variable_label(file, name) + ": corrupt MAT file (its dimensions " +
+                std::to_string(info.dims[0]) + "x" +
+                std::to_string(info.rank >= 2 ? info.dims[1] : 1) +
+                " need far more data than the file holds)");
+}
+
 bool is_matlab_identifier(const std::string& name) {
   if (name.empty() || name.size() > 63 || !std::isalpha(static_cast<unsigned char>(name[0])))
     return false;
@@ -235,6 +283,7 @@ Eigen::MatrixXd read_mat_matrix(const std::filesystem::path& file, const std::st
                                  : "the file has: " + joined(present)));
   }
   check_real_matrix(file, name, *info);
+  check_size_plausible(file, name, *info);
   const MatVar var{Mat_VarRead(mat.get(), name.c_str())};
   const size_t rows = info->rank >= 1 ? info->dims[0] : 0;
   const size_t cols = info->rank >= 2 ? info->dims[1] : 1;
