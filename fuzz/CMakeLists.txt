@@ -1,0 +1,24 @@
+# libFuzzer targets for the loaders (configure with clang++ and -DMRID_FUZZ=ON).
+# The io and core sources are compiled again here with coverage instrumentation
+# and ASan/UBSan, so the normal libraries (and everything that links them) are
+# unaffected. Run them with scripts/fuzz.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "MRID_FUZZ needs clang++ (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+endif()
+
+set(mrid_fuzz_flags -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                    -fno-omit-frame-pointer -g)
+file(GLOB mrid_fuzz_sources CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/../src/core/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/../src/io/*.cpp)
+add_library(mrid_io_fuzz STATIC ${mrid_fuzz_sources})
+target_include_directories(mrid_io_fuzz PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../src)
+target_compile_options(mrid_io_fuzz PRIVATE ${mrid_fuzz_flags})
+target_link_libraries(mrid_io_fuzz PUBLIC Eigen3::Eigen Threads::Threads PkgConfig::MATIO
+                      tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+
+foreach(target fuzz_csv fuzz_mat fuzz_manifest)
+  add_executable(${target} ${target}.cpp)
+  target_compile_options(${target} PRIVATE ${mrid_fuzz_flags})
+  target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(${target} PRIVATE mrid_io_fuzz)
+endforeach()

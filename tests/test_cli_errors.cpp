@@ -1,0 +1,307 @@
+// Issue 6: every bad input to `mrid fit` ends with a clear message (the file
+// or manifest key, and what is wrong), exit code 2, within seconds — and
+// nothing is written: the -o folder keeps exactly what it held before.
+//
+// Each case copies a shipped fixture campaign into a temporary folder and
+// corrupts one run, so the rest of the campaign is valid and the failure can
+// only come from the corruption.
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <regex>
+
+#include "cli_support.h"
+#include "io/mat.h"
+
+using namespace mrid;
+using namespace mrid::testing;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kPreviousFit = "{\"previous\": \"good fit.json\"}\n";
+
+// A copy of fixtures/<name> in a fresh temporary folder.
+struct CampaignCopy {
+  TempDir dir;
+  fs::path root() const { return dir / "campaign"; }
+  fs::path operator/(const std::string& file) const { return root() / file; }
+  explicit CampaignCopy(const std::string& fixture) {
+    fs::copy(source_path("fixtures/" + fixture), root(), fs::copy_options::recursive);
+  }
+};
+
+// The bench folder with 0A4Hz.mat replaced by `vars`. The lowest current is
+// replaced because runs are loaded and conditioned in ascending current, so the
+// failure comes first rather than after eleven good runs.
+struct BenchWithBadRun : CampaignCopy {
+  BenchWithBadRun() : CampaignCopy("bench") {}
+  fs::path bad_file() const { return *this / "0A4Hz.mat"; }
+  Eigen::VectorXd channel(const char* name) const { return read_mat_vector(bad_file(), name); }
+  void replace(const std::vector<MatVariable>& vars) const { write_mat(bad_file(), vars); }
+};
+
+// Runs `mrid fit INPUT -o OUT` with OUT already holding a previous good
+// fit.json, and checks the whole contract: exit 2, "mrid: error:" naming every
+// piece of `expected`, OUT exactly as before, and a prompt answer.
+void require_rejected(const fs::path& input, const std::vector<std::string>& expected) {
+  TempDir out;
+  write_file(out / "fit.json", kPreviousFit);
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = run_mrid("fit " + quoted(input) + " -o " + quoted(out.path()) + " -q");
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  INFO("stderr: " << r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Catch::StartsWith("mrid: error: "));
+  for (const std::string& piece : expected) CHECK_THAT(r.err, Catch::Contains(piece));
+  CHECK(files_below(out.path()) == std::vector<std::string>{"fit.json"});
+  CHECK(read_file(out / "fit.json") == kPreviousFit);
+  // Bad input is found while loading and conditioning, before any fitting;
+  // 15 s leaves room for a sanitizer build on a loaded machine (a Release run
+  // takes well under a second), while a fit of the campaign takes longer.
+  CHECK(seconds < 15.0);
+}
+
+std::string replaced_line(const std::string& text, long line_number, const std::string& line) {
+  std::istringstream in(text);
+  std::string out, current;
+  for (long n = 1; std::getline(in, current); ++n) out += (n == line_number ? line : current) + "\n";
+  return out;
+}
+
+std::string line_of(const std::string& text, long line_number) {
+  std::istringstream in(text);
+  std::string current;
+  for (long n = 1; std::getline(in, current); ++n)
+    if (n == line_number) return current;
+  return {};
+}
+
+// Applies `edit` to every line of a CSV (the header is line 1).
+void edit_csv(const fs::path& file, const std::function<std::string(long, const std::string&)>& edit) {
+  std::istringstream in(read_file(file));
+  std::string out, line;
+  for (long n = 1; std::getline(in, line); ++n) out += edit(n, line) + "\n";
+  write_file(file, out);
+}
+
+void replace_in_file(const fs::path& file, const std::string& from, const std::string& to) {
+  std::string text = read_file(file);
+  const auto at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  text.replace(at, from.size(), to);
+  write_file(file, text);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- .mat files
+
+TEST_CASE("an empty .mat file is rejected, naming the file") {
+  BenchWithBadRun bench;
+  write_file(bench.bad_file(), "");
+  require_rejected(bench.root(), {"0A4Hz.mat", "empty"});
+}
+
+TEST_CASE("a truncated .mat file is rejected, naming the file") {
+  BenchWithBadRun bench;
+  const std::string bytes = read_file(bench.bad_file());
+  SECTION("cut inside the data") {
+    write_file(bench.bad_file(), bytes.substr(0, bytes.size() / 2));
+    require_rejected(bench.root(), {"0A4Hz.mat", "truncated"});
+  }
+  SECTION("cut inside the 128-byte header") {
+    write_file(bench.bad_file(), bytes.substr(0, 60));
+    require_rejected(bench.root(), {"0A4Hz.mat", "not a MAT file"});
+  }
+}
+
+TEST_CASE("a text file named .mat is rejected as not a MAT file") {
+  BenchWithBadRun bench;
+  write_file(bench.bad_file(), "time,C1V,C2V\n0,0.1,0.2\n0.00125,0.2,0.3\n");
+  require_rejected(bench.root(), {"0A4Hz.mat", "not a MAT file"});
+}
+
+TEST_CASE("a .mat file whose dimensions tag claims gigabytes is rejected without allocating them") {
+  // Found by fuzz/fuzz_mat: matio allocated whatever the dimensions
+  // sub-element claimed (here 0x70000008 bytes, 1.9 GB) before reading it.
+  BenchWithBadRun bench;
+  std::string bytes = read_file(bench.bad_file());
+  // v5 layout: 128-byte header, the matrix tag (8), the array-flags element
+  // (8 + 8), then the dimensions tag: type miINT32 (5) and its byte count.
+  constexpr size_t kDimsTag = 128 + 8 + 16;
+  REQUIRE(bytes.size() > kDimsTag + 8);
+  REQUIRE(bytes[kDimsTag] == 5);
+  const char huge[4] = {0x08, 0x00, 0x00, 0x70};  // little-endian 0x70000008
+  bytes.replace(kDimsTag + 4, 4, huge, 4);
+  write_file(bench.bad_file(), bytes);
+  require_rejected(bench.root(), {"0A4Hz.mat", "corrupt MAT file", "variable #1"});
+}
+
+TEST_CASE("a .mat file without C1V or C2V names the missing variable and lists the present ones") {
+  BenchWithBadRun bench;
+  const Eigen::VectorXd x = bench.channel("C1V"), f = bench.channel("C2V");
+  SECTION("C1V missing") {
+    bench.replace({{"lvdt", x}, {"C2V", f}});
+    require_rejected(bench.root(), {"0A4Hz.mat", "'C1V'", "lvdt, C2V"});
+  }
+  SECTION("C2V missing") {
+    bench.replace({{"C1V", x}, {"loadcell", f}});
+    require_rejected(bench.root(), {"0A4Hz.mat", "'C2V'", "C1V, loadcell"});
+  }
+}
+
+TEST_CASE("channels of different lengths are rejected with both lengths") {
+  BenchWithBadRun bench;
+  const Eigen::VectorXd x = bench.channel("C1V"), f = bench.channel("C2V");
+  REQUIRE(x.size() > 1000);
+  bench.replace({{"C1V", x}, {"C2V", f.head(x.size() - 100)}});
+  require_rejected(bench.root(),
+                   {"0A4Hz.mat", std::to_string(x.size()), std::to_string(x.size() - 100)});
+}
+
+TEST_CASE("NaN and infinite samples are rejected, naming the channel and the sample") {
+  BenchWithBadRun bench;
+  Eigen::VectorXd x = bench.channel("C1V"), f = bench.channel("C2V");
+  SECTION("NaN displacement") {
+    x[123] = std::numeric_limits<double>::quiet_NaN();
+    bench.replace({{"C1V", x}, {"C2V", f}});
+    require_rejected(bench.root(), {"0A4Hz.mat", "C1V", "sample 123", "nan"});
+  }
+  SECTION("infinite force") {
+    f[456] = -std::numeric_limits<double>::infinity();
+    bench.replace({{"C1V", x}, {"C2V", f}});
+    require_rejected(bench.root(), {"0A4Hz.mat", "C2V", "sample 456", "inf"});
+  }
+}
+
+TEST_CASE("a run without excitation (constant displacement) is rejected") {
+  BenchWithBadRun bench;
+  const Eigen::VectorXd f = bench.channel("C2V");
+  bench.replace({{"C1V", Eigen::VectorXd::Constant(f.size(), 0.25)}, {"C2V", f}});
+  require_rejected(bench.root(), {"0A4Hz.mat", "no excitation"});
+}
+
+TEST_CASE("a run shorter than one stroke cycle is rejected") {
+  BenchWithBadRun bench;
+  // 150 samples at 800 Hz = 0.19 s, less than the 0.25 s period of the 4 Hz stroke.
+  const Eigen::VectorXd x = bench.channel("C1V").head(150), f = bench.channel("C2V").head(150);
+  bench.replace({{"C1V", x}, {"C2V", f}});
+  require_rejected(bench.root(), {"0A4Hz.mat", "fewer samples than one stroke cycle"});
+}
+
+TEST_CASE("a force channel clipped at the load cell's rail is refused") {
+  BenchWithBadRun bench;
+  const Eigen::VectorXd x = bench.channel("C1V");
+  Eigen::VectorXd f = bench.channel("C2V");
+  // A load cell saturating at 80 % of the recorded peak: the tops of the force
+  // loop become flat runs of many identical samples at the rail.
+  const double rail = 0.8 * f.maxCoeff();
+  f = f.cwiseMin(rail);
+  bench.replace({{"C1V", x}, {"C2V", f}});
+  require_rejected(bench.root(), {"0A4Hz.mat", "clipped", "saturated"});
+}
+
+// ---------------------------------------------------------------- CSV runs
+
+TEST_CASE("a non-numeric CSV cell is reported with its line and column") {
+  CampaignCopy campaign("csv");
+  const fs::path run = campaign / "run_300mA.csv";
+  edit_csv(run, [](long n, const std::string& line) {
+    if (n != 50) return line;
+    const auto comma = line.find(',');
+    return line.substr(0, comma) + ",0.12x" + line.substr(line.find(',', comma + 1));
+  });
+  require_rejected(campaign / "campaign.toml",
+                   {"run_300mA.csv:50:", "non-numeric cell '0.12x'", "lvdt_V"});
+}
+
+TEST_CASE("a CSV missing a column the manifest names lists the columns it has") {
+  CampaignCopy campaign("csv");
+  const fs::path run = campaign / "run_300mA.csv";
+  edit_csv(run, [](long, const std::string& line) { return line.substr(0, line.rfind(',')); });
+  require_rejected(campaign / "campaign.toml", {"run_300mA.csv", "'loadcell_V'", "lvdt_V"});
+}
+
+TEST_CASE("a ragged CSV row is reported with its line") {
+  CampaignCopy campaign("csv");
+  const fs::path run = campaign / "run_300mA.csv";
+  edit_csv(run, [](long n, const std::string& line) {
+    return n == 77 ? line.substr(0, line.rfind(',')) : line;
+  });
+  require_rejected(campaign / "campaign.toml", {"run_300mA.csv:77:", "2 cells, header has 3"});
+}
+
+// ---------------------------------------------------------------- campaign.toml
+
+TEST_CASE("a manifest naming a missing run file names the key and the file") {
+  CampaignCopy campaign("csv");
+  replace_in_file(campaign / "campaign.toml", "\"run_300mA.csv\"", "\"run_301mA.csv\"");
+  require_rejected(campaign / "campaign.toml",
+                   {"campaign.toml", "run[4].file", "run_301mA.csv", "does not exist"});
+}
+
+TEST_CASE("a manifest with duplicate currents names both runs") {
+  CampaignCopy campaign("csv");
+  replace_in_file(campaign / "campaign.toml", "current_a = 0.3", "current_a = 0.2");
+  require_rejected(campaign / "campaign.toml",
+                   {"campaign.toml", "run[4].current_a", "run_300mA.csv", "run[3]"});
+}
+
+TEST_CASE("a manifest with a zero or negative sample rate names the key") {
+  CampaignCopy campaign("csv");
+  const std::string rate = GENERATE(as<std::string>{}, "0.0", "-1000.0");
+  replace_in_file(campaign / "campaign.toml", "sample_rate_hz = 1000.0",
+                  "sample_rate_hz = " + rate);
+  require_rejected(campaign / "campaign.toml", {"campaign.toml:3", "'sample_rate_hz'", "must be > 0"});
+}
+
+TEST_CASE("a TOML syntax error is reported with its line") {
+  CampaignCopy campaign("csv");
+  const fs::path manifest = campaign / "campaign.toml";
+  const std::string text = read_file(manifest);
+  REQUIRE(line_of(text, 7) == "force_n_per_volt = 500.0");
+  write_file(manifest, replaced_line(text, 7, "force_n_per_volt = = 500.0"));
+  require_rejected(manifest, {"campaign.toml:7"});
+}
+
+TEST_CASE("unknown manifest keys are warnings: the campaign still fits") {
+  CampaignCopy campaign("csv");
+  const fs::path manifest = campaign / "campaign.toml";
+  replace_in_file(manifest, "[calibration]\n", "operator = \"J. Doe\"\n\n[calibration]\n");
+  replace_in_file(manifest, "amplitude_mm = 4.0\n", "amplitude_mm = 4.0\nphase_deg = 90\n");
+  TempDir out;
+  const auto r = run_mrid("fit " + quoted(manifest) + " -o " + quoted(out.path()) + " -q --no-report");
+  INFO("stderr: " << r.err);
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.err, Catch::Contains("mrid: warning: ") && Catch::Contains("campaign.toml") &&
+                        Catch::Contains("'operator'") && Catch::Contains("'stroke.phase_deg'"));
+  CHECK(fs::is_regular_file(out / "fit.json"));
+}
+
+// ---------------------------------------------------------------- mrid tables
+
+TEST_CASE("mrid tables with a current range beyond the fitted runs refuses or warns") {
+  TempDir work;
+  const auto fit = run_mrid("fit " + quoted(source_path("fixtures/csv/campaign.toml")) + " -o " +
+                            quoted(work / "fit") + " -q --no-report");
+  REQUIRE(fit.exit_code == 0);
+  // The fixture's runs span 0 … 1.1 A; a 2 A table row can only be extrapolated.
+  const auto r = run_mrid("tables " + quoted(work / "fit" / "fit.json") + " -o " +
+                          quoted(work / "tables") + " --i-max 2.0");
+  INFO("stderr: " << r.err);
+  // Issue 6 allows either policy, but never silence: a refusal names the
+  // range and writes nothing; an accepted table says on stderr which range is
+  // extrapolated.
+  if (r.exit_code != 0) {
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Catch::Contains("current") && Catch::Contains("1.1"));
+    CHECK(files_below(work / "tables").empty());
+  } else {
+    CHECK_THAT(r.err, Catch::Contains("mrid: warning: ") && Catch::Contains("current") &&
+                          Catch::Contains("2 A") && Catch::Contains("1.1 A"));
+  }
+}
