@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   mrid::cli::add_synth_command(app);
   mrid::cli::add_compare_command(app);
   mrid::cli::add_report_command(app);
+  mrid::cli::add_batch_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

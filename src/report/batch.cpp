@@ -1,0 +1,651 @@
+#include "report/batch.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+#include <toml++/toml.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "io/campaign.h"
+#include "io/manifest.h"
+#include "report/report.h"
+
+namespace mrid {
+
+namespace fs = std::filesystem;
+
+// ---------------------------------------------------------------- discovery
+
+namespace {
+
+bool holds_bench_file(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (e.path().extension() == ".mat" && e.is_regular_file(ec) &&
+        parse_bench_file_name(e.path().filename().string()))
+      return true;
+  }
+  return false;
+}
+
+bool is_hidden(const fs::path& p) {
+  const std::string name = p.filename().string();
+  return !name.empty() && name[0] == '.';
+}
+
+// Canonical form for "is this the output root?" (it may not exist yet).
+fs::path canonical_or_empty(const fs::path& p) {
+  if (p.empty()) return {};
+  std::error_code ec;
+  const fs::path c = fs::weakly_canonical(fs::absolute(p), ec);
+  return ec ? fs::path{} : c;
+}
+
+void visit(const fs::path& root, const fs::path& dir, const fs::path& skip,
+           std::vector<BatchCampaign>& found) {
+  const fs::path manifest = dir / "campaign.toml";
+  std::error_code ec;
+  const std::string rel = dir == root ? "." : fs::relative(dir, root, ec).generic_string();
+  if (fs::is_regular_file(manifest, ec))
+    found.push_back({rel, manifest, true});
+  else if (holds_bench_file(dir))
+    found.push_back({rel, dir, false});
+  std::vector<fs::path> subdirs;
+  for (const auto& e : fs::directory_iterator(dir, fs::directory_options::skip_permission_denied, ec)) {
+    // Symlinked folders are not followed: an archive with a link back up
+    // would otherwise be searched forever.
+    if (e.is_symlink(ec) || !e.is_directory(ec) || is_hidden(e.path())) continue;
+    if (!skip.empty() && canonical_or_empty(e.path()) == skip) continue;
+    subdirs.push_back(e.path());
+  }
+  std::sort(subdirs.begin(), subdirs.end());
+  for (const fs::path& sub : subdirs) visit(root, sub, skip, found);
+}
+
+}  // namespace
+
+std::vector<BatchCampaign> discover_campaigns(const fs::path& root, const fs::path& skip) {
+  if (!fs::is_directory(root))
+    throw Error(root.string() + ": not a folder (mrid batch searches a folder for campaigns)");
+  std::vector<BatchCampaign> found;
+  visit(root, root, canonical_or_empty(skip), found);
+  std::sort(found.begin(), found.end(),
+            [](const BatchCampaign& a, const BatchCampaign& b) { return a.rel < b.rel; });
+  return found;
+}
+
+// ---------------------------------------------------------------- config file
+
+namespace {
+
+struct ConfigReader {
+  fs::path file;
+
+  [[noreturn]] void fail(const toml::node* node, const std::string& key,
+                         const std::string& why) const {
+    std::string where = file.string();
+    if (node && node->source().begin.line > 0)
+      where += ":" + std::to_string(node->source().begin.line);
+    throw Error(where + ": key '" + key + "': " + why);
+  }
+
+  void only_keys(const toml::table& t, const std::string& parent,
+                 const std::set<std::string, std::less<>>& allowed) const {
+    for (const auto& [key, node] : t) {
+      if (allowed.count(key.str())) continue;
+      const std::string full = parent.empty() ? std::string(key.str()) : parent + "." + std::string(key.str());
+      fail(&node, full, "unknown key (a batch config holds thesis, [filter], [span] and [fit])");
+    }
+  }
+
+  const toml::table* section(const toml::table& t, std::string_view name, const std::string& full) const {
+    const toml::node* n = t.get(name);
+    if (!n) return nullptr;
+    if (!n->is_table()) fail(n, full, "must be a table");
+    return n->as_table();
+  }
+
+  std::optional<double> number(const toml::table& t, std::string_view name, const std::string& full) const {
+    const toml::node* n = t.get(name);
+    if (!n) return std::nullopt;
+    if (auto v = n->value<double>(); v && (n->is_floating_point() || n->is_integer())) return *v;
+    fail(n, full, "must be a number");
+  }
+
+  std::optional<std::int64_t> integer(const toml::table& t, std::string_view name, const std::string& full,
+                                      std::int64_t min) const {
+    const toml::node* n = t.get(name);
+    if (!n) return std::nullopt;
+    if (!n->is_integer()) fail(n, full, "must be an integer");
+    const std::int64_t v = *n->value<std::int64_t>();
+    if (v < min) fail(n, full, "must be >= " + std::to_string(min));
+    return v;
+  }
+
+  std::optional<bool> boolean(const toml::table& t, std::string_view name, const std::string& full) const {
+    const toml::node* n = t.get(name);
+    if (!n) return std::nullopt;
+    if (!n->is_boolean()) fail(n, full, "must be true or false");
+    return *n->value<bool>();
+  }
+
+  std::map<std::string, double> parameters(const toml::table& fit, std::string_view name) const {
+    static const std::set<std::string, std::less<>> known = {"gamma", "beta", "A",  "c0",
+                                                            "k0",    "alpha", "f0", "n"};
+    std::map<std::string, double> out;
+    const toml::table* t = section(fit, name, "fit." + std::string(name));
+    if (!t) return out;
+    for (const auto& [key, node] : *t) {
+      const std::string full = "fit." + std::string(name) + "." + std::string(key.str());
+      if (!known.count(key.str())) fail(&node, full, "not a parameter (gamma, beta, A, c0, k0, alpha, f0, n)");
+      out[std::string(key.str())] = *number(*t, key.str(), full);
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+CampaignSettings parse_batch_config(const fs::path& file) {
+  toml::table root;
+  try {
+    root = toml::parse_file(file.string());
+  } catch (const toml::parse_error& e) {
+    std::ostringstream m;
+    m << file.string() << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
+      << e.description();
+    throw Error(m.str());
+  }
+  const ConfigReader r{file};
+  CampaignSettings s;
+  r.only_keys(root, "", {"thesis", "filter", "span", "fit"});
+  s.thesis = r.boolean(root, "thesis", "thesis").value_or(false);
+  if (const toml::table* t = r.section(root, "filter", "filter")) {
+    r.only_keys(*t, "filter", {"cutoff_hz", "zero_phase"});
+    s.filter.cutoff_hz = r.number(*t, "cutoff_hz", "filter.cutoff_hz");
+    if (s.filter.cutoff_hz && *s.filter.cutoff_hz <= 0)
+      r.fail(t->get("cutoff_hz"), "filter.cutoff_hz", "must be > 0");
+    s.filter.zero_phase = r.boolean(*t, "zero_phase", "filter.zero_phase");
+  }
+  if (const toml::table* t = r.section(root, "span", "span")) {
+    r.only_keys(*t, "span", {"first_sample", "last_sample", "cycles", "skip_cycles"});
+    if (auto v = r.integer(*t, "first_sample", "span.first_sample", 0)) s.span.first_sample = *v;
+    if (auto v = r.integer(*t, "last_sample", "span.last_sample", 1)) s.span.last_sample = *v;
+    if (auto v = r.integer(*t, "cycles", "span.cycles", 1)) s.span.cycles = static_cast<int>(*v);
+    s.span.skip_cycles = r.number(*t, "skip_cycles", "span.skip_cycles");
+    if (s.span.skip_cycles && *s.span.skip_cycles < 0)
+      r.fail(t->get("skip_cycles"), "span.skip_cycles", "must be >= 0");
+  }
+  if (const toml::table* t = r.section(root, "fit", "fit")) {
+    r.only_keys(*t, "fit", {"free_n", "multistart", "max_iterations", "start", "lower", "upper"});
+    s.fit.free_n = r.boolean(*t, "free_n", "fit.free_n");
+    if (auto v = r.integer(*t, "multistart", "fit.multistart", 1)) s.fit.multistart = static_cast<int>(*v);
+    if (auto v = r.integer(*t, "max_iterations", "fit.max_iterations", 1))
+      s.fit.max_iterations = static_cast<int>(*v);
+    s.fit.start = r.parameters(*t, "start");
+    s.fit.lower = r.parameters(*t, "lower");
+    s.fit.upper = r.parameters(*t, "upper");
+  }
+  return s;
+}
+
+CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSettings& top) {
+  auto pick = [](const auto& b, const auto& t) { return t ? t : b; };
+  CampaignSettings s = base;
+  s.filter.cutoff_hz = pick(base.filter.cutoff_hz, top.filter.cutoff_hz);
+  s.filter.zero_phase = pick(base.filter.zero_phase, top.filter.zero_phase);
+  s.span.first_sample = pick(base.span.first_sample, top.span.first_sample);
+  s.span.last_sample = pick(base.span.last_sample, top.span.last_sample);
+  s.span.cycles = pick(base.span.cycles, top.span.cycles);
+  s.span.skip_cycles = pick(base.span.skip_cycles, top.span.skip_cycles);
+  s.fit.free_n = pick(base.fit.free_n, top.fit.free_n);
+  s.fit.multistart = pick(base.fit.multistart, top.fit.multistart);
+  s.fit.max_iterations = pick(base.fit.max_iterations, top.fit.max_iterations);
+  for (const auto& [k, v] : top.fit.start) s.fit.start[k] = v;
+  for (const auto& [k, v] : top.fit.lower) s.fit.lower[k] = v;
+  for (const auto& [k, v] : top.fit.upper) s.fit.upper[k] = v;
+  s.thesis = base.thesis || top.thesis;
+  if (top.threads) s.threads = top.threads;
+  return s;
+}
+
+nlohmann::json settings_json(const CampaignSettings& s) {
+  auto opt = [](const auto& o) { return o ? nlohmann::json(*o) : nlohmann::json(nullptr); };
+  return {{"thesis", s.thesis},
+          {"filter", {{"cutoff_hz", opt(s.filter.cutoff_hz)}, {"zero_phase", opt(s.filter.zero_phase)}}},
+          {"span",
+           {{"first_sample", opt(s.span.first_sample)},
+            {"last_sample", opt(s.span.last_sample)},
+            {"cycles", opt(s.span.cycles)},
+            {"skip_cycles", opt(s.span.skip_cycles)}}},
+          {"fit",
+           {{"free_n", opt(s.fit.free_n)},
+            {"multistart", opt(s.fit.multistart)},
+            {"max_iterations", opt(s.fit.max_iterations)},
+            {"start", s.fit.start},
+            {"lower", s.fit.lower},
+            {"upper", s.fit.upper}}}};
+}
+
+// ---------------------------------------------------------------- input hash
+
+namespace {
+
+constexpr std::uint64_t kFnvOffset = 14695981039346656037ull;
+constexpr std::uint64_t kFnvPrime = 1099511628211ull;
+
+void fnv1a(std::uint64_t& h, const char* data, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= kFnvPrime;
+  }
+}
+
+void hash_file(std::uint64_t& h, const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw Error(file.string() + ": cannot be read (for the up-to-date check)");
+  char buffer[1 << 16];
+  while (in) {
+    in.read(buffer, sizeof buffer);
+    fnv1a(h, buffer, static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad()) throw Error(file.string() + ": read error (for the up-to-date check)");
+}
+
+std::vector<fs::path> campaign_input_files(const BatchCampaign& c) {
+  std::vector<fs::path> files;
+  if (c.manifest) {
+    files.push_back(c.source);
+    for (const ManifestRun& run : parse_manifest(c.source).runs) files.push_back(run.file);
+  } else {
+    for (const auto& e : fs::directory_iterator(c.source))
+      if (e.is_regular_file() && e.path().extension() == ".mat" &&
+          parse_bench_file_name(e.path().filename().string()))
+        files.push_back(e.path());
+  }
+  return files;
+}
+
+std::string hex64(std::uint64_t v) {
+  std::ostringstream s;
+  s << std::hex << std::setw(16) << std::setfill('0') << v;
+  return s.str();
+}
+
+}  // namespace
+
+std::uint64_t hash_campaign_inputs(const BatchCampaign& campaign) {
+  const fs::path base = campaign.manifest ? campaign.source.parent_path() : campaign.source;
+  std::vector<std::pair<std::string, fs::path>> named;
+  for (const fs::path& f : campaign_input_files(campaign))
+    named.emplace_back(f.lexically_relative(base).generic_string(), f);
+  std::sort(named.begin(), named.end());
+  std::uint64_t h = kFnvOffset;
+  for (const auto& [name, file] : named) {
+    // The name is hashed too (with a terminator), so renaming a run file, or
+    // moving bytes from one file to the next, changes the key.
+    fnv1a(h, name.c_str(), name.size() + 1);
+    hash_file(h, file);
+  }
+  return h;
+}
+
+// ---------------------------------------------------------------- one campaign
+
+std::string to_string(BatchStatus s) {
+  switch (s) {
+    case BatchStatus::fitted: return "fitted";
+    case BatchStatus::skipped: return "skipped";
+    case BatchStatus::failed: return "failed";
+    case BatchStatus::interrupted: return "interrupted";
+  }
+  return "?";
+}
+
+namespace {
+
+// Campaign loading reads .mat files through matio (and HDF5 for v7.3 files),
+// which is not safe to call from several threads at once; loading is a small
+// part of a campaign's time, so it is serialised.
+std::mutex g_load_mutex;
+
+bool stop_requested(const BatchOptions& o) { return o.stop && o.stop->load(); }
+
+// What the outputs depend on besides the input bytes.
+nlohmann::json effective_configuration(const BatchOptions& o) {
+  const TableOptions& t = o.tables;
+  auto axis = [](const AxisRange& a) { return nlohmann::json{a.min, a.max, a.step}; };
+  return {{"settings", settings_json(o.settings)},
+          {"tables",
+           {{"velocity_mm_s", axis(t.velocity_mm_s)},
+            {"current_a", axis(t.current_a)},
+            {"force_n", axis(t.force_n)},
+            {"from_data", t.from_data},
+            {"steps_per_cycle", t.steps_per_cycle}}},
+          {"report", o.write_report},
+          {"allow_unconverged", o.allow_unconverged}};
+}
+
+std::vector<std::string> expected_outputs(const BatchOptions& o) {
+  std::vector<std::string> names = table_file_names();
+  names.push_back("fit.json");
+  if (o.write_report) names.push_back("report.html");
+  return names;
+}
+
+std::optional<nlohmann::json> read_stamp(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) return std::nullopt;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;  // a damaged stamp only means "refit"
+  }
+}
+
+// The stamp's outcome when the stamp matches; std::nullopt = refit.
+std::optional<CampaignOutcome> up_to_date(const fs::path& out_dir, const std::string& inputs,
+                                          const nlohmann::json& config, const BatchOptions& o) {
+  const auto stamp = read_stamp(out_dir / kBatchStampName);
+  if (!stamp || !stamp->is_object()) return std::nullopt;
+  if (stamp->value("mrid_version", "") != o.tool_version || stamp->value("inputs_fnv1a64", "") != inputs ||
+      !stamp->contains("configuration") || (*stamp)["configuration"] != config)
+    return std::nullopt;
+  for (const std::string& name : expected_outputs(o))
+    if (!fs::is_regular_file(out_dir / name)) return std::nullopt;  // deleted by hand: redo
+  CampaignOutcome c;
+  try {
+    const nlohmann::json& r = stamp->at("result");
+    c.runs = r.at("runs").get<int>();
+    c.worst_nrmse = r.at("worst_nrmse").get<double>();
+    c.fit_seconds = r.at("seconds").get<double>();
+    c.converged = r.at("converged").get<bool>();
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;
+  }
+  return c;
+}
+
+void write_stamp(const fs::path& out_dir, const std::string& inputs, const nlohmann::json& config,
+                 const CampaignOutcome& c, const BatchOptions& o) {
+  const nlohmann::json stamp = {
+      {"mrid_version", o.tool_version},
+      {"source", c.source.string()},
+      {"inputs_fnv1a64", inputs},
+      {"configuration", config},
+      {"result",
+       {{"runs", c.runs}, {"worst_nrmse", c.worst_nrmse}, {"seconds", c.fit_seconds}, {"converged", c.converged}}}};
+  write_text_atomically(out_dir / kBatchStampName, [&](std::ostream& out) { out << stamp.dump(2) << "\n"; });
+}
+
+// Leftovers of an abandoned write: write_atomically's `.NAME.tmp.PID.N` files
+// and write_tables' staging folders.
+void remove_temporaries(const fs::path& out_dir) {
+  std::error_code ec;
+  if (!fs::is_directory(out_dir, ec)) return;
+  std::vector<fs::path> doomed;
+  for (const auto& e : fs::directory_iterator(out_dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if ((name.size() > 1 && name[0] == '.' && name.find(".tmp.") != std::string::npos) ||
+        name.rfind(".mrid-tables-staging-", 0) == 0)
+      doomed.push_back(e.path());
+  }
+  for (const fs::path& p : doomed) fs::remove_all(p, ec);
+}
+
+std::string unconverged_reason(const FitSummary& s) {
+  std::string why;
+  for (const RunFit& r : s.runs)
+    if (!r.converged) why += (why.empty() ? "" : ", ") + r.file;
+  if (!why.empty()) why = "fit did not converge for " + why;
+  if (!s.joint.converged)
+    why += std::string(why.empty() ? "" : "; ") + "joint model did not converge (" + s.joint.termination + ")";
+  return why + " (pass --allow-unconverged to accept it)";
+}
+
+struct Interrupted {};
+
+void check_stop(const BatchOptions& o) {
+  if (stop_requested(o)) throw Interrupted{};
+}
+
+// Fit, fit.json, tables, report; the stamp is the caller's.
+// Returns why the fit is unacceptable (unconverged), empty when it is fine.
+std::string fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOptions& o,
+                     CampaignOutcome& c) {
+  Campaign campaign;
+  {
+    const std::lock_guard<std::mutex> lock(g_load_mutex);
+    campaign = load_campaign(bc.source);
+  }
+  check_stop(o);
+  const CampaignSettings effective = merge_settings(o.settings, campaign);
+  const FitRecord record = fit_campaign_record(std::move(campaign), o.settings, o.tool_version);
+  c.runs = static_cast<int>(record.summary.runs.size());
+  for (const RunFit& r : record.summary.runs) c.worst_nrmse = std::max(c.worst_nrmse, r.nrmse);
+  c.converged = record.summary.all_converged();
+  check_stop(o);
+
+  fs::create_directories(out_dir);
+  const fs::path fit_json = out_dir / "fit.json";
+  write_fit_json(fit_json, record);
+  check_stop(o);
+
+  const TableSet tables = build_tables(record, o.tables);
+  TableProvenance provenance;
+  provenance.fit_json = fit_json;
+  provenance.model = table_model_json(record.summary.joint.model);
+  provenance.options = o.tables;
+  provenance.stroke = record.stroke;
+  write_tables(out_dir, tables, provenance);
+
+  if (!o.write_report) {
+    // A report from an earlier fit would contradict the new fit.json.
+    std::error_code ec;
+    fs::remove(out_dir / "report.html", ec);
+  } else {
+    check_stop(o);
+    ReportOptions ro;
+    ro.fit_json = fit_json;
+    ro.campaign = bc.source;
+    ro.settings = effective;
+    ro.tool_version = o.tool_version;
+    ro.gnuplot = o.gnuplot;
+    write_report(out_dir, ro);
+  }
+  return c.converged || o.allow_unconverged ? std::string() : unconverged_reason(record.summary);
+}
+
+}  // namespace
+
+CampaignOutcome process_campaign(const BatchCampaign& bc, const BatchOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const fs::path out_dir = bc.rel == "." ? o.out_root : o.out_root / bc.rel;
+  CampaignOutcome c;
+  c.rel = bc.rel;
+  c.source = bc.source;
+  c.output = out_dir;
+  try {
+    const std::string inputs = hex64(hash_campaign_inputs(bc));
+    const nlohmann::json config = effective_configuration(o);
+    if (!o.force) {
+      if (auto done = up_to_date(out_dir, inputs, config, o)) {
+        done->rel = c.rel, done->source = c.source, done->output = c.output;
+        done->status = BatchStatus::skipped;
+        done->reason = "up to date";
+        done->seconds = elapsed();
+        return *done;
+      }
+    }
+    check_stop(o);
+    // The old stamp goes first: from here on the folder's outputs are in
+    // flux, and only a new stamp may vouch for them again.
+    std::error_code ec;
+    fs::remove(out_dir / kBatchStampName, ec);
+    remove_temporaries(out_dir);
+    const std::string unacceptable = fit_into(bc, out_dir, o, c);
+    c.seconds = c.fit_seconds = elapsed();
+    if (!unacceptable.empty()) {
+      c.status = BatchStatus::failed;
+      c.reason = unacceptable;
+      return c;
+    }
+    write_stamp(out_dir, inputs, config, c, o);
+    c.status = BatchStatus::fitted;
+  } catch (const Interrupted&) {
+    c.status = BatchStatus::interrupted;
+    c.reason = "interrupted while fitting (outputs incomplete; rerun to finish)";
+  } catch (const std::exception& e) {
+    // A signal also reaches gnuplot (same process group) and surfaces here
+    // as a gnuplot failure: that is the interrupt, not a broken campaign.
+    c.status = stop_requested(o) ? BatchStatus::interrupted : BatchStatus::failed;
+    c.reason = stop_requested(o) ? std::string("interrupted (") + e.what() + ")" : e.what();
+  }
+  if (c.status == BatchStatus::interrupted) remove_temporaries(out_dir);
+  c.seconds = elapsed();
+  return c;
+}
+
+// ---------------------------------------------------------------- the batch
+
+bool BatchResult::any_failed() const {
+  return std::any_of(campaigns.begin(), campaigns.end(),
+                     [](const CampaignOutcome& c) { return c.status == BatchStatus::failed; });
+}
+
+namespace {
+
+std::vector<BatchCampaign> select_campaigns(const BatchOptions& o) {
+  std::vector<BatchCampaign> all = discover_campaigns(o.root, o.out_root);
+  if (o.only.empty()) return all;
+  std::vector<BatchCampaign> chosen;
+  for (const std::string& rel : o.only) {
+    const std::string wanted = fs::path(rel).lexically_normal().generic_string();
+    auto it = std::find_if(all.begin(), all.end(), [&](const BatchCampaign& c) {
+      return c.rel == wanted || c.rel + "/" == wanted;
+    });
+    if (it == all.end())
+      throw Error(o.root.string() + ": no campaign '" + rel + "' below it (see mrid batch --list)");
+    chosen.push_back(*it);
+  }
+  return chosen;
+}
+
+}  // namespace
+
+BatchResult run_batch(const BatchOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<BatchCampaign> campaigns = select_campaigns(options);
+  BatchResult result;
+  result.campaigns.resize(campaigns.size());
+  for (std::size_t i = 0; i < campaigns.size(); ++i) {
+    CampaignOutcome& c = result.campaigns[i];
+    c.rel = campaigns[i].rel;
+    c.source = campaigns[i].source;
+    c.output = campaigns[i].rel == "." ? options.out_root : options.out_root / campaigns[i].rel;
+    c.status = BatchStatus::interrupted;
+    c.reason = "not started (batch interrupted)";
+  }
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int jobs = std::max(1, std::min<int>(options.jobs > 0 ? options.jobs : cores,
+                                             static_cast<int>(std::max<std::size_t>(1, campaigns.size()))));
+  result.jobs = jobs;
+  BatchOptions per_campaign = options;
+  // Parallel campaigns already fill the cores; threads inside each fit on
+  // top would only contend.
+  if (jobs > 1 && per_campaign.settings.threads == 0) per_campaign.settings.threads = 1;
+
+  std::atomic<std::size_t> next{0};
+  std::mutex done_mutex;
+  std::size_t done = 0;
+  auto worker = [&] {
+    for (;;) {
+      if (stop_requested(options)) return;
+      const std::size_t i = next++;
+      if (i >= campaigns.size()) return;
+      CampaignOutcome outcome = process_campaign(campaigns[i], per_campaign);
+      const std::lock_guard<std::mutex> lock(done_mutex);
+      result.campaigns[i] = std::move(outcome);
+      ++done;
+      if (options.progress) options.progress({done, campaigns.size(), &result.campaigns[i]});
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 1; j < jobs; ++j) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  result.interrupted = std::any_of(result.campaigns.begin(), result.campaigns.end(),
+                                   [](const CampaignOutcome& c) { return c.status == BatchStatus::interrupted; });
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+nlohmann::json batch_json(const BatchResult& r, const BatchOptions& o) {
+  nlohmann::json campaigns = nlohmann::json::array();
+  std::map<std::string, int> counts = {{"fitted", 0}, {"skipped", 0}, {"failed", 0}, {"interrupted", 0}};
+  for (const CampaignOutcome& c : r.campaigns) {
+    ++counts[to_string(c.status)];
+    nlohmann::json j = {{"campaign", c.rel},
+                        {"source", c.source.string()},
+                        {"output", c.output.string()},
+                        {"status", to_string(c.status)},
+                        {"reason", c.reason},
+                        {"seconds", c.seconds}};
+    if (c.status == BatchStatus::fitted || c.status == BatchStatus::skipped ||
+        (c.status == BatchStatus::failed && c.runs > 0)) {
+      j["runs"] = c.runs;
+      j["worst_nrmse"] = c.worst_nrmse;
+      j["converged"] = c.converged;
+      j["fit_seconds"] = c.fit_seconds;
+    }
+    campaigns.push_back(std::move(j));
+  }
+  const std::string status = r.interrupted ? "interrupted" : r.any_failed() ? "failed" : "ok";
+  return {{"mrid_version", o.tool_version},
+          {"root", o.root.string()},
+          {"out_root", o.out_root.string()},
+          {"jobs", r.jobs},
+          {"force", o.force},
+          {"configuration", effective_configuration(o)},
+          {"seconds", r.seconds},
+          {"status", status},
+          {"counts", counts},
+          {"campaigns", campaigns}};
+}
+
+std::string batch_summary_table(const BatchResult& r) {
+  std::size_t width = 8;
+  for (const CampaignOutcome& c : r.campaigns) width = std::max(width, c.rel.size());
+  std::ostringstream s;
+  char line[64];
+  s << std::left << std::setw(static_cast<int>(width)) << "campaign" << "  runs  worst NRMSE    fit s  status\n";
+  for (const CampaignOutcome& c : r.campaigns) {
+    s << std::left << std::setw(static_cast<int>(width)) << c.rel;
+    const bool has_fit = c.runs > 0 && c.status != BatchStatus::interrupted;
+    if (has_fit)
+      std::snprintf(line, sizeof line, "  %4d  %9.3f %%  %7.2f  ", c.runs, 100.0 * c.worst_nrmse, c.fit_seconds);
+    else
+      std::snprintf(line, sizeof line, "  %4s  %11s  %7s  ", "-", "-", "-");
+    s << line;
+    switch (c.status) {
+      case BatchStatus::fitted: s << "fitted"; break;
+      case BatchStatus::skipped: s << "skipped (up to date)"; break;
+      case BatchStatus::failed: s << "FAILED"; break;
+      case BatchStatus::interrupted: s << "interrupted"; break;
+    }
+    s << "\n";
+  }
+  return s.str();
+}
+
+}  // namespace mrid
