@@ -10,6 +10,10 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(MRID_BUILD_TESTS "Build the Catch2 test suite" ON)
+
+# Link only the shared libraries a binary really uses: matio's HDF5 drags in
+# curl, gnutls, krb5 and ldap, whose loading cost ~25 ms at every start.
+add_link_options(-Wl,--as-needed)
 option(MRID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MRID_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
@@ -36,3 +40,10 @@ if(MRID_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 add_subdirectory(bench)
+
+# Install rules and the CMake package config (find_package(mrid)) for controller projects.
+include(cmake/install.cmake OPTIONAL)
+
+if(MRID_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -244,7 +244,7 @@ TEST_CASE("a second run skips up-to-date campaigns; --force and changed inputs r
   CHECK(fs::exists(out / "a" / "force_accel.csv"));
 }
 
-TEST_CASE("--list, --only and --index run single campaigns; a plain run merges them") {
+TEST_CASE("single campaigns run by --list, --only and --index; a plain run merges them") {
   TempDir t;
   const fs::path root = t / "archive", out = t / "out";
   copy_bench(root / "x" / "one");

@@ -213,11 +213,19 @@ TEST_CASE("the plotted residuals are the fit's residuals") {
     CHECK(rebuilt.runs[i].x_mm.size() == rebuilt.runs[i].force_model_n.size());
   }
 
-  SECTION("a span other than the fitted one is flagged") {
+  SECTION("other span settings do not matter: fit.json records each run's span") {
     CampaignSettings other;
     other.span.cycles = 2;
-    const auto mismatched =
+    const auto rebuilt_other =
         report_internal::rebuild_campaign(record, "fit.json", std::nullopt, other);
+    CHECK(rebuilt_other.warnings.empty());
+  }
+
+  SECTION("residuals that do not match the fit's are flagged") {
+    FitRecord moved = record;  // as if the data had changed since the fit
+    for (RunFit& r : moved.summary.runs) r.rmse_n *= 1.01;
+    const auto mismatched =
+        report_internal::rebuild_campaign(moved, "fit.json", std::nullopt, std::nullopt);
     REQUIRE(mismatched.warnings.size() == record.summary.runs.size());
     CHECK(mismatched.warnings.front().find("differ from the fit's") != std::string::npos);
   }

@@ -272,9 +272,11 @@ TEST_CASE("condition_run default: zero-phase 36 Hz filter, 2nd-order derivatives
   CHECK(c.zero_phase);
   CHECK(c.stroke_frequency_hz == Approx(kStrokeHz).margin(1e-6));
   CHECK(c.cutoff_hz == Approx(36.0).margin(1e-4));  // 9 × the estimated frequency
-  CHECK(c.span.first == 200);
-  CHECK(c.span.cycles == 11);
-  CHECK(c.span.count == 2200);
+  // The automatic span keeps ceil(2·fs/cutoff) = 45 samples from both ends
+  // (filter edge transients), then skips one cycle: 10 whole cycles fit.
+  CHECK(c.span.first == 45 + 200);
+  CHECK(c.span.cycles == 10);
+  CHECK(c.span.count == 2000);
   CHECK(c.force_raw_n == run.force_n);
   REQUIRE(c.x_mm.size() == 2400);
   REQUIRE(c.v_mm_s.size() == 2400);

@@ -10,6 +10,7 @@
 #include "cli/commands.h"
 #include "core/error.h"
 #include "fit/pipeline.h"
+#include "report/report.h"
 
 namespace mrid::cli {
 
@@ -51,17 +52,25 @@ void run_fit(FitArgs& a) {
   a.settings.fit.start = parse_assignments(a.start, "--start");
   a.settings.fit.lower = parse_assignments(a.lower, "--lower");
   a.settings.fit.upper = parse_assignments(a.upper, "--upper");
-  const Campaign campaign = load_campaign(a.campaign);
+  Campaign campaign = load_campaign(a.campaign);
   for (const std::string& w : campaign.warnings) std::cerr << "mrid: warning: " << w << "\n";
-  const FitRecord record = fit_campaign_record(campaign, a.settings, MRID_VERSION);
+  const std::string name = campaign.name;
+  const std::size_t run_count = campaign.runs.size();
+  const FitRecord record = fit_campaign_record(std::move(campaign), a.settings, MRID_VERSION);
 
   // Everything is computed before anything is written: a failed fit leaves
   // OUT as it was.
   const std::filesystem::path out(a.out);
   std::filesystem::create_directories(out);
   write_fit_json(out / "fit.json", record);
+  if (!a.no_report) {
+    ReportOptions ro;
+    ro.settings = a.settings;
+    ro.tool_version = MRID_VERSION;
+    write_report(out, ro);
+  }
   if (!a.quiet) {
-    std::cout << "campaign " << campaign.name << " (" << campaign.runs.size() << " runs, "
+    std::cout << "campaign " << name << " (" << run_count << " runs, "
               << (record.thesis ? "thesis mode" : "mrid method") << ")\n"
               << record.summary.BriefReport() << "wrote " << (out / "fit.json").string() << "\n";
   }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -93,6 +94,21 @@ JointFit thesis_model(const FitSummary& s) {
   return j;
 }
 
+// One run: the joint problem is the run's own fit (constant polynomials).
+JointFit single_run_model(const RunFit& r) {
+  JointFit j;
+  const BoucWenParams& p = r.params.value;
+  j.model.shape = shape_of(p);
+  j.model.c0 = p.c0;
+  j.model.f0 = p.f0;
+  j.model.alpha.coefficients = {p.alpha, 0.0, 0.0, 0.0};
+  j.model.k0.coefficients = {p.k0, 0.0, 0.0, 0.0};
+  j.converged = r.converged;
+  j.termination = "one run: the joint model is that run's fit";
+  j.rmse_n = r.rmse_n;
+  return j;
+}
+
 JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
                    const FitOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -110,9 +126,14 @@ JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
   std::vector<double> shape = encode_shape(coding, start);
   double c0f0[2] = {weighted_mean(s.runs, &BoucWenParams::c0),
                     weighted_mean(s.runs, &BoucWenParams::f0)};
-  std::vector<double> a_poly = s.alpha_poly.poly.coefficients;
-  std::vector<double> k_poly = s.k0_poly.poly.coefficients;
-  const int degree = static_cast<int>(a_poly.size()) - 1;
+  // With fewer runs than cubic coefficients the higher ones are not
+  // identifiable: fit only as many as there are runs (reported padded with zeros).
+  const std::size_t full = s.alpha_poly.poly.coefficients.size();
+  const int degree = static_cast<int>(std::min(full, runs.size())) - 1;
+  std::vector<double> a_poly(s.alpha_poly.poly.coefficients.begin(),
+                             s.alpha_poly.poly.coefficients.begin() + degree + 1);
+  std::vector<double> k_poly(s.k0_poly.poly.coefficients.begin(),
+                             s.k0_poly.poly.coefficients.begin() + degree + 1);
 
   std::vector<FitData> data;
   int substeps = 1;
@@ -120,10 +141,16 @@ JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
     data.push_back(make_fit_data(runs[i], false, std::max(1, s.runs[i].prelude_cycles)));
     substeps = std::max(substeps, s.runs[i].substeps);
   }
+  std::vector<std::unique_ptr<Trajectory>> trajectories;
+  for (const FitData& d : data) trajectories.push_back(std::make_unique<Trajectory>(d, coding, substeps));
   ceres::Problem problem;
-  for (const FitData& d : data)
-    problem.AddResidualBlock(new JointRunCost(d, coding, substeps, degree), nullptr, shape.data(),
-                             c0f0, a_poly.data(), k_poly.data());
+  for (const auto& t : trajectories) {
+    const Eigen::Index n = t->data().count;
+    for (Eigen::Index b = 0; b < n; b += kChunkSamples)
+      problem.AddResidualBlock(
+          new JointRunCost(*t, b, std::min<Eigen::Index>(kChunkSamples, n - b), degree), nullptr,
+          shape.data(), c0f0, a_poly.data(), k_poly.data());
+  }
   problem.SetParameterLowerBound(shape.data(), 0, 1e-6);
   if (coding.free_n) {
     problem.SetParameterLowerBound(shape.data(), 2, 1.0);
@@ -144,13 +171,15 @@ JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
   j.model.shape = decode_shape(coding, shape.data());
   j.model.c0 = c0f0[0];
   j.model.f0 = c0f0[1];
+  a_poly.resize(full, 0.0);
+  k_poly.resize(full, 0.0);
   j.model.alpha.coefficients = a_poly;
   j.model.k0.coefficients = k_poly;
   j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
   j.termination = summary.message;
   j.iterations = static_cast<int>(summary.iterations.size()) - 1;
   std::size_t total = 0;
-  for (const FitData& d : data) total += d.f.size();
+  for (const FitData& d : data) total += d.f().size();
   j.rmse_n = std::sqrt(2.0 * summary.final_cost / static_cast<double>(total));
   j.seconds = seconds_since(t0);
   return j;
@@ -176,7 +205,12 @@ FitSummary fit_campaign(const std::vector<ConditionedRun>& runs, const FitOption
   }
   s.alpha_poly = fit_polynomial(I, alpha, alpha_se);
   s.k0_poly = fit_polynomial(I, k0, k0_se);
-  s.joint = o.thesis ? thesis_model(s) : joint_fit(runs, s, o);
+  if (o.thesis)
+    s.joint = thesis_model(s);
+  else if (runs.size() == 1)
+    s.joint = single_run_model(s.runs.front());
+  else
+    s.joint = joint_fit(runs, s, o);
   s.seconds = seconds_since(t0);
   return s;
 }

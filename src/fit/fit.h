@@ -55,6 +55,8 @@ struct RunFit {
   double seconds = 0.0;
   int substeps = 0;           // RK4 substeps per sample interval used
   int prelude_cycles = 0;     // stroke cycles simulated before the span (periodic steady state)
+  long span_first = 0;        // the fitted samples: 0-based first …
+  long span_count = 0;        // … and how many (0 = not recorded)
 };
 
 // Cubic (by default) in current, ascending powers: p(I) = c[0] + c[1] I + …

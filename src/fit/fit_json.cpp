@@ -70,7 +70,8 @@ json to_json(const FitRecord& r) {
                     {"termination", f.termination},
                     {"iterations", f.iterations},
                     {"seconds", f.seconds},
-                    {"prelude_cycles", f.prelude_cycles}});
+                    {"prelude_cycles", f.prelude_cycles},
+                    {"span", {{"first_sample", f.span_first}, {"count", f.span_count}}}});
   }
   const CurrentModel& m = r.summary.joint.model;
   auto residuals = [&](const PolynomialFit& p) { return json(p.residuals); };
@@ -136,6 +137,10 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
     f.iterations = jr.value("iterations", 0);
     f.seconds = jr.value("seconds", 0.0);
     f.prelude_cycles = jr.value("prelude_cycles", 0);
+    if (jr.contains("span") && jr["span"].is_object()) {
+      f.span_first = jr["span"].value("first_sample", 0L);
+      f.span_count = jr["span"].value("count", 0L);
+    }
     r.summary.runs.push_back(f);
   }
   if (j.contains("polynomials")) {

@@ -77,11 +77,16 @@ std::vector<ConditionedRun> condition_campaign(const Campaign& c, const Conditio
   return runs;
 }
 
-FitRecord fit_campaign_record(const Campaign& campaign, const CampaignSettings& cli,
+FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
                               const std::string& tool_version) {
   if (campaign.runs.empty()) throw Error(campaign.source.string() + ": the campaign has no runs");
   const CampaignSettings s = merge_settings(cli, campaign);
-  const std::vector<ConditionedRun> runs = condition_campaign(campaign, condition_options(s));
+  std::vector<ConditionedRun> runs;
+  for (RunTrace& trace : campaign.runs) {
+    runs.push_back(condition_run(trace, condition_options(s)));
+    trace.displacement_mm.resize(0);
+    trace.force_n.resize(0);
+  }
   FitRecord r;
   r.tool_version = tool_version;
   r.campaign_name = campaign.name;
@@ -99,11 +104,13 @@ FitRecord fit_campaign_record(const Campaign& campaign, const CampaignSettings& 
   r.summary = fit_campaign(runs, fit_options(s));
   // Run files relative to the campaign (as the fit.json shows), so
   // records do not depend on where an archive is mounted.
-  const auto base = std::filesystem::is_directory(campaign.source)
-                        ? campaign.source
-                        : campaign.source.parent_path();
-  for (RunFit& f : r.summary.runs)
-    f.file = std::filesystem::path(f.file).lexically_relative(base).string();
+  namespace fs = std::filesystem;
+  const fs::path base = fs::weakly_canonical(
+      fs::is_directory(campaign.source) ? campaign.source : campaign.source.parent_path());
+  for (RunFit& f : r.summary.runs) {
+    const fs::path rel = fs::weakly_canonical(f.file).lexically_relative(base);
+    if (!rel.empty()) f.file = rel.string();
+  }
   return r;
 }
 

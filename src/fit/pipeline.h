@@ -28,8 +28,10 @@ FitOptions fit_options(const CampaignSettings& s);
 // Conditions every run (errors name the run's file).
 std::vector<ConditionedRun> condition_campaign(const Campaign& c, const ConditionOptions& o);
 
-// Conditions and fits; the record is ready for write_fit_json.
-FitRecord fit_campaign_record(const Campaign& campaign, const CampaignSettings& cli,
+// Conditions and fits; the record is ready for write_fit_json. Takes the
+// campaign by value and drops each raw trace once it is conditioned (pass
+// std::move(campaign) to keep peak memory at one copy of the data).
+FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
                               const std::string& tool_version);
 
 }  // namespace mrid

@@ -33,20 +33,16 @@ void z_with_jets(const FitData& d, const ShapeCoding& coding, const double* shap
   J s[K];
   for (int i = 0; i < K; ++i) s[i] = J(shape[i], i);
   const ShapeT<J> sh = decode_shape_t<J>(coding, s);
-  // One buffer per thread: fits run in parallel and Ceres calls this in its
-  // inner loop, where a fresh large allocation costs page faults each time.
-  thread_local std::vector<J> zp;
-  zp.resize(d.x_path.size());
-  integrate_z_along_path<J>(d.x_path.data(), d.x_path.size(), substeps, sh.gamma, sh.beta, sh.A,
-                            sh.n, !coding.free_n, J(0.0), zp.data());
-  const Eigen::Index n = d.x.size();
+  const Eigen::Index n = d.x().size();
   z.resize(n);
   dz.resize(n, K);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const J& zi = zp[d.prelude + i];
-    z[i] = zi.a;
-    for (int k = 0; k < K; ++k) dz(i, k) = zi.v[k];
-  }
+  integrate_z_along_path_to<J>(d.x_path.data(), d.x_path.size(), substeps, sh.gamma, sh.beta,
+                               sh.A, sh.n, !coding.free_n, J(0.0),
+                               [&](Eigen::Index k, const J& zk) {
+                                 if (k < d.prelude) return;
+                                 z[k - d.prelude] = zk.a;
+                                 for (int j = 0; j < K; ++j) dz(k - d.prelude, j) = zk.v[j];
+                               });
 }
 
 }  // namespace
@@ -84,9 +80,11 @@ FitData make_fit_data(const ConditionedRun& run, bool thesis, int prelude_cycles
   d.current_a = run.current_a;
   d.file = run.file;
   const Eigen::Index first = run.span.first, count = run.span.count;
-  d.x = run.x_mm.segment(first, count);
-  d.v = run.v_mm_s.segment(first, count);
-  d.f = thesis ? run.force_n.segment(first, count) : run.force_raw_n.segment(first, count);
+  d.x_src = &run.x_mm;
+  d.v_src = &run.v_mm_s;
+  d.f_src = thesis ? &run.force_n : &run.force_raw_n;
+  d.first = first;
+  d.count = count;
   const auto period = static_cast<Eigen::Index>(
       std::lround(run.sample_rate_hz / run.stroke_frequency_hz));
   Eigen::VectorXd prelude;
@@ -101,11 +99,11 @@ FitData make_fit_data(const ConditionedRun& run, bool thesis, int prelude_cycles
     const Eigen::Index len = std::min(period, count);
     prelude.resize(len * prelude_cycles);
     for (int c = 0; c < prelude_cycles; ++c)
-      prelude.segment(c * len, len) = d.x.tail(len);
+      prelude.segment(c * len, len) = d.x().tail(len);
   }
   d.prelude = prelude.size();
   d.x_path.resize(d.prelude + count);
-  d.x_path << prelude, d.x;
+  d.x_path << prelude, d.x();
   d.dx_max = d.x_path.size() > 1
                  ? (d.x_path.tail(d.x_path.size() - 1) - d.x_path.head(d.x_path.size() - 1))
                        .cwiseAbs()
@@ -124,95 +122,119 @@ void z_and_sensitivities(const FitData& d, const ShapeCoding& coding, const doub
   throw Error("internal: unsupported shape block size");
 }
 
-RunCost::RunCost(const FitData& data, ShapeCoding coding, int substeps)
-    : data_(data), coding_(coding), substeps_(substeps) {
-  set_num_residuals(static_cast<int>(data.x.size()));
-  mutable_parameter_block_sizes()->push_back(coding.size());
-  mutable_parameter_block_sizes()->push_back(4);
+Eigen::MatrixXd run_jacobian(const FitData& d, const ShapeCoding& coding, const double* shape,
+                             const double* lin, int substeps, Eigen::VectorXd& residuals) {
+  Eigen::VectorXd z;
+  Eigen::MatrixXd dz;
+  z_and_sensitivities(d, coding, shape, substeps, z, dz);
+  const int ks = coding.size();
+  Eigen::MatrixXd J(d.x().size(), ks + 4);
+  J.leftCols(ks) = lin[2] * dz;
+  J.col(ks) = d.v();
+  J.col(ks + 1) = d.x();
+  J.col(ks + 2) = z;
+  J.col(ks + 3).setOnes();
+  residuals = (lin[0] * d.v() + lin[1] * d.x() + lin[2] * z).array() + lin[3] - d.f().array();
+  return J;
+}
+
+Trajectory::View Trajectory::at(const double* shape, bool with_jacobian) const {
+  std::unique_lock<std::mutex> lock(mutex_);
+  const int k = coding_.size();
+  const bool same = key_.size() == static_cast<std::size_t>(k) &&
+                    std::equal(key_.begin(), key_.end(), shape);
+  if (!same || (with_jacobian && !has_jacobian_)) {
+    if (with_jacobian) {
+      z_and_sensitivities(data_, coding_, shape, substeps_, z_, dz_);
+    } else {  // residual-only evaluations (Ceres's trial steps) need no sensitivities
+      z_ = simulate_z(decode_shape(coding_, shape), data_.x_path, 0.0, substeps_)
+               .segment(data_.prelude, data_.x().size());
+    }
+    key_.assign(shape, shape + k);
+    has_jacobian_ = with_jacobian;
+  }
+  return {std::move(lock), z_, dz_};
 }
 
 namespace {
 
-// Residual-only evaluations (Ceres's trial steps) need no sensitivities.
-Eigen::VectorXd z_only(const FitData& d, const ShapeCoding& coding, const double* shape,
-                       int substeps) {
-  return simulate_z(decode_shape(coding, shape), d.x_path, 0.0, substeps).segment(d.prelude,
-                                                                                 d.x.size());
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// r = c0·v + k0·x + α·z + f0 − f over one chunk.
+bool chunk_residuals(const FitData& d, const Eigen::VectorXd& z, Eigen::Index b, Eigen::Index n,
+                     double c0, double k0, double alpha, double f0, double* residuals) {
+  Eigen::Map<Eigen::VectorXd> r(residuals, n);
+  r = (c0 * d.v().segment(b, n) + k0 * d.x().segment(b, n) + alpha * z.segment(b, n)).array() + f0 -
+      d.f().segment(b, n).array();
+  return r.allFinite();
 }
 
 }  // namespace
 
+RunCost::RunCost(const Trajectory& trajectory, Eigen::Index begin, Eigen::Index count)
+    : trajectory_(trajectory), begin_(begin), count_(count) {
+  set_num_residuals(static_cast<int>(count));
+  mutable_parameter_block_sizes()->push_back(trajectory.coding().size());
+  mutable_parameter_block_sizes()->push_back(4);
+}
+
 bool RunCost::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
-  Eigen::VectorXd z;
-  Eigen::MatrixXd dz;
-  const bool want_shape_jacobian = jacobians && jacobians[0];
-  if (want_shape_jacobian)
-    z_and_sensitivities(data_, coding_, p[0], substeps_, z, dz);
-  else
-    z = z_only(data_, coding_, p[0], substeps_);
+  const auto view = trajectory_.at(p[0], jacobians && jacobians[0]);
+  const FitData& d = trajectory_.data();
   const double c0 = p[1][0], k0 = p[1][1], alpha = p[1][2], f0 = p[1][3];
-  const Eigen::Index n = data_.x.size();
-  Eigen::Map<Eigen::VectorXd> r(residuals, n);
-  r = (c0 * data_.v + k0 * data_.x + alpha * z).array() + f0 - data_.f.array();
-  if (!r.allFinite()) return false;
+  const Eigen::Index b = begin_, n = count_;
+  if (!chunk_residuals(d, view.z, b, n, c0, k0, alpha, f0, residuals)) return false;
   if (!jacobians) return true;
-  const int ks = coding_.size();
-  if (jacobians[0]) {
-    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(
-        jacobians[0], n, ks);
-    J = alpha * dz;
-  }
+  if (jacobians[0])
+    Eigen::Map<RowMat>(jacobians[0], n, trajectory_.coding().size()) =
+        alpha * view.dz.middleRows(b, n);
   if (jacobians[1]) {
     Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>> J(jacobians[1], n, 4);
-    J.col(0) = data_.v;
-    J.col(1) = data_.x;
-    J.col(2) = z;
+    J.col(0) = d.v().segment(b, n);
+    J.col(1) = d.x().segment(b, n);
+    J.col(2) = view.z.segment(b, n);
     J.col(3).setOnes();
   }
   return true;
 }
 
-JointRunCost::JointRunCost(const FitData& data, ShapeCoding coding, int substeps, int degree)
-    : data_(data), coding_(coding), substeps_(substeps), degree_(degree) {
-  set_num_residuals(static_cast<int>(data.x.size()));
-  auto& sizes = *mutable_parameter_block_sizes();
-  sizes = {coding.size(), 2, degree + 1, degree + 1};
+JointRunCost::JointRunCost(const Trajectory& trajectory, Eigen::Index begin, Eigen::Index count,
+                           int degree)
+    : trajectory_(trajectory), begin_(begin), count_(count), degree_(degree) {
+  set_num_residuals(static_cast<int>(count));
+  *mutable_parameter_block_sizes() = {trajectory.coding().size(), 2, degree + 1, degree + 1};
 }
 
 bool JointRunCost::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
-  Eigen::VectorXd z;
-  Eigen::MatrixXd dz;
-  if (jacobians && jacobians[0])
-    z_and_sensitivities(data_, coding_, p[0], substeps_, z, dz);
-  else
-    z = z_only(data_, coding_, p[0], substeps_);
+  const auto view = trajectory_.at(p[0], jacobians && jacobians[0]);
+  const FitData& d = trajectory_.data();
   const int m = degree_ + 1;
   Eigen::VectorXd powers(m);
-  for (int j = 0; j < m; ++j) powers[j] = std::pow(data_.current_a, j);
+  for (int j = 0; j < m; ++j) powers[j] = std::pow(d.current_a, j);
   const Eigen::Map<const Eigen::VectorXd> a_poly(p[2], m), k_poly(p[3], m);
   const double c0 = p[1][0], f0 = p[1][1];
   const double alpha = a_poly.dot(powers), k0 = k_poly.dot(powers);
-  const Eigen::Index n = data_.x.size();
-  Eigen::Map<Eigen::VectorXd> r(residuals, n);
-  r = (c0 * data_.v + k0 * data_.x + alpha * z).array() + f0 - data_.f.array();
-  if (!r.allFinite()) return false;
+  const Eigen::Index b = begin_, n = count_;
+  if (!chunk_residuals(d, view.z, b, n, c0, k0, alpha, f0, residuals)) return false;
   if (!jacobians) return true;
-  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  if (jacobians[0]) Eigen::Map<RowMat>(jacobians[0], n, coding_.size()) = alpha * dz;
+  if (jacobians[0])
+    Eigen::Map<RowMat>(jacobians[0], n, trajectory_.coding().size()) =
+        alpha * view.dz.middleRows(b, n);
   if (jacobians[1]) {
     Eigen::Map<RowMat> J(jacobians[1], n, 2);
-    J.col(0) = data_.v;
+    J.col(0) = d.v().segment(b, n);
     J.col(1).setOnes();
   }
-  if (jacobians[2]) Eigen::Map<RowMat>(jacobians[2], n, m) = z * powers.transpose();
-  if (jacobians[3]) Eigen::Map<RowMat>(jacobians[3], n, m) = data_.x * powers.transpose();
+  if (jacobians[2]) Eigen::Map<RowMat>(jacobians[2], n, m) = view.z.segment(b, n) * powers.transpose();
+  if (jacobians[3]) Eigen::Map<RowMat>(jacobians[3], n, m) = d.x().segment(b, n) * powers.transpose();
   return true;
 }
 
-Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, const Eigen::MatrixXd& J,
+Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, Eigen::MatrixXd J,
                                const Eigen::VectorXd& r) {
   const Eigen::Index n = J.rows();
-  const Eigen::MatrixXd g = J.array().colwise() * r.array();  // n × p scores
+  Eigen::MatrixXd& g = J;  // n × p scores g_k = r_k J_k
+  g.array().colwise() *= r.array();
   // Newey–West automatic bandwidth 4 (n/100)^(2/9), widened to cover a
   // 2nd-order low-pass's correlation length.
   const int lags = static_cast<int>(std::ceil(4.0 * std::pow(n / 100.0, 2.0 / 9.0))) + 8;

@@ -4,6 +4,7 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Core>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -28,13 +29,22 @@ std::vector<double> encode_shape(const ShapeCoding& coding, const HysteresisShap
 // Rescales (γ, β, A, α) so that z saturates at 1 (see fit.h, "Gauge").
 BoucWenParams to_saturation_gauge(const BoucWenParams& p);
 
+// Views of the conditioned run's span (no copies: at 200 000 samples a copy
+// of x, v and f is 5 MB); the run must outlive its FitData.
 struct FitData {
   double current_a = 0.0;
   std::string file;
   Eigen::VectorXd x_path;    // prelude then span displacement [mm]
   Eigen::Index prelude = 0;  // samples before the span in x_path
-  Eigen::VectorXd x, v, f;   // span: displacement [mm], velocity [mm/s], force [N]
   double dx_max = 0.0;       // largest |Δx| between samples of x_path
+  const Eigen::VectorXd* x_src = nullptr;  // whole-record displacement [mm]
+  const Eigen::VectorXd* v_src = nullptr;  // velocity [mm/s]
+  const Eigen::VectorXd* f_src = nullptr;  // the force fitted [N]
+  Eigen::Index first = 0, count = 0;       // the span in those records
+
+  auto x() const { return x_src->segment(first, count); }
+  auto v() const { return v_src->segment(first, count); }
+  auto f() const { return f_src->segment(first, count); }
 };
 
 // Residuals against `force` (the raw force by default, the filtered one in
@@ -45,30 +55,67 @@ FitData make_fit_data(const ConditionedRun& run, bool thesis, int prelude_cycles
 void z_and_sensitivities(const FitData& d, const ShapeCoding& coding, const double* shape,
                          int substeps, Eigen::VectorXd& z, Eigen::MatrixXd& dz);
 
-// Per-run model: blocks (shape, [c0, k0, α, f0]); residual = model − measured.
-class RunCost final : public ceres::CostFunction {
+// The per-run model's residuals (model − measured) and Jacobian, columns
+// [shape block | c0, k0, α, f0], at the given parameters.
+Eigen::MatrixXd run_jacobian(const FitData& d, const ShapeCoding& coding, const double* shape,
+                             const double* lin, int substeps, Eigen::VectorXd& residuals);
+
+// z and ∂z/∂(shape block) over a run's span for the shape last asked for.
+// Residuals are handed to Ceres in chunks (so its per-thread Jacobian scratch
+// is chunk-sized, not n × p), but z at any sample depends on the whole path
+// before it: the chunks of one run share this cache, integrated once per
+// parameter vector. Chunk evaluations hold the lock while they read it.
+class Trajectory {
  public:
-  RunCost(const FitData& data, ShapeCoding coding, int substeps);
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override;
+  Trajectory(const FitData& data, ShapeCoding coding, int substeps)
+      : data_(data), coding_(coding), substeps_(substeps) {}
+  const FitData& data() const { return data_; }
+  const ShapeCoding& coding() const { return coding_; }
+
+  struct View {
+    std::unique_lock<std::mutex> lock;
+    const Eigen::VectorXd& z;
+    const Eigen::MatrixXd& dz;  // valid when asked with_jacobian
+  };
+  View at(const double* shape, bool with_jacobian) const;
 
  private:
   const FitData& data_;
   ShapeCoding coding_;
   int substeps_;
+  mutable std::mutex mutex_;
+  mutable std::vector<double> key_;
+  mutable bool has_jacobian_ = false;
+  mutable Eigen::VectorXd z_;
+  mutable Eigen::MatrixXd dz_;
 };
 
-// Joint model: blocks (shape, [c0, f0], α-poly[4], k0-poly[4]).
-class JointRunCost final : public ceres::CostFunction {
+// Samples per residual block.
+inline constexpr Eigen::Index kChunkSamples = 1024;
+
+// Per-run model, samples [begin, begin + count) of the span: blocks
+// (shape, [c0, k0, α, f0]); residual = model − measured.
+class RunCost final : public ceres::CostFunction {
  public:
-  JointRunCost(const FitData& data, ShapeCoding coding, int substeps, int degree);
+  RunCost(const Trajectory& trajectory, Eigen::Index begin, Eigen::Index count);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
  private:
-  const FitData& data_;
-  ShapeCoding coding_;
-  int substeps_;
+  const Trajectory& trajectory_;
+  Eigen::Index begin_, count_;
+};
+
+// Joint model, same chunking: blocks (shape, [c0, f0], α-poly, k0-poly).
+class JointRunCost final : public ceres::CostFunction {
+ public:
+  JointRunCost(const Trajectory& trajectory, Eigen::Index begin, Eigen::Index count, int degree);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  const Trajectory& trajectory_;
+  Eigen::Index begin_, count_;
   int degree_;
 };
 
@@ -76,7 +123,8 @@ class JointRunCost final : public ceres::CostFunction {
 // Bartlett kernel): bread = (JᵀJ)⁻¹, meat = Σ_l w_l Σ_k g_k g_{k−l}ᵀ, g_k = r_k J_kᵀ.
 // The plain σ²(JᵀJ)⁻¹ understates errors when residuals are correlated (hum,
 // filtered noise), and the issue asks for errors that are honest.
-Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, const Eigen::MatrixXd& J,
+// Takes J by value and turns it into the scores in place (one n × p buffer).
+Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, Eigen::MatrixXd J,
                                const Eigen::VectorXd& r);
 
 }  // namespace mrid::fit_internal

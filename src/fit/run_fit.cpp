@@ -110,10 +110,12 @@ Solve solve_from(const FitData& d, const ShapeCoding& coding, const BoucWenParam
   s.lin[1] = start.k0;
   s.lin[2] = start.alpha;
   s.lin[3] = start.f0;
-  ceres::Problem::Options po;
-  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
-  problem.AddResidualBlock(new RunCost(d, coding, substeps), nullptr, s.shape.data(), s.lin);
+  const Trajectory trajectory(d, coding, substeps);
+  ceres::Problem problem;
+  for (Eigen::Index b = 0; b < d.x().size(); b += kChunkSamples)
+    problem.AddResidualBlock(
+        new RunCost(trajectory, b, std::min<Eigen::Index>(kChunkSamples, d.x().size() - b)), nullptr,
+        s.shape.data(), s.lin);
   apply_bounds(problem, s.shape.data(), s.lin, coding, o);
   ceres::Solve(solver_options(o), &problem, &s.summary);
   return s;
@@ -124,41 +126,35 @@ BoucWenParams params_of(const ShapeCoding& coding, const Solve& s) {
   return {sh.gamma, sh.beta, sh.A, s.lin[0], s.lin[1], s.lin[2], s.lin[3], sh.n};
 }
 
-// Standard errors: Ceres's covariance (JᵀJ)⁻¹ as the bread of a Newey–West
-// sandwich, then the delta method from the solver's coding to (γ, β, A, …).
-BoucWenParams standard_errors(const FitData& d, const ShapeCoding& coding, Solve& s,
+// (JᵀJ)⁻¹ — the covariance Ceres's Covariance (DENSE_SVD, pseudo-inverse)
+// computes — formed here from the Jacobian already in hand: Ceres's version
+// copies the n × p Jacobian several times (60 MB at 200 000 samples).
+// Columns are equilibrated first so the rank cut-off is scale free; the
+// thesis mode's seven free parameters have an exact null direction (the
+// gauge), which the pseudo-inverse drops.
+Eigen::MatrixXd normal_pseudo_inverse(const Eigen::MatrixXd& J) {
+  const Eigen::VectorXd scale = J.colwise().norm().cwiseMax(1e-300).cwiseInverse().transpose();
+  const Eigen::MatrixXd N = scale.asDiagonal() * (J.transpose() * J) * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(N);
+  const Eigen::VectorXd ev = es.eigenvalues();
+  const double cutoff = 1e-12 * ev.cwiseAbs().maxCoeff();
+  const Eigen::VectorXd inv = ev.unaryExpr([&](double e) { return e > cutoff ? 1.0 / e : 0.0; });
+  return scale.asDiagonal() * (es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose()) *
+         scale.asDiagonal();
+}
+
+// Standard errors: (JᵀJ)⁻¹ as the bread of a Newey–West sandwich, then the
+// delta method from the solver's coding to (γ, β, A, …).
+BoucWenParams standard_errors(const FitData& d, const ShapeCoding& coding, const Solve& s,
                               int substeps) {
-  RunCost cost(d, coding, substeps);
   const int ks = coding.size(), p = ks + 4;
-  const Eigen::Index n = d.x.size();
-  Eigen::VectorXd r(n);
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J0(n, ks), J1(n, 4);
-  const double* params[2] = {s.shape.data(), s.lin};
-  double* jac[2] = {J0.data(), J1.data()};
+  Eigen::VectorXd r;
+  Eigen::MatrixXd J = run_jacobian(d, coding, s.shape.data(), s.lin, substeps, r);
   BoucWenParams se;
   se.gamma = se.beta = se.A = se.c0 = se.k0 = se.alpha = se.f0 = se.n = NAN;
-  if (!cost.Evaluate(params, r.data(), jac)) return se;
-  Eigen::MatrixXd J(n, p);
-  J << J0, J1;
-
-  ceres::Problem::Options po;
-  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
-  problem.AddResidualBlock(&cost, nullptr, s.shape.data(), s.lin);
-  // Dense SVD: the thesis mode's seven free parameters are rank deficient
-  // (the gauge), and the pseudo-inverse handles that; for 6–7 parameters it
-  // is also the cheapest of Ceres's algorithms here (measured).
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = -1;
-  ceres::Covariance cov(co);
-  std::vector<std::pair<const double*, const double*>> blocks = {
-      {s.shape.data(), s.shape.data()}, {s.shape.data(), s.lin}, {s.lin, s.lin}};
-  if (!cov.Compute(blocks, &problem)) return se;
-  std::vector<const double*> all = {s.shape.data(), s.lin};
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> bread(p, p);
-  cov.GetCovarianceMatrix(all, bread.data());
-  const Eigen::MatrixXd C = hac_covariance(bread, J, r);
+  if (!J.allFinite() || !r.allFinite()) return se;
+  const Eigen::MatrixXd bread = normal_pseudo_inverse(J);
+  const Eigen::MatrixXd C = hac_covariance(bread, std::move(J), r);
 
   // Rows: γ, β, A, n, c0, k0, α, f0 as functions of the coded parameters.
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(8, p);
@@ -179,7 +175,7 @@ BoucWenParams standard_errors(const FitData& d, const ShapeCoding& coding, Solve
 }
 
 std::vector<BoucWenParams> start_candidates(const FitData& d, const ConditionedRun& run,
-                                            const ShapeCoding& coding, const FitOptions& o) {
+                                            const FitOptions& o) {
   if (o.thesis) {
     BoucWenParams p{kThesisPar0[0], kThesisPar0[1], kThesisPar0[2], kThesisPar0[3],
                     kThesisPar0[4], kThesisPar0[5], kThesisPar0[6], 2.0};
@@ -204,7 +200,6 @@ std::vector<BoucWenParams> start_candidates(const FitData& d, const ConditionedR
     BoucWenParams p{sp.shape.gamma, sp.shape.beta, sp.shape.A, sp.c0, sp.k0, sp.alpha, sp.f0, 2.0};
     out.push_back(apply_user_start(p, o.start));  // user values for c0, k0, … still win
   }
-  (void)coding;
   return out;
 }
 
@@ -221,15 +216,16 @@ int prelude_cycles_for(const BoucWenParams& start, double amplitude) {
 RunFit fit_run(const ConditionedRun& run, const FitOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const ShapeCoding coding{o.thesis ? ShapeGauge::kNone : ShapeGauge::kSaturation, o.free_n};
-  const FitData probe = make_fit_data(run, o.thesis, 1);
-  const std::vector<BoucWenParams> starts = start_candidates(probe, run, coding, o);
+  // Start values need only one prelude cycle; the real data follow from them.
+  const std::vector<BoucWenParams> starts =
+      start_candidates(make_fit_data(run, o.thesis, 1), run, o);
   const int prelude_cycles = prelude_cycles_for(starts.front(), run.stroke_amplitude_mm);
   const FitData d = make_fit_data(run, o.thesis, prelude_cycles);
 
   Solve best;
   int best_substeps = 0;
   bool have_best = false;
-  const double sst = (d.f.array() - d.f.mean()).square().sum();
+  const double sst = (d.f().array() - d.f().mean()).square().sum();
   for (std::size_t i = 0; i < starts.size(); ++i) {
     const BoucWenParams& start = starts[i];
     int substeps = rk4_substeps(shape_of(start), d.dx_max);
@@ -260,11 +256,13 @@ RunFit fit_run(const ConditionedRun& run, const FitOptions& o) {
   fit.params.std_error = standard_errors(d, coding, best, best_substeps);
   fit.substeps = best_substeps;
   fit.prelude_cycles = o.thesis ? 0 : prelude_cycles;
+  fit.span_first = static_cast<long>(run.span.first);
+  fit.span_count = static_cast<long>(run.span.count);
   const double ssr = 2.0 * best.summary.final_cost;
-  const Eigen::Index n = d.f.size();
+  const Eigen::Index n = d.f().size();
   fit.rmse_n = std::sqrt(ssr / n);
-  fit.nrmse = fit.rmse_n / d.f.cwiseAbs().maxCoeff();
-  fit.r2 = 1.0 - ssr / (d.f.array() - d.f.mean()).square().sum();
+  fit.nrmse = fit.rmse_n / d.f().cwiseAbs().maxCoeff();
+  fit.r2 = 1.0 - ssr / (d.f().array() - d.f().mean()).square().sum();
   fit.converged = best.summary.IsSolutionUsable() &&
                   best.summary.termination_type == ceres::CONVERGENCE;
   fit.termination = best.summary.message;

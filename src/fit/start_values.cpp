@@ -8,20 +8,20 @@ namespace mrid::fit_internal {
 
 StartPoint linear_head_fit(const FitData& d, const HysteresisShape& shape, int substeps) {
   const Eigen::VectorXd zp = simulate_z(shape, d.x_path, 0.0, substeps);
-  const Eigen::Index n = d.x.size();
+  const Eigen::Index n = d.x().size();
   Eigen::MatrixXd X(n, 4);
-  X.col(0) = d.v;
-  X.col(1) = d.x;
+  X.col(0) = d.v();
+  X.col(1) = d.x();
   X.col(2) = zp.segment(d.prelude, n);
   X.col(3).setOnes();
-  const Eigen::Vector4d c = X.colPivHouseholderQr().solve(d.f);
+  const Eigen::Vector4d c = X.colPivHouseholderQr().solve(d.f());
   StartPoint p;
   p.shape = shape;
   p.c0 = c[0];
   p.k0 = c[1];
   p.alpha = c[2];
   p.f0 = c[3];
-  p.ssr = (X * c - d.f).squaredNorm();
+  p.ssr = (X * c - d.f()).squaredNorm();
   if (!std::isfinite(p.ssr)) p.ssr = HUGE_VAL;
   return p;
 }
@@ -31,11 +31,9 @@ namespace {
 // The first cycle of the span, with the same prelude, keeps the grid cheap.
 FitData first_cycle(const FitData& d, double samples_per_cycle) {
   const Eigen::Index len =
-      std::min<Eigen::Index>(d.x.size(), static_cast<Eigen::Index>(std::ceil(samples_per_cycle)));
+      std::min<Eigen::Index>(d.x().size(), static_cast<Eigen::Index>(std::ceil(samples_per_cycle)));
   FitData w = d;
-  w.x = d.x.head(len);
-  w.v = d.v.head(len);
-  w.f = d.f.head(len);
+  w.count = len;
   w.x_path = d.x_path.head(d.prelude + len);
   return w;
 }

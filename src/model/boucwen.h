@@ -126,14 +126,16 @@ T riccati_step(const T& z0, double h, double dir, const T& gamma, const T& beta,
 }  // namespace detail
 
 // Integrates z along a displacement path sampled at x[0..N-1] (linear between
-// samples), from z[0] = z0. For n = 2 each interval is solved exactly
+// samples), from z0 at x[0]. For n = 2 each interval is solved exactly
 // (detail::riccati_step); otherwise with `substeps` classical RK4 steps.
-// Writes z[0..N-1]. The direction sgn(ẋ) is that of each interval.
-template <typename T>
-void integrate_z_along_path(const double* x, Eigen::Index N, int substeps, const T& gamma,
-                            const T& beta, const T& A, const T& n, bool n_is_two, const T& z0,
-                            T* z) {
-  z[0] = z0;
+// Calls sink(k, z_k) for k = 0 … N−1, so callers keep only what they need
+// (the fitter, ∂z/∂θ over the span). The direction sgn(ẋ) is that of each interval.
+template <typename T, typename Sink>
+void integrate_z_along_path_to(const double* x, Eigen::Index N, int substeps, const T& gamma,
+                               const T& beta, const T& A, const T& n, bool n_is_two, const T& z0,
+                               Sink&& sink) {
+  if (N <= 0) return;
+  sink(Eigen::Index{0}, z0);
   T zk = z0;
   for (Eigen::Index k = 0; k + 1 < N; ++k) {
     const double dx_total = x[k + 1] - x[k];
@@ -150,8 +152,17 @@ void integrate_z_along_path(const double* x, Eigen::Index N, int substeps, const
         zk = zk + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
       }
     }
-    z[k + 1] = zk;
+    sink(k + 1, zk);
   }
+}
+
+// The same, writing z[0..N-1].
+template <typename T>
+void integrate_z_along_path(const double* x, Eigen::Index N, int substeps, const T& gamma,
+                            const T& beta, const T& A, const T& n, bool n_is_two, const T& z0,
+                            T* z) {
+  integrate_z_along_path_to(x, N, substeps, gamma, beta, A, n, n_is_two, z0,
+                            [z](Eigen::Index k, const T& zk) { z[k] = zk; });
 }
 
 

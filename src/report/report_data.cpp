@@ -89,7 +89,7 @@ RunCurves curves_of(const ConditionedRun& run, const RunFit& fit, bool thesis,
   // own count is not in fit.json, so take the count its accuracy rule asks for.
   const int substeps = std::max({1, fit.substeps, rk4_substeps(shape_of(p), d.dx_max)});
   const Eigen::VectorXd z =
-      simulate_z(shape_of(p), d.x_path, 0.0, substeps).segment(d.prelude, d.x.size());
+      simulate_z(shape_of(p), d.x_path, 0.0, substeps).segment(d.prelude, d.x().size());
   RunCurves c;
   c.file = file;
   c.current_a = fit.current_a;
@@ -97,11 +97,11 @@ RunCurves curves_of(const ConditionedRun& run, const RunFit& fit, bool thesis,
   c.t_s = Eigen::VectorXd::LinSpaced(count, static_cast<double>(first),
                                      static_cast<double>(first + count - 1)) /
           run.sample_rate_hz;
-  c.x_mm = d.x;
-  c.v_mm_s = d.v;
+  c.x_mm = d.x();
+  c.v_mm_s = d.v();
   c.force_filtered_n = run.force_n.segment(first, count);
-  c.force_target_n = d.f;
-  c.force_model_n = (p.c0 * d.v + p.k0 * d.x + p.alpha * z).array() + p.f0;
+  c.force_target_n = d.f();
+  c.force_model_n = (p.c0 * d.v() + p.k0 * d.x() + p.alpha * z).array() + p.f0;
   return c;
 }
 
@@ -116,6 +116,10 @@ RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_js
   out.warnings = campaign.warnings;
   for (const RunFit& fit : record.summary.runs) {
     const RunTrace& trace = find_run(campaign, fit, fit_json);
+    if (fit.span_count > 0) {  // the samples the fit used, as recorded in fit.json
+      options.span.first_sample = fit.span_first;
+      options.span.last_sample = fit.span_first + fit.span_count - 1;
+    }
     ConditionedRun run = condition_run(trace, options);
     if (&fit == &record.summary.runs.front() && record.cutoff_hz > 0 &&
         std::abs(run.cutoff_hz - record.cutoff_hz) > 1e-9 * record.cutoff_hz) {
@@ -126,13 +130,13 @@ RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_js
     out.runs.push_back(curves_of(run, fit, record.thesis, file));
     const double rebuilt = out.runs.back().rmse_n();
     // The fit's RMSE comes from Ceres's final cost; the same residual vector
-    // rebuilt here agrees to rounding. A larger gap means the data or the span
-    // settings (not recorded in fit.json) changed since the fit.
+    // rebuilt here agrees to rounding. A larger gap means the data changed
+    // since the fit (or fit.json predates recorded spans).
     if (std::abs(rebuilt - fit.rmse_n) > 1e-3 * std::max(fit.rmse_n, 1e-12)) {
       std::ostringstream m;
       m << file << ": the residuals rebuilt from the campaign (RMSE " << rebuilt
         << " N) differ from the fit's (RMSE " << fit.rmse_n
-        << " N): the data or the span settings changed since the fit, so the plots may not "
+        << " N): the data changed since the fit, so the plots may not "
            "show what was fitted";
       out.warnings.push_back(m.str());
     }
