@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/settings_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "report/batch.h"
@@ -162,16 +163,7 @@ void add_batch_command(CLI::App& app) {
   cmd->add_option("--config", a->config,
                   "TOML file with thesis, [filter], [span], [fit] settings for every campaign")
       ->check(CLI::ExistingFile);
-  cmd->add_flag("--thesis", a->settings.thesis,
-                "Reproduce the seed's procedure (causal filter, span 100:350, z(0) = 0, par0)");
-  cmd->add_option("--cutoff-hz", a->settings.filter.cutoff_hz,
-                  "Low-pass cut-off [Hz] (default 9 x stroke frequency)");
-  cmd->add_flag("--causal", a->causal, "Causal filter (the seed's filter) instead of zero-phase");
-  cmd->add_option("--cycles", a->settings.span.cycles, "Whole stroke cycles to fit (default: all)");
-  cmd->add_option("--skip-cycles", a->settings.span.skip_cycles, "Start-up cycles to drop (default 1)");
-  cmd->add_flag("--free-n", a->settings.fit.free_n, "Fit the exponent n too (default n = 2)");
-  cmd->add_option("--multistart", a->settings.fit.multistart, "Start points per run");
-  cmd->add_option("--max-iterations", a->settings.fit.max_iterations, "LM iterations per solve");
+  add_settings_flags(*cmd, a->settings, a->causal);
   cmd->add_option("--threads", a->settings.threads,
                   "Threads per campaign fit (default: all cores with --jobs 1, else 1)");
   cmd->add_flag("--allow-unconverged", a->options.allow_unconverged,

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "cli/commands.h"
+#include "cli/settings_flags.h"
 #include "core/error.h"
 #include "fit/pipeline.h"
 #include "report/report.h"
@@ -98,18 +99,9 @@ void add_fit_command(CLI::App& app) {
                   "Folder of bench .mat files, a folder with campaign.toml, or a campaign.toml")
       ->required();
   cmd->add_option("-o,--out", args->out, "Output folder")->required();
-  cmd->add_flag("--thesis", args->settings.thesis,
-                "Reproduce the seed's procedure (causal filter, span 100:350, z(0) = 0, par0)");
-  cmd->add_option("--cutoff-hz", args->settings.filter.cutoff_hz,
-                  "Low-pass cut-off [Hz] (default 9 x stroke frequency)");
-  cmd->add_flag("--causal", args->causal, "Causal filter (the seed's filter) instead of zero-phase");
+  add_settings_flags(*cmd, args->settings, args->causal);
   cmd->add_option("--first-sample", args->settings.span.first_sample, "First sample of the span (0-based)");
   cmd->add_option("--last-sample", args->settings.span.last_sample, "Last sample of the span (inclusive)");
-  cmd->add_option("--cycles", args->settings.span.cycles, "Whole stroke cycles to fit (default: all)");
-  cmd->add_option("--skip-cycles", args->settings.span.skip_cycles, "Start-up cycles to drop (default 1)");
-  cmd->add_flag("--free-n", args->settings.fit.free_n, "Fit the exponent n too (default n = 2)");
-  cmd->add_option("--multistart", args->settings.fit.multistart, "Start points per run");
-  cmd->add_option("--max-iterations", args->settings.fit.max_iterations, "LM iterations per solve");
   cmd->add_option("--start", args->start, "Start value NAME=VALUE (repeatable)");
   cmd->add_option("--lower", args->lower, "Lower bound NAME=VALUE (repeatable)");
   cmd->add_option("--upper", args->upper, "Upper bound NAME=VALUE (repeatable)");

@@ -28,21 +28,31 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-CampaignSettings merge_settings(const CampaignSettings& cli, const Campaign& c) {
-  CampaignSettings s = cli;
-  s.filter.cutoff_hz = first_set(cli.filter.cutoff_hz, c.filter.cutoff_hz);
-  s.filter.zero_phase = first_set(cli.filter.zero_phase, c.filter.zero_phase);
-  s.span.first_sample = first_set(cli.span.first_sample, c.span.first_sample);
-  s.span.last_sample = first_set(cli.span.last_sample, c.span.last_sample);
-  s.span.cycles = first_set(cli.span.cycles, c.span.cycles);
-  s.span.skip_cycles = first_set(cli.span.skip_cycles, c.span.skip_cycles);
-  s.fit.free_n = first_set(cli.fit.free_n, c.fit.free_n);
-  s.fit.multistart = first_set(cli.fit.multistart, c.fit.multistart);
-  s.fit.max_iterations = first_set(cli.fit.max_iterations, c.fit.max_iterations);
-  s.fit.start = overlay(c.fit.start, cli.fit.start);
-  s.fit.lower = overlay(c.fit.lower, cli.fit.lower);
-  s.fit.upper = overlay(c.fit.upper, cli.fit.upper);
+CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSettings& top) {
+  CampaignSettings s = base;
+  s.filter.cutoff_hz = first_set(top.filter.cutoff_hz, base.filter.cutoff_hz);
+  s.filter.zero_phase = first_set(top.filter.zero_phase, base.filter.zero_phase);
+  s.span.first_sample = first_set(top.span.first_sample, base.span.first_sample);
+  s.span.last_sample = first_set(top.span.last_sample, base.span.last_sample);
+  s.span.cycles = first_set(top.span.cycles, base.span.cycles);
+  s.span.skip_cycles = first_set(top.span.skip_cycles, base.span.skip_cycles);
+  s.fit.free_n = first_set(top.fit.free_n, base.fit.free_n);
+  s.fit.multistart = first_set(top.fit.multistart, base.fit.multistart);
+  s.fit.max_iterations = first_set(top.fit.max_iterations, base.fit.max_iterations);
+  s.fit.start = overlay(base.fit.start, top.fit.start);
+  s.fit.lower = overlay(base.fit.lower, top.fit.lower);
+  s.fit.upper = overlay(base.fit.upper, top.fit.upper);
+  s.thesis = base.thesis || top.thesis;
+  if (top.threads) s.threads = top.threads;
   return s;
+}
+
+CampaignSettings merge_settings(const CampaignSettings& cli, const Campaign& c) {
+  CampaignSettings from_manifest;
+  from_manifest.filter = c.filter;
+  from_manifest.span = c.span;
+  from_manifest.fit = c.fit;
+  return overlay_settings(from_manifest, cli);
 }
 
 ConditionOptions condition_options(const CampaignSettings& s) {

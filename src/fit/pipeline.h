@@ -20,6 +20,10 @@ struct CampaignSettings {
   int threads = 0;  // 0 = all cores
 };
 
+// `top` over `base`: set optionals and start/bound entries of `top` win;
+// thesis is on if either asks for it.
+CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSettings& top);
+
 // CLI settings over manifest settings.
 CampaignSettings merge_settings(const CampaignSettings& cli, const Campaign& campaign);
 ConditionOptions condition_options(const CampaignSettings& s);

@@ -196,26 +196,6 @@ CampaignSettings parse_batch_config(const fs::path& file) {
   return s;
 }
 
-CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSettings& top) {
-  auto pick = [](const auto& b, const auto& t) { return t ? t : b; };
-  CampaignSettings s = base;
-  s.filter.cutoff_hz = pick(base.filter.cutoff_hz, top.filter.cutoff_hz);
-  s.filter.zero_phase = pick(base.filter.zero_phase, top.filter.zero_phase);
-  s.span.first_sample = pick(base.span.first_sample, top.span.first_sample);
-  s.span.last_sample = pick(base.span.last_sample, top.span.last_sample);
-  s.span.cycles = pick(base.span.cycles, top.span.cycles);
-  s.span.skip_cycles = pick(base.span.skip_cycles, top.span.skip_cycles);
-  s.fit.free_n = pick(base.fit.free_n, top.fit.free_n);
-  s.fit.multistart = pick(base.fit.multistart, top.fit.multistart);
-  s.fit.max_iterations = pick(base.fit.max_iterations, top.fit.max_iterations);
-  for (const auto& [k, v] : top.fit.start) s.fit.start[k] = v;
-  for (const auto& [k, v] : top.fit.lower) s.fit.lower[k] = v;
-  for (const auto& [k, v] : top.fit.upper) s.fit.upper[k] = v;
-  s.thesis = base.thesis || top.thesis;
-  if (top.threads) s.threads = top.threads;
-  return s;
-}
-
 nlohmann::json settings_json(const CampaignSettings& s) {
   auto opt = [](const auto& o) { return o ? nlohmann::json(*o) : nlohmann::json(nullptr); };
   return {{"thesis", s.thesis},

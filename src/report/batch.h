@@ -44,9 +44,6 @@ std::vector<BatchCampaign> discover_campaigns(const std::filesystem::path& root,
 // and wrong types throw mrid::Error naming the file and the key.
 CampaignSettings parse_batch_config(const std::filesystem::path& file);
 
-// `top`'s set values over `base`'s (command line over config file).
-CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSettings& top);
-
 // The settings as JSON (deterministic; part of the up-to-date key). threads
 // is left out: it does not change the result.
 nlohmann::json settings_json(const CampaignSettings& s);
