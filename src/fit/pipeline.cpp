@@ -100,7 +100,8 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
   FitRecord r;
   r.tool_version = tool_version;
   r.campaign_name = campaign.name;
-  r.campaign_source = campaign.source;
+  // Absolute, so `mrid report` and `mrid tables --from-data` work from any folder.
+  r.campaign_source = std::filesystem::weakly_canonical(std::filesystem::absolute(campaign.source));
   r.cutoff_hz = runs.front().cutoff_hz;
   r.zero_phase = runs.front().zero_phase;
   r.thesis = s.thesis;
