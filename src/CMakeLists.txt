@@ -16,6 +16,9 @@ function(mrid_stage name)
   target_compile_options(mrid_${name} PRIVATE -Wall -Wextra)
   set_target_properties(mrid_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(mrid_${name} PUBLIC ${S_DEPS})
+  if(MRID_SANITIZE)  # instrumented objects need the sanitizer runtimes wherever they are linked
+    target_link_options(mrid_${name} INTERFACE -fsanitize=address,undefined)
+  endif()
 endfunction()
 
 mrid_stage(core DEPS Eigen3::Eigen Threads::Threads)
