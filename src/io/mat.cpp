@@ -122,6 +122,22 @@ void check_v73_opens(const std::filesystem::path& file) {
   H5Fclose(id);
 }
 
+// MAT v5 and v7.3 files both open with a 128-byte header whose last two
+// bytes are the endian indicator "IM" (or "MI"). Anything else would be
+// handed to matio's v4 reader, which accepts almost any bytes and can spend
+// seconds or gigabytes on them (seen in fuzzing); the bench never writes v4.
+void require_v5_header(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  char header[128] = {};
+  in.read(header, sizeof header);
+  const bool endian_ok = in.gcount() == 128 && ((header[126] == 'I' && header[127] == 'M') ||
+                                                (header[126] == 'M' && header[127] == 'I'));
+  if (!endian_ok)
+    throw Error(file.string() +
+                ": not a MAT file: no MATLAB v5/v7.3 header (MAT v4 and text files are not "
+                "supported)");
+}
+
 MatFile open_for_reading(const std::filesystem::path& file) {
   silence_library_loggers();
   std::error_code ec;
@@ -132,6 +148,7 @@ MatFile open_for_reading(const std::filesystem::path& file) {
   // matio accepts an empty file as an empty v4 MAT file; for mrid it is an error.
   if (std::filesystem::file_size(file, ec) == 0)
     throw Error(file.string() + ": file is empty (0 bytes), expected a MAT file");
+  require_v5_header(file);
   MatFile mat(Mat_Open(file.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw Error(file.string() + ": not a MAT file (or unreadable)");
   switch (Mat_GetVersion(mat.get())) {
