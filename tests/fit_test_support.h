@@ -1,4 +1,5 @@
-// Synthetic runs for fitter tests: known parameters, ideal stroke, white noise.
+// Synthetic conditioned runs for tests: known parameters, ideal stroke, white noise.
+// (Loop errors against truth: report/truth_compare.h; the thesis truth: model/synth.h.)
 #pragma once
 #include <cmath>
 #include <random>
@@ -7,14 +8,6 @@
 #include "model/boucwen.h"
 
 namespace mrid::testing {
-
-// The thesis's shared values (NOTES.md) with α(I), k0(I) from eq. 3.4/3.5.
-inline BoucWenParams thesis_truth(double current_a) {
-  const double I = current_a;
-  return {2.0915, -0.4165, 31.7313, 2.3264,
-          0.01 * I * I * I + 0.16 * I * I - 1.40 * I + 1.90,
-          -0.23 * I * I * I + 5.10 * I * I + 8.10 * I + 44.00, -29.4830, 2.0};
-}
 
 // A run with exact displacement and velocity (so only the force is noisy)
 // and z integrated with 64 RK4 substeps per sample from z = 0 at t = 0.
@@ -49,16 +42,6 @@ inline ConditionedRun synthetic_run(const BoucWenParams& p, double current_a, do
   r.span.cycles = static_cast<int>((n - period) / period);
   r.span.count = r.span.cycles * period;
   return r;
-}
-
-// RMS difference of two models' steady-state loops under the stroke, as a
-// fraction of the first one's peak |force|.
-inline double loop_error_fraction(const BoucWenParams& truth, const BoucWenParams& fitted,
-                                  const Stroke& stroke = {}) {
-  const SteadyLoop a = steady_state_loop(truth, stroke, 2000);
-  const SteadyLoop b = steady_state_loop(fitted, stroke, 2000);
-  const double rms = std::sqrt((a.force_n - b.force_n).squaredNorm() / a.force_n.size());
-  return rms / a.force_n.cwiseAbs().maxCoeff();
 }
 
 }  // namespace mrid::testing

@@ -7,7 +7,6 @@
 #include "fit/fit.h"
 #include "fit/fit_json.h"
 #include "fit/pipeline.h"
-#include "fit_test_support.h"
 #include "model/synth.h"
 #include "report/truth_compare.h"
 
