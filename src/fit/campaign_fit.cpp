@@ -15,6 +15,7 @@
 
 #include "core/error.h"
 #include "fit/fit.h"
+#include "fit/numeric_util.h"
 #include "fit/residual.h"
 
 namespace mrid {
@@ -22,10 +23,6 @@ namespace mrid {
 using namespace fit_internal;
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 int thread_count(int requested, std::size_t jobs) {
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
@@ -54,12 +51,6 @@ void parallel_for(std::size_t count, int threads, F body) {
   worker();
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 double weighted_mean(const std::vector<RunFit>& runs, double BoucWenParams::*field) {

@@ -1,4 +1,5 @@
 #include "fit/pipeline.h"
+#include "fit/numeric_util.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -6,6 +7,8 @@
 #include "core/error.h"
 
 namespace mrid {
+
+using fit_internal::median;
 
 namespace {
 
@@ -18,12 +21,6 @@ std::map<std::string, double> overlay(std::map<std::string, double> base,
                                       const std::map<std::string, double>& top) {
   for (const auto& [k, v] : top) base[k] = v;
   return base;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 }  // namespace

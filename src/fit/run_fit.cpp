@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "fit/fit.h"
+#include "fit/numeric_util.h"
 #include "fit/residual.h"
 #include "fit/start_values.h"
 
@@ -24,10 +25,6 @@ constexpr double kGoodFitR2 = 0.95;
 constexpr int kMaxStartPoints = 4;
 
 constexpr double kThesisPar0[7] = {2.0005, 0.0992, 30.0404, 2.3690, 5.7678, 66.5138, -31.2081};
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 struct Solve {
   std::vector<double> shape;
