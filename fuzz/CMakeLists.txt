@@ -16,9 +16,15 @@ target_compile_options(mrid_io_fuzz PRIVATE ${mrid_fuzz_flags})
 target_link_libraries(mrid_io_fuzz PUBLIC Eigen3::Eigen Threads::Threads PkgConfig::MATIO
                       tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 
-foreach(target fuzz_csv fuzz_mat fuzz_manifest)
-  add_executable(${target} ${target}.cpp)
+function(mrid_fuzz_target target source)
+  add_executable(${target} ${source})
   target_compile_options(${target} PRIVATE ${mrid_fuzz_flags})
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(${target} PRIVATE mrid_io_fuzz)
+endfunction()
+
+foreach(target fuzz_csv fuzz_mat fuzz_manifest)
+  mrid_fuzz_target(${target} ${target}.cpp)
 endforeach()
+mrid_fuzz_target(fuzz_mat_in_process fuzz_mat.cpp)
+target_compile_definitions(fuzz_mat_in_process PRIVATE MRID_FUZZ_MAT_IN_PROCESS)

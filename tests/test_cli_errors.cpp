@@ -141,6 +141,16 @@ TEST_CASE("a .mat file whose dimensions tag claims gigabytes is rejected without
   require_rejected(bench.root(), {"0A4Hz.mat", "corrupt MAT file", "variable #1"});
 }
 
+TEST_CASE("a .mat file that crashes the MAT library is rejected, naming the file") {
+  // tests/data/io/hdf5_segv.mat makes libhdf5 1.10.8 segfault (found by
+  // fuzz/fuzz_mat). It replaces a run in the middle of the campaign, so the
+  // message must come from pinning the crash on it, not from being first.
+  BenchWithBadRun bench;
+  const fs::path middle = bench / "0.5A4Hz.mat";
+  fs::copy_file(source_path("tests/data/io/hdf5_segv.mat"), middle, fs::copy_options::overwrite_existing);
+  require_rejected(bench.root(), {"0.5A4Hz.mat", "corrupt MAT file"});
+}
+
 TEST_CASE("a .mat file without C1V or C2V names the missing variable and lists the present ones") {
   BenchWithBadRun bench;
   const Eigen::VectorXd x = bench.channel("C1V"), f = bench.channel("C2V");

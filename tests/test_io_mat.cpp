@@ -288,3 +288,71 @@ TEST_CASE("an atomic write that cannot be renamed into place names the target", 
   CHECK_THAT(message, Contains(target.string()) && Contains("cannot replace"));
   CHECK(mrid::testing::files_in(dir.path()) == std::vector<std::string>{"out.csv"});
 }
+
+// Found by fuzz/fuzz_mat; they crash (or overrun buffers inside) Debian's
+// libhdf5 1.10.8 and libmatio 1.5.23 when read in-process:
+//   hdf5_segv.mat           SEGV in H5F__accum_read (a Release build crashes too)
+//   hdf5_heap_overread.mat  heap-buffer-overflow in H5O__attr_open_by_name
+//   matio_huge_cell.mat     a v5 cell whose dimensions ask calloc for 200 TB
+// Read in a child process, each ends in an mrid::Error naming the file. What
+// the message says depends on whether the library crashed (it does under
+// ASan, and for hdf5_segv always) or read garbage it then rejected.
+TEST_CASE("MAT files that crash matio or HDF5 end in an error naming the file", "[io][mat]") {
+  for (const char* name : {"hdf5_segv.mat", "hdf5_heap_overread.mat", "matio_huge_cell.mat"}) {
+    const fs::path file = kDataDir / name;
+    INFO(name);
+    const auto list_message = error_of([&] { mrid::list_mat_variables(file); });
+    const auto read_message = error_of([&] { mrid::read_mat_vector(file, "C1V"); });
+    // Listing may succeed (the damage is in a variable's data, read only
+    // later) or fail, depending on the build; it must not take the test down.
+    CHECK((list_message == "<no error>" || list_message.find(file.string()) != std::string::npos));
+    CHECK_THAT(read_message, Contains(file.string()));
+  }
+  CHECK_THAT(error_of([&] { mrid::read_mat_vector(kDataDir / "hdf5_segv.mat", "C1V"); }),
+             Contains("corrupt"));
+}
+
+TEST_CASE("read_mat_vectors reads several files at once and names the one that crashes",
+          "[io][mat]") {
+  TempDir dir;
+  const Eigen::VectorXd a = Eigen::VectorXd::LinSpaced(500, -1, 1);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(7, 3, 4);
+  mrid::write_mat(dir / "one.mat", {{"C1V", a}, {"C2V", b}});
+  mrid::write_mat(dir / "two.mat", {{"C1V", b}, {"C2V", a}}, mrid::MatVersion::v73);
+  const auto both = mrid::read_mat_vectors({{dir / "one.mat", {"C1V", "C2V"}},
+                                            {dir / "two.mat", {"C2V", "C1V"}}});
+  REQUIRE(both.size() == 2);
+  CHECK(both[0][0] == a);
+  CHECK(both[0][1] == b);
+  CHECK(both[1][0] == a);
+  CHECK(both[1][1] == b);
+  CHECK(mrid::read_mat_vectors({}).empty());
+
+  SECTION("an ordinary error names its file") {
+    CHECK_THAT(error_of([&] {
+                 mrid::read_mat_vectors({{dir / "one.mat", {"C1V"}}, {dir / "two.mat", {"C3V"}}});
+               }),
+               Contains("two.mat") && Contains("'C3V'"));
+  }
+  SECTION("a crash in the middle is pinned on the file that caused it") {
+    fs::copy_file(kDataDir / "hdf5_segv.mat", dir / "bad.mat");
+    const auto message = error_of([&] {
+      mrid::read_mat_vectors(
+          {{dir / "one.mat", {"C1V"}}, {dir / "bad.mat", {"C1V"}}, {dir / "two.mat", {"C1V"}}});
+    });
+    CHECK_THAT(message, Contains("bad.mat") && Contains("corrupt"));
+  }
+}
+
+TEST_CASE("a MAT header with an unknown version word is refused before matio reads it", "[io][mat]") {
+  TempDir dir;
+  const auto file = dir / "future.mat";
+  mrid::write_mat(file, {{"C1V", Eigen::VectorXd::Zero(3)}});
+  std::string bytes = mrid::testing::read_file(file);
+  REQUIRE(bytes.substr(126, 2) == "IM");  // written in this machine's byte order
+  bytes[124] = 0x00;                      // little-endian 0x0300
+  bytes[125] = 0x03;
+  mrid::testing::write_file(file, bytes);
+  CHECK_THAT(error_of([&] { mrid::read_mat_vector(file, "C1V"); }),
+             Contains(file.string()) && Contains("header version 0x0300"));
+}

@@ -124,26 +124,34 @@ RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry) {
   return run;
 }
 
-RunTrace load_mat_run(const fs::path& file, double current_a, const std::string& displacement_var,
-                      const std::string& force_var, double mm_per_volt, double n_per_volt) {
+// `volts` holds the file's displacement and force channels, as read.
+RunTrace mat_run(const fs::path& file, double current_a, const std::vector<Eigen::VectorXd>& volts,
+                 const std::string& displacement_var, const std::string& force_var,
+                 double mm_per_volt, double n_per_volt) {
   RunTrace run;
   run.file = file;
   run.current_a = current_a;
-  const Eigen::VectorXd volts_d = read_mat_vector(file, displacement_var);
-  const Eigen::VectorXd volts_f = read_mat_vector(file, force_var);
-  check_finite(volts_d, file, "variable '" + displacement_var + "'");
-  check_finite(volts_f, file, "variable '" + force_var + "'");
-  run.displacement_mm = volts_d * mm_per_volt;
-  run.force_n = volts_f * n_per_volt;
+  check_finite(volts[0], file, "variable '" + displacement_var + "'");
+  check_finite(volts[1], file, "variable '" + force_var + "'");
+  run.displacement_mm = volts[0] * mm_per_volt;
+  run.force_n = volts[1] * n_per_volt;
   check_channels(run, "variable '" + displacement_var + "'", "variable '" + force_var + "'");
   return run;
 }
 
-RunTrace load_manifest_mat_run(const Manifest& m, const ManifestRun& entry) {
-  RunTrace run = load_mat_run(entry.file, entry.current_a, m.displacement_column, m.force_column,
-                              m.displacement_mm_per_volt, m.force_n_per_volt);
+MatVectorRequest manifest_mat_request(const Manifest& m, const ManifestRun& entry) {
+  MatVectorRequest request{entry.file, {m.displacement_column, m.force_column}};
+  if (m.time_column) request.names.push_back(*m.time_column);
+  return request;
+}
+
+// `volts` as asked for by manifest_mat_request.
+RunTrace manifest_mat_run(const Manifest& m, const ManifestRun& entry,
+                          const std::vector<Eigen::VectorXd>& volts) {
+  RunTrace run = mat_run(entry.file, entry.current_a, volts, m.displacement_column, m.force_column,
+                         m.displacement_mm_per_volt, m.force_n_per_volt);
   if (m.time_column) {
-    const Eigen::VectorXd time = read_mat_vector(entry.file, *m.time_column);
+    const Eigen::VectorXd& time = volts[2];
     check_finite(time, entry.file, "variable '" + *m.time_column + "'");
     const auto where = [&](Eigen::Index i) {
       return entry.file.string() + ": variable '" + *m.time_column + "' sample " + std::to_string(i) +
@@ -176,14 +184,22 @@ Campaign load_manifest_campaign(const fs::path& manifest_file) {
   campaign.fit = m.fit;
   campaign.warnings = m.warnings;
   for (const auto& entry : m.runs) {
-    if (has_extension(entry.file, ".mat"))
-      campaign.runs.push_back(load_manifest_mat_run(m, entry));
-    else if (has_extension(entry.file, ".csv") || has_extension(entry.file, ".txt"))
-      campaign.runs.push_back(load_csv_run(m, entry));
-    else
+    if (!has_extension(entry.file, ".mat") && !has_extension(entry.file, ".csv") &&
+        !has_extension(entry.file, ".txt"))
       throw Error(entry.file.string() + ": unsupported run file type '" +
                   entry.file.extension().string() + "' (expected .csv or .mat), listed in " +
                   manifest_file.string());
+  }
+  std::vector<MatVectorRequest> mat_requests;
+  for (const auto& entry : m.runs)
+    if (has_extension(entry.file, ".mat")) mat_requests.push_back(manifest_mat_request(m, entry));
+  const auto mat_volts = read_mat_vectors(mat_requests);
+  size_t next_mat = 0;
+  for (const auto& entry : m.runs) {
+    if (has_extension(entry.file, ".mat"))
+      campaign.runs.push_back(manifest_mat_run(m, entry, mat_volts[next_mat++]));
+    else
+      campaign.runs.push_back(load_csv_run(m, entry));
   }
   return campaign;
 }
@@ -239,9 +255,12 @@ Campaign load_bench_folder(const fs::path& folder) {
                 "(like 0.1A4Hz.mat); expected one or the other in this folder");
   check_bench_files_consistent(folder, files);
   campaign.stroke_frequency_hz = files.front().name.frequency_hz;
-  for (const auto& file : files) {
-    RunTrace run = load_mat_run(file.path, file.name.current_a, "C1V", "C2V", kBenchMmPerVolt,
-                                kBenchNewtonPerVolt);
+  std::vector<MatVectorRequest> requests;
+  for (const auto& file : files) requests.push_back({file.path, {"C1V", "C2V"}});
+  const auto volts = read_mat_vectors(requests);
+  for (size_t i = 0; i < files.size(); ++i) {
+    RunTrace run = mat_run(files[i].path, files[i].name.current_a, volts[i], "C1V", "C2V",
+                           kBenchMmPerVolt, kBenchNewtonPerVolt);
     run.sample_rate_hz = kBenchSampleRateHz;
     campaign.runs.push_back(std::move(run));
   }

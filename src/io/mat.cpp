@@ -5,14 +5,19 @@
 
 #include <array>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <set>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/isolated.h"
 
 namespace mrid {
 namespace {
@@ -123,23 +128,35 @@ void check_v73_opens(const std::filesystem::path& file) {
 }
 
 // MAT v5 and v7.3 files both open with a 128-byte header whose last two
-// bytes are the endian indicator "IM" (or "MI"). Anything else would be
-// handed to matio's v4 reader, which accepts almost any bytes and can spend
-// seconds or gigabytes on them (seen in fuzzing); the bench never writes v4.
-void require_v5_header(const std::filesystem::path& file) {
+// bytes are the endian indicator "IM" (or "MI"), just before the version word
+// (0x0100 for v5, 0x0200 for v7.3). Anything else would be handed to matio's
+// v4 reader, which accepts almost any bytes and can spend seconds or
+// gigabytes on them (seen in fuzzing); the bench never writes v4.
+MatVersion header_version(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
-  char header[128] = {};
-  in.read(header, sizeof header);
-  const bool endian_ok = in.gcount() == 128 && ((header[126] == 'I' && header[127] == 'M') ||
-                                                (header[126] == 'M' && header[127] == 'I'));
-  if (!endian_ok)
+  unsigned char header[128] = {};
+  in.read(reinterpret_cast<char*>(header), sizeof header);
+  const bool native = header[126] == 'I' && header[127] == 'M';
+  const bool swapped = header[126] == 'M' && header[127] == 'I';
+  if (in.gcount() != 128 || !(native || swapped))
     throw Error(file.string() +
                 ": not a MAT file: no MATLAB v5/v7.3 header (MAT v4 and text files are not "
                 "supported)");
+  // The version word is in the file's byte order, like the "IM" after it.
+  std::uint16_t version = 0;
+  std::memcpy(&version, header + 124, sizeof version);
+  if (swapped) version = static_cast<std::uint16_t>((version >> 8) | (version << 8));
+  if (version == 0x0100) return MatVersion::v5;
+  if (version == 0x0200) return MatVersion::v73;
+  char hex[8];
+  std::snprintf(hex, sizeof hex, "0x%04x", version);
+  throw Error(file.string() + ": not a MAT file this reader supports (header version " + hex +
+              "; expected 0x0100 for v5/v7 or 0x0200 for v7.3)");
 }
 
-MatFile open_for_reading(const std::filesystem::path& file) {
-  silence_library_loggers();
+// Everything mrid can check by reading bytes itself, before matio sees the
+// file: these checks run in mrid's process, the matio calls in a child.
+MatVersion check_before_matio(const std::filesystem::path& file) {
   std::error_code ec;
   const auto status = std::filesystem::status(file, ec);
   if (!std::filesystem::exists(status)) throw Error(file.string() + ": no such file");
@@ -148,15 +165,74 @@ MatFile open_for_reading(const std::filesystem::path& file) {
   // matio accepts an empty file as an empty v4 MAT file; for mrid it is an error.
   if (std::filesystem::file_size(file, ec) == 0)
     throw Error(file.string() + ": file is empty (0 bytes), expected a MAT file");
-  require_v5_header(file);
+  const MatVersion version = header_version(file);
+  if (version == MatVersion::v5) check_v5_not_truncated(file);
+  return version;
+}
+
+MatFile open_with_matio(const std::filesystem::path& file, MatVersion version) {
   MatFile mat(Mat_Open(file.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw Error(file.string() + ": not a MAT file (or unreadable)");
-  switch (Mat_GetVersion(mat.get())) {
-    case MAT_FT_MAT5: check_v5_not_truncated(file); break;
-    case MAT_FT_MAT73: check_v73_opens(file); break;
-    default: break;  // v4 has no structure to check beyond what matio does
-  }
+  if (version == MatVersion::v73) check_v73_opens(file);
   return mat;
+}
+
+// A corrupt file can make matio or HDF5 crash, or (in principle) loop; a
+// healthy bench file of a million samples reads in well under a second.
+constexpr std::chrono::seconds kReadTimeLimit{30};
+
+// MRID_MAT_IN_PROCESS=1 skips the child process: for running matio under a
+// debugger, and for fuzz/fuzz_mat_in_process, which needs matio's coverage.
+bool read_in_process() {
+  const char* value = std::getenv("MRID_MAT_IN_PROCESS");
+  return value && std::strcmp(value, "1") == 0;
+}
+
+std::string outcome_message(const std::filesystem::path& file, const IsolatedOutcome& r) {
+  using Kind = IsolatedOutcome::Kind;
+  switch (r.kind) {
+    case Kind::crashed:
+      return file.string() + ": corrupt MAT file: the MAT reader (matio/HDF5) " +
+             (r.signal != 0 ? "crashed on it (" + signal_name(r.signal) + ")"
+                            : "failed on it (exit status " + std::to_string(r.exit_status) + ")");
+    case Kind::timed_out:
+      return file.string() + ": corrupt MAT file? reading it did not finish within " +
+             std::to_string(kReadTimeLimit.count()) + " s";
+    case Kind::not_started: return file.string() + ": cannot read: " + r.payload;
+    default: return r.payload;  // the reader's own mrid::Error, which names the file
+  }
+}
+
+// The reader process crashed or hung (rather than reporting an error).
+struct ReaderDied : Error {
+  using Error::Error;
+};
+
+// Runs `read` in a child process (see core/isolated.h) and returns what it
+// returned; its errors, and the child's death, become one mrid::Error naming
+// `file`, the one being read (or, with several, the only one that could have
+// caused it: the callers retry file by file, see read_mat_vectors).
+std::string read_isolated(const std::filesystem::path& file, const std::function<std::string()>& read) {
+  if (read_in_process()) return read();
+  const IsolatedOutcome outcome = run_isolated(read, kReadTimeLimit);
+  using Kind = IsolatedOutcome::Kind;
+  if (outcome.kind == Kind::crashed || outcome.kind == Kind::timed_out)
+    throw ReaderDied(outcome_message(file, outcome));
+  if (outcome.kind != Kind::ok) throw Error(outcome_message(file, outcome));
+  return outcome.payload;
+}
+
+// `read` runs on the open file in a child process.
+std::string read_with_matio(const std::filesystem::path& file,
+                            const std::function<std::string(mat_t*)>& read) {
+  // In the parent: the children then inherit an initialised HDF5 library
+  // instead of each spending milliseconds initialising it again.
+  silence_library_loggers();
+  const MatVersion version = check_before_matio(file);
+  return read_isolated(file, [&] {
+    const MatFile mat = open_with_matio(file, version);
+    return read(mat.get());
+  });
 }
 
 std::vector<std::string> variable_names(mat_t* mat) {
@@ -251,6 +327,59 @@ void check_size_plausible(const std::filesystem::path& file, const std::string& 
                 " need far more data than the file holds)");
 }
 
+Eigen::MatrixXd read_matrix_with_matio(mat_t* mat, const std::filesystem::path& file,
+                                       const std::string& name) {
+  const MatVar info{Mat_VarReadInfo(mat, name.c_str())};
+  if (!info) {
+    const auto present = variable_names(mat);
+    throw Error(file.string() + ": no variable '" + name + "'; " +
+                (present.empty() ? std::string("the file has no variables")
+                                 : "the file has: " + joined(present)));
+  }
+  check_real_matrix(file, name, *info);
+  check_size_plausible(file, name, *info);
+  const MatVar var{Mat_VarRead(mat, name.c_str())};
+  const size_t rows = info->rank >= 1 ? info->dims[0] : 0;
+  const size_t cols = info->rank >= 2 ? info->dims[1] : 1;
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+  if (out.size() == 0) return out;
+  if (!var || !var->data)
+    throw Error(variable_label(file, name) + ": its data cannot be read (file truncated or corrupt)");
+  if (!convert_numeric(*var, out))
+    throw Error(variable_label(file, name) + " is not a real numeric matrix (unsupported class)");
+  return out;
+}
+
+Eigen::VectorXd as_vector(const std::filesystem::path& file, const std::string& name,
+                          const Eigen::MatrixXd& m) {
+  if (m.rows() != 1 && m.cols() != 1)
+    throw Error(variable_label(file, name) + " is " + std::to_string(m.rows()) + "x" +
+                std::to_string(m.cols()) + ", expected a vector (1xN or Nx1)");
+  return Eigen::Map<const Eigen::VectorXd>(m.data(), m.size());
+}
+
+// Results cross from the child as bytes: names each followed by a NUL; a
+// matrix as its row and column counts then its doubles, column-major.
+void append_matrix(std::string& out, const Eigen::MatrixXd& m) {
+  const std::array<std::int64_t, 2> shape{m.rows(), m.cols()};
+  out.append(reinterpret_cast<const char*>(shape.data()), sizeof shape);
+  out.append(reinterpret_cast<const char*>(m.data()), sizeof(double) * static_cast<size_t>(m.size()));
+}
+
+Eigen::MatrixXd take_matrix(const std::string& bytes, size_t& offset) {
+  std::array<std::int64_t, 2> shape{};
+  const auto short_reply = [] { return Error("internal error: short reply from the MAT reader process"); };
+  if (bytes.size() - offset < sizeof shape) throw short_reply();
+  std::memcpy(shape.data(), bytes.data() + offset, sizeof shape);
+  offset += sizeof shape;
+  Eigen::MatrixXd m(shape[0], shape[1]);
+  const size_t data_bytes = sizeof(double) * static_cast<size_t>(m.size());
+  if (bytes.size() - offset < data_bytes) throw short_reply();
+  std::memcpy(m.data(), bytes.data() + offset, data_bytes);
+  offset += data_bytes;
+  return m;
+}
+
 bool is_matlab_identifier(const std::string& name) {
   if (name.empty() || name.size() > 63 || !std::isalpha(static_cast<unsigned char>(name[0])))
     return false;
@@ -286,39 +415,63 @@ void write_variable(mat_t* mat, const std::filesystem::path& file, const MatVari
 }  // namespace
 
 std::vector<std::string> list_mat_variables(const std::filesystem::path& file) {
-  const MatFile mat = open_for_reading(file);
-  return variable_names(mat.get());
+  const std::string bytes = read_with_matio(file, [](mat_t* mat) {
+    std::string out;
+    for (const auto& name : variable_names(mat)) out += name + '\0';
+    return out;
+  });
+  std::vector<std::string> names;
+  for (size_t begin = 0, end; (end = bytes.find('\0', begin)) != std::string::npos; begin = end + 1)
+    names.push_back(bytes.substr(begin, end - begin));
+  return names;
 }
 
 Eigen::MatrixXd read_mat_matrix(const std::filesystem::path& file, const std::string& name) {
-  const MatFile mat = open_for_reading(file);
-  const MatVar info{Mat_VarReadInfo(mat.get(), name.c_str())};
-  if (!info) {
-    const auto present = variable_names(mat.get());
-    throw Error(file.string() + ": no variable '" + name + "'; " +
-                (present.empty() ? std::string("the file has no variables")
-                                 : "the file has: " + joined(present)));
-  }
-  check_real_matrix(file, name, *info);
-  check_size_plausible(file, name, *info);
-  const MatVar var{Mat_VarRead(mat.get(), name.c_str())};
-  const size_t rows = info->rank >= 1 ? info->dims[0] : 0;
-  const size_t cols = info->rank >= 2 ? info->dims[1] : 1;
-  Eigen::MatrixXd out(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
-  if (out.size() == 0) return out;
-  if (!var || !var->data)
-    throw Error(variable_label(file, name) + ": its data cannot be read (file truncated or corrupt)");
-  if (!convert_numeric(*var, out))
-    throw Error(variable_label(file, name) + " is not a real numeric matrix (unsupported class)");
-  return out;
+  const std::string bytes = read_with_matio(file, [&](mat_t* mat) {
+    std::string out;
+    append_matrix(out, read_matrix_with_matio(mat, file, name));
+    return out;
+  });
+  size_t offset = 0;
+  return take_matrix(bytes, offset);
 }
 
 Eigen::VectorXd read_mat_vector(const std::filesystem::path& file, const std::string& name) {
-  Eigen::MatrixXd m = read_mat_matrix(file, name);
-  if (m.rows() != 1 && m.cols() != 1)
-    throw Error(variable_label(file, name) + " is " + std::to_string(m.rows()) + "x" +
-                std::to_string(m.cols()) + ", expected a vector (1xN or Nx1)");
-  return Eigen::Map<const Eigen::VectorXd>(m.data(), m.size());
+  return as_vector(file, name, read_mat_matrix(file, name));
+}
+
+std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
+    const std::vector<MatVectorRequest>& requests) {
+  if (requests.empty()) return {};
+  silence_library_loggers();
+  std::vector<MatVersion> versions;
+  for (const auto& r : requests) versions.push_back(check_before_matio(r.file));
+  std::string bytes;
+  try {
+    // Named after the first file; a crash or hang is re-read file by file
+    // below to find the file that caused it.
+    bytes = read_isolated(requests.front().file, [&] {
+      std::string out;
+      for (size_t i = 0; i < requests.size(); ++i) {
+        const MatFile mat = open_with_matio(requests[i].file, versions[i]);
+        for (const auto& name : requests[i].names)
+          append_matrix(out, as_vector(requests[i].file, name,
+                                       read_matrix_with_matio(mat.get(), requests[i].file, name)));
+      }
+      return out;
+    });
+  } catch (const ReaderDied&) {
+    for (const auto& r : requests)
+      for (const auto& name : r.names) (void)read_mat_vector(r.file, name);
+    throw;  // every file read cleanly alone: report the combined failure
+  }
+  std::vector<std::vector<Eigen::VectorXd>> out;
+  size_t offset = 0;
+  for (const auto& r : requests) {
+    out.emplace_back();
+    for (size_t k = 0; k < r.names.size(); ++k) out.back().push_back(take_matrix(bytes, offset));
+  }
+  return out;
 }
 
 void write_mat(const std::filesystem::path& file, const std::vector<MatVariable>& vars,

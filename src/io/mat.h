@@ -29,6 +29,18 @@ Eigen::MatrixXd read_mat_matrix(const std::filesystem::path& file, const std::st
 // Reads a vector variable (1×N or N×1) as a column vector.
 Eigen::VectorXd read_mat_vector(const std::filesystem::path& file, const std::string& name);
 
+// Several vectors from each of several files, in the order asked. Each call
+// above reads its file in a child process of its own (see read_with_matio in
+// mat.cpp); starting one costs milliseconds, so a campaign's dozens of
+// channels are read through one child here. Throws mrid::Error for the first
+// file that fails, naming it, exactly as reading the files one by one would.
+struct MatVectorRequest {
+  std::filesystem::path file;
+  std::vector<std::string> names;
+};
+std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
+    const std::vector<MatVectorRequest>& requests);
+
 // Writes all variables atomically (temporary file + rename).
 void write_mat(const std::filesystem::path& file, const std::vector<MatVariable>& vars,
                MatVersion version = MatVersion::v5);

@@ -1,0 +1,158 @@
+#include "core/isolated.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+
+#if defined(__SANITIZE_ADDRESS__)
+#define MRID_ISOLATED_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define MRID_ISOLATED_ASAN 1
+#endif
+#endif
+#ifdef MRID_ISOLATED_ASAN
+#include <sanitizer/common_interface_defs.h>
+#endif
+
+namespace mrid {
+namespace {
+
+constexpr char kReturned = 'R';
+constexpr char kThrew = 'T';
+constexpr int kChildWriteFailed = 120;
+
+void write_all_or_exit(int fd, const char* data, size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) ::_exit(kChildWriteFailed);
+    data += n;
+    size -= static_cast<size_t>(n);
+  }
+}
+
+// Crash handlers inherited from the parent (a sanitizer's, libFuzzer's) would
+// report the child's crash as the parent's own and, under libFuzzer, save it
+// as a finding; the child should simply die and let the parent judge.
+void prepare_child() {
+  for (int s : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::signal(s, SIG_DFL);
+#ifdef MRID_ISOLATED_ASAN
+  __sanitizer_set_death_callback(nullptr);
+#endif
+  const int devnull = ::open("/dev/null", O_WRONLY);
+  if (devnull >= 0) {
+    ::dup2(devnull, STDERR_FILENO);
+    ::close(devnull);
+  }
+}
+
+[[noreturn]] void run_child(int fd, const std::function<std::string()>& work) {
+  prepare_child();
+  char status = kReturned;
+  std::string payload;
+  try {
+    payload = work();
+  } catch (const std::exception& e) {
+    status = kThrew;
+    payload = e.what();
+  } catch (...) {
+    status = kThrew;
+    payload = "unknown exception";
+  }
+  write_all_or_exit(fd, &status, 1);
+  write_all_or_exit(fd, payload.data(), payload.size());
+  // _exit, not exit: exit would run the parent's atexit handlers and flush
+  // copies of its stdio buffers a second time.
+  ::_exit(0);
+}
+
+// Reads until end of file; false if the deadline passed first.
+bool read_until_eof(int fd, std::chrono::steady_clock::time_point deadline, std::string& out) {
+  char buffer[1 << 16];
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return false;
+    pollfd p{fd, POLLIN, 0};
+    const int ready = ::poll(&p, 1, static_cast<int>(left.count()) + 1);
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready == 0) continue;
+    if (ready < 0) return true;  // judged by how the child ended
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
+    if (n <= 0) return true;
+    out.append(buffer, static_cast<size_t>(n));
+  }
+}
+
+IsolatedOutcome judge(int status, std::string received) {
+  IsolatedOutcome out;
+  if (WIFSIGNALED(status)) {
+    out.kind = IsolatedOutcome::Kind::crashed;
+    out.signal = WTERMSIG(status);
+  } else if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || received.empty()) {
+    out.kind = IsolatedOutcome::Kind::crashed;
+    out.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  } else {
+    out.kind = received[0] == kReturned ? IsolatedOutcome::Kind::ok : IsolatedOutcome::Kind::error;
+    out.payload = received.substr(1);
+  }
+  return out;
+}
+
+IsolatedOutcome not_started(const char* what) {
+  IsolatedOutcome out;
+  out.kind = IsolatedOutcome::Kind::not_started;
+  out.payload = std::string(what) + ": " + std::strerror(errno);
+  return out;
+}
+
+}  // namespace
+
+IsolatedOutcome run_isolated(const std::function<std::string()>& work,
+                             std::chrono::milliseconds time_limit) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) return not_started("cannot create a pipe");
+  std::fflush(nullptr);  // or the child's copies of unflushed output could appear twice
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    const IsolatedOutcome failed = not_started("cannot start a reader process");
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return failed;
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    run_child(fds[1], work);
+  }
+  ::close(fds[1]);
+  std::string received;
+  const bool finished =
+      read_until_eof(fds[0], std::chrono::steady_clock::now() + time_limit, received);
+  ::close(fds[0]);
+  if (!finished) ::kill(pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!finished) {
+    IsolatedOutcome out;
+    out.kind = IsolatedOutcome::Kind::timed_out;
+    return out;
+  }
+  return judge(status, std::move(received));
+}
+
+std::string signal_name(int signal) {
+  const char* abbrev = ::sigabbrev_np(signal);
+  return abbrev ? std::string("SIG") + abbrev : "signal " + std::to_string(signal);
+}
+
+}  // namespace mrid
