@@ -6,7 +6,9 @@
 #include <chrono>
 #include <csignal>
 #include <stdexcept>
+#include <new>
 #include <thread>
+#include <vector>
 
 #include "core/error.h"
 #include "core/isolated.h"
@@ -80,6 +82,28 @@ TEST_CASE("run_isolated kills a child that outlives its time limit", "[core][iso
   // Not a speed target: the point is that the call returns at all instead of
   // waiting the child's five minutes out; 60 s allows any loaded machine.
   CHECK(std::chrono::steady_clock::now() - start < std::chrono::seconds(60));
+}
+
+TEST_CASE("run_isolated reports a child that runs out of memory", "[core][isolated]") {
+  SECTION("work that throws std::bad_alloc") {
+    const IsolatedOutcome r =
+        mrid::run_isolated([]() -> std::string { throw std::bad_alloc(); }, kGenerous);
+    CHECK(r.kind == Kind::out_of_memory);
+  }
+#if !defined(__SANITIZE_ADDRESS__)  // the limit is not applied under ASan (see isolated.h)
+  SECTION("an allocation beyond the memory limit fails in the child, not in the parent") {
+    const IsolatedOutcome r = mrid::run_isolated(
+        []() -> std::string {
+          std::vector<char> huge(std::size_t{4} << 30);  // 4 GiB against a 256 MiB limit
+          return std::string(1, huge[12345]);
+        },
+        kGenerous, std::size_t{256} << 20);
+    CHECK(r.kind == Kind::out_of_memory);
+    // The parent's own allocations are unaffected.
+    std::vector<char> fine(std::size_t{512} << 20, 1);
+    CHECK(fine[12345] == 1);
+  }
+#endif
 }
 
 TEST_CASE("signal_name spells the usual crash signals", "[core][isolated]") {

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -10,6 +11,8 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <new>
+#include <fstream>
 
 #if defined(__SANITIZE_ADDRESS__)
 #define MRID_ISOLATED_ASAN 1
@@ -27,6 +30,7 @@ namespace {
 
 constexpr char kReturned = 'R';
 constexpr char kThrew = 'T';
+constexpr char kOutOfMemory = 'M';
 constexpr int kChildWriteFailed = 120;
 
 void write_all_or_exit(int fd, const char* data, size_t size) {
@@ -42,7 +46,29 @@ void write_all_or_exit(int fd, const char* data, size_t size) {
 // Crash handlers inherited from the parent (a sanitizer's, libFuzzer's) would
 // report the child's crash as the parent's own and, under libFuzzer, save it
 // as a finding; the child should simply die and let the parent judge.
-void prepare_child() {
+// Address space the process has mapped now (first field of /proc/self/statm, in pages).
+std::size_t mapped_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  std::size_t pages = 0;
+  statm >> pages;
+  return pages * static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+}
+
+void limit_memory(std::size_t extra_bytes) {
+#ifdef MRID_ISOLATED_ASAN
+  (void)extra_bytes;
+#else
+  if (extra_bytes == 0) return;
+  const rlim_t limit = static_cast<rlim_t>(mapped_bytes() + extra_bytes);
+  rlimit current{};
+  if (::getrlimit(RLIMIT_AS, &current) == 0 && current.rlim_cur < limit) return;  // already tighter
+  const rlimit wanted{limit, current.rlim_max < limit ? current.rlim_max : limit};
+  ::setrlimit(RLIMIT_AS, &wanted);
+#endif
+}
+
+void prepare_child(std::size_t memory_limit_bytes) {
+  limit_memory(memory_limit_bytes);
   for (int s : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::signal(s, SIG_DFL);
 #ifdef MRID_ISOLATED_ASAN
   __sanitizer_set_death_callback(nullptr);
@@ -54,12 +80,15 @@ void prepare_child() {
   }
 }
 
-[[noreturn]] void run_child(int fd, const std::function<std::string()>& work) {
-  prepare_child();
+[[noreturn]] void run_child(int fd, const std::function<std::string()>& work,
+                            std::size_t memory_limit_bytes) {
+  prepare_child(memory_limit_bytes);
   char status = kReturned;
   std::string payload;
   try {
     payload = work();
+  } catch (const std::bad_alloc&) {
+    status = kOutOfMemory;
   } catch (const std::exception& e) {
     status = kThrew;
     payload = e.what();
@@ -102,7 +131,9 @@ IsolatedOutcome judge(int status, std::string received) {
     out.kind = IsolatedOutcome::Kind::crashed;
     out.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   } else {
-    out.kind = received[0] == kReturned ? IsolatedOutcome::Kind::ok : IsolatedOutcome::Kind::error;
+    out.kind = received[0] == kReturned       ? IsolatedOutcome::Kind::ok
+               : received[0] == kOutOfMemory ? IsolatedOutcome::Kind::out_of_memory
+                                             : IsolatedOutcome::Kind::error;
     out.payload = received.substr(1);
   }
   return out;
@@ -118,7 +149,7 @@ IsolatedOutcome not_started(const char* what) {
 }  // namespace
 
 IsolatedOutcome run_isolated(const std::function<std::string()>& work,
-                             std::chrono::milliseconds time_limit) {
+                             std::chrono::milliseconds time_limit, std::size_t memory_limit_bytes) {
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0) return not_started("cannot create a pipe");
   std::fflush(nullptr);  // or the child's copies of unflushed output could appear twice
@@ -131,7 +162,7 @@ IsolatedOutcome run_isolated(const std::function<std::string()>& work,
   }
   if (pid == 0) {
     ::close(fds[0]);
-    run_child(fds[1], work);
+    run_child(fds[1], work, memory_limit_bytes);
   }
   ::close(fds[1]);
   std::string received;

@@ -6,6 +6,7 @@
 // or the memory of a batch holding other campaigns' results, down with it.
 #pragma once
 #include <chrono>
+#include <cstddef>
 #include <functional>
 #include <string>
 
@@ -17,6 +18,7 @@ struct IsolatedOutcome {
     error,      // work threw; `payload` is the exception's what()
     crashed,    // the child died: `signal` (0 if it exited) or `exit_status`
     timed_out,  // the child was still running at the deadline and was killed
+    out_of_memory,  // work threw std::bad_alloc (see memory_limit_bytes)
     not_started,  // no pipe or no fork; `payload` says why
   };
   Kind kind = Kind::ok;
@@ -32,8 +34,15 @@ struct IsolatedOutcome {
 // In a multithreaded parent the child starts with only this thread: should
 // another thread have held a lock the child then needs, the child hangs, the
 // time limit ends it, and the caller sees `timed_out` instead of a deadlock.
+//
+// `memory_limit_bytes` (0: none) caps how much address space the child may
+// add to what it inherits (RLIMIT_AS), so a corrupt size field cannot make it
+// take the machine's memory: allocations beyond fail inside the child. Not
+// applied under AddressSanitizer, whose shadow memory needs terabytes of
+// address space.
 IsolatedOutcome run_isolated(const std::function<std::string()>& work,
-                             std::chrono::milliseconds time_limit);
+                             std::chrono::milliseconds time_limit,
+                             std::size_t memory_limit_bytes = 0);
 
 // "SIGSEGV", "SIGABRT", … (or "signal N").
 std::string signal_name(int signal);

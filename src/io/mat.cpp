@@ -181,11 +181,25 @@ MatFile open_with_matio(const std::filesystem::path& file, MatVersion version) {
 // healthy bench file of a million samples reads in well under a second.
 constexpr std::chrono::seconds kReadTimeLimit{30};
 
+// What a reader child may allocate: room for the decompressed data of files
+// compressed far better than bench traces are (noisy doubles barely
+// compress), with copies, while a corrupt size field cannot take the
+// machine's memory: 2 GiB plus 64 bytes per byte of file.
+std::size_t read_memory_limit(std::uintmax_t file_bytes) {
+  return (std::size_t{2} << 30) + 64 * static_cast<std::size_t>(file_bytes);
+}
+
 // MRID_MAT_IN_PROCESS=1 skips the child process: for running matio under a
 // debugger, and for fuzz/fuzz_mat_in_process, which needs matio's coverage.
 bool read_in_process() {
   const char* value = std::getenv("MRID_MAT_IN_PROCESS");
   return value && std::strcmp(value, "1") == 0;
+}
+
+std::uintmax_t file_size_or_zero(const std::filesystem::path& file) {
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(file, ec);
+  return ec ? 0 : bytes;
 }
 
 std::string outcome_message(const std::filesystem::path& file, const IsolatedOutcome& r) {
@@ -198,6 +212,9 @@ std::string outcome_message(const std::filesystem::path& file, const IsolatedOut
     case Kind::timed_out:
       return file.string() + ": corrupt MAT file? reading it did not finish within " +
              std::to_string(kReadTimeLimit.count()) + " s";
+    case Kind::out_of_memory:
+      return file.string() + ": corrupt MAT file? reading it needed more memory than the " +
+             std::to_string(read_memory_limit(file_size_or_zero(file)) >> 20) + " MiB allowed";
     case Kind::not_started: return file.string() + ": cannot read: " + r.payload;
     default: return r.payload;  // the reader's own mrid::Error, which names the file
   }
@@ -211,12 +228,16 @@ struct ReaderDied : Error {
 // Runs `read` in a child process (see core/isolated.h) and returns what it
 // returned; its errors, and the child's death, become one mrid::Error naming
 // `file`, the one being read (or, with several, the only one that could have
-// caused it: the callers retry file by file, see read_mat_vectors).
-std::string read_isolated(const std::filesystem::path& file, const std::function<std::string()>& read) {
+// caused it: the callers retry file by file, see read_mat_vectors), whose
+// size (or all files', `total_bytes`) sets the memory allowed.
+std::string read_isolated(const std::filesystem::path& file, const std::function<std::string()>& read,
+                          std::uintmax_t total_bytes) {
   if (read_in_process()) return read();
-  const IsolatedOutcome outcome = run_isolated(read, kReadTimeLimit);
+  const IsolatedOutcome outcome =
+      run_isolated(read, kReadTimeLimit, read_memory_limit(total_bytes));
   using Kind = IsolatedOutcome::Kind;
-  if (outcome.kind == Kind::crashed || outcome.kind == Kind::timed_out)
+  if (outcome.kind == Kind::crashed || outcome.kind == Kind::timed_out ||
+      outcome.kind == Kind::out_of_memory)
     throw ReaderDied(outcome_message(file, outcome));
   if (outcome.kind != Kind::ok) throw Error(outcome_message(file, outcome));
   return outcome.payload;
@@ -229,10 +250,13 @@ std::string read_with_matio(const std::filesystem::path& file,
   // instead of each spending milliseconds initialising it again.
   silence_library_loggers();
   const MatVersion version = check_before_matio(file);
-  return read_isolated(file, [&] {
-    const MatFile mat = open_with_matio(file, version);
-    return read(mat.get());
-  });
+  return read_isolated(
+      file,
+      [&] {
+        const MatFile mat = open_with_matio(file, version);
+        return read(mat.get());
+      },
+      file_size_or_zero(file));
 }
 
 std::vector<std::string> variable_names(mat_t* mat) {
@@ -363,7 +387,8 @@ Eigen::VectorXd as_vector(const std::filesystem::path& file, const std::string& 
 void append_matrix(std::string& out, const Eigen::MatrixXd& m) {
   const std::array<std::int64_t, 2> shape{m.rows(), m.cols()};
   out.append(reinterpret_cast<const char*>(shape.data()), sizeof shape);
-  out.append(reinterpret_cast<const char*>(m.data()), sizeof(double) * static_cast<size_t>(m.size()));
+  if (m.size() > 0)
+    out.append(reinterpret_cast<const char*>(m.data()), sizeof(double) * static_cast<size_t>(m.size()));
 }
 
 Eigen::MatrixXd take_matrix(const std::string& bytes, size_t& offset) {
@@ -375,7 +400,7 @@ Eigen::MatrixXd take_matrix(const std::string& bytes, size_t& offset) {
   Eigen::MatrixXd m(shape[0], shape[1]);
   const size_t data_bytes = sizeof(double) * static_cast<size_t>(m.size());
   if (bytes.size() - offset < data_bytes) throw short_reply();
-  std::memcpy(m.data(), bytes.data() + offset, data_bytes);
+  if (data_bytes > 0) std::memcpy(m.data(), bytes.data() + offset, data_bytes);  // data() is null when empty
   offset += data_bytes;
   return m;
 }
@@ -445,7 +470,11 @@ std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
   if (requests.empty()) return {};
   silence_library_loggers();
   std::vector<MatVersion> versions;
-  for (const auto& r : requests) versions.push_back(check_before_matio(r.file));
+  std::uintmax_t total_bytes = 0;
+  for (const auto& r : requests) {
+    versions.push_back(check_before_matio(r.file));
+    total_bytes += file_size_or_zero(r.file);
+  }
   std::string bytes;
   try {
     // Named after the first file; a crash or hang is re-read file by file
@@ -459,7 +488,7 @@ std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
                                        read_matrix_with_matio(mat.get(), requests[i].file, name)));
       }
       return out;
-    });
+    }, total_bytes);
   } catch (const ReaderDied&) {
     for (const auto& r : requests)
       for (const auto& name : r.names) (void)read_mat_vector(r.file, name);
