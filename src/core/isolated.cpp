@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -96,7 +97,11 @@ void prepare_child(std::size_t memory_limit_bytes) {
     status = kThrew;
     payload = "unknown exception";
   }
+  // The status byte, then the payload's length, so the parent can size its
+  // buffer once instead of growing it page fault by page fault.
+  const std::uint64_t length = payload.size();
   write_all_or_exit(fd, &status, 1);
+  write_all_or_exit(fd, reinterpret_cast<const char*>(&length), sizeof length);
   write_all_or_exit(fd, payload.data(), payload.size());
   // _exit, not exit: exit would run the parent's atexit handlers and flush
   // copies of its stdio buffers a second time.
@@ -104,8 +109,19 @@ void prepare_child(std::size_t memory_limit_bytes) {
 }
 
 // Reads until end of file; false if the deadline passed first.
+constexpr size_t kHeaderBytes = 1 + sizeof(std::uint64_t);
+
+// Reserves room for the whole reply once its header has arrived.
+void reserve_for_reply(std::string& out) {
+  std::uint64_t length = 0;
+  std::memcpy(&length, out.data() + 1, sizeof length);
+  constexpr std::uint64_t kSaneReplyBytes = std::uint64_t{1} << 36;  // 64 GiB
+  if (length < kSaneReplyBytes) out.reserve(kHeaderBytes + length);
+}
+
 bool read_until_eof(int fd, std::chrono::steady_clock::time_point deadline, std::string& out) {
   char buffer[1 << 16];
+  bool reserved = false;
   for (;;) {
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
         deadline - std::chrono::steady_clock::now());
@@ -119,6 +135,10 @@ bool read_until_eof(int fd, std::chrono::steady_clock::time_point deadline, std:
     if (n < 0 && (errno == EINTR || errno == EAGAIN)) continue;
     if (n <= 0) return true;
     out.append(buffer, static_cast<size_t>(n));
+    if (!reserved && out.size() >= kHeaderBytes) {
+      reserve_for_reply(out);
+      reserved = true;
+    }
   }
 }
 
@@ -127,14 +147,15 @@ IsolatedOutcome judge(int status, std::string received) {
   if (WIFSIGNALED(status)) {
     out.kind = IsolatedOutcome::Kind::crashed;
     out.signal = WTERMSIG(status);
-  } else if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || received.empty()) {
+  } else if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || received.size() < kHeaderBytes) {
     out.kind = IsolatedOutcome::Kind::crashed;
     out.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   } else {
     out.kind = received[0] == kReturned       ? IsolatedOutcome::Kind::ok
                : received[0] == kOutOfMemory ? IsolatedOutcome::Kind::out_of_memory
                                              : IsolatedOutcome::Kind::error;
-    out.payload = received.substr(1);
+    received.erase(0, kHeaderBytes);  // in place: no second buffer of the reply's size
+    out.payload = std::move(received);
   }
   return out;
 }

@@ -391,6 +391,15 @@ void append_matrix(std::string& out, const Eigen::MatrixXd& m) {
     out.append(reinterpret_cast<const char*>(m.data()), sizeof(double) * static_cast<size_t>(m.size()));
 }
 
+std::string encoded(const std::vector<Eigen::MatrixXd>& matrices) {
+  size_t bytes = 0;
+  for (const auto& m : matrices) bytes += 2 * sizeof(std::int64_t) + sizeof(double) * static_cast<size_t>(m.size());
+  std::string out;
+  out.reserve(bytes);  // one buffer: growing it would fault in every page twice
+  for (const auto& m : matrices) append_matrix(out, m);
+  return out;
+}
+
 Eigen::MatrixXd take_matrix(const std::string& bytes, size_t& offset) {
   std::array<std::int64_t, 2> shape{};
   const auto short_reply = [] { return Error("internal error: short reply from the MAT reader process"); };
@@ -480,14 +489,14 @@ std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
     // Named after the first file; a crash or hang is re-read file by file
     // below to find the file that caused it.
     bytes = read_isolated(requests.front().file, [&] {
-      std::string out;
+      std::vector<Eigen::MatrixXd> vectors;
       for (size_t i = 0; i < requests.size(); ++i) {
         const MatFile mat = open_with_matio(requests[i].file, versions[i]);
         for (const auto& name : requests[i].names)
-          append_matrix(out, as_vector(requests[i].file, name,
-                                       read_matrix_with_matio(mat.get(), requests[i].file, name)));
+          vectors.push_back(as_vector(requests[i].file, name,
+                                      read_matrix_with_matio(mat.get(), requests[i].file, name)));
       }
-      return out;
+      return encoded(vectors);
     }, total_bytes);
   } catch (const ReaderDied&) {
     for (const auto& r : requests)
