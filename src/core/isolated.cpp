@@ -44,9 +44,6 @@ void write_all_or_exit(int fd, const char* data, size_t size) {
   }
 }
 
-// Crash handlers inherited from the parent (a sanitizer's, libFuzzer's) would
-// report the child's crash as the parent's own and, under libFuzzer, save it
-// as a finding; the child should simply die and let the parent judge.
 // Address space the process has mapped now (first field of /proc/self/statm, in pages).
 std::size_t mapped_bytes() {
   std::ifstream statm("/proc/self/statm");
@@ -68,6 +65,9 @@ void limit_memory(std::size_t extra_bytes) {
 #endif
 }
 
+// Crash handlers inherited from the parent (a sanitizer's, libFuzzer's) would
+// report the child's crash as the parent's own and, under libFuzzer, save it
+// as a finding; the child should simply die and let the parent judge.
 void prepare_child(std::size_t memory_limit_bytes) {
   limit_memory(memory_limit_bytes);
   for (int s : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::signal(s, SIG_DFL);
@@ -108,7 +108,6 @@ void prepare_child(std::size_t memory_limit_bytes) {
   ::_exit(0);
 }
 
-// Reads until end of file; false if the deadline passed first.
 constexpr size_t kHeaderBytes = 1 + sizeof(std::uint64_t);
 
 // Reserves room for the whole reply once its header has arrived.
@@ -119,6 +118,7 @@ void reserve_for_reply(std::string& out) {
   if (length < kSaneReplyBytes) out.reserve(kHeaderBytes + length);
 }
 
+// Reads until end of file; false if the deadline passed first.
 bool read_until_eof(int fd, std::chrono::steady_clock::time_point deadline, std::string& out) {
   char buffer[1 << 16];
   bool reserved = false;

@@ -84,18 +84,12 @@ void check_matrix_header(std::ifstream& in, const std::filesystem::path& file, i
 // matio reads a truncated v5 file without complaint and fills the missing
 // samples with zeros (or leftover memory), so the top-level element tags are
 // walked here: each variable must end inside the file.
-void check_v5_not_truncated(const std::filesystem::path& file) {
+void check_v5_not_truncated(const std::filesystem::path& file, bool swap) {
   constexpr std::uint32_t kMiMatrix = 14;
-  constexpr std::uint64_t kHeaderBytes = 128;
+  constexpr std::uint64_t kHeaderBytes = 128;  // already read and checked by read_header
   std::ifstream in(file, std::ios::binary);
   if (!in) throw Error(file.string() + ": cannot open for reading");
   const std::uint64_t size = std::filesystem::file_size(file);
-  std::array<char, kHeaderBytes> header{};
-  if (!in.read(header.data(), header.size()))
-    throw Error(file.string() + ": truncated MAT file (shorter than its 128-byte header)");
-  // Bytes 126-127 hold 'M','I' written as a 16-bit integer: read back as "IM"
-  // the file has this machine's byte order.
-  const bool swap = !(header[126] == 'I' && header[127] == 'M');
   std::uint64_t offset = kHeaderBytes;
   for (int index = 1; offset < size; ++index) {
     if (size - offset < 8)
@@ -132,10 +126,17 @@ void check_v73_opens(const std::filesystem::path& file) {
 // (0x0100 for v5, 0x0200 for v7.3). Anything else would be handed to matio's
 // v4 reader, which accepts almost any bytes and can spend seconds or
 // gigabytes on them (seen in fuzzing); the bench never writes v4.
-MatVersion header_version(const std::filesystem::path& file) {
+struct MatHeader {
+  MatVersion version;
+  bool swapped;  // written in the other byte order than this machine's
+};
+
+MatHeader read_header(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   unsigned char header[128] = {};
   in.read(reinterpret_cast<char*>(header), sizeof header);
+  // Bytes 126-127 hold 'M','I' written as a 16-bit integer: read back as "IM"
+  // the file has this machine's byte order.
   const bool native = header[126] == 'I' && header[127] == 'M';
   const bool swapped = header[126] == 'M' && header[127] == 'I';
   if (in.gcount() != 128 || !(native || swapped))
@@ -146,8 +147,8 @@ MatVersion header_version(const std::filesystem::path& file) {
   std::uint16_t version = 0;
   std::memcpy(&version, header + 124, sizeof version);
   if (swapped) version = static_cast<std::uint16_t>((version >> 8) | (version << 8));
-  if (version == 0x0100) return MatVersion::v5;
-  if (version == 0x0200) return MatVersion::v73;
+  if (version == 0x0100) return {MatVersion::v5, swapped};
+  if (version == 0x0200) return {MatVersion::v73, swapped};
   char hex[8];
   std::snprintf(hex, sizeof hex, "0x%04x", version);
   throw Error(file.string() + ": not a MAT file this reader supports (header version " + hex +
@@ -165,9 +166,9 @@ MatVersion check_before_matio(const std::filesystem::path& file) {
   // matio accepts an empty file as an empty v4 MAT file; for mrid it is an error.
   if (std::filesystem::file_size(file, ec) == 0)
     throw Error(file.string() + ": file is empty (0 bytes), expected a MAT file");
-  const MatVersion version = header_version(file);
-  if (version == MatVersion::v5) check_v5_not_truncated(file);
-  return version;
+  const MatHeader header = read_header(file);
+  if (header.version == MatVersion::v5) check_v5_not_truncated(file, header.swapped);
+  return header.version;
 }
 
 MatFile open_with_matio(const std::filesystem::path& file, MatVersion version) {
@@ -461,11 +462,8 @@ std::vector<std::string> list_mat_variables(const std::filesystem::path& file) {
 }
 
 Eigen::MatrixXd read_mat_matrix(const std::filesystem::path& file, const std::string& name) {
-  const std::string bytes = read_with_matio(file, [&](mat_t* mat) {
-    std::string out;
-    append_matrix(out, read_matrix_with_matio(mat, file, name));
-    return out;
-  });
+  const std::string bytes = read_with_matio(
+      file, [&](mat_t* mat) { return encoded({read_matrix_with_matio(mat, file, name)}); });
   size_t offset = 0;
   return take_matrix(bytes, offset);
 }
