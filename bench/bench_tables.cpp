@@ -4,15 +4,11 @@
 #include <chrono>
 #include <cstdio>
 
+#include "report/truth_compare.h"
 #include "tables/tables.h"
 
 int main() {
-  mrid::CurrentModel m;
-  m.shape = {2.0915, -0.4165, 31.7313, 2.0};
-  m.c0 = 2.3264;
-  m.f0 = -29.4830;
-  m.alpha.coefficients = {44.00, 8.10, 5.10, -0.23};
-  m.k0.coefficients = {1.90, -1.40, 0.16, 0.01};
+  const mrid::CurrentModel m = mrid::truth_current_model();  // the thesis truth
   const mrid::Stroke stroke{4.0, 4.0};
   double best_ms = 1e300;
   for (int rep = 0; rep < 5; ++rep) {

@@ -13,6 +13,7 @@
 #include "fit/fit_json.h"
 #include "fit_test_support.h"
 #include "io/mat.h"
+#include "report/truth_compare.h"
 #include "tables/lookup.h"
 #include "tables/tables.h"
 
@@ -22,15 +23,7 @@ using namespace mrid;
 namespace {
 
 // The thesis truth (NOTES.md) as a current-dependent model.
-CurrentModel truth_model() {
-  CurrentModel m;
-  m.shape = {2.0915, -0.4165, 31.7313, 2.0};
-  m.c0 = 2.3264;
-  m.f0 = -29.4830;
-  m.alpha.coefficients = {44.00, 8.10, 5.10, -0.23};
-  m.k0.coefficients = {1.90, -1.40, 0.16, 0.01};
-  return m;
-}
+CurrentModel truth_model() { return truth_current_model(); }
 
 const Stroke kBench{4.0, 4.0};
 

@@ -5,6 +5,7 @@
 
 #include "fit/pipeline.h"
 #include "model/synth.h"
+#include "report/truth_compare.h"
 #include "tables/tables.h"
 
 using namespace mrid;
@@ -15,14 +16,8 @@ TEST_CASE("forward tables of the fitted fixture model are within 5 N of the trut
   REQUIRE(record.summary.all_converged());
   const TableSet fitted = build_tables(record.summary.joint.model, record.stroke, {});
 
-  const SynthTruth t;  // the truth the fixture was generated from (fixtures/bench/truth.json)
-  CurrentModel truth;
-  truth.shape = t.shape();
-  truth.c0 = t.c0;
-  truth.f0 = t.f0;
-  truth.alpha.coefficients = t.alpha_poly;
-  truth.k0.coefficients = t.k0_poly;
-  const TableSet exact = build_tables(truth, Stroke{4.0, 4.0}, {});
+  // The truth the fixture was generated from (fixtures/bench/truth.json).
+  const TableSet exact = build_tables(truth_current_model(SynthTruth{}), Stroke{4.0, 4.0}, {});
 
   double worst = 0.0;
   for (std::size_t r = 0; r < fitted.current_a.size(); ++r)

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "report/truth_compare.h"
 #include "tables/tables.h"
 
 namespace fs = std::filesystem;
@@ -46,12 +47,7 @@ TEST_CASE("find_package(mrid): a controller project builds against the installed
   CHECK(run((work / "build" / "controller_build").string(), log) == 0);
 
   // The header-only lookup on tables written by this build: same answer as in-process.
-  mrid::CurrentModel m;
-  m.shape = {2.0915, -0.4165, 31.7313, 2.0};
-  m.c0 = 2.3264;
-  m.f0 = -29.4830;
-  m.alpha.coefficients = {44.00, 8.10, 5.10, -0.23};
-  m.k0.coefficients = {1.90, -1.40, 0.16, 0.01};
+  const mrid::CurrentModel m = mrid::truth_current_model();  // the thesis truth
   const mrid::TableSet t = mrid::build_tables(m, {4.0, 4.0}, {});
   mrid::write_tables(work / "tables", t, {});
   const double demand = std::round(t.force(60, 0.55, true));  // achievable at 60 mm/s

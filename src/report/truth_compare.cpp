@@ -11,6 +11,16 @@
 
 namespace mrid {
 
+CurrentModel truth_current_model(const SynthTruth& truth) {
+  CurrentModel m;
+  m.shape = truth.shape();
+  m.c0 = truth.c0;
+  m.f0 = truth.f0;
+  m.alpha.coefficients = truth.alpha_poly;
+  m.k0.coefficients = truth.k0_poly;
+  return m;
+}
+
 std::vector<TruthRun> read_truth_json(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw Error(file.string() + ": cannot open truth file");

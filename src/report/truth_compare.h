@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fit/fit_json.h"
+#include "model/synth.h"
 
 namespace mrid {
 
@@ -15,6 +16,10 @@ struct TruthRun {
   double current_a = 0.0;
   BoucWenParams params;
 };
+
+// `truth` as a current-dependent model: what a perfect joint fit of a
+// campaign generated from it returns (the default: the thesis truth).
+CurrentModel truth_current_model(const SynthTruth& truth = {});
 
 // truth.json as written by report/synth_writer.h. Throws mrid::Error naming the file.
 std::vector<TruthRun> read_truth_json(const std::filesystem::path& file);
