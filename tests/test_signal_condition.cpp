@@ -272,11 +272,15 @@ TEST_CASE("condition_run default: zero-phase 36 Hz filter, 2nd-order derivatives
   CHECK(c.zero_phase);
   CHECK(c.stroke_frequency_hz == Approx(kStrokeHz).margin(1e-6));
   CHECK(c.cutoff_hz == Approx(36.0).margin(1e-4));  // 9 × the estimated frequency
-  // The automatic span keeps ceil(2·fs/cutoff) = 45 samples from both ends
-  // (filter edge transients), then skips one cycle: 10 whole cycles fit.
-  CHECK(c.span.first == 45 + 200);
+  // The automatic span is the steady cycles clear of ceil(2·fs/cutoff) = 45
+  // samples at both ends (filter edge transients): the sine crosses its centre
+  // upwards every 200 samples, so cycles 200 … 2200 are the 10 whole ones.
+  CHECK(c.span_source == mrid::SpanSource::kSteady);
+  CHECK(c.span.first == 200);
   CHECK(c.span.cycles == 10);
   CHECK(c.span.count == 2000);
+  // The 1 mm LVDT offset is the mean over whole cycles: exact up to rounding.
+  CHECK(c.x_offset_mm == Approx(1.0).margin(1e-9));
   CHECK(c.force_raw_n == run.force_n);
   REQUIRE(c.x_mm.size() == 2400);
   REQUIRE(c.v_mm_s.size() == 2400);
@@ -292,7 +296,7 @@ TEST_CASE("condition_run default: zero-phase 36 Hz filter, 2nd-order derivatives
   double x_err = 0, v_err = 0, a_err = 0;
   for (Eigen::Index k = 200; k < 2200; ++k) {
     const double s = std::sin(w * k * h), co = std::cos(w * k * h);
-    x_err = std::max(x_err, std::abs(c.x_mm[k] - (1.0 + g * kAmplitudeMm * s)));
+    x_err = std::max(x_err, std::abs(c.x_mm[k] - g * kAmplitudeMm * s));
     v_err = std::max(v_err, std::abs(c.v_mm_s[k] - g * kAmplitudeMm * dscale * co));
     a_err = std::max(a_err, std::abs(c.a_mm_s2[k] + g * kAmplitudeMm * dscale * dscale * s));
   }
@@ -317,9 +321,13 @@ TEST_CASE("condition_run honours an explicit cut-off, causal mode and the cap",
   CHECK(c.cutoff_hz == 20.0);
   CHECK_FALSE(c.zero_phase);
   const mrid::Biquad f = mrid::design_butterworth_lowpass2(20.0, kFs);
-  CHECK((c.x_mm - mrid::filter_causal(f, run.displacement_mm)).cwiseAbs().maxCoeff() == 0.0);
+  // Centred on the span's mean, which the offset records.
+  const Eigen::VectorXd x_causal = mrid::filter_causal(f, run.displacement_mm);
+  CHECK((c.x_mm.array() + c.x_offset_mm - x_causal.array()).cwiseAbs().maxCoeff() < 1e-12);
   CHECK((c.force_n - mrid::filter_causal(f, run.force_n)).cwiseAbs().maxCoeff() == 0.0);
-  CHECK((c.v_mm_s - mrid::differentiate(c.x_mm, 1.0 / kFs)).cwiseAbs().maxCoeff() == 0.0);
+  // v is differentiated before centring: the constant drops out up to
+  // rounding of x (1e-15 mm) amplified by 1/(2h) = 400.
+  CHECK((c.v_mm_s - mrid::differentiate(c.x_mm, 1.0 / kFs)).cwiseAbs().maxCoeff() < 1e-10);
 
   // A 40 Hz stroke would ask for 360 Hz; the cap is 0.4 × 800 = 320 Hz.
   const mrid::ConditionedRun fast = mrid::condition_run(synthetic_run(800, 40.0), {});
@@ -341,7 +349,9 @@ TEST_CASE("condition_run thesis mode reproduces the seed's procedure", "[signal]
     CHECK(c.span.count == std::lround(251 * scale));          // 100:350
     CHECK(c.span.cycles == 0);
     const mrid::Biquad f = mrid::design_butterworth_lowpass2(0.045 * fs, fs);
-    CHECK((c.x_mm - mrid::filter_causal(f, run.displacement_mm)).cwiseAbs().maxCoeff() == 0.0);
+    // Centred on the span's mean, which the offset records.
+  const Eigen::VectorXd x_causal = mrid::filter_causal(f, run.displacement_mm);
+  CHECK((c.x_mm.array() + c.x_offset_mm - x_causal.array()).cwiseAbs().maxCoeff() < 1e-12);
     CHECK((c.force_n - mrid::filter_causal(f, run.force_n)).cwiseAbs().maxCoeff() == 0.0);
     // Backward differences, the first sample copied from the second.
     for (Eigen::Index k = 1; k < c.x_mm.size(); ++k) {

@@ -42,6 +42,21 @@ struct ParameterSet {
   BoucWenParams std_error;  // Ceres covariance with a Newey–West (HAC) correction
 };
 
+// How well the data pin a fit's parameters down, from the HAC covariance in
+// the parameterisation the solver uses (A, r = (γ − β)/A, c0, k0, α, f0, n):
+// (γ, β) are both functions of (A, r), so their own correlation is near ±1
+// whenever A is well determined and says nothing about the data.
+struct Identifiability {
+  std::vector<std::string> names;
+  Eigen::MatrixXd correlation;        // names.size() square; NaN when not computable
+  std::vector<std::string> problems;  // "k0: standard error 140 % of the value", …
+  bool poor() const { return !problems.empty(); }
+};
+
+// Thresholds of Identifiability::problems.
+inline constexpr double kMaxRelativeStdError = 1.0;  // standard error > 100 % of |value|
+inline constexpr double kMaxAbsCorrelation = 0.99;
+
 struct RunFit {
   double current_a = 0.0;
   std::string file;
@@ -57,6 +72,14 @@ struct RunFit {
   int prelude_cycles = 0;     // stroke cycles simulated before the span (periodic steady state)
   long span_first = 0;        // the fitted samples: 0-based first …
   long span_count = 0;        // … and how many (0 = not recorded)
+  std::string span_source;    // how the span was chosen (signal/condition.h SpanSource)
+  int span_cycles = 0;        // whole stroke cycles in the span (0 = explicit range)
+  double sample_rate_hz = 0.0;
+  double x_offset_mm = 0.0;   // displacement offset removed before fitting
+  std::optional<int> segment; // acquisition within the file, when it holds several
+  Stroke stroke;              // this run's stroke (frequency, amplitude) as measured
+  Identifiability identifiability;
+  std::vector<std::string> warnings;
 };
 
 // Cubic (by default) in current, ascending powers: p(I) = c[0] + c[1] I + …

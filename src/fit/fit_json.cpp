@@ -23,6 +23,42 @@ json params_json(const BoucWenParams& p) {
           {"f0", number(p.f0)},       {"n", number(p.n)}};
 }
 
+// The fitted window, in samples and in seconds from the record's first sample.
+json span_json(const RunFit& f) {
+  json j = {{"first_sample", f.span_first}, {"count", f.span_count},
+            {"cycles", f.span_cycles}, {"source", f.span_source}};
+  if (f.sample_rate_hz > 0) {
+    j["t0_s"] = static_cast<double>(f.span_first) / f.sample_rate_hz;
+    j["t1_s"] = static_cast<double>(f.span_first + f.span_count) / f.sample_rate_hz;
+  }
+  return j;
+}
+
+json identifiability_json(const Identifiability& id) {
+  json corr = json::array();
+  for (Eigen::Index i = 0; i < id.correlation.rows(); ++i) {
+    json row = json::array();
+    for (Eigen::Index k = 0; k < id.correlation.cols(); ++k) row.push_back(number(id.correlation(i, k)));
+    corr.push_back(row);
+  }
+  return {{"poorly_identified", id.poor()}, {"problems", id.problems},
+          {"parameters", id.names}, {"correlation", corr}};
+}
+
+Identifiability identifiability_from_json(const json& j) {
+  Identifiability id;
+  if (!j.is_object()) return id;
+  id.names = j.value("parameters", std::vector<std::string>{});
+  id.problems = j.value("problems", std::vector<std::string>{});
+  const auto p = static_cast<Eigen::Index>(id.names.size());
+  id.correlation = Eigen::MatrixXd::Constant(p, p, NAN);
+  if (j.contains("correlation") && j["correlation"].is_array())
+    for (Eigen::Index i = 0; i < p && i < static_cast<Eigen::Index>(j["correlation"].size()); ++i)
+      for (Eigen::Index k = 0; k < p && k < static_cast<Eigen::Index>(j["correlation"][i].size()); ++k)
+        if (j["correlation"][i][k].is_number()) id.correlation(i, k) = j["correlation"][i][k].get<double>();
+  return id;
+}
+
 struct Reader {
   const std::string& file;
 
@@ -71,7 +107,14 @@ json to_json(const FitRecord& r) {
                     {"iterations", f.iterations},
                     {"seconds", f.seconds},
                     {"prelude_cycles", f.prelude_cycles},
-                    {"span", {{"first_sample", f.span_first}, {"count", f.span_count}}}});
+                    {"sample_rate_hz", f.sample_rate_hz},
+                    {"x_offset_mm", f.x_offset_mm},
+                    {"stroke", {{"frequency_hz", f.stroke.frequency_hz},
+                                {"amplitude_mm", f.stroke.amplitude_mm}}},
+                    {"span", span_json(f)},
+                    {"identifiability", identifiability_json(f.identifiability)},
+                    {"warnings", f.warnings}});
+    if (f.segment) runs.back()["segment"] = *f.segment;
   }
   const CurrentModel& m = r.summary.joint.model;
   auto residuals = [&](const PolynomialFit& p) { return json(p.residuals); };
@@ -140,7 +183,16 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
     if (jr.contains("span") && jr["span"].is_object()) {
       f.span_first = jr["span"].value("first_sample", 0L);
       f.span_count = jr["span"].value("count", 0L);
+      f.span_cycles = jr["span"].value("cycles", 0);
+      f.span_source = jr["span"].value("source", "");
     }
+    f.sample_rate_hz = jr.value("sample_rate_hz", 0.0);
+    f.x_offset_mm = jr.value("x_offset_mm", 0.0);
+    if (jr.contains("segment") && jr["segment"].is_number_integer()) f.segment = jr["segment"].get<int>();
+    if (jr.contains("stroke") && jr["stroke"].is_object())
+      f.stroke = {jr["stroke"].value("frequency_hz", 0.0), jr["stroke"].value("amplitude_mm", 0.0)};
+    if (jr.contains("identifiability")) f.identifiability = identifiability_from_json(jr["identifiability"]);
+    f.warnings = jr.value("warnings", std::vector<std::string>{});
     r.summary.runs.push_back(f);
   }
   if (j.contains("polynomials")) {

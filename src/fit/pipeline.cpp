@@ -61,6 +61,8 @@ ConditionOptions condition_options(const CampaignSettings& s) {
   if (s.span.last_sample) o.span.last_sample = *s.span.last_sample;
   o.span.cycles = s.span.cycles.value_or(0);
   o.span.skip_cycles = s.span.skip_cycles.value_or(1.0);
+  // Skipping a set number of cycles is the user's explicit choice of span.
+  o.steady_window = !s.span.skip_cycles.has_value();
   return o;
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.h"
 #include "fit/fit.h"
@@ -21,7 +22,7 @@ namespace {
 // The seed's hand-tuned start vector (appendix), used only in thesis mode.
 // R² below which more start points are tried: a converged Bouc-Wen fit of
 // bench data explains far more than 95 % of the force variance.
-constexpr double kGoodFitR2 = 0.95;
+constexpr double kGoodFitR2 = 0.99;
 constexpr int kMaxStartPoints = 4;
 
 constexpr double kThesisPar0[7] = {2.0005, 0.0992, 30.0404, 2.3690, 5.7678, 66.5138, -31.2081};
@@ -52,8 +53,8 @@ void apply_bounds(ceres::Problem& problem, double* shape, double* lin, const Sha
   if (coding.gauge == ShapeGauge::kSaturation) {
     // A = β + γ > 0 keeps z bounded; |r| ≤ 50 only stops runaway iterates.
     problem.SetParameterLowerBound(shape, 0, 1e-6);
-    problem.SetParameterLowerBound(shape, 1, -50.0);
-    problem.SetParameterUpperBound(shape, 1, 50.0);
+    problem.SetParameterLowerBound(shape, 1, -1000.0);
+    problem.SetParameterUpperBound(shape, 1, 1000.0);
   }
   const int n_index = coding.size() - 1;
   if (coding.free_n) {
@@ -61,6 +62,13 @@ void apply_bounds(ceres::Problem& problem, double* shape, double* lin, const Sha
     problem.SetParameterUpperBound(shape, n_index, 5.0);
   }
   const char* lin_names[4] = {"c0", "k0", "alpha", "f0"};
+  if (!o.thesis) {
+    // A damper dissipates: negative viscosity or hysteretic amplitude is
+    // never physical, and allowing it lets k0·x and α·z cancel each other
+    // where z barely saturates (seen on a 2 mm stroke: k0 = 4157, α = −11469).
+    problem.SetParameterLowerBound(lin, 0, 0.0);
+    problem.SetParameterLowerBound(lin, 2, 0.0);
+  }
   for (int i = 0; i < 4; ++i) {
     if (auto it = o.lower.find(lin_names[i]); it != o.lower.end())
       problem.SetParameterLowerBound(lin, i, it->second);
@@ -114,6 +122,11 @@ Solve solve_from(const FitData& d, const ShapeCoding& coding, const BoucWenParam
         new RunCost(trajectory, b, std::min<Eigen::Index>(kChunkSamples, d.x().size() - b)), nullptr,
         s.shape.data(), s.lin);
   apply_bounds(problem, s.shape.data(), s.lin, coding, o);
+  // A start from the linear least-squares head fit may lie outside the
+  // physical bounds (Ceres refuses infeasible starts): move it onto them.
+  for (int i = 0; i < 4; ++i)
+    s.lin[i] = std::clamp(s.lin[i], problem.GetParameterLowerBound(s.lin, i),
+                          problem.GetParameterUpperBound(s.lin, i));
   ceres::Solve(solver_options(o), &problem, &s.summary);
   return s;
 }
@@ -140,18 +153,67 @@ Eigen::MatrixXd normal_pseudo_inverse(const Eigen::MatrixXd& J) {
          scale.asDiagonal();
 }
 
+// The solver's parameter names, in the order of [shape block | c0, k0, α, f0].
+std::vector<std::string> coded_names(const ShapeCoding& coding) {
+  std::vector<std::string> names = coding.gauge == ShapeGauge::kSaturation
+                                       ? std::vector<std::string>{"A", "r"}
+                                       : std::vector<std::string>{"gamma", "beta", "A"};
+  if (coding.free_n) names.push_back("n");
+  for (const char* lin : {"c0", "k0", "alpha", "f0"}) names.push_back(lin);
+  return names;
+}
+
+std::string percent(double fraction) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.0f %%", 100.0 * fraction);
+  return text;
+}
+
+// Standard errors above |value| (for the parameters whose size matters: an
+// offset f0 or an asymmetry r may well be zero) and correlations beyond ±0.99.
+Identifiability identifiability(const ShapeCoding& coding, const Solve& s, const Eigen::MatrixXd& C) {
+  Identifiability id;
+  id.names = coded_names(coding);
+  const auto p = static_cast<Eigen::Index>(id.names.size());
+  Eigen::VectorXd value(p);
+  for (int i = 0; i < coding.size(); ++i) value[i] = s.shape[static_cast<std::size_t>(i)];
+  for (int i = 0; i < 4; ++i) value[coding.size() + i] = s.lin[i];
+  const Eigen::VectorXd sd = C.diagonal().cwiseMax(0.0).cwiseSqrt();
+  id.correlation = C.array() / (sd * sd.transpose()).array();
+  for (Eigen::Index i = 0; i < p; ++i) {
+    const std::string& name = id.names[static_cast<std::size_t>(i)];
+    if (name != "r" && name != "f0" && sd[i] > kMaxRelativeStdError * std::abs(value[i]))
+      id.problems.push_back(name + ": standard error " + percent(sd[i] / std::abs(value[i])) +
+                            " of the value");
+    for (Eigen::Index j = i + 1; j < p; ++j)
+      if (std::abs(id.correlation(i, j)) > kMaxAbsCorrelation) {
+        char text[96];
+        std::snprintf(text, sizeof text, "%s and %s: correlation %+.4f", name.c_str(),
+                      id.names[static_cast<std::size_t>(j)].c_str(), id.correlation(i, j));
+        id.problems.emplace_back(text);
+      }
+  }
+  return id;
+}
+
 // Standard errors: (JᵀJ)⁻¹ as the bread of a Newey–West sandwich, then the
 // delta method from the solver's coding to (γ, β, A, …).
 BoucWenParams standard_errors(const FitData& d, const ShapeCoding& coding, const Solve& s,
-                              int substeps) {
+                              int substeps, Identifiability& id) {
   const int ks = coding.size(), p = ks + 4;
   Eigen::VectorXd r;
   Eigen::MatrixXd J = run_jacobian(d, coding, s.shape.data(), s.lin, substeps, r);
   BoucWenParams se;
   se.gamma = se.beta = se.A = se.c0 = se.k0 = se.alpha = se.f0 = se.n = NAN;
-  if (!J.allFinite() || !r.allFinite()) return se;
+  id.names = coded_names(coding);
+  id.correlation = Eigen::MatrixXd::Constant(p, p, NAN);
+  if (!J.allFinite() || !r.allFinite()) {
+    id.problems.push_back("the Jacobian is not finite at the solution");
+    return se;
+  }
   const Eigen::MatrixXd bread = normal_pseudo_inverse(J);
   const Eigen::MatrixXd C = hac_covariance(bread, std::move(J), r);
+  id = identifiability(coding, s, C);
 
   // Rows: γ, β, A, n, c0, k0, α, f0 as functions of the coded parameters.
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(8, p);
@@ -250,11 +312,18 @@ RunFit fit_run(const ConditionedRun& run, const FitOptions& o) {
   fit.current_a = run.current_a;
   fit.file = run.file;
   fit.params.value = params_of(coding, best);
-  fit.params.std_error = standard_errors(d, coding, best, best_substeps);
+  fit.params.std_error = standard_errors(d, coding, best, best_substeps, fit.identifiability);
   fit.substeps = best_substeps;
   fit.prelude_cycles = o.thesis ? 0 : prelude_cycles;
   fit.span_first = static_cast<long>(run.span.first);
   fit.span_count = static_cast<long>(run.span.count);
+  fit.span_source = to_string(run.span_source);
+  fit.span_cycles = run.span.cycles;
+  fit.sample_rate_hz = run.sample_rate_hz;
+  fit.x_offset_mm = run.x_offset_mm;
+  fit.segment = run.segment;
+  fit.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
+  fit.warnings = run.warnings;
   const double ssr = 2.0 * best.summary.final_cost;
   const Eigen::Index n = d.f().size();
   fit.rmse_n = std::sqrt(ssr / n);

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "signal/butterworth.h"
+#include "signal/steady.h"
 
 namespace mrid {
 
@@ -194,6 +195,28 @@ double chosen_cutoff_hz(const ConditionOptions& options, double stroke_frequency
   return options.cutoff_hz;
 }
 
+// Keep the automatic span clear of both record ends, where the filter's edge
+// transients and the one-sided derivatives live (seen: velocity errors of
+// 38 mm/s in the last samples): two time constants of the low-pass,
+// 2·fs/cutoff samples, at each end.
+Eigen::Index edge_margin(Eigen::Index n, double sample_rate_hz, double cutoff_hz) {
+  return std::min<Eigen::Index>(
+      n / 4, static_cast<Eigen::Index>(std::ceil(2.0 * sample_rate_hz / cutoff_hz)));
+}
+
+// Fewer steady cycles than this make a poor estimate of a periodic loop.
+constexpr int kFewSteadyCycles = 3;
+
+// The first `cycles` whole cycles of the window (all when 0).
+Span steady_span(const SteadyWindow& w, int cycles, double samples_per_cycle,
+                 const std::string& file) {
+  if (cycles > w.cycles)
+    throw Error(file + ": " + std::to_string(cycles) + " whole cycles requested but the record's "
+                "steady part holds " + std::to_string(w.cycles));
+  if (cycles == 0 || cycles == w.cycles) return Span{w.first, w.count, w.cycles};
+  return Span{w.first, static_cast<Eigen::Index>(std::lround(cycles * samples_per_cycle)), cycles};
+}
+
 }  // namespace
 
 Eigen::VectorXd differentiate(const Eigen::VectorXd& y, double dt) {
@@ -284,6 +307,49 @@ Span select_span(const Eigen::VectorXd& x_mm, double sample_rate_hz, double peri
   return Span{first, count, cycles};
 }
 
+namespace {
+
+// The steady cycles of the record (signal/steady.h) unless the user chose how
+// many cycles to skip; a record without a steady part falls back to skipping
+// one cycle, with a warning.
+void automatic_span(ConditionedRun& out, const ConditionOptions& options, double period_s) {
+  const Eigen::Index n = out.x_mm.size();
+  const Eigen::Index margin = edge_margin(n, out.sample_rate_hz, out.cutoff_hz);
+  if (options.steady_window) {
+    SteadyOptions so;
+    so.margin = margin;
+    const SteadyWindow w = find_steady_window(out.x_mm, out.sample_rate_hz, so);
+    if (w.found) {
+      out.span = steady_span(w, options.span.cycles, w.period_s * out.sample_rate_hz, out.file);
+      out.span_source = SpanSource::kSteady;
+      out.stroke_frequency_hz = 1.0 / w.period_s;
+      if (w.cycles < kFewSteadyCycles)
+        out.warnings.push_back(out.file + ": only " + std::to_string(w.cycles) +
+                               " steady stroke cycle(s); the fit may not represent the damper");
+      return;
+    }
+    out.warnings.push_back(out.file + ": no steady part found (" + w.reason +
+                           "); fitting whole cycles after skipping " +
+                           str(options.span.skip_cycles) + " cycle(s)");
+  }
+  out.span = select_span(out.x_mm.segment(margin, n - 2 * margin), out.sample_rate_hz, period_s,
+                         options.span, out.file);
+  out.span.first += margin;
+  out.span_source = SpanSource::kSkip;
+}
+
+}  // namespace
+
+const char* to_string(SpanSource s) {
+  switch (s) {
+    case SpanSource::kSteady: return "steady cycles";
+    case SpanSource::kExplicit: return "explicit";
+    case SpanSource::kThesis: return "thesis 100:350";
+    case SpanSource::kSkip: return "skip cycles";
+  }
+  return "?";
+}
+
 ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& options) {
   const std::string file = run.file.string();
   validate_run(run, file);
@@ -320,21 +386,19 @@ ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& option
   const Eigen::Index n = out.x_mm.size();
   if (has_explicit_range(options.span)) {
     out.span = explicit_span(n, options.span, file);
+    out.span_source = SpanSource::kExplicit;
   } else if (options.thesis) {
     out.span = thesis_span(n, run.sample_rate_hz, file);
+    out.span_source = SpanSource::kThesis;
   } else {
-    // Keep the automatic span clear of both record ends, where the filter's
-    // edge transients and the one-sided derivatives live (seen: velocity
-    // errors of 38 mm/s in the last samples): two time constants of the
-    // low-pass, 2·fs/cutoff samples, at each end.
-    const auto margin = std::min<Eigen::Index>(
-        n / 4, static_cast<Eigen::Index>(std::ceil(2.0 * run.sample_rate_hz / out.cutoff_hz)));
-    out.span = select_span(out.x_mm.segment(margin, n - 2 * margin), run.sample_rate_hz, period_s,
-                           options.span, file);
-    out.span.first += margin;
+    automatic_span(out, options, period_s);
   }
   const Eigen::VectorXd x_span = out.x_mm.segment(out.span.first, out.span.count);
   out.stroke_amplitude_mm = (x_span.maxCoeff() - x_span.minCoeff()) / 2.0;
+  if (options.centre && !options.thesis) {
+    out.x_offset_mm = x_span.mean();
+    out.x_mm.array() -= out.x_offset_mm;
+  }
   return out;
 }
 

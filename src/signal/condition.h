@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "io/trace.h"
 
@@ -43,12 +44,26 @@ struct ConditionOptions {
   bool zero_phase = true;   // false = the seed's causal filter (thesis-compatible)
   bool thesis = false;      // the seed's whole procedure: causal filter, backward-difference
                             // velocity, span 100:350 at 800 Hz (scaled for other rates)
+  bool steady_window = true;  // automatic span = the steady cycles (signal/steady.h); false =
+                              // skip span.skip_cycles from the record start (the user set it)
+  bool centre = true;         // remove the displacement offset (mean over the span); the
+                              // thesis mode never centres
   SpanOptions span;
 };
+
+// How the fitted span was chosen.
+enum class SpanSource {
+  kSteady,    // the steady cycles found in the displacement envelope
+  kExplicit,  // [span] first/last_sample, --first-sample/--last-sample
+  kThesis,    // the seed's 100:350
+  kSkip,      // whole cycles after span.skip_cycles (the user's choice, or no steady part)
+};
+const char* to_string(SpanSource s);
 
 struct ConditionedRun {
   double current_a = 0.0;
   std::string file;
+  std::optional<int> segment;        // acquisition within the file (io/trace.h)
   double sample_rate_hz = 0.0;
   double cutoff_hz = 0.0;            // the one used
   bool zero_phase = true;
@@ -59,7 +74,11 @@ struct ConditionedRun {
   Eigen::VectorXd force_raw_n;       // calibrated, unfiltered force
   double stroke_frequency_hz = 0.0;  // estimated from the data
   double stroke_amplitude_mm = 0.0;  // half peak-to-peak over the span
+  double x_offset_mm = 0.0;          // removed from x_mm: the LVDT's mean over the span, so that
+                                     // k0·x and f0 are separable
   Span span;                         // the samples the fitter uses
+  SpanSource span_source = SpanSource::kSteady;
+  std::vector<std::string> warnings; // "file: …" (no steady part, few steady cycles)
 };
 
 // Validates and conditions one run. Throws mrid::Error naming the run's file for
