@@ -25,7 +25,7 @@ namespace {
 
 const fs::path kBench = fs::path(MRID_SOURCE_DIR) / "fixtures" / "bench";
 constexpr std::size_t kBenchRuns = 12;
-constexpr std::size_t kFiguresPerRun = 3;  // F–x, F–v, residual
+constexpr std::size_t kFiguresPerRun = 4;  // F–x, F–v, residual, displacement with the window
 constexpr std::size_t kCurrentFigures = 2; // α(I), k0(I)
 constexpr std::size_t kTableFigures = 4;   // forward/inverse × accelerating/decelerating
 
@@ -148,6 +148,10 @@ TEST_CASE("the bench report is self-contained, with every figure, run and parame
   require_self_contained(html);
   require_unique_ids(html);
   CHECK(count(html, "No tables in this folder") == 1);
+  // Every run's fitted window is listed (one row each) and drawn shaded.
+  CHECK(count(html, "id=\"windows\"") == 1);
+  CHECK(count(html, "steady cycles</td>") == kBenchRuns);
+  CHECK(count(html, "fitted window shaded") == kBenchRuns);
   CHECK(count(html, "Not every fit converged") == 0);
 
   const FitRecord& record = bench_record();

@@ -14,8 +14,25 @@ namespace {
 struct TablesArgs {
   std::string fit_json;
   std::string out_dir;
+  std::string stroke;  // "F,X"
   TableOptions options;
 };
+
+// "--stroke 2,9.6" → {2 Hz, 9.6 mm}.
+Stroke parse_stroke(const std::string& text) {
+  const auto comma = text.find(',');
+  try {
+    std::size_t used_f = 0, used_x = 0;
+    if (comma == std::string::npos) throw std::invalid_argument("no comma");
+    const double f = std::stod(text.substr(0, comma), &used_f);
+    const double x = std::stod(text.substr(comma + 1), &used_x);
+    if (used_f != comma || used_x != text.size() - comma - 1 || !(f > 0) || !(x > 0))
+      throw std::invalid_argument("not positive numbers");
+    return {f, x};
+  } catch (const std::exception&) {
+    throw Error("--stroke '" + text + "': expected FREQUENCY_HZ,AMPLITUDE_MM, both > 0 (e.g. 2,9.6)");
+  }
+}
 
 void add_axis_flags(CLI::App* cmd, const std::string& flag, const std::string& quantity,
                     const std::string& unit, AxisRange& axis) {
@@ -34,14 +51,16 @@ std::size_t count_saturated(const FlagGrid<std::uint8_t>& g) {
   return n;
 }
 
-void run_tables(const TablesArgs& args) {
+void run_tables(TablesArgs args) {
+  if (!args.stroke.empty()) args.options.stroke = parse_stroke(args.stroke);
   const FitRecord record = read_fit_json(args.fit_json);
+  args.options.stroke = table_stroke(record, args.options, args.fit_json);
   const TableSet tables = build_tables(record, args.options);
   TableProvenance provenance;
   provenance.fit_json = args.fit_json;
   provenance.model = table_model_json(record.summary.joint.model);
   provenance.options = args.options;
-  provenance.stroke = record.stroke;
+  provenance.stroke = *args.options.stroke;
   write_tables(args.out_dir, tables, provenance);
   std::cout << "mrid tables: wrote " << table_file_names().size() << " files to " << args.out_dir
             << " (source " << tables.source << "; forward " << tables.current_a.size() << " x "
@@ -64,6 +83,9 @@ void add_tables_command(CLI::App& app) {
   add_axis_flags(cmd, "v", "velocity", "mm/s", args->options.velocity_mm_s);
   add_axis_flags(cmd, "i", "current", "A", args->options.current_a);
   add_axis_flags(cmd, "f", "force demand", "N", args->options.force_n);
+  cmd->add_option("--stroke", args->stroke,
+                  "stroke FREQUENCY_HZ,AMPLITUDE_MM of the tables (default: the campaign's; "
+                  "required when it holds several)");
   cmd->add_flag("--from-data", args->options.from_data,
                 "forward grids from the measured, conditioned runs instead of the model");
   cmd->callback([args] { run_tables(*args); });

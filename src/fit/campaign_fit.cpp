@@ -100,6 +100,17 @@ JointFit single_run_model(const RunFit& r) {
   return j;
 }
 
+// Several strokes per current add runs, not currents: the polynomials' degree
+// is bounded by the distinct currents.
+std::size_t distinct_currents(const std::vector<RunFit>& runs) {
+  std::vector<double> I;
+  for (const RunFit& r : runs) I.push_back(r.current_a);
+  std::sort(I.begin(), I.end());
+  return static_cast<std::size_t>(
+      std::unique(I.begin(), I.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }) -
+      I.begin());
+}
+
 JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
                    const FitOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -120,7 +131,7 @@ JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
   // With fewer runs than cubic coefficients the higher ones are not
   // identifiable: fit only as many as there are runs (reported padded with zeros).
   const std::size_t full = s.alpha_poly.poly.coefficients.size();
-  const int degree = static_cast<int>(std::min(full, runs.size())) - 1;
+  const int degree = static_cast<int>(std::min(full, distinct_currents(s.runs))) - 1;
   std::vector<double> a_poly(s.alpha_poly.poly.coefficients.begin(),
                              s.alpha_poly.poly.coefficients.begin() + degree + 1);
   std::vector<double> k_poly(s.k0_poly.poly.coefficients.begin(),

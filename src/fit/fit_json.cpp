@@ -59,6 +59,16 @@ Identifiability identifiability_from_json(const json& j) {
   return id;
 }
 
+json stroke_json(const Stroke& s) {
+  return {{"frequency_hz", s.frequency_hz}, {"amplitude_mm", s.amplitude_mm}};
+}
+
+json strokes_json(const std::vector<Stroke>& strokes) {
+  json a = json::array();
+  for (const Stroke& s : strokes) a.push_back(stroke_json(s));
+  return a;
+}
+
 struct Reader {
   const std::string& file;
 
@@ -128,8 +138,8 @@ json to_json(const FitRecord& r) {
       {"gauge", r.thesis ? "none (thesis mode: all seven parameters free)" : kGaugeDescription},
       {"units", {{"displacement", "mm"}, {"velocity", "mm/s"}, {"force", "N"},
                  {"current", "A"}, {"time", "s"}}},
-      {"stroke", {{"frequency_hz", r.stroke.frequency_hz},
-                  {"amplitude_mm", r.stroke.amplitude_mm}}},
+      {"stroke", r.has_single_stroke() ? stroke_json(r.stroke) : json(nullptr)},
+      {"strokes", strokes_json(r.strokes)},
       {"runs", runs},
       {"polynomials",
        {{"alpha", {{"coefficients", r.summary.alpha_poly.poly.coefficients},
@@ -160,7 +170,19 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
   r.zero_phase = cond.value("zero_phase", true);
   r.thesis = cond.value("thesis", false);
   const json& stroke = rd.at(j, "stroke", "");
-  r.stroke = {rd.num(stroke, "frequency_hz", "stroke."), rd.num(stroke, "amplitude_mm", "stroke.")};
+  if (stroke.is_null())
+    r.stroke = {0.0, 0.0};  // several strokes
+  else
+    r.stroke = {rd.num(stroke, "frequency_hz", "stroke."), rd.num(stroke, "amplitude_mm", "stroke.")};
+  if (j.contains("strokes") && j["strokes"].is_array()) {
+    for (std::size_t i = 0; i < j["strokes"].size(); ++i) {
+      const std::string where = "strokes[" + std::to_string(i) + "].";
+      r.strokes.push_back({rd.num(j["strokes"][i], "frequency_hz", where),
+                           rd.num(j["strokes"][i], "amplitude_mm", where)});
+    }
+  } else {
+    r.strokes = {r.stroke};  // written before campaigns could hold several strokes
+  }
   const json& runs = rd.at(j, "runs", "");
   if (!runs.is_array()) throw Error(file + ": key 'runs' is not an array");
   for (std::size_t i = 0; i < runs.size(); ++i) {

@@ -16,8 +16,11 @@ struct FitRecord {
   double cutoff_hz = 0.0;                 // conditioning actually used (first run's)
   bool zero_phase = true;
   bool thesis = false;
-  Stroke stroke;                          // the campaign's stroke (median over runs)
+  Stroke stroke;                          // the campaign's stroke (median over runs); zero
+                                          // when the runs hold several (see `strokes`)
+  std::vector<Stroke> strokes;            // the distinct strokes of the runs
   FitSummary summary;
+  bool has_single_stroke() const { return strokes.size() <= 1 && stroke.frequency_hz > 0; }
 };
 
 nlohmann::json to_json(const FitRecord& record);

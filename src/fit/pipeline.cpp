@@ -2,6 +2,8 @@
 #include "fit/numeric_util.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "core/error.h"
@@ -23,7 +25,62 @@ std::map<std::string, double> overlay(std::map<std::string, double> base,
   return base;
 }
 
+Stroke stroke_of(const ConditionedRun& run) {
+  return {run.stroke_frequency_hz, run.stroke_amplitude_mm};
+}
+
+std::string stroke_text(const Stroke& s) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.4g Hz, %.4g mm", s.frequency_hz, s.amplitude_mm);
+  return text;
+}
+
+// The same current twice at one stroke is a copy-paste slip in the manifest
+// (or a rerun): which one to fit is the user's call.
+void check_repeated_currents(const std::vector<ConditionedRun>& runs) {
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    for (std::size_t j = i + 1; j < runs.size(); ++j) {
+      if (std::abs(runs[i].current_a - runs[j].current_a) > 1e-9) continue;
+      if (!same_stroke(stroke_of(runs[i]), stroke_of(runs[j]))) continue;
+      throw Error(run_name(runs[i]) + " and " + run_name(runs[j]) + " are both " +
+                  std::to_string(runs[i].current_a) + " A at the same stroke (" +
+                  stroke_text(stroke_of(runs[i])) +
+                  "); a campaign may repeat a current only at different strokes");
+    }
+}
+
 }  // namespace
+
+bool same_stroke(const Stroke& a, const Stroke& b) {
+  const auto close = [](double p, double q) {
+    return std::abs(p - q) <= kSameStrokeTolerance * std::max(std::abs(p), std::abs(q));
+  };
+  return close(a.frequency_hz, b.frequency_hz) && close(a.amplitude_mm, b.amplitude_mm);
+}
+
+std::vector<Stroke> distinct_strokes(const std::vector<ConditionedRun>& runs) {
+  std::vector<std::vector<Stroke>> groups;
+  for (const ConditionedRun& run : runs) {
+    const Stroke s = stroke_of(run);
+    auto g = std::find_if(groups.begin(), groups.end(),
+                          [&](const std::vector<Stroke>& m) { return same_stroke(m.front(), s); });
+    if (g == groups.end())
+      groups.push_back({s});
+    else
+      g->push_back(s);
+  }
+  std::vector<Stroke> out;
+  for (const auto& g : groups) {
+    std::vector<double> f, a;
+    for (const Stroke& s : g) f.push_back(s.frequency_hz), a.push_back(s.amplitude_mm);
+    out.push_back({median(f), median(a)});
+  }
+  return out;
+}
+
+std::string run_name(const ConditionedRun& run) {
+  return run.segment ? run.file + " (segment " + std::to_string(*run.segment) + ")" : run.file;
+}
 
 CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSettings& top) {
   CampaignSettings s = base;
@@ -109,8 +166,15 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
     f.push_back(run.stroke_frequency_hz);
     a.push_back(run.stroke_amplitude_mm);
   }
-  r.stroke = {campaign.stroke_frequency_hz.value_or(median(f)),
-              campaign.stroke_amplitude_mm.value_or(median(a))};
+  r.strokes = distinct_strokes(runs);
+  check_repeated_currents(runs);
+  if (r.strokes.size() == 1) {
+    r.stroke = {campaign.stroke_frequency_hz.value_or(median(f)),
+                campaign.stroke_amplitude_mm.value_or(median(a))};
+    r.strokes = {r.stroke};
+  } else {
+    r.stroke = {0.0, 0.0};  // tables need --stroke
+  }
   r.summary = fit_campaign(runs, fit_options(s));
   // Run files relative to the campaign (as the fit.json shows), so
   // records do not depend on where an archive is mounted.

@@ -29,6 +29,18 @@ CampaignSettings merge_settings(const CampaignSettings& cli, const Campaign& cam
 ConditionOptions condition_options(const CampaignSettings& s);
 FitOptions fit_options(const CampaignSettings& s);
 
+// Runs whose stroke frequency and amplitude agree to 5 % share a stroke:
+// amplitudes vary by a few tenths of a percent with current (rig compliance),
+// nominal strokes of a test programme by far more.
+inline constexpr double kSameStrokeTolerance = 0.05;
+bool same_stroke(const Stroke& a, const Stroke& b);
+
+// The distinct strokes of the runs (median of each group), in order of first appearance.
+std::vector<Stroke> distinct_strokes(const std::vector<ConditionedRun>& runs);
+
+// "file" or "file (segment k)", for messages.
+std::string run_name(const ConditionedRun& run);
+
 // Conditions every run (errors name the run's file).
 std::vector<ConditionedRun> condition_campaign(const Campaign& c, const ConditionOptions& o);
 

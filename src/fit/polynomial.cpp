@@ -19,8 +19,14 @@ PolynomialFit fit_polynomial(const std::vector<double>& currents, const std::vec
   const auto n = static_cast<Eigen::Index>(currents.size());
   if (n == 0 || values.size() != currents.size() || std_errors.size() != currents.size())
     throw Error("fit_polynomial: currents, values and standard errors differ in length");
-  // With fewer runs than coefficients the cubic is undetermined: lower the degree.
-  const int deg = std::min<int>(degree, static_cast<int>(n) - 1);
+  // With fewer distinct currents than coefficients the cubic is undetermined
+  // (several strokes at one current add runs, not currents): lower the degree.
+  std::vector<double> distinct = currents;
+  std::sort(distinct.begin(), distinct.end());
+  distinct.erase(std::unique(distinct.begin(), distinct.end(),
+                             [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+                 distinct.end());
+  const int deg = std::min<int>(degree, static_cast<int>(distinct.size()) - 1);
   // Weights 1/σ²; a run without a usable σ gets the median weight.
   std::vector<double> w(n);
   std::vector<double> good;

@@ -418,13 +418,19 @@ std::string fit_into(const BatchCampaign& bc, const fs::path& out_dir, const Bat
   write_fit_json(fit_json, record);
   check_stop(o);
 
-  const TableSet tables = build_tables(record, o.tables);
-  TableProvenance provenance;
-  provenance.fit_json = fit_json;
-  provenance.model = table_model_json(record.summary.joint.model);
-  provenance.options = o.tables;
-  provenance.stroke = record.stroke;
-  write_tables(out_dir, tables, provenance);
+  // A campaign of several strokes has no default stroke for its tables
+  // (`mrid tables --stroke` makes them); the fit itself is what a re-fit needs.
+  if (o.tables.stroke || record.has_single_stroke()) {
+    TableOptions table_options = o.tables;
+    table_options.stroke = table_stroke(record, table_options, fit_json.string());
+    const TableSet tables = build_tables(record, table_options);
+    TableProvenance provenance;
+    provenance.fit_json = fit_json;
+    provenance.model = table_model_json(record.summary.joint.model);
+    provenance.options = table_options;
+    provenance.stroke = *table_options.stroke;
+    write_tables(out_dir, tables, provenance);
+  }
 
   if (!o.write_report) {
     // A report from an earlier fit would contradict the new fit.json.

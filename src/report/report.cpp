@@ -108,6 +108,16 @@ std::string figure(const Page& p, const std::string& name, const std::string& ca
   return "<figure>" + p.svg.at(name) + "<figcaption>" + caption + "</figcaption></figure>\n";
 }
 
+std::string join(const std::vector<std::string>& parts, const std::string& separator) {
+  std::string out;
+  for (const std::string& part : parts) out += (out.empty() ? "" : separator) + part;
+  return out;
+}
+
+std::string stroke_text(const Stroke& s) {
+  return fmt("%.4g", s.frequency_hz) + " Hz, amplitude " + fmt("%.4g", s.amplitude_mm) + " mm";
+}
+
 void header(std::ostream& o, const Page& p) {
   const FitRecord& r = p.record;
   const auto row = [&o](const std::string& k, const std::string& v) {
@@ -128,9 +138,15 @@ void header(std::ostream& o, const Page& p) {
   row("Gauge", r.thesis ? "none: all seven parameters free (the seed's procedure); α values are "
                           "not comparable between runs"
                         : html_escape(kGaugeDescription));
-  row("Stroke", fmt("%.4g", r.stroke.frequency_hz) + " Hz, amplitude " +
-                    fmt("%.4g", r.stroke.amplitude_mm) + " mm, peak velocity " +
-                    fmt("%.4g", r.stroke.peak_velocity_mm_s()) + " mm/s");
+  if (r.has_single_stroke()) {
+    row("Stroke", stroke_text(r.stroke) + ", peak velocity " +
+                      fmt("%.4g", r.stroke.peak_velocity_mm_s()) + " mm/s");
+  } else {
+    std::string list;
+    for (const Stroke& s : r.strokes) list += (list.empty() ? "" : "; ") + stroke_text(s);
+    row("Strokes", std::to_string(r.strokes.size()) + ": " + list +
+                       " (tables need <code>mrid tables --stroke F,X</code>)");
+  }
   row("Fit time", fmt("%.3f", r.summary.seconds) + " s (fit.json written " +
                       fit_json_time(p.fit_json) + ")");
   row("Runs", std::to_string(r.summary.runs.size()));
@@ -149,7 +165,20 @@ void banners(std::ostream& o, const Page& p) {
       o << "<li><b>joint model</b>: " << html_escape(s.joint.termination) << "</li>\n";
     o << "</ul>Parameters of these fits are not reliable.</div>\n";
   }
+  std::vector<std::string> poorly;
+  for (std::size_t i = 0; i < s.runs.size(); ++i)
+    if (s.runs[i].identifiability.poor())
+      poorly.push_back(p.campaign.runs[i].file + " (" + fmt("%.3g", s.runs[i].current_a) +
+                       " A): " + join(s.runs[i].identifiability.problems, "; "));
+  if (!poorly.empty()) {
+    o << "<div class=\"warn\"><h2>⚠ Poorly identified parameters</h2><ul>\n";
+    for (const std::string& line : poorly) o << "<li>" << html_escape(line) << "</li>\n";
+    o << "</ul>The data do not pin these down (standard error above 100 % of the value, or "
+         "|correlation| &gt; 0.99 in the solver's parameters A, r = (γ − β)/A, c0, k0, α, f0): "
+         "read them as one combination, not separately.</div>\n";
+  }
   std::vector<std::string> notes = p.campaign.warnings;
+  for (const RunFit& r : s.runs) notes.insert(notes.end(), r.warnings.begin(), r.warnings.end());
   if (p.tables) notes.insert(notes.end(), p.tables->warnings.begin(), p.tables->warnings.end());
   if (!p.tables_error.empty()) notes.push_back(p.tables_error);
   if (notes.empty()) return;
@@ -197,6 +226,27 @@ void parameter_table(std::ostream& o, const Page& p) {
     << "NRMSE = RMSE / peak |measured force|.</p>\n";
 }
 
+void window_table(std::ostream& o, const Page& p) {
+  const FitSummary& s = p.record.summary;
+  o << "<h2 id=\"windows\">Fitted windows</h2>\n<div class=\"scroll\"><table>\n<tr>"
+    << "<th>I [A]</th><th class=\"l\">file</th><th>stroke</th><th class=\"l\">window</th>"
+    << "<th>t0 [s]</th><th>t1 [s]</th><th>cycles</th><th>offset removed [mm]</th></tr>\n";
+  for (std::size_t i = 0; i < s.runs.size(); ++i) {
+    const RunFit& r = s.runs[i];
+    const double fs = r.sample_rate_hz > 0 ? r.sample_rate_hz : NAN;
+    o << "<tr><td>" << fmt("%.3g", r.current_a) << "</td><td class=\"l\">"
+      << html_escape(p.campaign.runs[i].file) << "</td><td>" << stroke_text(r.stroke)
+      << "</td><td class=\"l\">" << html_escape(r.span_source) << "</td><td>"
+      << fmt("%.3f", r.span_first / fs) << "</td><td>"
+      << fmt("%.3f", (r.span_first + r.span_count) / fs) << "</td><td>" << r.span_cycles
+      << "</td><td>" << fmt("%.4g", r.x_offset_mm) << "</td></tr>\n";
+  }
+  o << "</table></div>\n<p class=\"se\">The window is the run's steady stroke cycles found "
+       "in the displacement envelope (lead-in, amplitude ramps and pauses left out), unless "
+       "set explicitly; it is shaded in the displacement plots below. The displacement is "
+       "centred on its mean over the window before fitting.</p>\n";
+}
+
 void joint_model(std::ostream& o, const Page& p) {
   const FitSummary& s = p.record.summary;
   const JointFit& j = s.joint;
@@ -242,7 +292,8 @@ void run_sections(std::ostream& o, const Page& p) {
       << "<div class=\"grid3\">\n"
       << figure(p, run_figure(i, "fx"), "force–displacement")
       << figure(p, run_figure(i, "fv"), "force–velocity")
-      << figure(p, run_figure(i, "res"), "residual over time") << "</div>\n";
+      << figure(p, run_figure(i, "res"), "residual over time")
+      << figure(p, run_figure(i, "window"), "displacement, fitted window shaded") << "</div>\n";
   }
 }
 
@@ -289,6 +340,7 @@ std::string render(const Page& p) {
   header(o, p);
   banners(o, p);
   parameter_table(o, p);
+  window_table(o, p);
   joint_model(o, p);
   current_section(o, p);
   run_sections(o, p);

@@ -102,6 +102,11 @@ RunCurves curves_of(const ConditionedRun& run, const RunFit& fit, bool thesis,
   c.force_filtered_n = run.force_n.segment(first, count);
   c.force_target_n = d.f();
   c.force_model_n = (p.c0 * d.v() + p.k0 * d.x() + p.alpha * z).array() + p.f0;
+  const Eigen::Index n = run.x_mm.size();
+  c.record_t_s = Eigen::VectorXd::LinSpaced(n, 0.0, static_cast<double>(n - 1)) / run.sample_rate_hz;
+  c.record_x_mm = run.x_mm;
+  c.window_t0_s = static_cast<double>(first) / run.sample_rate_hz;
+  c.window_t1_s = static_cast<double>(first + count) / run.sample_rate_hz;
   return c;
 }
 

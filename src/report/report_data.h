@@ -22,6 +22,10 @@ struct RunCurves {
   Eigen::VectorXd force_target_n;    // the force the fit's residuals are against (raw, or
                                      // filtered in thesis mode)
   Eigen::VectorXd force_model_n;     // fitted parameters along the same path
+  // The whole record (for the window plot): time, centred displacement, and
+  // the fitted window [t0, t1) in seconds.
+  Eigen::VectorXd record_t_s, record_x_mm;
+  double window_t0_s = 0.0, window_t1_s = 0.0;
   Eigen::VectorXd residual_n() const { return force_model_n - force_target_n; }
   double rmse_n() const;
 };

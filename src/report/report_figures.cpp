@@ -130,6 +130,16 @@ void run_figures(Script& sc, const RunCurves& run, std::size_t i, int max_points
   sc() << kLoopKey << "set xlabel 'v [mm/s]'\nset ylabel 'F [N]'\n"
        << "plot " << sc.data(loops) << " using 2:3" << measured << ", '' using 2:4" << fitted
        << "\n";
+  const std::string record = "run" + std::to_string(i) + "_x.dat";
+  DataFile dx(sc.path(record));
+  for (Eigen::Index k : envelope_indices(run.record_x_mm, max_points))
+    dx.row(run.record_t_s[k], run.record_x_mm[k]);
+  dx.close();
+  sc.figure(run_figure(i, "window"), 400, 300);
+  sc() << "set key off\nset tmargin 2.5\nset xlabel 't [s]'\nset ylabel 'x (centred) [mm]'\n"
+       << "set object 1 rect from " << num(run.window_t0_s) << ", graph 0 to "
+       << num(run.window_t1_s) << ", graph 1 behind fc rgb '#cfe3f5' fs solid 0.6 noborder\n"
+       << "plot " << sc.data(record) << " using 1:2 with lines ls 3\n";
   sc.figure(run_figure(i, "res"), 400, 300);
   sc() << "set key off\nset tmargin 2.5\nset xlabel 't [s]'\nset ylabel 'residual F [N]'\n"
        << "plot " << sc.data(resid) << " using 1:2 with lines ls 3, 0 with lines ls 1 notitle\n";

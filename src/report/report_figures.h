@@ -12,7 +12,7 @@
 namespace mrid::report_internal {
 
 // Figure names (keys of the map draw_figures returns).
-std::string run_figure(std::size_t run_index, const char* kind);  // kind: "fx", "fv", "res"
+std::string run_figure(std::size_t run_index, const char* kind);  // kind: "fx", "fv", "res", "window"
 inline constexpr const char* kAlphaFigure = "alpha";
 inline constexpr const char* kK0Figure = "k0";
 inline constexpr const char* kTableFigures[] = {"fwd_accel", "fwd_decel", "inv_accel",

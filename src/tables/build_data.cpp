@@ -1,11 +1,13 @@
 // Building the grids from measured, conditioned runs (the seed's appendix
 // method, made cycle-aware), and from a fit.json record.
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <iostream>
 #include <sstream>
 
 #include "core/error.h"
+#include "fit/pipeline.h"
 #include "io/campaign.h"
 #include "tables/tables.h"
 
@@ -171,7 +173,23 @@ TableSet build_tables_from_data(const std::vector<ConditionedRun>& unsorted,
   return t;
 }
 
+Stroke table_stroke(const FitRecord& record, const TableOptions& options,
+                    const std::string& fit_json) {
+  if (options.stroke) return *options.stroke;
+  if (record.has_single_stroke()) return record.stroke;
+  std::string list;
+  for (const Stroke& s : record.strokes) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%s%.4g,%.4g", list.empty() ? "" : "; ", s.frequency_hz,
+                  s.amplitude_mm);
+    list += text;
+  }
+  throw Error(fit_json + ": the campaign holds " + std::to_string(record.strokes.size()) +
+              " strokes; choose one with --stroke F,X (Hz, mm), e.g. one of: " + list);
+}
+
 TableSet build_tables(const FitRecord& record, const TableOptions& options) {
+  const Stroke stroke = table_stroke(record, options, record.campaign_source.string());
   if (options.from_data) {
     const Campaign campaign = load_campaign(record.campaign_source);
     ConditionOptions cond;
@@ -179,10 +197,19 @@ TableSet build_tables(const FitRecord& record, const TableOptions& options) {
     cond.zero_phase = record.zero_phase;
     cond.thesis = record.thesis;
     std::vector<ConditionedRun> runs;
-    for (const RunTrace& trace : campaign.runs) runs.push_back(condition_run(trace, cond));
+    for (const RunTrace& trace : campaign.runs) {
+      ConditionedRun run = condition_run(trace, cond);
+      // Measured loops hold one stroke each: tables come from the chosen one.
+      if (same_stroke({run.stroke_frequency_hz, run.stroke_amplitude_mm}, stroke))
+        runs.push_back(std::move(run));
+    }
+    if (runs.empty())
+      throw Error(record.campaign_source.string() + ": no run has the stroke " +
+                  std::to_string(stroke.frequency_hz) + " Hz, " +
+                  std::to_string(stroke.amplitude_mm) + " mm asked for the tables");
     return build_tables_from_data(runs, options);
   }
-  TableSet t = build_tables(record.summary.joint.model, record.stroke, options);
+  TableSet t = build_tables(record.summary.joint.model, stroke, options);
   std::vector<double> currents;
   for (const auto& r : record.summary.runs) currents.push_back(r.current_a);
   check_current_range(t, currents, "fitted runs' currents");

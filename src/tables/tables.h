@@ -6,6 +6,7 @@
 #pragma once
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -37,7 +38,15 @@ struct TableOptions {
   // Phase steps per stroke cycle for the steady-state branch states (the
   // grid's own phases are visited exactly in addition to these).
   int steps_per_cycle = 8192;
+  // The stroke whose steady loop the forward grids come from (--stroke F,X);
+  // unset = the campaign's, when its runs share one.
+  std::optional<Stroke> stroke;
 };
+
+// options.stroke, else the record's single stroke; throws mrid::Error naming
+// `fit_json` and listing the strokes when the campaign holds several.
+Stroke table_stroke(const FitRecord& record, const TableOptions& options,
+                    const std::string& fit_json);
 
 // Values of an axis; throws mrid::Error naming `name` when the range is invalid.
 std::vector<double> axis_values(const AxisRange& range, const std::string& name);
