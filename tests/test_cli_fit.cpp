@@ -1,5 +1,7 @@
 // `mrid fit`, `mrid synth` and `mrid compare` end to end on the shipped fixtures.
 #include <catch2/catch.hpp>
+
+#include <algorithm>
 #include <nlohmann/json.hpp>
 
 #include "cli_support.h"
@@ -78,7 +80,11 @@ TEST_CASE("mrid synth regenerates the shipped fixtures byte for byte") {
   TempDir out;
   const auto r = run_mrid("synth -o " + quoted(out.path()));
   REQUIRE(r.exit_code == 0);
-  const auto names = files_below(source_path("fixtures"));
+  // fixtures/real/ holds bench recordings, not generated data.
+  auto names = files_below(source_path("fixtures"));
+  names.erase(std::remove_if(names.begin(), names.end(),
+                             [](const std::string& n) { return n.rfind("real/", 0) == 0; }),
+              names.end());
   REQUIRE(names.size() >= 26);
   CHECK(files_below(out.path()) == names);
   for (const std::string& name : names) {
