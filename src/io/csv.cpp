@@ -324,9 +324,10 @@ size_t position_of(const std::filesystem::path& file, const HeaderRow& h, const 
 [[noreturn]] void fail_short_row(const std::filesystem::path& file, long line_number,
                                  std::string_view line, size_t cells, const HeaderRow& h,
                                  size_t position) {
-  throw Error(location(file, line_number, static_cast<long>(line.size()) + 1) + ": row has " +
-              std::to_string(cells) + " cells, no cell for column '" + h.names[position] +
-              "' (column " + std::to_string(position + 1) + " of the header on line " +
+  throw Error(location(file, line_number, static_cast<long>(line.size()) + 1) + ": " +
+              std::to_string(cells) + " cells, header has " + std::to_string(h.names.size()) +
+              ": no cell for column '" + h.names[position] + "' (column " +
+              std::to_string(position + 1) + " of the header on line " +
               std::to_string(h.index + 1) + ")");
 }
 }  // namespace
