@@ -254,11 +254,13 @@ TEST_CASE("a manifest naming a missing run file names the key and the file") {
                    {"campaign.toml", "run[4].file", "run_301mA.csv", "does not exist"});
 }
 
-TEST_CASE("a manifest with duplicate currents names both runs") {
+// Duplicate currents are allowed (one damper at several strokes); one file
+// listed twice would be fitted twice.
+TEST_CASE("a manifest listing one run file twice names both runs") {
   CampaignCopy campaign("csv");
-  replace_in_file(campaign / "campaign.toml", "current_a = 0.3", "current_a = 0.2");
+  replace_in_file(campaign / "campaign.toml", "\"run_300mA.csv\"", "\"run_200mA.csv\"");
   require_rejected(campaign / "campaign.toml",
-                   {"campaign.toml", "run[4].current_a", "run_300mA.csv", "run[3]"});
+                   {"campaign.toml", "run[4].file", "run_200mA.csv is also run[3]"});
 }
 
 TEST_CASE("a manifest with a zero or negative sample rate names the key") {

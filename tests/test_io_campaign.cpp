@@ -2,8 +2,10 @@
 // MAT runs, calibration, sample-rate detection and per-run validation.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include "io/campaign.h"
 #include "io/csv.h"
@@ -303,4 +305,225 @@ TEST_CASE("a run file of an unknown type is reported", "[io][campaign]") {
              "sample_rate_hz = 800\n[[run]]\nfile = \"r.dat\"\ncurrent_a = 0\n");
   CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
              Contains("r.dat") && Contains("expected .csv or .mat") && Contains("campaign.toml"));
+}
+
+// ---- DAQ exports: acquisitions split at pause/resume events ----
+
+namespace {
+
+std::vector<std::pair<size_t, size_t>> rows_of(const std::vector<std::string>& events) {
+  std::vector<std::pair<size_t, size_t>> out;
+  for (const auto& a : mrid::split_acquisitions(events)) out.emplace_back(a.begin, a.end);
+  return out;
+}
+
+// A DAQ-style export: preamble, header, rows numbered from 1 whose CHANNEL0 is
+// the row number / 1000 V and CHANNEL1 minus it; `events` by row (1-based).
+std::string daq_export(size_t rows, const std::map<size_t, std::string>& events) {
+  std::string out = "Header Size:  7\r\nVersion:  2\r\nSampling Interval:  0.005\r\n"
+                    "Sampling Rate:  200\r\nSample Count:  " + std::to_string(rows) +
+                    "\r\nDevice Serial Number:  0\r\n"
+                    "Sample Number, Date/Time, CHANNEL0, CHANNEL1, Events\r\n";
+  for (size_t r = 1; r <= rows; ++r) {
+    out += std::to_string(r) + ",   04/29/2022 12:11:14.596 PM, " + std::to_string(r / 1000.0) +
+           ", " + std::to_string(-(r / 1000.0));
+    if (const auto it = events.find(r); it != events.end()) out += ", " + it->second;
+    out += "\r\n";
+  }
+  return out;
+}
+
+const std::string kDaqManifestHead = R"(sample_rate_hz = 200
+[calibration]
+displacement_mm_per_volt = 10.0
+force_n_per_volt = 1000.0
+[columns]
+displacement = "CHANNEL0"
+force = "CHANNEL1"
+events = "Events"
+)";
+
+std::string daq_run(const std::string& file, int segment, double current) {
+  return "[[run]]\nfile = \"" + file + "\"\nsegment = " + std::to_string(segment) +
+         "\ncurrent_a = " + std::to_string(current) + "\n";
+}
+
+}  // namespace
+
+TEST_CASE("acquisitions are split at pause/stop and start at resume/start", "[io][campaign]") {
+  using Rows = std::vector<std::pair<size_t, size_t>>;
+  // The DAQ's own pattern: start, pause (inclusive), resume on the next row.
+  CHECK(rows_of({"DAQ Start", "", "DAQ Pause", "DAQ Resume", "", "DAQ Pause"}) ==
+        Rows{{0, 3}, {3, 6}});
+  // Rows between a pause and the next resume were recorded while paused.
+  CHECK(rows_of({"", "daq pause", "", "", "DAQ RESUME", "", ""}) == Rows{{0, 2}, {4, 7}});
+  // A pause without a resume: the next acquisition starts on the row after it.
+  CHECK(rows_of({"", "Pause", "", "", "Stop", ""}) == Rows{{0, 2}, {2, 5}, {5, 6}});
+  // A resume after the next pause does not count for this acquisition.
+  CHECK(rows_of({"", "pause", "", "pause", "resume", ""}) == Rows{{0, 2}, {2, 4}, {4, 6}});
+  // A pause on the last row leaves no empty acquisition; none at all: one.
+  CHECK(rows_of({"", "", "DAQ Pause"}) == Rows{{0, 3}});
+  CHECK(rows_of({"", "", ""}) == Rows{{0, 3}});
+  CHECK(rows_of({"note", "", "trigger"}) == Rows{{0, 3}});
+  CHECK(rows_of({}).empty());
+  // Rows before the first start were not part of it either.
+  CHECK(rows_of({"", "", "DAQ Start", ""}) == Rows{{2, 4}});
+  CHECK(rows_of({"DAQ Pause", "DAQ Pause"}) == Rows{{0, 1}, {1, 2}});
+}
+
+TEST_CASE("a manifest's segments are the acquisitions of a DAQ export", "[io][campaign]") {
+  TempDir dir;
+  // Acquisitions: rows 1-4 (pause), 6-9 (resume at 6, row 5 recorded while paused),
+  // 10-12 (pause without resume before it), and a pause on the last row.
+  write_file(dir / "raw.txt", daq_export(12, {{1, "DAQ Start"},
+                                              {4, "DAQ Pause"},
+                                              {6, "DAQ Resume"},
+                                              {9, "DAQ Pause"},
+                                              {12, "DAQ Pause"}}));
+  write_file(dir / "campaign.toml", kDaqManifestHead + daq_run("raw.txt", 2, 1.0) +
+                                        daq_run("raw.txt", 0, 0.0) + daq_run("raw.txt", 1, 0.5) +
+                                        "window_s = [0.005, 0.015]\n");
+  const auto campaign = mrid::load_campaign(dir.path());
+  REQUIRE(campaign.runs.size() == 3);
+  const auto rows = [](std::initializer_list<double> numbers) {
+    Eigen::VectorXd v(static_cast<Eigen::Index>(numbers.size()));
+    Eigen::Index i = 0;
+    for (double n : numbers) v[i++] = n / 1000.0;
+    return v;
+  };
+  CHECK(campaign.runs[0].segment == 0);
+  CHECK(campaign.runs[0].displacement_mm.isApprox(rows({1, 2, 3, 4}) * 10.0, 1e-12));
+  CHECK(campaign.runs[0].force_n.isApprox(rows({1, 2, 3, 4}) * -1000.0, 1e-12));
+  CHECK_FALSE(campaign.runs[0].window_s);
+  CHECK(campaign.runs[1].segment == 1);
+  CHECK(campaign.runs[1].displacement_mm.isApprox(rows({6, 7, 8, 9}) * 10.0, 1e-12));
+  REQUIRE(campaign.runs[1].window_s);
+  CHECK(*campaign.runs[1].window_s == std::array<double, 2>{0.005, 0.015});
+  CHECK(campaign.runs[2].segment == 2);
+  CHECK(campaign.runs[2].displacement_mm.isApprox(rows({10, 11, 12}) * 10.0, 1e-12));
+  for (const auto& run : campaign.runs) CHECK(run.sample_rate_hz == 200.0);
+}
+
+TEST_CASE("a segment that does not exist names the file and its acquisitions", "[io][campaign]") {
+  TempDir dir;
+  std::map<size_t, std::string> events = {{1, "DAQ Start"}};
+  for (size_t k = 1; k <= 5; ++k) events[4 * k] = "DAQ Pause";
+  for (size_t k = 1; k < 5; ++k) events[4 * k + 1] = "DAQ Resume";
+  write_file(dir / "raw.txt", daq_export(20, events));
+  write_file(dir / "campaign.toml", kDaqManifestHead + daq_run("raw.txt", 4, 0.0));
+  CHECK(mrid::load_campaign(dir.path()).runs.at(0).displacement_mm.size() == 4);
+  write_file(dir / "campaign.toml", kDaqManifestHead + daq_run("raw.txt", 5, 0.0));
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains((dir / "raw.txt").string() + ": segment 5 does not exist: the file holds 5 "
+                                                   "acquisitions (segments 0 to 4)") &&
+                 Contains("column 'Events'"));
+}
+
+TEST_CASE("errors in a segment name the file and the segment", "[io][campaign]") {
+  TempDir dir;
+  // Segment 1 is the single row 3: too short to fit.
+  write_file(dir / "raw.txt", daq_export(5, {{2, "DAQ Pause"}, {3, "DAQ Pause"}}));
+  write_file(dir / "campaign.toml", kDaqManifestHead + daq_run("raw.txt", 1, 0.0));
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains((dir / "raw.txt").string() + " (segment 1): column 'CHANNEL0' has 1 samples"));
+  // A segment on a .mat run cannot be honoured.
+  const auto v = synthetic_volts(0.0, 200.0, 10);
+  mrid::write_mat(dir / "r.mat", {{"CHANNEL0", v.c1v}, {"CHANNEL1", v.c2v}});
+  write_file(dir / "campaign.toml", kDaqManifestHead + daq_run("r.mat", 0, 0.0));
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains("r.mat: segment 0") && Contains("only CSV/text exports"));
+}
+
+TEST_CASE("per-run columns and sample rates; equal currents keep manifest order", "[io][campaign]") {
+  TempDir dir;
+  write_file(dir / "fast.txt", daq_export(6, {{3, "DAQ Pause"}, {4, "DAQ Resume"}}));
+  // The slow file wires the channels the other way round, has a time column, a
+  // trailing separator and no events (it is one acquisition: no segment).
+  write_file(dir / "slow.csv", "time,force_v,disp_v,\n0,-0.001,0.001,\n0.005,-0.002,0.002,\n"
+                               "0.010,-0.003,0.003,\n");
+  const std::string runs = R"(
+[[run]]
+file = "slow.csv"
+current_a = 0.5
+columns = { displacement = "disp_v", force = "force_v", time = "time" }
+[[run]]
+file = "fast.txt"
+segment = 1
+current_a = 0.5
+sample_rate_hz = 1000
+[[run]]
+file = "fast.txt"
+segment = 0
+current_a = 0.25
+sample_rate_hz = 1000
+)";
+  write_file(dir / "campaign.toml", kDaqManifestHead + runs);
+  const auto campaign = mrid::load_campaign(dir.path());
+  REQUIRE(campaign.runs.size() == 3);
+  CHECK(campaign.runs[0].current_a == 0.25);
+  CHECK(campaign.runs[0].segment == 0);
+  // Equal currents: slow.csv before fast.txt segment 1, as listed.
+  CHECK(campaign.runs[1].file == dir / "slow.csv");
+  CHECK_FALSE(campaign.runs[1].segment);
+  CHECK(campaign.runs[2].file == dir / "fast.txt");
+  CHECK(campaign.runs[2].segment == 1);
+  CHECK(campaign.runs[0].sample_rate_hz == 1000.0);
+  CHECK(campaign.runs[1].sample_rate_hz == Approx(200.0).epsilon(1e-12));
+  CHECK(campaign.runs[1].displacement_mm.isApprox(Eigen::Vector3d(0.01, 0.02, 0.03), 1e-12));
+  CHECK(campaign.runs[1].force_n.isApprox(Eigen::Vector3d(-1, -2, -3), 1e-12));
+  CHECK(campaign.runs[2].displacement_mm.isApprox(Eigen::Vector3d(0.04, 0.05, 0.06), 1e-12));
+
+  // A misspelt per-run name: the header is not found, naming what was looked for.
+  auto manifest = kDaqManifestHead + runs;
+  manifest.replace(manifest.find("\"disp_v\""), 8, "\"disp_V\"");
+  write_file(dir / "campaign.toml", manifest);
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains((dir / "slow.csv").string()) && Contains("'disp_V', 'force_v', 'time'") &&
+                 Contains("no column 'disp_V'"));
+}
+
+TEST_CASE("the shipped real DAQ exports load as 15 acquisitions", "[io][campaign][real]") {
+  const fs::path manifest = fs::path(MRID_SOURCE_DIR) / "fixtures" / "real" / "campaign.toml";
+  const auto campaign = mrid::load_campaign(manifest);
+  CHECK(campaign.warnings.empty());
+  CHECK_FALSE(campaign.stroke_frequency_hz);
+  REQUIRE(campaign.runs.size() == 15);
+  struct Expected {
+    std::string file;
+    double rate;
+    std::vector<Eigen::Index> samples;
+  };
+  const std::vector<Expected> files = {
+      {"raw_sine_ME10mm2Hz.txt", 1000, {11900, 10100, 9100, 9400, 11200}},
+      {"raw_sine_ME25mm0x25Hz.txt", 200, {6000, 6140, 6180, 6480, 6400}},
+      {"raw_sine_ME2mm5Hz.txt", 200, {1860, 1200, 1120, 1260, 1980}}};
+  const std::vector<double> currents = {0.0, 0.25, 0.5, 0.75, 1.0};
+  // Sorted by current, each current in manifest (file) order.
+  for (size_t k = 0; k < currents.size(); ++k) {
+    for (size_t f = 0; f < files.size(); ++f) {
+      const auto& run = campaign.runs[k * files.size() + f];
+      INFO(files[f].file << " segment " << k);
+      CHECK(run.file.filename() == files[f].file);
+      CHECK(run.segment == static_cast<int>(k));
+      CHECK(run.current_a == currents[k]);
+      CHECK(run.sample_rate_hz == files[f].rate);
+      CHECK(run.displacement_mm.size() == files[f].samples[k]);
+      // The LVDT sits near -3 V: about -30 mm once calibrated, whichever the channel.
+      CHECK(run.displacement_mm.mean() == Approx(-30.0).margin(3.0));
+    }
+  }
+  // The force amplitude grows with the current in every file (peak to peak:
+  // about 450 N at 0 A to 2.7-3.2 kN at 1 A; the RMS is not monotonic, as the
+  // lead-in at rest differs between acquisitions).
+  for (size_t f = 0; f < files.size(); ++f) {
+    double previous = 0.0;
+    for (size_t k = 0; k < currents.size(); ++k) {
+      const auto& force = campaign.runs[k * files.size() + f].force_n;
+      const double peak_to_peak = force.maxCoeff() - force.minCoeff();
+      INFO(files[f].file << " segment " << k << ": force peak to peak " << peak_to_peak << " N");
+      CHECK(peak_to_peak > 1.1 * previous);
+      CHECK(peak_to_peak > 300.0);
+      previous = peak_to_peak;
+    }
+  }
 }

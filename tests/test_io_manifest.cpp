@@ -1,6 +1,8 @@
 // campaign.toml parsing and validation: every key, defaults, warnings, errors.
 #include <catch2/catch.hpp>
 
+#include <array>
+
 #include "io/manifest.h"
 #include "test_io_support.h"
 
@@ -289,9 +291,9 @@ TEST_CASE("invalid values are errors naming the file and the key", "[io][manifes
     toml = "sample_rate_hz = 800\n[[run]]\nfile = \"a.csv\"\ncurrent_a = \"0.1 A\"\n";
     expected = {"key 'run[1].current_a': expected a number, got a string"};
   }
-  SECTION("duplicate currents") {
-    toml = "sample_rate_hz = 800\n" + kRuns + "[[run]]\nfile = \"c.mat\"\ncurrent_a = 0.50\n";
-    expected = {"key 'run[3].current_a': current 0.5 A of c.mat is also used by run[2] (b.csv)"};
+  SECTION("the same file twice") {
+    toml = "sample_rate_hz = 800\n" + kRuns + "[[run]]\nfile = \"b.csv\"\ncurrent_a = 1\n";
+    expected = {":11: key 'run[3].file': b.csv is also run[2]; list each acquisition once"};
   }
   SECTION("missing run file") {
     toml = "sample_rate_hz = 800\n" + kRuns + "[[run]]\nfile = \"x.csv\"\ncurrent_a = 1\n";
@@ -313,4 +315,227 @@ TEST_CASE("a missing manifest is reported naming it", "[io][manifest]") {
   const auto file = dir / "campaign.toml";
   CHECK_THAT(error_of([&] { mrid::parse_manifest(file); }),
              Contains(file.string()) && Contains("no such file"));
+}
+
+// ---- DAQ exports: [csv], [columns] events, per-run segment, rate, window, columns ----
+
+TEST_CASE("the DAQ keys are read and carried per run", "[io][manifest]") {
+  ManifestFolder folder(R"(
+sample_rate_hz = 1000
+[csv]
+header_row = 7
+[columns]
+displacement = "CHANNEL0"
+force = "CHANNEL1"
+events = "Events"
+[[run]]
+file = "a.csv"
+segment = 0
+current_a = 0.0
+window_s = [2, 7.5]
+[[run]]
+file = "a.csv"
+segment = 1
+current_a = 0.0
+sample_rate_hz = 200
+columns = { displacement = "CHANNEL1", force = "CHANNEL0" }
+[[run]]
+file = "b.csv"
+current_a = 0.5
+[run.columns]
+time = "t"
+)");
+  const auto m = folder.parse();
+  CHECK(m.warnings.empty());
+  CHECK(m.csv_header_row == 7);
+  CHECK(m.events_column == "Events");
+  REQUIRE(m.runs.size() == 3);
+  const auto& r0 = m.runs[0];
+  CHECK(r0.segment == 0);
+  CHECK_FALSE(r0.sample_rate_hz);
+  REQUIRE(r0.window_s);
+  CHECK(*r0.window_s == std::array<double, 2>{2.0, 7.5});
+  CHECK(r0.columns.displacement == "CHANNEL0");
+  CHECK(r0.columns.force == "CHANNEL1");
+  CHECK(r0.columns.events == "Events");
+  CHECK_FALSE(r0.columns.time);
+  const auto& r1 = m.runs[1];
+  CHECK(r1.segment == 1);
+  CHECK(r1.sample_rate_hz == 200.0);
+  CHECK_FALSE(r1.window_s);
+  CHECK(r1.columns.displacement == "CHANNEL1");
+  CHECK(r1.columns.force == "CHANNEL0");
+  CHECK(r1.columns.events == "Events");  // inherited from [columns]
+  const auto& r2 = m.runs[2];
+  CHECK_FALSE(r2.segment);
+  CHECK(r2.columns.time == "t");
+  CHECK(r2.columns.displacement == "CHANNEL0");
+  // The top-level names stay what [columns] says.
+  CHECK(m.displacement_column == "CHANNEL0");
+  CHECK_FALSE(m.time_column);
+}
+
+TEST_CASE("without [columns] a run's columns are the bench defaults", "[io][manifest]") {
+  ManifestFolder folder("sample_rate_hz = 800\n" + kRuns);
+  const auto m = folder.parse();
+  CHECK(m.runs[0].columns.displacement == "C1V");
+  CHECK(m.runs[0].columns.force == "C2V");
+  CHECK_FALSE(m.runs[0].columns.events);
+  CHECK_FALSE(m.csv_header_row);
+  CHECK_FALSE(m.runs[0].segment);
+}
+
+TEST_CASE("several runs may share a current; one acquisition may not be listed twice",
+          "[io][manifest]") {
+  ManifestFolder folder(R"(sample_rate_hz = 800
+[columns]
+events = "ev"
+[[run]]
+file = "a.csv"
+segment = 0
+current_a = 0.5
+[[run]]
+file = "b.csv"
+current_a = 0.50
+[[run]]
+file = "a.csv"
+segment = 1
+current_a = 0.5
+)");
+  const auto m = folder.parse();
+  REQUIRE(m.runs.size() == 3);
+  CHECK(m.runs[1].current_a == 0.5);
+  write_file(folder.manifest, R"(sample_rate_hz = 800
+[columns]
+events = "ev"
+[[run]]
+file = "a.csv"
+segment = 1
+current_a = 0
+[[run]]
+file = "a.csv"
+segment = 1
+current_a = 1
+)");
+  CHECK_THAT(folder.error(),
+             Contains(folder.manifest.string() + ":10: key 'run[2].segment': a.csv segment 1 is "
+                                                 "also run[1]; list each acquisition once"));
+}
+
+TEST_CASE("per-run sample rates make the top-level one optional", "[io][manifest]") {
+  ManifestFolder folder(R"([[run]]
+file = "a.csv"
+current_a = 0
+sample_rate_hz = 200
+[[run]]
+file = "b.csv"
+current_a = 1
+columns = { time = "t" }
+)");
+  const auto m = folder.parse();
+  CHECK_FALSE(m.sample_rate_hz);
+  CHECK(m.runs[0].sample_rate_hz == 200.0);
+  CHECK(m.runs[1].columns.time == "t");
+}
+
+TEST_CASE("invalid DAQ keys are errors naming the file and the key", "[io][manifest]") {
+  const std::string events = "sample_rate_hz = 800\n[columns]\nevents = \"ev\"\n";
+  const std::string run = "[[run]]\nfile = \"a.csv\"\ncurrent_a = 0\n";
+  std::string toml;
+  std::vector<std::string> expected;
+  SECTION("header_row zero") {
+    toml = "sample_rate_hz = 800\n[csv]\nheader_row = 0\n" + run;
+    expected = {":3: key 'csv.header_row': must be a file line number >= 1, got 0"};
+  }
+  SECTION("header_row not an integer") {
+    toml = "sample_rate_hz = 800\n[csv]\nheader_row = \"7\"\n" + run;
+    expected = {"key 'csv.header_row': expected an integer, got a string"};
+  }
+  SECTION("segment without an events column") {
+    toml = "sample_rate_hz = 800\n" + run + "segment = 2\n";
+    expected = {":5: key 'run[1].segment': needs [columns] events"};
+  }
+  SECTION("negative segment") {
+    toml = events + run + "segment = -1\n";
+    expected = {"key 'run[1].segment': must be an acquisition number >= 0, got -1"};
+  }
+  SECTION("segment not an integer") {
+    toml = events + run + "segment = 1.5\n";
+    expected = {"key 'run[1].segment': expected an integer, got a number"};
+  }
+  SECTION("run sample rate zero") {
+    toml = events + run + "sample_rate_hz = 0\n";
+    expected = {"key 'run[1].sample_rate_hz': must be > 0, got 0"};
+  }
+  SECTION("a run without any sample rate") {
+    toml = run + "sample_rate_hz = 200\n[[run]]\nfile = \"b.csv\"\ncurrent_a = 1\n";
+    expected = {"neither 'sample_rate_hz' nor '[columns] time' is set for run[2] (b.csv)"};
+  }
+  SECTION("cutoff above a run's Nyquist frequency") {
+    toml = "sample_rate_hz = 1000\n[filter]\ncutoff_hz = 150\n" + run + "sample_rate_hz = 200\n";
+    expected = {":3: key 'filter.cutoff_hz': must be below half the sample rate of run[1] (100 Hz)"};
+  }
+  SECTION("window with t0 >= t1") {
+    toml = events + run + "window_s = [5, 5]\n";
+    expected = {":7: key 'run[1].window_s': t0 must be < t1, got [5, 5]"};
+  }
+  SECTION("window before the first sample") {
+    toml = events + run + "window_s = [-1, 5]\n";
+    expected = {"key 'run[1].window_s': t0 and t1 must be finite and >= 0 s, got [-1, 5]"};
+  }
+  SECTION("window not finite") {
+    toml = events + run + "window_s = [0, inf]\n";
+    expected = {"key 'run[1].window_s': t0 and t1 must be finite"};
+  }
+  SECTION("window of three numbers") {
+    toml = events + run + "window_s = [0, 1, 2]\n";
+    expected = {"key 'run[1].window_s': expected [t0, t1]", "got an array of 3"};
+  }
+  SECTION("window of the wrong type") {
+    toml = events + run + "window_s = 5\n";
+    expected = {"key 'run[1].window_s': expected [t0, t1]", "got an integer"};
+  }
+  SECTION("window holding text") {
+    toml = events + run + "window_s = [0, \"10 s\"]\n";
+    expected = {"key 'run[1].window_s': expected two numbers of seconds, got a string"};
+  }
+  SECTION("run columns not a table") {
+    toml = events + run + "columns = \"CHANNEL1\"\n";
+    expected = {"key 'run[1].columns': expected a table", "got a string"};
+  }
+  SECTION("run columns naming one column twice") {
+    toml = events + run + "columns = { force = \"C1V\" }\n";
+    expected = {"key 'run[1].columns.force': names the same column as columns.displacement ('C1V')"};
+  }
+  SECTION("run columns: events equal to the force") {
+    toml = events + run + "columns = { events = \"C2V\" }\n";
+    expected = {"key 'run[1].columns.events': names the same column as columns.force ('C2V')"};
+  }
+  SECTION("events equal to the time column") {
+    toml = "sample_rate_hz = 800\n[columns]\ntime = \"t\"\nevents = \"t\"\n" + run;
+    expected = {":4: key 'columns.events': names the same column as columns.time ('t')"};
+  }
+  SECTION("run columns with an empty name") {
+    toml = events + run + "columns = { displacement = \"\" }\n";
+    expected = {"key 'run[1].columns.displacement': must not be empty"};
+  }
+  ManifestFolder folder(toml);
+  const auto message = folder.error();
+  CHECK_THAT(message, Contains(folder.manifest.string()));
+  for (const auto& part : expected) CHECK_THAT(message, Contains(part));
+}
+
+TEST_CASE("unknown keys in [csv] and a run's columns are warnings", "[io][manifest]") {
+  ManifestFolder folder(R"(sample_rate_hz = 800
+[csv]
+header_line = 3
+[[run]]
+file = "a.csv"
+current_a = 0
+columns = { forse = "f" }
+)");
+  const auto m = folder.parse();
+  REQUIRE(m.warnings.size() == 2);
+  CHECK_THAT(m.warnings[0], Contains(":3: unknown key 'csv.header_line' (ignored)"));
+  CHECK_THAT(m.warnings[1], Contains(":7: unknown key 'run[1].columns.forse' (ignored)"));
 }

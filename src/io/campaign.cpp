@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <regex>
 #include <sstream>
+#include <string_view>
 
 #include "core/error.h"
 #include "io/csv.h"
@@ -52,15 +54,21 @@ void check_finite(const Eigen::VectorXd& values, const fs::path& file, const std
                   " (0-based) is " + number_text(values[i]) + "; traces must be finite");
 }
 
+// "file" or "file (segment k)": the acquisition an error is about.
+std::string run_label(const fs::path& file, std::optional<int> segment) {
+  return file.string() + (segment ? " (segment " + std::to_string(*segment) + ")" : "");
+}
+
 void check_channels(const RunTrace& run, const std::string& displacement_label,
                     const std::string& force_label) {
   const auto n_d = run.displacement_mm.size();
   const auto n_f = run.force_n.size();
+  const std::string where = run_label(run.file, run.segment);
   if (n_d != n_f)
-    throw Error(run.file.string() + ": " + displacement_label + " has " + std::to_string(n_d) +
+    throw Error(where + ": " + displacement_label + " has " + std::to_string(n_d) +
                 " samples but " + force_label + " has " + std::to_string(n_f));
   if (n_d < 2)
-    throw Error(run.file.string() + ": " + displacement_label + " has " + std::to_string(n_d) +
+    throw Error(where + ": " + displacement_label + " has " + std::to_string(n_d) +
                 " samples; at least 2 are needed");
 }
 
@@ -70,9 +78,9 @@ void check_channels(const RunTrace& run, const std::string& displacement_label,
 // is the reference so that the one odd step is the one reported. `where(i)`
 // names sample i.
 template <typename Where>
-double sample_rate_from_time(const Eigen::VectorXd& t, const fs::path& file, Where where) {
+double sample_rate_from_time(const Eigen::VectorXd& t, const std::string& file, Where where) {
   if (t.size() < 2)
-    throw Error(file.string() + ": time channel has " + std::to_string(t.size()) +
+    throw Error(file + ": time channel has " + std::to_string(t.size()) +
                 " samples; at least 2 are needed");
   std::vector<double> steps(static_cast<size_t>(t.size() - 1));
   for (size_t i = 0; i < steps.size(); ++i) steps[i] = t[i + 1] - t[i];
@@ -80,7 +88,7 @@ double sample_rate_from_time(const Eigen::VectorXd& t, const fs::path& file, Whe
   std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
   const double median_step = sorted[sorted.size() / 2];
   if (!(median_step > 0))
-    throw Error(file.string() + ": time channel does not increase (first " + number_text(t[0]) +
+    throw Error(file + ": time channel does not increase (first " + number_text(t[0]) +
                 " s, last " + number_text(t[t.size() - 1]) + " s)");
   for (size_t i = 0; i < steps.size(); ++i) {
     if (std::abs(steps[i] - median_step) > 0.01 * median_step)
@@ -93,34 +101,95 @@ double sample_rate_from_time(const Eigen::VectorXd& t, const fs::path& file, Whe
   return 1.0 / mean_step;
 }
 
+// The run's sample rate as the manifest sets it: its own, else the top-level one.
+std::optional<double> manifest_rate(const Manifest& m, const ManifestRun& entry) {
+  return entry.sample_rate_hz ? entry.sample_rate_hz : m.sample_rate_hz;
+}
+
 // Both a manifest sample rate and a time channel: they must agree (1 %, the
 // same tolerance as the uniformity check) or one of them is wrong.
-double reconcile_sample_rate(const Manifest& m, double from_time, const fs::path& run_file) {
-  if (m.sample_rate_hz && std::abs(*m.sample_rate_hz - from_time) > 0.01 * *m.sample_rate_hz)
-    throw Error(run_file.string() + ": time column '" + *m.time_column + "' gives " +
+double reconcile_sample_rate(const Manifest& m, const ManifestRun& entry, double from_time,
+                             const std::string& run_name) {
+  const auto rate = manifest_rate(m, entry);
+  if (rate && std::abs(*rate - from_time) > 0.01 * *rate)
+    throw Error(run_name + ": time column '" + *entry.columns.time + "' gives " +
                 number_text(from_time) + " Hz but " + m.file.string() + " sets sample_rate_hz = " +
-                number_text(*m.sample_rate_hz));
+                number_text(*rate));
   return from_time;
 }
 
-RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry) {
-  const CsvTable table = read_csv(entry.file);
+// CSV exports are read once per file and column set, however many of the
+// file's acquisitions the manifest lists.
+using CsvCache = std::map<std::string, CsvTable>;
+
+CsvReadOptions csv_options(const Manifest& m, const ManifestRun& entry) {
+  CsvReadOptions options;
+  options.numeric = {entry.columns.displacement, entry.columns.force};
+  if (entry.columns.time) options.numeric.push_back(*entry.columns.time);
+  // Events are read only to split a file: a campaign's single-acquisition
+  // CSVs need not have the column [columns] events names for its DAQ exports.
+  if (entry.segment) options.text.push_back(*entry.columns.events);
+  options.header_row = m.csv_header_row;
+  return options;
+}
+
+const CsvTable& cached_csv(CsvCache& cache, const ManifestRun& entry, const CsvReadOptions& options) {
+  std::string key = entry.file.string();
+  for (const auto* names : {&options.numeric, &options.text})
+    for (const auto& name : *names) key += std::string(1, '\0') + name;
+  auto it = cache.find(key);
+  if (it == cache.end()) it = cache.emplace(key, read_csv(entry.file, options)).first;
+  return it->second;
+}
+
+// The rows of the run's acquisition: all of them, or segment k.
+Acquisition csv_rows(const CsvTable& table, const ManifestRun& entry) {
+  const Eigen::Index n = table.columns.empty() ? 0 : table.columns[0].size();
+  if (!entry.segment) return {0, static_cast<size_t>(n)};
+  const auto& events = table.text_column(*entry.columns.events, entry.file);
+  const auto acquisitions = split_acquisitions(events);
+  const auto k = static_cast<size_t>(*entry.segment);
+  if (k >= acquisitions.size())
+    throw Error(entry.file.string() + ": segment " + std::to_string(k) + " does not exist: " +
+                (acquisitions.empty()
+                     ? std::string("the file holds no acquisitions (no data rows)")
+                     : "the file holds " + std::to_string(acquisitions.size()) +
+                           " acquisitions (segments 0 to " + std::to_string(acquisitions.size() - 1) +
+                           "), split at the pause/stop events of column '" +
+                           *entry.columns.events + "'"));
+  return acquisitions[k];
+}
+
+Eigen::VectorXd rows_of(const Eigen::VectorXd& column, const Acquisition& rows) {
+  return column.segment(static_cast<Eigen::Index>(rows.begin),
+                        static_cast<Eigen::Index>(rows.end - rows.begin));
+}
+
+RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry, CsvCache& cache) {
+  const CsvReadOptions options = csv_options(m, entry);
+  const CsvTable& table = cached_csv(cache, entry, options);
+  const Acquisition rows = csv_rows(table, entry);
   RunTrace run;
   run.file = entry.file;
   run.current_a = entry.current_a;
-  run.displacement_mm = table.column(m.displacement_column, entry.file) * m.displacement_mm_per_volt;
-  run.force_n = table.column(m.force_column, entry.file) * m.force_n_per_volt;
-  if (m.time_column) {
-    const auto& time = table.column(*m.time_column, entry.file);
+  run.segment = entry.segment;
+  run.window_s = entry.window_s;
+  run.displacement_mm = rows_of(table.columns[0], rows) * m.displacement_mm_per_volt;
+  run.force_n = rows_of(table.columns[1], rows) * m.force_n_per_volt;
+  const std::string name = run_label(entry.file, entry.segment);
+  if (entry.columns.time) {
     const auto where = [&](Eigen::Index row) {
-      return entry.file.string() + ":" + std::to_string(table.row_lines[static_cast<size_t>(row)]);
+      return entry.file.string() + ":" +
+             std::to_string(table.row_lines[rows.begin + static_cast<size_t>(row)]);
     };
-    run.sample_rate_hz = reconcile_sample_rate(m, sample_rate_from_time(time, entry.file, where), entry.file);
+    run.sample_rate_hz = reconcile_sample_rate(
+        m, entry, sample_rate_from_time(rows_of(table.columns[2], rows), name, where), name);
   } else {
-    run.sample_rate_hz = *m.sample_rate_hz;
+    run.sample_rate_hz = *manifest_rate(m, entry);
   }
   // read_csv has already rejected non-finite cells, naming their line.
-  check_channels(run, "column '" + m.displacement_column + "'", "column '" + m.force_column + "'");
+  check_channels(run, "column '" + entry.columns.displacement + "'",
+                 "column '" + entry.columns.force + "'");
   return run;
 }
 
@@ -139,31 +208,34 @@ RunTrace mat_run(const fs::path& file, double current_a, const std::vector<Eigen
   return run;
 }
 
-MatVectorRequest manifest_mat_request(const Manifest& m, const ManifestRun& entry) {
-  MatVectorRequest request{entry.file, {m.displacement_column, m.force_column}};
-  if (m.time_column) request.names.push_back(*m.time_column);
+MatVectorRequest manifest_mat_request(const ManifestRun& entry) {
+  MatVectorRequest request{entry.file, {entry.columns.displacement, entry.columns.force}};
+  if (entry.columns.time) request.names.push_back(*entry.columns.time);
   return request;
 }
 
 // `volts` as asked for by manifest_mat_request.
 RunTrace manifest_mat_run(const Manifest& m, const ManifestRun& entry,
                           const std::vector<Eigen::VectorXd>& volts) {
-  RunTrace run = mat_run(entry.file, entry.current_a, volts, m.displacement_column, m.force_column,
+  const RunColumns& c = entry.columns;
+  RunTrace run = mat_run(entry.file, entry.current_a, volts, c.displacement, c.force,
                          m.displacement_mm_per_volt, m.force_n_per_volt);
-  if (m.time_column) {
+  run.window_s = entry.window_s;
+  if (c.time) {
     const Eigen::VectorXd& time = volts[2];
-    check_finite(time, entry.file, "variable '" + *m.time_column + "'");
+    check_finite(time, entry.file, "variable '" + *c.time + "'");
     const auto where = [&](Eigen::Index i) {
-      return entry.file.string() + ": variable '" + *m.time_column + "' sample " + std::to_string(i) +
+      return entry.file.string() + ": variable '" + *c.time + "' sample " + std::to_string(i) +
              " (0-based)";
     };
-    run.sample_rate_hz = reconcile_sample_rate(m, sample_rate_from_time(time, entry.file, where), entry.file);
+    run.sample_rate_hz = reconcile_sample_rate(
+        m, entry, sample_rate_from_time(time, entry.file.string(), where), entry.file.string());
     if (time.size() != run.displacement_mm.size())
-      throw Error(entry.file.string() + ": variable '" + *m.time_column + "' has " +
-                  std::to_string(time.size()) + " samples but '" + m.displacement_column + "' has " +
+      throw Error(entry.file.string() + ": variable '" + *c.time + "' has " +
+                  std::to_string(time.size()) + " samples but '" + c.displacement + "' has " +
                   std::to_string(run.displacement_mm.size()));
   } else {
-    run.sample_rate_hz = *m.sample_rate_hz;
+    run.sample_rate_hz = *manifest_rate(m, entry);
   }
   return run;
 }
@@ -189,17 +261,23 @@ Campaign load_manifest_campaign(const fs::path& manifest_file) {
       throw Error(entry.file.string() + ": unsupported run file type '" +
                   entry.file.extension().string() + "' (expected .csv or .mat), listed in " +
                   manifest_file.string());
+    // .mat files hold one acquisition per variable; there is no events column to split.
+    if (entry.segment && has_extension(entry.file, ".mat"))
+      throw Error(entry.file.string() + ": segment " + std::to_string(*entry.segment) +
+                  " asked for in " + manifest_file.string() +
+                  ", but only CSV/text exports can be split into acquisitions");
   }
   std::vector<MatVectorRequest> mat_requests;
   for (const auto& entry : m.runs)
-    if (has_extension(entry.file, ".mat")) mat_requests.push_back(manifest_mat_request(m, entry));
+    if (has_extension(entry.file, ".mat")) mat_requests.push_back(manifest_mat_request(entry));
   const auto mat_volts = read_mat_vectors(mat_requests);
   size_t next_mat = 0;
+  CsvCache csv_tables;
   for (const auto& entry : m.runs) {
     if (has_extension(entry.file, ".mat"))
       campaign.runs.push_back(manifest_mat_run(m, entry, mat_volts[next_mat++]));
     else
-      campaign.runs.push_back(load_csv_run(m, entry));
+      campaign.runs.push_back(load_csv_run(m, entry, csv_tables));
   }
   return campaign;
 }
@@ -267,7 +345,42 @@ Campaign load_bench_folder(const fs::path& folder) {
   return campaign;
 }
 
+bool contains_lowercase(std::string_view text, std::string_view word) {
+  const auto it = std::search(text.begin(), text.end(), word.begin(), word.end(), [](char a, char b) {
+    return std::tolower(static_cast<unsigned char>(a)) == b;
+  });
+  return it != text.end();
+}
+
+bool ends_acquisition(const std::string& event) {
+  return !event.empty() && (contains_lowercase(event, "pause") || contains_lowercase(event, "stop"));
+}
+
+bool starts_acquisition(const std::string& event) {
+  return !event.empty() && (contains_lowercase(event, "resume") || contains_lowercase(event, "start"));
+}
+
 }  // namespace
+
+std::vector<Acquisition> split_acquisitions(const std::vector<std::string>& events) {
+  std::vector<Acquisition> acquisitions;
+  size_t row = 0;
+  while (row < events.size()) {
+    // Rows between a pause and the resume were recorded while paused.
+    size_t begin = row;
+    for (size_t r = row; r < events.size() && !ends_acquisition(events[r]); ++r)
+      if (starts_acquisition(events[r])) {
+        begin = r;
+        break;
+      }
+    size_t end = begin;
+    while (end < events.size() && !ends_acquisition(events[end])) ++end;
+    end = std::min(end + 1, events.size());  // the pause row is the acquisition's last
+    acquisitions.push_back({begin, end});
+    row = end;
+  }
+  return acquisitions;
+}
 
 std::optional<BenchFileName> parse_bench_file_name(const std::string& filename) {
   static const std::regex pattern(R"(^(\d+(\.\d+)?)A(\d+(\.\d+)?)Hz\.mat$)");

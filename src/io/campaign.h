@@ -1,6 +1,8 @@
-// A campaign: one damper's runs, one per coil current, loaded from either a
-// bench folder of `<I>A<f>Hz.mat` files or a campaign.toml manifest.
+// A campaign: one damper's runs (a bench folder holds one per coil current, a
+// manifest may hold several per current), loaded from either a bench folder of
+// `<I>A<f>Hz.mat` files or a campaign.toml manifest.
 #pragma once
+#include <cstddef>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -16,7 +18,7 @@ struct Campaign {
   std::string name;
   std::optional<double> stroke_frequency_hz; // from the file names or the manifest
   std::optional<double> stroke_amplitude_mm; // from the manifest
-  std::vector<RunTrace> runs;                // ascending current
+  std::vector<RunTrace> runs;                // ascending current (manifest order within one)
   FilterSettings filter;                     // manifest sections (empty for a bench folder)
   SpanSettings span;
   FitSettings fit;
@@ -38,6 +40,21 @@ std::optional<BenchFileName> parse_bench_file_name(const std::string& filename);
 
 // MATLAB num2str-style name: 0 → "0A4Hz.mat", 0.1 → "0.1A4Hz.mat", 1 → "1A4Hz.mat".
 std::string bench_file_name(double current_a, double frequency_hz);
+
+// Rows [begin, end) (0-based data rows) of one acquisition in a file holding
+// several one after another.
+struct Acquisition {
+  std::size_t begin = 0;
+  std::size_t end = 0;
+};
+
+// Splits a file's rows at its events (one text cell a row, "" for none). An
+// event containing "pause" or "stop" (any case) ends an acquisition, that row
+// included; the next one starts at the next row carrying "resume" or "start"
+// if there is one before the next pause/stop, else at the row after the pause
+// (the first one likewise, from row 0). A pause on the last row leaves no
+// empty acquisition behind. No events: one acquisition, every row.
+std::vector<Acquisition> split_acquisitions(const std::vector<std::string>& events);
 
 // `path` is a folder (containing campaign.toml, or bench .mat files) or a
 // manifest file. Throws mrid::Error naming the offending file.

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -128,8 +129,8 @@ std::optional<double> positive(const Context& ctx, const toml::table& table, std
 
 void read_top_level(const Context& ctx, const toml::table& root, Manifest& m) {
   warn_unknown_keys(ctx, root, "",
-                    {"sample_rate_hz", "name", "calibration", "columns", "stroke", "filter", "span",
-                     "fit", "run"});
+                    {"sample_rate_hz", "name", "calibration", "columns", "csv", "stroke", "filter",
+                     "span", "fit", "run"});
   m.sample_rate_hz = positive(ctx, root, "sample_rate_hz", "sample_rate_hz");
   m.name = text(ctx, root, "name", "name");
 }
@@ -150,19 +151,62 @@ void read_calibration(const Context& ctx, const toml::table& root, Manifest& m) 
   if (f) m.force_n_per_volt = *f;
 }
 
+// Two of a run's columns naming one header column would read it twice (or as
+// number and text at once). `t` is the table being read ([columns] or a run's
+// `columns`), named `prefix`; a clash is blamed on a key set in `t`.
+void check_distinct_columns(const Context& ctx, const toml::table& t, const std::string& prefix,
+                            const RunColumns& c) {
+  const std::pair<const char*, const std::string*> named[] = {
+      {"displacement", &c.displacement}, {"force", &c.force},
+      {"time", c.time ? &*c.time : nullptr}, {"events", c.events ? &*c.events : nullptr}};
+  const auto key_of = [&](const char* name) {
+    return (t.contains(name) ? prefix : std::string("columns")) + "." + name;
+  };
+  for (size_t b = 1; b < std::size(named); ++b) {
+    for (size_t a = 0; a < b; ++a) {
+      if (!named[a].second || !named[b].second || *named[a].second != *named[b].second) continue;
+      const char* blamed = t.contains(named[b].first) ? named[b].first : named[a].first;
+      const char* other = blamed == named[b].first ? named[a].first : named[b].first;
+      fail(ctx, t.get(blamed), key_of(blamed),
+           "names the same column as " + key_of(other) + " ('" + *named[b].second + "')");
+    }
+  }
+}
+
+// displacement/force/time/events from `t` over `base`.
+RunColumns read_column_names(const Context& ctx, const toml::table& t, const std::string& prefix,
+                             RunColumns base) {
+  warn_unknown_keys(ctx, t, prefix, {"displacement", "force", "time", "events"});
+  if (auto d = text(ctx, t, "displacement", prefix + ".displacement")) base.displacement = *d;
+  if (auto f = text(ctx, t, "force", prefix + ".force")) base.force = *f;
+  if (auto time = text(ctx, t, "time", prefix + ".time")) base.time = time;
+  if (auto events = text(ctx, t, "events", prefix + ".events")) base.events = events;
+  check_distinct_columns(ctx, t, prefix, base);
+  return base;
+}
+
+RunColumns top_level_columns(const Manifest& m) {
+  return {m.displacement_column, m.force_column, m.time_column, m.events_column};
+}
+
 void read_columns(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "columns");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "columns", {"displacement", "force", "time"});
-  if (auto d = text(ctx, *t, "displacement", "columns.displacement")) m.displacement_column = *d;
-  if (auto f = text(ctx, *t, "force", "columns.force")) m.force_column = *f;
-  m.time_column = text(ctx, *t, "time", "columns.time");
-  if (m.displacement_column == m.force_column)
-    fail(ctx, t->get("force"), "columns.force",
-         "names the same column as columns.displacement ('" + m.force_column + "')");
-  if (m.time_column && (*m.time_column == m.displacement_column || *m.time_column == m.force_column))
-    fail(ctx, t->get("time"), "columns.time",
-         "names the same column as the displacement or force ('" + *m.time_column + "')");
+  const RunColumns c = read_column_names(ctx, *t, "columns", top_level_columns(m));
+  m.displacement_column = c.displacement;
+  m.force_column = c.force;
+  m.time_column = c.time;
+  m.events_column = c.events;
+}
+
+void read_csv_section(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::table* t = section(ctx, root, "csv");
+  if (!t) return;
+  warn_unknown_keys(ctx, *t, "csv", {"header_row"});
+  const auto row = integer(ctx, *t, "header_row", "csv.header_row");
+  check(ctx, *t, "header_row", "csv.header_row", row,
+        [](auto v) { return v >= 1 && v <= 1000000000; }, "must be a file line number >= 1");
+  if (row) m.csv_header_row = static_cast<long>(*row);
 }
 
 void read_stroke(const Context& ctx, const toml::table& root, Manifest& m) {
@@ -284,6 +328,110 @@ std::filesystem::path resolve_run_file(const Context& ctx, const toml::table& ru
   return path;
 }
 
+// `columns = { displacement = "CHANNEL1", … }`: per-run names, e.g. for a
+// campaign whose files wire the channels differently.
+RunColumns read_run_columns(const Context& ctx, const toml::table& run, const std::string& key,
+                            const Manifest& m) {
+  const toml::node* node = run.get("columns");
+  if (!node) return top_level_columns(m);
+  if (!node->is_table())
+    fail(ctx, node, key + ".columns",
+         "expected a table (columns = { displacement = \"…\", force = \"…\" }), got " +
+             type_name(*node));
+  return read_column_names(ctx, *node->as_table(), key + ".columns", top_level_columns(m));
+}
+
+std::optional<int> read_segment(const Context& ctx, const toml::table& run, const std::string& key,
+                                const RunColumns& columns) {
+  const auto segment = integer(ctx, run, "segment", key + ".segment");
+  check(ctx, run, "segment", key + ".segment", segment,
+        [](auto v) { return v >= 0 && v <= 1000000; }, "must be an acquisition number >= 0");
+  if (segment && !columns.events)
+    fail(ctx, run.get("segment"), key + ".segment",
+         "needs [columns] events = \"…\" (the text column of DAQ Pause/Resume events the file "
+         "is split at)");
+  if (!segment) return std::nullopt;
+  return static_cast<int>(*segment);
+}
+
+// window_s = [t0, t1]: seconds from the run's first sample, kept for the
+// conditioning stage (which checks it against the run's length).
+std::optional<std::array<double, 2>> read_window(const Context& ctx, const toml::table& run,
+                                                 const std::string& key) {
+  const std::string k = key + ".window_s";
+  const toml::node* node = run.get("window_s");
+  if (!node) return std::nullopt;
+  const toml::array* array = node->as_array();
+  if (!array || array->size() != 2)
+    fail(ctx, node, k,
+         "expected [t0, t1] (seconds from the run's first sample), got " +
+             (array ? "an array of " + std::to_string(array->size()) : type_name(*node)));
+  std::array<double, 2> window{};
+  for (size_t i = 0; i < 2; ++i) {
+    const toml::node& element = *array->get(i);
+    if (const auto* n = element.as_integer()) window[i] = static_cast<double>(n->get());
+    else if (const auto* f = element.as_floating_point()) window[i] = f->get();
+    else fail(ctx, &element, k, "expected two numbers of seconds, got " + type_name(element));
+  }
+  if (!std::isfinite(window[0]) || !std::isfinite(window[1]) || window[0] < 0)
+    fail(ctx, node, k, "t0 and t1 must be finite and >= 0 s, got [" + number_text(window[0]) +
+                           ", " + number_text(window[1]) + "]");
+  if (!(window[0] < window[1]))
+    fail(ctx, node, k, "t0 must be < t1, got [" + number_text(window[0]) + ", " +
+                           number_text(window[1]) + "]");
+  return window;
+}
+
+ManifestRun read_run(const Context& ctx, const toml::table& run, const std::string& key,
+                     const Manifest& m) {
+  warn_unknown_keys(ctx, run, key,
+                    {"file", "current_a", "segment", "sample_rate_hz", "window_s", "columns"});
+  ManifestRun r;
+  const auto current = number(ctx, run, "current_a", key + ".current_a");
+  if (!current) fail(ctx, &run, key + ".current_a", "missing (each [[run]] needs current_a = …)");
+  check(ctx, run, "current_a", key + ".current_a", current, [](double v) { return v >= 0; },
+        "must be >= 0 A");
+  r.current_a = *current;
+  r.file = resolve_run_file(ctx, run, key + ".file");
+  r.columns = read_run_columns(ctx, run, key, m);
+  r.segment = read_segment(ctx, run, key, r.columns);
+  r.sample_rate_hz = positive(ctx, run, "sample_rate_hz", key + ".sample_rate_hz");
+  r.window_s = read_window(ctx, run, key);
+  return r;
+}
+
+std::string run_name(const ManifestRun& r) {
+  return r.file.filename().string() + (r.segment ? " segment " + std::to_string(*r.segment) : "");
+}
+
+// Several runs may share a current (one damper at several strokes), but one
+// acquisition listed twice would be fitted twice.
+void check_not_listed_twice(const Context& ctx, const toml::table& run, const std::string& key,
+                            const Manifest& m, const ManifestRun& r) {
+  for (size_t j = 0; j < m.runs.size(); ++j)
+    if (m.runs[j].file == r.file && m.runs[j].segment == r.segment)
+      fail(ctx, run.get(r.segment ? "segment" : "file"), key + (r.segment ? ".segment" : ".file"),
+           run_name(r) + " is also run[" + std::to_string(j + 1) +
+               "]; list each acquisition once (segment = k picks one of several in a file)");
+}
+
+// Every run needs a sample rate: its own, the top-level one or a time column;
+// and the filter must stay below every run's Nyquist frequency.
+void check_run_sample_rate(const Context& ctx, const toml::table& root, const toml::table& run,
+                           const std::string& key, const Manifest& m, const ManifestRun& r) {
+  const auto rate = r.sample_rate_hz ? r.sample_rate_hz : m.sample_rate_hz;
+  if (!rate && !r.columns.time)
+    throw Error(ctx.file.string() + ": neither 'sample_rate_hz' nor '[columns] time' is set for " +
+                key + " (" + run_name(r) + "); one is needed to know the sample rate (or set " +
+                key + ".sample_rate_hz)");
+  if (m.filter.cutoff_hz && r.sample_rate_hz && *m.filter.cutoff_hz >= *r.sample_rate_hz / 2) {
+    const toml::table* filter = root.get_as<toml::table>("filter");
+    fail(ctx, filter ? filter->get("cutoff_hz") : run.get("sample_rate_hz"), "filter.cutoff_hz",
+         "must be below half the sample rate of " + key + " (" + number_text(*r.sample_rate_hz / 2) +
+             " Hz), got " + number_text(*m.filter.cutoff_hz));
+  }
+}
+
 void read_runs(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::node* node = root.get("run");
   if (!node)
@@ -298,21 +446,10 @@ void read_runs(const Context& ctx, const toml::table& root, Manifest& m) {
     const toml::node& entry = *runs->get(i);
     const toml::table* run = entry.as_table();
     if (!run) fail(ctx, &entry, key, "expected a table, got " + type_name(entry));
-    warn_unknown_keys(ctx, *run, key, {"file", "current_a"});
-    const auto current = number(ctx, *run, "current_a", key + ".current_a");
-    if (!current) fail(ctx, run, key + ".current_a", "missing (each [[run]] needs current_a = …)");
-    check(ctx, *run, "current_a", key + ".current_a", current, [](double v) { return v >= 0; },
-          "must be >= 0 A");
-    const auto file = resolve_run_file(ctx, *run, key + ".file");
-    for (size_t j = 0; j < m.runs.size(); ++j) {
-      // Currents are typed by hand to a few decimals: 0.1 and 0.10 are one current.
-      if (std::abs(m.runs[j].current_a - *current) < 1e-9)
-        fail(ctx, run->get("current_a"), key + ".current_a",
-             "current " + number_text(*current) + " A of " + file.filename().string() +
-                 " is also used by run[" + std::to_string(j + 1) + "] (" +
-                 m.runs[j].file.filename().string() + "); one run per current");
-    }
-    m.runs.push_back({file, *current});
+    ManifestRun r = read_run(ctx, *run, key, m);
+    check_not_listed_twice(ctx, *run, key, m, r);
+    check_run_sample_rate(ctx, root, *run, key, m, r);
+    m.runs.push_back(std::move(r));
   }
 }
 
@@ -338,15 +475,12 @@ Manifest parse_manifest(const std::filesystem::path& file) {
   read_top_level(ctx, root, m);
   read_calibration(ctx, root, m);
   read_columns(ctx, root, m);
+  read_csv_section(ctx, root, m);
   read_stroke(ctx, root, m);
   read_filter(ctx, root, m);
   read_span(ctx, root, m);
   read_fit(ctx, root, m);
   read_runs(ctx, root, m);
-  if (!m.sample_rate_hz && !m.time_column)
-    throw Error(file.string() +
-                ": neither 'sample_rate_hz' nor '[columns] time' is set; one is needed to know "
-                "the sample rate");
   return m;
 }
 

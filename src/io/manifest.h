@@ -1,6 +1,7 @@
 // campaign.toml: how a rig other than the reference bench describes its runs.
 // Every key is documented in README.md ("campaign.toml reference").
 #pragma once
+#include <array>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -9,9 +10,22 @@
 
 namespace mrid {
 
+// The columns (or .mat variables) one run is read from: [columns] with the
+// run's own `columns = { … }` applied on top.
+struct RunColumns {
+  std::string displacement = "C1V";
+  std::string force = "C2V";
+  std::optional<std::string> time;    // seconds
+  std::optional<std::string> events;  // text: DAQ Pause / DAQ Resume … (CSV only)
+};
+
 struct ManifestRun {
   std::filesystem::path file;  // absolute (resolved against the manifest's folder)
   double current_a = 0.0;
+  std::optional<int> segment;                     // k-th acquisition of the file (0-based)
+  std::optional<double> sample_rate_hz;           // the run's own; overrides the top-level one
+  std::optional<std::array<double, 2>> window_s;  // [t0, t1] s from the run's first sample
+  RunColumns columns;                             // resolved: never empty
 };
 
 struct FilterSettings {
@@ -43,6 +57,8 @@ struct Manifest {
   std::string displacement_column = "C1V";   // [columns] (CSV header or .mat variable)
   std::string force_column = "C2V";
   std::optional<std::string> time_column;    // [columns] time (seconds)
+  std::optional<std::string> events_column;  // [columns] events (text column of DAQ events)
+  std::optional<long> csv_header_row;        // [csv] header_row (1-based file line)
   std::optional<double> stroke_frequency_hz; // [stroke] frequency_hz (detected when absent)
   std::optional<double> stroke_amplitude_mm; // [stroke] amplitude_mm (detected when absent)
   std::optional<std::string> name;           // campaign name (default: folder name)
@@ -54,8 +70,9 @@ struct Manifest {
 };
 
 // Parses and validates a manifest. Throws mrid::Error naming the file and the
-// key (or the line for TOML syntax errors): missing run files, duplicate
-// currents, non-positive sample rate, wrong types. Unknown keys are warnings.
+// key (or the line for TOML syntax errors): missing run files, the same file
+// (and segment) listed twice, non-positive sample rate, wrong types. Unknown
+// keys are warnings. Several runs may share a current (different strokes).
 Manifest parse_manifest(const std::filesystem::path& file);
 
 }  // namespace mrid

@@ -1,6 +1,7 @@
 // One bench run as loaded from disk, already calibrated to engineering units.
 #pragma once
 #include <Eigen/Core>
+#include <array>
 #include <filesystem>
 #include <optional>
 
@@ -12,6 +13,8 @@ struct RunTrace {
   double sample_rate_hz = 0.0;        // [Hz]
   Eigen::VectorXd displacement_mm;    // LVDT channel after calibration [mm]
   Eigen::VectorXd force_n;            // load-cell channel after calibration [N]
+  std::optional<int> segment;         // which acquisition of `file` (manifest `segment`), if split
+  std::optional<std::array<double, 2>> window_s;  // manifest `window_s`: [t0, t1] s from sample 0
 };
 
 }  // namespace mrid
