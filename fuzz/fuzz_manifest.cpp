@@ -10,7 +10,8 @@
 
 extern "C" int LLVMFuzzerInitialize(int*, char***) {
   for (const char* name : {"run_0mA.csv", "run_100mA.csv", "run.csv", "a.csv", "b.csv",
-                           "0A4Hz.mat", "1A4Hz.mat"})
+                           "0A4Hz.mat", "1A4Hz.mat", "raw_sine_ME10mm2Hz.txt",
+                           "raw_sine_ME2mm5Hz.txt", "white_noise.csv"})
     std::ofstream(mrid::fuzz::scratch_dir() / name) << "";
   return 0;
 }
