@@ -58,6 +58,14 @@ void run_fit(FitArgs& a) {
   const std::string name = campaign.name;
   const std::size_t run_count = campaign.runs.size();
   const FitRecord record = fit_campaign_record(std::move(campaign), a.settings, MRID_VERSION);
+  for (const RunFit& r : record.summary.runs) {
+    for (const std::string& w : r.warnings) std::cerr << "mrid: warning: " << w << "\n";
+    if (r.identifiability.poor())
+      for (const std::string& why : r.identifiability.problems)
+        std::cerr << "mrid: warning: " << r.file
+                  << (r.segment ? " (segment " + std::to_string(*r.segment) + ")" : "")
+                  << ": poorly identified: " << why << "\n";
+  }
 
   // Everything is computed before anything is written: a failed fit leaves
   // OUT as it was.
@@ -78,7 +86,9 @@ void run_fit(FitArgs& a) {
   if (!record.summary.all_converged()) {
     for (const RunFit& r : record.summary.runs)
       if (!r.converged)
-        std::cerr << "mrid: fit did not converge for " << r.file << " (" << r.termination << ")\n";
+        std::cerr << "mrid: fit did not converge for " << r.file
+                  << (r.segment ? " (segment " + std::to_string(*r.segment) + ")" : "") << " ("
+                  << r.termination << ")\n";
     if (!record.summary.joint.converged)
       std::cerr << "mrid: joint model did not converge (" << record.summary.joint.termination
                 << ")\n";

@@ -232,9 +232,11 @@ std::string FitSummary::BriefReport() const {
   o << line;
   for (const RunFit& r : runs) {
     const BoucWenParams& p = r.params.value;
+    std::string name = r.file.substr(r.file.find_last_of('/') + 1);
+    if (r.segment) name += "#" + std::to_string(*r.segment);
     std::snprintf(line, sizeof line,
                   "%7.3f %-14s %9.4f %9.4f %9.4f %7.4f %8.4f %9.3f %9.3f %7.3f %7.3f %8.5f %4d %4s\n",
-                  r.current_a, r.file.substr(r.file.find_last_of('/') + 1).c_str(), p.gamma,
+                  r.current_a, name.c_str(), p.gamma,
                   p.beta, p.A, p.c0, p.k0, p.alpha, p.f0, r.rmse_n, 100 * r.nrmse, r.r2,
                   r.iterations, r.converged ? "yes" : "NO");
     o << line;

@@ -75,6 +75,7 @@ struct RunFit {
   std::string span_source;    // how the span was chosen (signal/condition.h SpanSource)
   int span_cycles = 0;        // whole stroke cycles in the span (0 = explicit range)
   double sample_rate_hz = 0.0;
+  double cutoff_hz = 0.0;     // low-pass cut-off used for this run
   double x_offset_mm = 0.0;   // displacement offset removed before fitting
   std::optional<int> segment; // acquisition within the file, when it holds several
   Stroke stroke;              // this run's stroke (frequency, amplitude) as measured

@@ -118,6 +118,7 @@ json to_json(const FitRecord& r) {
                     {"seconds", f.seconds},
                     {"prelude_cycles", f.prelude_cycles},
                     {"sample_rate_hz", f.sample_rate_hz},
+                    {"cutoff_hz", f.cutoff_hz},
                     {"x_offset_mm", f.x_offset_mm},
                     {"stroke", {{"frequency_hz", f.stroke.frequency_hz},
                                 {"amplitude_mm", f.stroke.amplitude_mm}}},
@@ -209,6 +210,7 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
       f.span_source = jr["span"].value("source", "");
     }
     f.sample_rate_hz = jr.value("sample_rate_hz", 0.0);
+    f.cutoff_hz = jr.value("cutoff_hz", 0.0);
     f.x_offset_mm = jr.value("x_offset_mm", 0.0);
     if (jr.contains("segment") && jr["segment"].is_number_integer()) f.segment = jr["segment"].get<int>();
     if (jr.contains("stroke") && jr["stroke"].is_object())

@@ -320,6 +320,7 @@ RunFit fit_run(const ConditionedRun& run, const FitOptions& o) {
   fit.span_source = to_string(run.span_source);
   fit.span_cycles = run.span.cycles;
   fit.sample_rate_hz = run.sample_rate_hz;
+  fit.cutoff_hz = run.cutoff_hz;
   fit.x_offset_mm = run.x_offset_mm;
   fit.segment = run.segment;
   fit.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};

@@ -52,10 +52,13 @@ bool same_current(const RunTrace& run, const RunFit& fit) {
 const RunTrace& find_run(const Campaign& c, const RunFit& fit, const fs::path& fit_json) {
   if (!fit.file.empty()) {
     for (const RunTrace& run : c.runs)
-      if (recorded_name(run, c) == fit.file || run.file == fs::path(fit.file)) return run;
+      if ((recorded_name(run, c) == fit.file || run.file == fs::path(fit.file)) &&
+          run.segment == fit.segment)
+        return run;
     // Older records hold other path forms; the file name and current still identify the run.
     for (const RunTrace& run : c.runs)
-      if (run.file.filename() == fs::path(fit.file).filename() && same_current(run, fit))
+      if (run.file.filename() == fs::path(fit.file).filename() && same_current(run, fit) &&
+          run.segment == fit.segment)
         return run;
   }
   // A record without the file name: the current identifies the run if no other shares it.
@@ -125,8 +128,12 @@ RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_js
       options.span.first_sample = fit.span_first;
       options.span.last_sample = fit.span_first + fit.span_count - 1;
     }
-    ConditionedRun run = condition_run(trace, options);
-    if (&fit == &record.summary.runs.front() && record.cutoff_hz > 0 &&
+    // Each run's own cut-off as fitted (runs of several strokes have several);
+    // records from before per-run cut-offs hold the first run's only.
+    ConditionOptions run_options = options;
+    if (fit.cutoff_hz > 0) run_options.cutoff_hz = fit.cutoff_hz;
+    ConditionedRun run = condition_run(trace, run_options);
+    if (fit.cutoff_hz <= 0 && &fit == &record.summary.runs.front() && record.cutoff_hz > 0 &&
         std::abs(run.cutoff_hz - record.cutoff_hz) > 1e-9 * record.cutoff_hz) {
       options.cutoff_hz = record.cutoff_hz;  // the automatic choice differs: use the recorded one
       run = condition_run(trace, options);

@@ -167,6 +167,19 @@ Span explicit_span(Eigen::Index n, const SpanOptions& options, const std::string
   return Span{first, count, 0};
 }
 
+// [[run]] window_s = [t0, t1]: samples t0·fs … up to t1 (exclusive), from the
+// record's first sample.
+Span window_span(Eigen::Index n, double sample_rate_hz, const std::array<double, 2>& window,
+                 const std::string& file) {
+  const auto first = static_cast<Eigen::Index>(std::ceil(window[0] * sample_rate_hz - 1e-9));
+  const auto end = static_cast<Eigen::Index>(std::floor(window[1] * sample_rate_hz + 1e-9));
+  if (end > n || first >= end - 2)
+    throw Error(file + ": window_s = [" + str(window[0]) + ", " + str(window[1]) +
+                "] s is outside the record or shorter than 3 samples (the record lasts " +
+                str(static_cast<double>(n) / sample_rate_hz) + " s)");
+  return Span{first, end - first, 0};
+}
+
 Span thesis_span(Eigen::Index n, double sample_rate_hz, const std::string& file) {
   const double scale = sample_rate_hz / kThesisSampleRateHz;
   const auto first = static_cast<Eigen::Index>(std::lround(kThesisFirstSample * scale));
@@ -312,7 +325,8 @@ namespace {
 // The steady cycles of the record (signal/steady.h) unless the user chose how
 // many cycles to skip; a record without a steady part falls back to skipping
 // one cycle, with a warning.
-void automatic_span(ConditionedRun& out, const ConditionOptions& options, double period_s) {
+void automatic_span(ConditionedRun& out, const ConditionOptions& options, double period_s,
+                    const std::string& file) {
   const Eigen::Index n = out.x_mm.size();
   const Eigen::Index margin = edge_margin(n, out.sample_rate_hz, out.cutoff_hz);
   if (options.steady_window) {
@@ -320,20 +334,20 @@ void automatic_span(ConditionedRun& out, const ConditionOptions& options, double
     so.margin = margin;
     const SteadyWindow w = find_steady_window(out.x_mm, out.sample_rate_hz, so);
     if (w.found) {
-      out.span = steady_span(w, options.span.cycles, w.period_s * out.sample_rate_hz, out.file);
+      out.span = steady_span(w, options.span.cycles, w.period_s * out.sample_rate_hz, file);
       out.span_source = SpanSource::kSteady;
       out.stroke_frequency_hz = 1.0 / w.period_s;
       if (w.cycles < kFewSteadyCycles)
-        out.warnings.push_back(out.file + ": only " + std::to_string(w.cycles) +
+        out.warnings.push_back(file + ": only " + std::to_string(w.cycles) +
                                " steady stroke cycle(s); the fit may not represent the damper");
       return;
     }
-    out.warnings.push_back(out.file + ": no steady part found (" + w.reason +
+    out.warnings.push_back(file + ": no steady part found (" + w.reason +
                            "); fitting whole cycles after skipping " +
                            str(options.span.skip_cycles) + " cycle(s)");
   }
   out.span = select_span(out.x_mm.segment(margin, n - 2 * margin), out.sample_rate_hz, period_s,
-                         options.span, out.file);
+                         options.span, file);
   out.span.first += margin;
   out.span_source = SpanSource::kSkip;
 }
@@ -351,12 +365,16 @@ const char* to_string(SpanSource s) {
 }
 
 ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& options) {
-  const std::string file = run.file.string();
+  // Messages name the acquisition too when the file holds several.
+  const std::string file =
+      run.segment ? run.file.string() + " (segment " + std::to_string(*run.segment) + ")"
+                  : run.file.string();
   validate_run(run, file);
 
   ConditionedRun out;
   out.current_a = run.current_a;
-  out.file = file;
+  out.file = run.file.string();
+  out.segment = run.segment;
   out.sample_rate_hz = run.sample_rate_hz;
   out.force_raw_n = run.force_n;
   const double period_s = estimate_stroke_period(run.displacement_mm, run.sample_rate_hz, file);
@@ -387,11 +405,14 @@ ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& option
   if (has_explicit_range(options.span)) {
     out.span = explicit_span(n, options.span, file);
     out.span_source = SpanSource::kExplicit;
+  } else if (run.window_s && !options.thesis) {
+    out.span = window_span(n, run.sample_rate_hz, *run.window_s, file);
+    out.span_source = SpanSource::kExplicit;
   } else if (options.thesis) {
     out.span = thesis_span(n, run.sample_rate_hz, file);
     out.span_source = SpanSource::kThesis;
   } else {
-    automatic_span(out, options, period_s);
+    automatic_span(out, options, period_s, file);
   }
   const Eigen::VectorXd x_span = out.x_mm.segment(out.span.first, out.span.count);
   out.stroke_amplitude_mm = (x_span.maxCoeff() - x_span.minCoeff()) / 2.0;
