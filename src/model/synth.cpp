@@ -82,9 +82,43 @@ struct Kinematics {
   Eigen::VectorXd t, x, v, z;
 };
 
+struct PathPoint;
+Kinematics rig_kinematics(const SynthOptions& o);
+
+// Displacement and velocity of a RigProfile motion at time t.
+struct PathPoint {
+  double x, v;
+};
+PathPoint rig_path(const RigProfile& p, const Stroke& s, double t) {
+  const double f = s.frequency_hz, X = s.amplitude_mm;
+  // Cycles of motion done by time t (frozen during the pause and at rest).
+  const double moving1 = std::clamp(t - p.lead_in_s, 0.0, (p.ramp_up_cycles + p.hold_cycles) / f);
+  const double after_pause = std::max(0.0, t - p.hold2_start_s(f));
+  const double total_after = (p.hold2_cycles + p.ramp_down_cycles) / f;
+  const double moving2 = std::min(after_pause, total_after);
+  const double tau = f * (moving1 + moving2);
+  const bool moving = (t > p.lead_in_s && t < p.hold_end_s(f)) ||
+                      (after_pause > 0.0 && after_pause < total_after);
+  // Envelope and its slope per cycle.
+  double env = 1.0, denv = 0.0;
+  const double down_start = p.ramp_up_cycles + p.hold_cycles + p.hold2_cycles;
+  if (tau < p.ramp_up_cycles) {
+    env = tau / p.ramp_up_cycles;
+    denv = 1.0 / p.ramp_up_cycles;
+  } else if (tau >= down_start && p.ramp_down_cycles > 0.0) {
+    env = std::max(0.0, 1.0 - (tau - down_start) / p.ramp_down_cycles);
+    denv = env > 0.0 ? -1.0 / p.ramp_down_cycles : 0.0;
+  }
+  const double phase = 2.0 * M_PI * tau;
+  const double x = p.offset_mm + env * X * std::sin(phase);
+  const double v = moving ? f * X * (denv * std::sin(phase) + env * 2.0 * M_PI * std::cos(phase)) : 0.0;
+  return {x, v};
+}
+
 // The stroke and its hysteretic state, shared by all runs because z depends
 // only on the shape parameters, which do not vary with current.
 Kinematics stroke_kinematics(const SynthOptions& o) {
+  if (o.profile.active()) return rig_kinematics(o);
   const auto n = static_cast<Eigen::Index>(std::llround(o.duration_s * o.sample_rate_hz));
   const double w = 2.0 * M_PI * o.stroke.frequency_hz;
   const double X = o.stroke.amplitude_mm;
@@ -99,6 +133,25 @@ Kinematics stroke_kinematics(const SynthOptions& o) {
   }
   k.z = integrate_z_cvode(o.truth.shape(), [=](double t) { return X * w * std::cos(w * t); },
                           k.t, 0.0);
+  return k;
+}
+
+Kinematics rig_kinematics(const SynthOptions& o) {
+  const auto n = static_cast<Eigen::Index>(std::llround(o.duration_s * o.sample_rate_hz));
+  Kinematics k;
+  k.t.resize(n);
+  k.x.resize(n);
+  k.v.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    k.t[i] = static_cast<double>(i) / o.sample_rate_hz;
+    const PathPoint p = rig_path(o.profile, o.stroke, k.t[i]);
+    k.x[i] = p.x;
+    k.v[i] = p.v;
+  }
+  const RigProfile profile = o.profile;
+  const Stroke stroke = o.stroke;
+  k.z = integrate_z_cvode(o.truth.shape(),
+                          [=](double t) { return rig_path(profile, stroke, t).v; }, k.t, 0.0);
   return k;
 }
 
@@ -120,7 +173,9 @@ SynthRun make_run(const SynthOptions& o, const Kinematics& k, std::size_t run_in
   run.C1V.resize(n);
   run.C2V.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) {
-    run.force_n[i] = bouc_wen_force(run.truth, k.x[i], k.v[i], k.z[i]);
+    // The LVDT offset is the sensor's, not a preload: the damper's force
+    // depends on the displacement from the stroke's centre.
+    run.force_n[i] = bouc_wen_force(run.truth, k.x[i] - o.profile.offset_mm, k.v[i], k.z[i]);
     const auto [lvdt_noise, loadcell_noise] = noise.normal_pair();
     const double x_meas = k.x[i] + o.noise.lvdt_sigma_mm * lvdt_noise;
     const double f_meas = run.force_n[i] + o.noise.loadcell_sigma_n * loadcell_noise +

@@ -55,8 +55,34 @@ struct SynthNoise {
   double displacement_noise_sigma_mm(double mm_per_volt) const;
 };
 
+// What real rigs do around the steady stroke (all zero: the plain sine from
+// t = 0). The motion, in cycles τ of the stroke: at rest for lead_in_s, the
+// amplitude ramped linearly from 0 over ramp_up_cycles, held for
+// hold_cycles, stopped at the centre for pause_s, held again for
+// hold2_cycles, ramped down over ramp_down_cycles, then at rest to the end.
+// x(t) = offset_mm + envelope(τ)·X·sin(2πτ).
+struct RigProfile {
+  double offset_mm = 0.0;       // LVDT offset of the rest position [mm]
+  double lead_in_s = 0.0;
+  double ramp_up_cycles = 0.0;
+  double hold_cycles = 0.0;     // 0 with everything else 0: hold for the whole record
+  double pause_s = 0.0;
+  double hold2_cycles = 0.0;
+  double ramp_down_cycles = 0.0;
+  bool active() const {
+    return offset_mm != 0.0 || lead_in_s != 0.0 || ramp_up_cycles != 0.0 || hold_cycles != 0.0 ||
+           pause_s != 0.0 || hold2_cycles != 0.0 || ramp_down_cycles != 0.0;
+  }
+  // Start and end [s] of the first and second holds.
+  double hold_start_s(double f) const { return lead_in_s + ramp_up_cycles / f; }
+  double hold_end_s(double f) const { return hold_start_s(f) + hold_cycles / f; }
+  double hold2_start_s(double f) const { return hold_end_s(f) + pause_s; }
+  double hold2_end_s(double f) const { return hold2_start_s(f) + hold2_cycles / f; }
+};
+
 struct SynthOptions {
   Stroke stroke{4.0, 4.0};           // x(t) = X·sin(2πft), from x = 0 at t = 0
+  RigProfile profile;                // lead-in, ramps, pauses, offset (default: none)
   double sample_rate_hz = 800.0;     // [Hz]
   double duration_s = 2.5;           // [s]; samples at k/fs for k = 0 … round(duration·fs) − 1
   std::vector<double> currents_a{0.0, 0.1, 0.2, 0.3, 0.4, 0.5,
