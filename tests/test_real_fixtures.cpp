@@ -1,0 +1,91 @@
+// The real recordings in fixtures/real (UTFSM MR damper, three sine strokes ×
+// five currents, DAQ exports as recorded): mrid must fit them as they are.
+// The numbers checked here are the issue's targets; what the data allow is
+// explained where the bound is set.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+
+#include "fit/pipeline.h"
+#include "signal/steady.h"
+
+namespace {
+
+const std::filesystem::path kReal = std::filesystem::path(MRID_SOURCE_DIR) / "fixtures" / "real";
+
+struct RealFit {
+  mrid::Campaign campaign;
+  std::vector<mrid::ConditionedRun> runs;
+  mrid::FitSummary summary;
+};
+
+const RealFit& real_fit() {
+  static const RealFit fit = [] {
+    RealFit f;
+    f.campaign = mrid::load_campaign(kReal);
+    f.runs = mrid::condition_campaign(f.campaign, mrid::condition_options({}));
+    f.summary = mrid::fit_campaign(f.runs, {});
+    return f;
+  }();
+  return fit;
+}
+
+bool is_file(const mrid::ConditionedRun& run, const char* name) {
+  return std::filesystem::path(run.file).filename() == name;
+}
+
+}  // namespace
+
+TEST_CASE("real sine recordings: every run converges from automatic starts", "[real][fit]") {
+  const RealFit& f = real_fit();
+  REQUIRE(f.summary.runs.size() == 15);
+  for (const mrid::RunFit& r : f.summary.runs) {
+    INFO(r.file << " segment " << r.segment.value_or(-1) << ": " << r.termination);
+    CHECK(r.converged);
+    CHECK(r.r2 > 0.95);
+  }
+  CHECK(f.summary.joint.converged);
+}
+
+TEST_CASE("real sine recordings: the window holds only full-amplitude cycles, after the "
+          "lead-in and ramp", "[real][signal]") {
+  const RealFit& f = real_fit();
+  for (const mrid::ConditionedRun& run : f.runs) {
+    INFO(run.file << " segment " << run.segment.value_or(-1));
+    CHECK(run.span_source == mrid::SpanSource::kSteady);
+    // Each acquisition holds 4 (25 mm, 4 s cycles) or 9–10 steady cycles.
+    CHECK(run.span.cycles >= (is_file(run, "raw_sine_ME25mm0x25Hz.txt") ? 4 : 8));
+    // The LVDT sits near −30 mm (README of the recordings).
+    CHECK(run.x_offset_mm == Approx(-30.0).margin(0.3));
+    // Independently of the detector's tolerance: every cycle in the window
+    // reaches 99 % of the record's largest amplitude at both extremes, and
+    // the record before the window starts at rest (the lead-in).
+    const Eigen::VectorXd window = run.x_mm.segment(run.span.first, run.span.count);
+    const double largest = 0.5 * (run.x_mm.maxCoeff() - run.x_mm.minCoeff());
+    for (const mrid::StrokeCycle& c : mrid::stroke_cycles(window)) {
+      CHECK(c.high_mm > 0.99 * largest - 1e-3);
+      CHECK(c.low_mm < -0.99 * largest + 1e-3);
+    }
+    const Eigen::VectorXd lead = run.x_mm.head(run.span.first / 4);
+    CHECK(lead.maxCoeff() - lead.minCoeff() < 0.05 * largest);
+  }
+}
+
+TEST_CASE("real sine recordings: per-run error of the thesis model", "[real][fit]") {
+  const RealFit& f = real_fit();
+  for (std::size_t i = 0; i < f.runs.size(); ++i) {
+    const mrid::RunFit& r = f.summary.runs[i];
+    INFO(r.file << " segment " << r.segment.value_or(-1) << ": nrmse " << 100 * r.nrmse << " %");
+    if (is_file(f.runs[i], "raw_sine_ME10mm2Hz.txt")) {
+      CHECK(r.nrmse <= 0.045);  // issue target; hand-cropped and centred gives 3.6–4.0 %
+    } else if (is_file(f.runs[i], "raw_sine_ME25mm0x25Hz.txt")) {
+      CHECK(r.nrmse <= 0.07);   // issue target at 200 Hz
+    } else {
+      // 2 mm at 5 Hz, 40 samples per cycle: the measured loop has a notch at
+      // ±400 N on each reversal (lost motion) that no Bouc-Wen loop follows;
+      // mrid reaches 7–17 % here (hand-cropped, mrid 0.1.0: 6–18 %).
+      CHECK(r.nrmse <= 0.20);
+    }
+  }
+}
