@@ -27,7 +27,7 @@ struct FitOptions {
   bool free_n = false;        // fit n as well (default: n = 2, as in the seed)
   int max_iterations = 200;   // Levenberg–Marquardt iterations per solve
   int multistart = 1;         // LM solves from the best start-grid points, best kept; more
-                              // (up to 4) are tried while the fit is unconverged or R² < 0.95
+                              // (up to 8) are tried while the fit is unconverged or R² < 0.99
   bool thesis = false;        // the seed's procedure: z(0) = 0 at the span start, all seven
                               // parameters free (no gauge), the seed's start vector par0,
                               // fit to the causally filtered force

@@ -19,11 +19,14 @@ using namespace fit_internal;
 
 namespace {
 
-// The seed's hand-tuned start vector (appendix), used only in thesis mode.
-// R² below which more start points are tried: a converged Bouc-Wen fit of
-// bench data explains far more than 95 % of the force variance.
+// R² below which more start points are tried: a Bouc-Wen fit in the right
+// basin explains over 99 % of the force variance even on real records (the
+// UTFSM sine tests: 0.983–0.998); their 2 mm fits are multi-modal and the
+// first four starts left two of them at R² 0.954 (16 % error).
 constexpr double kGoodFitR2 = 0.99;
-constexpr int kMaxStartPoints = 4;
+constexpr int kMaxStartPoints = 8;
+
+// The seed's hand-tuned start vector (appendix), used only in thesis mode.
 
 constexpr double kThesisPar0[7] = {2.0005, 0.0992, 30.0404, 2.3690, 5.7678, 66.5138, -31.2081};
 

@@ -44,11 +44,13 @@ std::vector<StartPoint> grid_start_points(const FitData& d, double amplitude,
                                           double samples_per_cycle, int count) {
   const FitData w = first_cycle(d, samples_per_cycle);
   // A·X from 0.25 (z never saturates: nearly viscous) to 64 (z switches
-  // within 2 % of the stroke: nearly Coulomb). Nine A values, a factor of 2 apart, and four loading/unloading ratios:
-  // the LM polish needs a start in the right basin, not a precise one.
+  // within 2 % of the stroke: nearly Coulomb). Nine A values, a factor of 2
+  // apart, and six unloading/loading ratios r = (γ − β)/A, up to the strongly
+  // asymmetric shapes of real dampers (r ≈ 5–50 on the UTFSM recordings): the
+  // LM polish needs a start in the right basin, not a precise one.
   const int na = 9;
   const double lo = std::log(0.25 / amplitude), hi = std::log(64.0 / amplitude);
-  const double ratios[] = {-0.5, 0.5, 1.5, 2.5};
+  const double ratios[] = {-0.5, 0.5, 1.5, 2.5, 6.0, 15.0};
   std::vector<StartPoint> best_per_a;
   for (int i = 0; i < na; ++i) {
     const double A = std::exp(lo + (hi - lo) * i / (na - 1));
