@@ -2,11 +2,10 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
 #include <vector>
 
-#include "core/error.h"
+#include "report/figure_script.h"
 
 namespace mrid::report_internal {
 
@@ -18,46 +17,11 @@ std::string run_figure(std::size_t run_index, const char* kind) {
 
 namespace {
 
-// gnuplot single-quoted string: no escapes except '' for a quote.
-std::string gp_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += (c == '\'') ? std::string("''") : std::string(1, c);
-  return q + "'";
-}
-
-std::string num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.7g", v);
-  return buf;
-}
-
 std::string exact(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }
-
-class DataFile {
- public:
-  explicit DataFile(fs::path path) : path_(std::move(path)), out_(path_) {
-    if (!out_) throw Error(path_.string() + ": cannot write a report data file");
-  }
-  template <typename... T>
-  void row(const T&... values) {
-    bool first = true;
-    ((out_ << (first ? "" : " ") << num(values), first = false), ...);
-    out_ << '\n';
-  }
-  void blank() { out_ << '\n'; }
-  void close() {
-    out_.close();
-    if (!out_) throw Error(path_.string() + ": writing a report data file failed");
-  }
-
- private:
-  fs::path path_;
-  std::ofstream out_;
-};
 
 // The polynomial as a gnuplot expression in x (Horner form).
 std::string gp_polynomial(const Polynomial& p) {
@@ -69,44 +33,6 @@ std::string gp_polynomial(const Polynomial& p) {
   e << exact(p.coefficients.back()) << std::string(n - 1, ')');
   return e.str();
 }
-
-constexpr const char* kPreamble = R"(set encoding utf8
-set termoption noenhanced
-set grid lc rgb '#d8d8d8' lw 0.6
-set border lc rgb '#444444'
-set style line 1 lc rgb '#8c8c8c' lw 1.6
-set style line 2 lc rgb '#d62728' lw 1.1
-set style line 3 lc rgb '#1f77b4' lw 1.0
-set style line 4 lc rgb '#1f77b4' lw 1.4
-set style line 5 lc rgb '#ff7f0e' lw 1.4 dt 2
-set key Left reverse opaque box lc rgb '#cccccc' samplen 1.5 spacing 1.1 font ',9'
-set palette defined (0 '#440154', 1 '#3b528b', 2 '#21918c', 3 '#5ec962', 4 '#fde725')
-)";
-
-// Loops: the key above the plot in one line, where it cannot hide the loop.
-constexpr const char* kLoopKey = "set key outside top center horizontal noopaque nobox\n";
-
-class Script {
- public:
-  explicit Script(const fs::path& dir) : dir_(dir) { s_ << kPreamble; }
-  // Starts a figure: its own terminal size, output file, and a clean state.
-  void figure(const std::string& name, int width, int height) {
-    s_ << "reset session\n" << kPreamble << "set terminal svg size " << width << "," << height
-       << " font 'sans,10' background rgb 'white'\n"
-       << "set output " << gp_quote((dir_ / (name + ".svg")).string()) << "\n";
-    names_.push_back(name);
-  }
-  std::ostream& operator()() { return s_; }
-  fs::path path(const std::string& file) const { return dir_ / file; }
-  std::string data(const std::string& file) const { return gp_quote(path(file).string()); }
-  const std::vector<std::string>& names() const { return names_; }
-  std::string text() const { return s_.str() + "unset output\n"; }
-
- private:
-  fs::path dir_;
-  std::ostringstream s_;
-  std::vector<std::string> names_;
-};
 
 void run_figures(Script& sc, const RunCurves& run, std::size_t i, int max_points) {
   const std::string loops = "run" + std::to_string(i) + ".dat";
@@ -150,7 +76,7 @@ void current_figure(Script& sc, const char* name, const std::string& ylabel,
   const double pad = std::max(0.05 * (hi - lo), 0.02);
   sc.figure(name, 520, 360);
   sc() << "set key top left\nset samples 300\nset xlabel 'I [A]'\nset ylabel " << gp_quote(ylabel)
-       << "\nset xrange [" << num(lo - pad) << ":" << num(hi + pad) << "]\n"
+       << "\nset xrange [" << gp_num(lo - pad) << ":" << gp_num(hi + pad) << "]\n"
        << "p(x) = " << gp_polynomial(per_run_fit) << "\n"
        << "j(x) = " << gp_polynomial(joint) << "\n"
        << "plot " << sc.data(file)
@@ -185,7 +111,7 @@ void heat_map(Script& sc, const char* name, const Grid& g, const std::vector<dou
        << "\nset grid front lc rgb '#ffffff' lw 0.3\n";
   if (peak_velocity > 0)  // beyond ±peak the table holds the value at peak velocity
     for (double v : {-peak_velocity, peak_velocity})
-      sc() << "set arrow from " << num(v) << ", graph 0 to " << num(v)
+      sc() << "set arrow from " << gp_num(v) << ", graph 0 to " << gp_num(v)
            << ", graph 1 nohead front lc rgb '#ffffff' dt 2 lw 1.2\n";
   sc() << "plot " << sc.data(file) << " using 1:2:3 with image\n";
 }
@@ -200,14 +126,6 @@ void table_figures(Script& sc, const TableSet& t) {
            "F [N]", "I [A]", true, peak);
   heat_map(sc, kTableFigures[3], t.current_decel_a, t.velocity_mm_s, t.force_n, "v [mm/s]",
            "F [N]", "I [A]", true, peak);
-}
-
-std::string read_file(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw Error(file.string() + ": gnuplot did not write this figure");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 }  // namespace
@@ -230,23 +148,7 @@ std::map<std::string, std::string> draw_figures(const FitRecord& record,
   }
   if (tables) table_figures(sc, *tables);
 
-  const fs::path script = scratch / "report.gp";
-  {
-    std::ofstream out(script);
-    out << sc.text();
-    if (!out) throw Error(script.string() + ": cannot write the gnuplot script");
-  }
-  run_gnuplot(script, scratch / "gnuplot.log", options.gnuplot);
-
-  std::map<std::string, std::string> svgs;
-  int k = 0;
-  for (const std::string& name : sc.names()) {
-    const fs::path file = scratch / (name + ".svg");
-    std::ostringstream prefix;
-    prefix << "f" << k++ << "-";
-    svgs[name] = inline_svg(read_file(file), prefix.str(), file.string());
-  }
-  return svgs;
+  return render_figures(sc, "report.gp", options.gnuplot);
 }
 
 }  // namespace mrid::report_internal
