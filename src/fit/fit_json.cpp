@@ -92,6 +92,15 @@ struct Reader {
 
 }  // namespace
 
+json to_json(const JointFit& joint) {
+  const CurrentModel& m = joint.model;
+  return {{"n", m.shape.n}, {"A", m.shape.A}, {"beta", m.shape.beta}, {"gamma", m.shape.gamma},
+          {"c0", m.c0}, {"f0", m.f0}, {"alpha_poly", m.alpha.coefficients},
+          {"k0_poly", m.k0.coefficients}, {"converged", joint.converged},
+          {"termination", joint.termination}, {"iterations", joint.iterations},
+          {"rmse_n", number(joint.rmse_n)}, {"seconds", joint.seconds}};
+}
+
 json to_json(const FitRecord& r) {
   json runs = json::array();
   for (const RunFit& f : r.summary.runs) {
@@ -116,7 +125,6 @@ json to_json(const FitRecord& r) {
                     {"warnings", f.warnings}});
     if (f.segment) runs.back()["segment"] = *f.segment;
   }
-  const CurrentModel& m = r.summary.joint.model;
   auto residuals = [&](const PolynomialFit& p) { return json(p.residuals); };
   return {
       {"tool", {{"name", "mrid"}, {"version", r.tool_version}}},
@@ -136,13 +144,7 @@ json to_json(const FitRecord& r) {
                    {"residuals", residuals(r.summary.alpha_poly)}}},
         {"k0", {{"coefficients", r.summary.k0_poly.poly.coefficients},
                 {"residuals", residuals(r.summary.k0_poly)}}}}},
-      {"model",
-       {{"n", m.shape.n}, {"A", m.shape.A}, {"beta", m.shape.beta}, {"gamma", m.shape.gamma},
-        {"c0", m.c0}, {"f0", m.f0}, {"alpha_poly", m.alpha.coefficients},
-        {"k0_poly", m.k0.coefficients}, {"converged", r.summary.joint.converged},
-        {"termination", r.summary.joint.termination},
-        {"iterations", r.summary.joint.iterations}, {"rmse_n", number(r.summary.joint.rmse_n)},
-        {"seconds", r.summary.joint.seconds}}},
+      {"model", to_json(r.summary.joint)},
       {"converged", r.summary.all_converged()},
       {"seconds", r.summary.seconds}};
 }

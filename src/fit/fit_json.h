@@ -22,6 +22,10 @@ struct FitRecord {
 
 nlohmann::json to_json(const FitRecord& record);
 
+// fit.json's "model": the joint current-dependent model and how its fit ended
+// (also written into validation.json, so both spell the model the same way).
+nlohmann::json to_json(const JointFit& joint);
+
 // Throws mrid::Error naming `file` and the missing or mistyped key.
 FitRecord fit_record_from_json(const nlohmann::json& j, const std::string& file);
 

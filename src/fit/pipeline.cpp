@@ -112,16 +112,17 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
   r.stroke = {campaign.stroke_frequency_hz.value_or(median(f)),
               campaign.stroke_amplitude_mm.value_or(median(a))};
   r.summary = fit_campaign(runs, fit_options(s));
-  // Run files relative to the campaign (as the fit.json shows), so
-  // records do not depend on where an archive is mounted.
+  for (RunFit& f : r.summary.runs) f.file = campaign_relative_name(f.file, campaign.source);
+  return r;
+}
+
+std::string campaign_relative_name(const std::string& file,
+                                   const std::filesystem::path& campaign_source) {
   namespace fs = std::filesystem;
   const fs::path base = fs::weakly_canonical(
-      fs::is_directory(campaign.source) ? campaign.source : campaign.source.parent_path());
-  for (RunFit& f : r.summary.runs) {
-    const fs::path rel = fs::weakly_canonical(f.file).lexically_relative(base);
-    if (!rel.empty()) f.file = rel.string();
-  }
-  return r;
+      fs::is_directory(campaign_source) ? campaign_source : campaign_source.parent_path());
+  const fs::path rel = fs::weakly_canonical(file).lexically_relative(base);
+  return rel.empty() ? file : rel.string();
 }
 
 }  // namespace mrid

@@ -2,6 +2,7 @@
 // command-line values taking precedence, then conditioning and all fit steps.
 // Shared by `mrid fit` and `mrid batch`.
 #pragma once
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,12 @@ FitOptions fit_options(const CampaignSettings& s);
 
 // Conditions every run (errors name the run's file).
 std::vector<ConditionedRun> condition_campaign(const Campaign& c, const ConditionOptions& o);
+
+// A run's file relative to the campaign's folder (the folder itself, or the
+// manifest's), as fit.json records it, so records do not depend on where an
+// archive is mounted; unchanged when it lies elsewhere.
+std::string campaign_relative_name(const std::string& file,
+                                   const std::filesystem::path& campaign_source);
 
 // Conditions and fits; the record is ready for write_fit_json. Takes the
 // campaign by value and drops each raw trace once it is conditioned (pass
