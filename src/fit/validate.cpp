@@ -1,0 +1,141 @@
+#include "fit/validate.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace mrid {
+
+namespace fs = std::filesystem;
+
+PredictionScores score_prediction(const Eigen::VectorXd& measured_n,
+                                  const Eigen::VectorXd& predicted_n) {
+  if (measured_n.size() != predicted_n.size() || measured_n.size() == 0)
+    throw Error("score_prediction: needs measured and predicted forces of the same, non-zero "
+                "length (got " + std::to_string(measured_n.size()) + " and " +
+                std::to_string(predicted_n.size()) + ")");
+  const auto n = static_cast<double>(measured_n.size());
+  const Eigen::ArrayXd e = (predicted_n - measured_n).array();
+  const double sse = e.square().sum();
+  const double sst = (measured_n.array() - measured_n.mean()).square().sum();
+  const double peak = measured_n.cwiseAbs().maxCoeff();
+  PredictionScores s;
+  s.samples = measured_n.size();
+  s.rmse_n = std::sqrt(sse / n);
+  // Division by a zero peak or SST gives ±inf (or NaN for 0/0): an honest
+  // "not defined" that the JSON writer turns into null.
+  s.nrmse = s.rmse_n / peak;
+  s.nrmse_offset_free = std::sqrt((e - e.mean()).square().sum() / n) / peak;
+  s.r2 = 1.0 - sse / sst;
+  return s;
+}
+
+int prediction_substeps(const CurrentModel& model, const ConditionedRun& run) {
+  const Eigen::Index n = run.x_mm.size();
+  const double dx_max =
+      n > 1 ? (run.x_mm.tail(n - 1) - run.x_mm.head(n - 1)).cwiseAbs().maxCoeff() : 0.0;
+  return std::max(1, rk4_substeps(model.shape, dx_max));
+}
+
+Eigen::VectorXd predict_force(const CurrentModel& model, const ConditionedRun& run) {
+  return simulate_force(model.at(run.current_a), run.x_mm, run.v_mm_s, 0.0,
+                        prediction_substeps(model, run));
+}
+
+RunValidation validate_run(const CurrentModel& model, const ConditionedRun& run) {
+  RunValidation v;
+  v.file = run.file;
+  v.segment = run.segment;
+  v.current_a = run.current_a;
+  v.window = run.span;
+  v.window_source = run.span_source;
+  v.sample_rate_hz = run.sample_rate_hz;
+  v.x_offset_mm = run.x_offset_mm;
+  v.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
+  v.substeps = prediction_substeps(model, run);
+  v.predicted_n = predict_force(model, run);
+  const Eigen::Index first = run.span.first, count = run.span.count;
+  v.scores = score_prediction(run.force_raw_n.segment(first, count),
+                              v.predicted_n.segment(first, count));
+  return v;
+}
+
+namespace {
+
+double worst(const std::vector<RunValidation>& runs, double PredictionScores::*score) {
+  double w = 0.0;
+  for (const RunValidation& r : runs) {
+    const double s = r.scores.*score;
+    if (std::isnan(s)) return s;  // an undefined score is worse than any number
+    w = std::max(w, s);
+  }
+  return w;
+}
+
+}  // namespace
+
+double ValidationSummary::worst_nrmse() const { return worst(runs, &PredictionScores::nrmse); }
+
+double ValidationSummary::worst_nrmse_offset_free() const {
+  return worst(runs, &PredictionScores::nrmse_offset_free);
+}
+
+std::string ValidationSummary::BriefReport() const {
+  std::ostringstream o;
+  char line[512];
+  std::snprintf(line, sizeof line, "%-20s %7s %9s %8s %8s %9s\n", "file", "I [A]", "rmse N",
+                "nrmse%", "offfree%", "R2");
+  o << line;
+  for (const RunValidation& r : runs) {
+    std::string name = r.file.substr(r.file.find_last_of('/') + 1);
+    if (r.segment) name += "#" + std::to_string(*r.segment);
+    std::snprintf(line, sizeof line, "%-20s %7.3f %9.3f %8.3f %8.3f %9.5f\n", name.c_str(),
+                  r.current_a, r.scores.rmse_n, 100 * r.scores.nrmse,
+                  100 * r.scores.nrmse_offset_free, r.scores.r2);
+    o << line;
+  }
+  std::snprintf(line, sizeof line, "worst nrmse %.3f %%, offset-free %.3f %% (%zu runs, %.1f ms)\n",
+                100 * worst_nrmse(), 100 * worst_nrmse_offset_free(), runs.size(), 1e3 * seconds);
+  o << line;
+  return o.str();
+}
+
+ValidationSummary validate_campaign(const JointFit& joint, const Campaign& campaign,
+                                    const CampaignSettings& cli) {
+  if (campaign.runs.empty()) throw Error(campaign.source.string() + ": the campaign has no runs");
+  const auto start = std::chrono::steady_clock::now();
+  ValidationSummary s;
+  s.campaign_name = campaign.name;
+  s.campaign_source = fs::weakly_canonical(fs::absolute(campaign.source));
+  s.joint = joint;
+  s.warnings = campaign.warnings;
+  // Exactly `mrid fit`'s conditioning, so the windows are the fit's spans.
+  s.conditioned = condition_campaign(campaign, condition_options(merge_settings(cli, campaign)));
+  for (const ConditionedRun& run : s.conditioned) {
+    s.warnings.insert(s.warnings.end(), run.warnings.begin(), run.warnings.end());
+    s.runs.push_back(validate_run(joint.model, run));
+    s.runs.back().file = campaign_relative_name(run.file, campaign.source);
+  }
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return s;
+}
+
+ValidationSummary validate(const ValidateOptions& options) {
+  if (!fs::exists(options.fit_json))
+    throw Error(options.fit_json.string() + ": no fit record here (run `mrid fit` first)");
+  const FitRecord record = read_fit_json(options.fit_json);
+  if (!fs::exists(options.campaign))
+    throw Error(options.campaign.string() + ": the campaign to validate on does not exist");
+  ValidationSummary s =
+      validate_campaign(record.summary.joint, load_campaign(options.campaign), options.settings);
+  s.tool_version = options.tool_version;
+  s.fit_json = options.fit_json;
+  return s;
+}
+
+}  // namespace mrid

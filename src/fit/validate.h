@@ -1,0 +1,94 @@
+// Validation: how well a fitted joint current-dependent model predicts a
+// campaign's runs without refitting (ValidateOptions in, ValidationSummary out).
+//
+// Each run is conditioned exactly as `mrid fit` would condition it; the model
+// at the run's current is simulated from the record's first sample (z = 0
+// there, no periodic-steady-state prelude: the prediction must not borrow
+// anything from the measurement but the displacement path) along the whole
+// filtered, centred displacement, and scored over the run's span (the steady
+// cycles, or an explicit span) against the calibrated, unfiltered force.
+#pragma once
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fit/fit_json.h"
+#include "fit/pipeline.h"
+
+namespace mrid {
+
+// A prediction's error against a measurement, over the scoring window.
+struct PredictionScores {
+  double rmse_n = 0.0;             // RMS of (predicted − measured)
+  double nrmse = 0.0;              // rmse / peak |measured|
+  double nrmse_offset_free = 0.0;  // RMS of (error − mean error) / peak |measured|: a load
+                                   // cell's zero moves between sessions
+  double r2 = 0.0;                 // 1 − SSE/SST (SST about the measured mean)
+  Eigen::Index samples = 0;
+};
+
+// Scores `predicted_n` against `measured_n` (same length, ≥ 1 sample). A
+// measurement that is all zero has nrmse = +inf; a constant one r2 = −inf
+// (or NaN when the prediction is exact).
+PredictionScores score_prediction(const Eigen::VectorXd& measured_n,
+                                  const Eigen::VectorXd& predicted_n);
+
+// RK4 substeps for predicting `run` with `model` (exact n = 2 ignores them).
+int prediction_substeps(const CurrentModel& model, const ConditionedRun& run);
+
+// The model at run.current_a along the whole conditioned record, z = 0 at sample 0.
+Eigen::VectorXd predict_force(const CurrentModel& model, const ConditionedRun& run);
+
+struct RunValidation {
+  std::string file;            // as the run's ConditionedRun names it (see validate_campaign)
+  std::optional<int> segment;  // acquisition within the file, when it holds several
+  double current_a = 0.0;
+  PredictionScores scores;     // over `window`, against the unfiltered force
+  Span window;                 // the scoring window: the conditioned run's span
+  SpanSource window_source = SpanSource::kSteady;
+  double sample_rate_hz = 0.0;
+  double x_offset_mm = 0.0;    // removed from the displacement before predicting
+  Stroke stroke;               // as measured over the window
+  int substeps = 1;
+  Eigen::VectorXd predicted_n; // whole record
+};
+
+// One conditioned run predicted by the model and scored over its span.
+RunValidation validate_run(const CurrentModel& model, const ConditionedRun& run);
+
+struct ValidationSummary {
+  std::string tool_version;
+  std::filesystem::path fit_json;          // the record the model came from
+  std::string campaign_name;
+  std::filesystem::path campaign_source;   // absolute
+  JointFit joint;                          // the model (and how its fit ended)
+  std::vector<ConditionedRun> conditioned; // what was predicted, in run order (for figures)
+  std::vector<RunValidation> runs;         // files relative to the campaign
+  std::vector<std::string> warnings;       // campaign and conditioning warnings
+  double seconds = 0.0;
+
+  double worst_nrmse() const;
+  double worst_nrmse_offset_free() const;
+  std::string BriefReport() const;  // the table printed by `mrid validate`
+};
+
+struct ValidateOptions {
+  std::filesystem::path fit_json;   // a fit.json written by `mrid fit`
+  std::filesystem::path campaign;   // folder or campaign.toml to predict
+  CampaignSettings settings;        // conditioning from the command line (over the manifest)
+  std::string tool_version;
+};
+
+// Predicts every run of an already loaded campaign with `joint.model`.
+// Errors name the run's file.
+ValidationSummary validate_campaign(const JointFit& joint, const Campaign& campaign,
+                                    const CampaignSettings& cli);
+
+// Reads options.fit_json, loads options.campaign and validates. Throws
+// mrid::Error naming the fit record or the campaign when either is missing
+// or invalid.
+ValidationSummary validate(const ValidateOptions& options);
+
+}  // namespace mrid

@@ -1,0 +1,71 @@
+#include "fit/validate_json.h"
+
+#include <cmath>
+#include <iomanip>
+
+#include "core/atomic_file.h"
+
+namespace mrid {
+
+using nlohmann::json;
+
+namespace {
+
+// JSON has no NaN or infinity: undefined scores are written as null.
+json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+// The scoring window, in samples and in seconds from the record's first sample
+// (t1_s is the end of the last sample's interval, as fit.json's span).
+json window_json(const RunValidation& r) {
+  json j = {{"first_sample", r.window.first}, {"count", r.window.count},
+            {"source", to_string(r.window_source)}};
+  if (r.sample_rate_hz > 0) {
+    j["t0_s"] = static_cast<double>(r.window.first) / r.sample_rate_hz;
+    j["t1_s"] = static_cast<double>(r.window.first + r.window.count) / r.sample_rate_hz;
+  }
+  return j;
+}
+
+json run_json(const RunValidation& r) {
+  json j = {{"file", r.file},
+            {"current_a", r.current_a},
+            {"rmse_n", number(r.scores.rmse_n)},
+            {"nrmse", number(r.scores.nrmse)},
+            {"nrmse_offset_free", number(r.scores.nrmse_offset_free)},
+            {"r2", number(r.scores.r2)},
+            {"samples", r.scores.samples},
+            {"window", window_json(r)},
+            {"sample_rate_hz", r.sample_rate_hz},
+            {"x_offset_mm", r.x_offset_mm},
+            {"stroke", {{"frequency_hz", r.stroke.frequency_hz},
+                        {"amplitude_mm", r.stroke.amplitude_mm}}},
+            {"substeps", r.substeps}};
+  if (r.segment) j["segment"] = *r.segment;
+  return j;
+}
+
+}  // namespace
+
+json to_json(const ValidationSummary& s) {
+  json runs = json::array();
+  for (const RunValidation& r : s.runs) runs.push_back(run_json(r));
+  return {{"tool", {{"name", "mrid"}, {"version", s.tool_version}}},
+          {"fit_json", s.fit_json.string()},
+          {"campaign", {{"name", s.campaign_name}, {"source", s.campaign_source.string()}}},
+          {"prediction", "joint current-dependent model from each record's first sample "
+                         "(z = 0), along the conditioned displacement; no refit"},
+          {"scored_against", "calibrated, unfiltered force over each run's window"},
+          {"model", to_json(s.joint)},
+          {"runs", runs},
+          {"worst_nrmse", number(s.worst_nrmse())},
+          {"worst_nrmse_offset_free", number(s.worst_nrmse_offset_free())},
+          {"warnings", s.warnings},
+          {"seconds", s.seconds}};
+}
+
+void write_validation_json(const std::filesystem::path& file, const ValidationSummary& summary) {
+  const json j = to_json(summary);
+  write_text_atomically(file, [&](std::ostream& out) { out << std::setw(2) << j << "\n"; });
+}
+
+}  // namespace mrid
