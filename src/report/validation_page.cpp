@@ -1,0 +1,182 @@
+#include "report/validation_page.h"
+
+#include <map>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "report/figure_script.h"
+#include "report/html.h"
+#include "report/report_data.h"
+#include "report/report_figures.h"
+
+namespace mrid {
+
+namespace fs = std::filesystem;
+using namespace report_internal;
+
+namespace {
+
+// The scoring window's shading (an object behind the traces, and its key entry).
+constexpr const char* kWindowFill = "fc rgb '#fbe7b5' fs solid 0.6 noborder";
+
+// A trace over the whole record, its envelope kept (noise-like and long).
+void write_trace(const fs::path& file, const Eigen::VectorXd& y, double sample_rate_hz,
+                 int max_points) {
+  DataFile d(file);
+  for (Eigen::Index k : envelope_indices(y, max_points))
+    d.row(static_cast<double>(k) / sample_rate_hz, y[k]);
+  d.close();
+}
+
+void time_figure(Script& sc, const ConditionedRun& run, const RunValidation& v, std::size_t i,
+                 int max_points) {
+  const std::string measured = "run" + std::to_string(i) + "_measured.dat";
+  const std::string predicted = "run" + std::to_string(i) + "_predicted.dat";
+  write_trace(sc.path(measured), run.force_raw_n, run.sample_rate_hz, max_points);
+  write_trace(sc.path(predicted), v.predicted_n, run.sample_rate_hz, max_points);
+  const double t0 = static_cast<double>(v.window.first) / run.sample_rate_hz;
+  const double t1 = static_cast<double>(v.window.first + v.window.count) / run.sample_rate_hz;
+  sc.figure(run_figure(i, "time"), 1000, 280);
+  sc() << kLoopKey << "set xlabel 't [s]'\nset ylabel 'F [N]'\nset autoscale xfix\n"
+       << "set object 1 rect from " << gp_num(t0) << ", graph 0 to " << gp_num(t1)
+       << ", graph 1 " << kWindowFill << " behind\n"
+       << "plot " << sc.data(measured) << " using 1:2 with lines ls 1 title 'measured (unfiltered)', "
+       << sc.data(predicted) << " using 1:2 with lines ls 2 title 'predicted', "
+       << "NaN with boxes " << kWindowFill << " title 'scoring window'\n";
+}
+
+void loop_figures(Script& sc, const ConditionedRun& run, const RunValidation& v, std::size_t i,
+                  int max_points) {
+  const std::string loops = "run" + std::to_string(i) + "_loops.dat";
+  DataFile d(sc.path(loops));
+  const Eigen::Index first = v.window.first;
+  for (Eigen::Index k : thinned_indices(v.window.count, max_points))
+    d.row(run.x_mm[first + k], run.v_mm_s[first + k], run.force_raw_n[first + k],
+          v.predicted_n[first + k]);
+  d.close();
+  const std::string measured = " with lines ls 1 title 'measured (unfiltered)'";
+  const std::string predicted = " with lines ls 2 title 'predicted'";
+  sc.figure(run_figure(i, "fx"), 480, 340);
+  sc() << kLoopKey << "set xlabel 'x [mm]'\nset ylabel 'F [N]'\n"
+       << "plot " << sc.data(loops) << " using 1:3" << measured << ", '' using 1:4" << predicted
+       << "\n";
+  sc.figure(run_figure(i, "fv"), 480, 340);
+  sc() << kLoopKey << "set xlabel 'v [mm/s]'\nset ylabel 'F [N]'\n"
+       << "plot " << sc.data(loops) << " using 2:3" << measured << ", '' using 2:4" << predicted
+       << "\n";
+}
+
+std::map<std::string, std::string> draw(const ValidationSummary& s,
+                                        const ValidationPageOptions& options) {
+  const ScratchFolder scratch("mrid-validate-");
+  Script sc(scratch.path());
+  for (std::size_t i = 0; i < s.runs.size(); ++i) {
+    time_figure(sc, s.conditioned[i], s.runs[i], i, options.max_points_per_plot);
+    loop_figures(sc, s.conditioned[i], s.runs[i], i, options.max_points_per_plot);
+  }
+  return render_figures(sc, "validation.gp", {options.gnuplot, options.gnuplot_timeout_s});
+}
+
+std::string run_name(const RunValidation& r) {
+  return r.file + (r.segment ? " (segment " + std::to_string(*r.segment) + ")" : "");
+}
+
+void header(std::ostream& o, const ValidationSummary& s) {
+  const auto row = [&o](const std::string& k, const std::string& v) {
+    o << "<tr><td>" << k << "</td><td>" << v << "</td></tr>\n";
+  };
+  const CurrentModel& m = s.joint.model;
+  o << "<h1>Validation: " << html_escape(s.campaign_name) << "</h1>\n<table class=\"meta\">\n";
+  row("Fit record", "<code>" + html_escape(s.fit_json.string()) + "</code>");
+  row("Campaign", html_escape(s.campaign_name) + " — <code>" +
+                      html_escape(s.campaign_source.string()) + "</code>");
+  if (!s.tool_version.empty()) row("Validated with", "mrid " + html_escape(s.tool_version));
+  row("Model shape", "γ = " + fmt("%.5g", m.shape.gamma) + ", β = " + fmt("%.5g", m.shape.beta) +
+                         ", A = " + fmt("%.5g", m.shape.A) + ", n = " + fmt("%.4g", m.shape.n));
+  row("c0, f0", "c0 = " + fmt("%.5g", m.c0) + " N·s/mm, f0 = " + fmt("%.5g", m.f0) + " N");
+  row("α(I) [N]", polynomial_text(m.alpha));
+  row("k0(I) [N/mm]", polynomial_text(m.k0));
+  row("Joint fit", s.joint.converged ? "<span class=\"ok\">converged</span>"
+                                     : "<span class=\"bad\">NOT converged</span>");
+  row("Prediction", "the joint model at each run's current, from the record's first sample "
+                    "(z = 0) along the conditioned displacement; no refit");
+  row("Runs", std::to_string(s.runs.size()));
+  o << "</table>\n";
+}
+
+void warnings(std::ostream& o, const ValidationSummary& s) {
+  if (s.warnings.empty()) return;
+  o << "<div class=\"note\"><b>Warnings</b><ul>\n";
+  for (const std::string& w : s.warnings) o << "<li>" << html_escape(w) << "</li>\n";
+  o << "</ul></div>\n";
+}
+
+void score_table(std::ostream& o, const ValidationSummary& s) {
+  o << "<h2 id=\"scores\">Scores</h2>\n<div class=\"scroll\"><table>\n<tr><th class=\"l\">file</th>"
+    << "<th>I [A]</th><th>RMSE [N]</th><th>NRMSE [%]</th><th>offset-free NRMSE [%]</th>"
+    << "<th>R²</th><th>samples</th><th>window [s]</th><th class=\"l\">window</th></tr>\n";
+  for (const RunValidation& r : s.runs) {
+    const double t0 = static_cast<double>(r.window.first) / r.sample_rate_hz;
+    const double t1 = static_cast<double>(r.window.first + r.window.count) / r.sample_rate_hz;
+    o << "<tr><td class=\"l\">" << html_escape(run_name(r)) << "</td><td>"
+      << fmt("%.3g", r.current_a) << "</td><td>" << fmt("%.3f", r.scores.rmse_n) << "</td><td>"
+      << fmt("%.3f", 100 * r.scores.nrmse) << "</td><td>"
+      << fmt("%.3f", 100 * r.scores.nrmse_offset_free) << "</td><td>" << fmt("%.5f", r.scores.r2)
+      << "</td><td>" << r.scores.samples << "</td><td>" << fmt("%.3f", t0) << " – "
+      << fmt("%.3f", t1) << "</td><td class=\"l\">" << to_string(r.window_source)
+      << "</td></tr>\n";
+  }
+  o << "</table></div>\n<p class=\"se\">Against the calibrated, unfiltered force over each run's "
+       "window. NRMSE = RMSE / peak |measured force| in the window; the offset-free NRMSE "
+       "removes the mean error first (a load cell's zero moves between sessions). Worst NRMSE "
+    << fmt("%.3f", 100 * s.worst_nrmse()) << " %, offset-free "
+    << fmt("%.3f", 100 * s.worst_nrmse_offset_free()) << " %.</p>\n";
+}
+
+std::string figure(const std::map<std::string, std::string>& svg, const std::string& name,
+                   const std::string& caption) {
+  return "<figure>" + svg.at(name) + "<figcaption>" + caption + "</figcaption></figure>\n";
+}
+
+void run_sections(std::ostream& o, const ValidationSummary& s,
+                  const std::map<std::string, std::string>& svg, int max_points) {
+  o << "<h2 id=\"runs\">Runs</h2>\n<p>Force over time: the whole record, scoring window "
+       "shaded. Loops: the window; measured is the unfiltered force the scores are against. "
+       "Curves are thinned to at most "
+    << max_points << " points (time traces keep their extremes).</p>\n";
+  for (std::size_t i = 0; i < s.runs.size(); ++i) {
+    const RunValidation& r = s.runs[i];
+    o << "<h3>" << html_escape(run_name(r)) << " — " << fmt("%.3g", r.current_a) << " A, NRMSE "
+      << fmt("%.3f", 100 * r.scores.nrmse) << " %, R² " << fmt("%.5f", r.scores.r2) << "</h3>\n"
+      << figure(svg, run_figure(i, "time"), "measured and predicted force, scoring window shaded")
+      << "<div class=\"grid2\">\n"
+      << figure(svg, run_figure(i, "fx"), "force–displacement over the window")
+      << figure(svg, run_figure(i, "fv"), "force–velocity over the window") << "</div>\n";
+  }
+}
+
+}  // namespace
+
+std::string render_validation_page(const ValidationSummary& s,
+                                   const ValidationPageOptions& options) {
+  const std::map<std::string, std::string> svg = draw(s, options);
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+    << "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
+    << "<title>mrid validation — " << html_escape(s.campaign_name) << "</title>\n<style>"
+    << kPageStyle << "</style>\n</head>\n<body>\n";
+  header(o, s);
+  warnings(o, s);
+  score_table(o, s);
+  run_sections(o, s, svg, options.max_points_per_plot);
+  o << "</body>\n</html>\n";
+  return o.str();
+}
+
+void write_validation_page(const fs::path& file, const ValidationSummary& summary,
+                           const ValidationPageOptions& options) {
+  const std::string html = render_validation_page(summary, options);
+  write_text_atomically(file, [&html](std::ostream& out) { out << html; });
+}
+
+}  // namespace mrid
