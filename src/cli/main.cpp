@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   mrid::cli::add_tables_command(app);
   mrid::cli::add_synth_command(app);
   mrid::cli::add_compare_command(app);
+  mrid::cli::add_validate_command(app);
   mrid::cli::add_report_command(app);
   mrid::cli::add_batch_command(app);
   try {
