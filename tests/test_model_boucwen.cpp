@@ -51,6 +51,21 @@ TEST_CASE("RK4 path integration (n != 2 code path) converges to the exact n = 2 
   CHECK((rk4 - exact).cwiseAbs().maxCoeff() < 1e-3);
 }
 
+TEST_CASE("an exact n = 2 step towards z = 0 longer than tan's period still crosses zero") {
+  // β − γ < 0 (a fitted shape of a real damper): on the branch moving z
+  // towards 0, dz/dx = A + |β − γ|·z² and t = tan(k·h)/k with k = √(A|β − γ|)
+  // = 22 /mm. A 0.087 mm sample step (k·h = 1.9 > π/2) passes tan's pole; z
+  // crosses 0 after 0.0007 mm and must end on the other branch near −0.2, not
+  // at +48 (seen when `mrid validate` predicted a faster stroke).
+  const HysteresisShape s{64.10198978919863, -60.17874934825393, 3.9232404409446935, 2.0};
+  const double x[] = {1.587074070, 1.500354511};
+  double exact[2], rk4[2];
+  integrate_z_along_path<double>(x, 2, 1, s.gamma, s.beta, s.A, 2.0, true, 0.062935, exact);
+  integrate_z_along_path<double>(x, 2, 20000, s.gamma, s.beta, s.A, 2.0, false, 0.062935, rk4);
+  CHECK(rk4[1] < 0.0);
+  CHECK(exact[1] == Approx(rk4[1]).margin(1e-6));
+}
+
 TEST_CASE("general-n RK4 integration agrees with CVODE for n = 1.5") {
   HysteresisShape s = kThesisShape;
   s.n = 1.5;

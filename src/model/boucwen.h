@@ -115,7 +115,12 @@ T riccati_step(const T& z0, double h, double dir, const T& gamma, const T& beta,
   const T q = A * c;
   const T t = riccati_t(q, T(h));
   const T z1 = (z0 + A * t) / (T(1.0) + c * t * z0);
-  const bool crossed = (sz > 0 && z1 < T(0.0)) || (sz < 0 && z1 > T(0.0));
+  bool crossed = (sz > 0 && z1 < T(0.0)) || (sz < 0 && z1 > T(0.0));
+  // Moving towards 0 (dir·sz < 0) with c < 0, z reaches 0 before t's pole at
+  // √(−q)·|h| = π/2; a longer step wraps tan's sign and z1 looks uncrossed.
+  using std::sqrt;
+  if (!crossed && dir * sz < 0 && q < T(0.0) && sqrt(-q) * std::abs(h) >= T(M_PI / 2))
+    crossed = true;
   if (!crossed || z0 == T(0.0)) return z1;
   // Beyond the crossing z starts again from 0 on the other branch's c.
   const T hs = riccati_zero_crossing(z0, A, q);
