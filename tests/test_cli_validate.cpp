@@ -60,7 +60,7 @@ TEST_CASE("mrid validate writes validation.json and a self-contained validation.
   CHECK(count(html, "run_1100mA.csv") >= 2);  // table and section
 }
 
-TEST_CASE("mrid validate takes the fit's conditioning flags; an explicit span is the window") {
+TEST_CASE("mrid validate takes the fit's conditioning flags and an explicit span is the window") {
   TempDir fit, out;
   fit_bench(fit);
   const auto r = run_mrid("validate " + quoted(fit / "fit.json") + " " +

@@ -120,6 +120,15 @@ TEST_CASE("a fit predicts its own campaign and another rig of the same truth to 
     }
     CHECK(s.worst_nrmse() < 0.01);
   }
+  // On its own campaign the windows are the fit's spans and z forgets its
+  // start within the lead-in, so the pooled RMSE is the joint fit's own.
+  const ValidationSummary own = validate_campaign(fit.summary.joint, load_campaign(kBench), {});
+  double sse = 0.0, n = 0.0;
+  for (const RunValidation& r : own.runs) {
+    sse += r.scores.rmse_n * r.scores.rmse_n * r.scores.samples;
+    n += r.scores.samples;
+  }
+  CHECK(std::sqrt(sse / n) == Approx(fit.summary.joint.rmse_n).epsilon(1e-6));
 }
 
 TEST_CASE("a campaign whose force reads 10 % high scores the expected nrmse") {
