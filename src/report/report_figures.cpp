@@ -63,8 +63,8 @@ void run_figures(Script& sc, const RunCurves& run, std::size_t i, int max_points
   dx.close();
   sc.figure(run_figure(i, "window"), 400, 300);
   sc() << "set key off\nset tmargin 2.5\nset xlabel 't [s]'\nset ylabel 'x (centred) [mm]'\n"
-       << "set object 1 rect from " << num(run.window_t0_s) << ", graph 0 to "
-       << num(run.window_t1_s) << ", graph 1 behind fc rgb '#cfe3f5' fs solid 0.6 noborder\n"
+       << "set object 1 rect from " << gp_num(run.window_t0_s) << ", graph 0 to "
+       << gp_num(run.window_t1_s) << ", graph 1 behind fc rgb '#cfe3f5' fs solid 0.6 noborder\n"
        << "plot " << sc.data(record) << " using 1:2 with lines ls 3\n";
   sc.figure(run_figure(i, "res"), 400, 300);
   sc() << "set key off\nset tmargin 2.5\nset xlabel 't [s]'\nset ylabel 'residual F [N]'\n"
