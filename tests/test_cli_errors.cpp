@@ -263,6 +263,17 @@ TEST_CASE("a manifest listing one run file twice names both runs") {
                    {"campaign.toml", "run[4].file", "run_200mA.csv is also run[3]"});
 }
 
+// The same current at the same stroke twice is a slip in the manifest: the
+// error names both runs (the check runs once the strokes are measured).
+TEST_CASE("a repeated current at the same stroke names both run files") {
+  CampaignCopy campaign("csv");
+  replace_in_file(campaign / "campaign.toml", "file = \"run_300mA.csv\"\ncurrent_a = 0.3",
+                  "file = \"run_300mA.csv\"\ncurrent_a = 0.2");
+  require_rejected(campaign / "campaign.toml",
+                   {"run_200mA.csv and", "run_300mA.csv are both 0.2", "at the same stroke",
+                    "only at different strokes"});
+}
+
 TEST_CASE("a manifest with a zero or negative sample rate names the key") {
   CampaignCopy campaign("csv");
   const std::string rate = GENERATE(as<std::string>{}, "0.0", "-1000.0");

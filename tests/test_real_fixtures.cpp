@@ -8,7 +8,9 @@
 #include <filesystem>
 
 #include "fit/pipeline.h"
+#include "fit/validate.h"
 #include "signal/steady.h"
+#include "tables/tables.h"
 
 namespace {
 
@@ -87,5 +89,51 @@ TEST_CASE("real sine recordings: per-run error of the thesis model", "[real][fit
       // mrid reaches 7.6–9.3 % here (hand-cropped, mrid 0.1.0: 6–18 %).
       CHECK(r.nrmse <= 0.10);
     }
+  }
+}
+
+TEST_CASE("real sine recordings: three strokes in one campaign; tables need --stroke",
+          "[real][tables]") {
+  const RealFit& f = real_fit();
+  const std::vector<mrid::Stroke> strokes = mrid::distinct_strokes(f.runs);
+  REQUIRE(strokes.size() == 3);
+  // Nominal 10 mm / 2 Hz, 25 mm / 0.25 Hz, 2 mm / 5 Hz (the amplitudes the
+  // rig reached: 9.63, 24.85, 1.64 mm; the periods: 492, 784 and 39 samples).
+  CHECK(strokes[0].frequency_hz == Approx(2.03).margin(0.01));
+  CHECK(strokes[0].amplitude_mm == Approx(9.63).margin(0.05));
+  CHECK(strokes[1].frequency_hz == Approx(0.255).margin(0.002));
+  CHECK(strokes[1].amplitude_mm == Approx(24.85).margin(0.1));
+  CHECK(strokes[2].frequency_hz == Approx(5.1).margin(0.05));
+  CHECK(strokes[2].amplitude_mm == Approx(1.64).margin(0.02));
+
+  mrid::FitRecord record;
+  record.strokes = strokes;
+  record.summary = f.summary;
+  CHECK_FALSE(record.has_single_stroke());
+  mrid::TableOptions options;
+  CHECK_THROWS_WITH(mrid::table_stroke(record, options, "fit.json"),
+                    Catch::Matchers::Contains("fit.json") &&
+                        Catch::Matchers::Contains("holds 3 strokes") &&
+                        Catch::Matchers::Contains("--stroke F,X"));
+  options.stroke = strokes[0];
+  const mrid::TableSet tables = mrid::build_tables(f.summary.joint.model, *options.stroke, options);
+  CHECK(tables.peak_velocity_mm_s == Approx(strokes[0].peak_velocity_mm_s()));
+}
+
+TEST_CASE("real sine recordings: the joint model predicts the 10 mm runs at 0.5 A and above",
+          "[real][validate]") {
+  const RealFit& f = real_fit();
+  // The joint model shares its shape (A, r), c0 and f0 across the currents
+  // and strokes. Even one parameter set for the two 1 A runs alone, fitted
+  // to both, leaves 4.4 % on the 10 mm run and 9.0 % on the 25 mm one (the
+  // post-yield force rises less than linearly with velocity); the passive
+  // 0 A runs want a shape of their own. What holds: the 10 mm runs at
+  // 0.5–1 A within 7 %.
+  for (std::size_t i = 0; i < f.runs.size(); ++i) {
+    const mrid::ConditionedRun& run = f.runs[i];
+    if (!is_file(run, "raw_sine_ME10mm2Hz.txt") || run.current_a < 0.5) continue;
+    const mrid::RunValidation v = mrid::validate_run(f.summary.joint.model, run);
+    INFO(run.current_a << " A: nrmse " << 100 * v.scores.nrmse << " %");
+    CHECK(v.scores.nrmse <= 0.07);
   }
 }

@@ -42,8 +42,10 @@ void check_repeated_currents(const std::vector<ConditionedRun>& runs) {
     for (std::size_t j = i + 1; j < runs.size(); ++j) {
       if (std::abs(runs[i].current_a - runs[j].current_a) > 1e-9) continue;
       if (!same_stroke(stroke_of(runs[i]), stroke_of(runs[j]))) continue;
-      throw Error(run_name(runs[i]) + " and " + run_name(runs[j]) + " are both " +
-                  std::to_string(runs[i].current_a) + " A at the same stroke (" +
+      char current[32];
+      std::snprintf(current, sizeof current, "%g", runs[i].current_a);
+      throw Error(run_name(runs[i]) + " and " + run_name(runs[j]) + " are both " + current +
+                  " A at the same stroke (" +
                   stroke_text(stroke_of(runs[i])) +
                   "); a campaign may repeat a current only at different strokes");
     }
