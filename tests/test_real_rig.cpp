@@ -15,6 +15,7 @@
 #include "report/truth_compare.h"
 #include "signal/condition.h"
 #include "test_io_support.h"
+#include "fit/fit_json.h"
 
 namespace {
 
@@ -189,4 +190,45 @@ TEST_CASE("synthetic rig: a DAQ export with two acquisitions is read and fitted 
     REQUIRE(summary.runs[i].converged);
     CHECK(mrid::loop_error_fraction(truth.truth, summary.runs[i].params.value, kStroke) < 0.005);
   }
+}
+
+TEST_CASE("synthetic campaign of two strokes: repeated currents, two sample rates, one joint "
+          "model that matches the truth at both strokes", "[real][fit]") {
+  mrid::Campaign campaign;
+  campaign.source = "two-strokes";
+  const std::vector<double> currents{0.0, 0.4, 0.8, 1.1};
+  struct Condition {
+    mrid::Stroke stroke;
+    double fs;
+  };
+  const Condition conditions[] = {{{4.0, 4.0}, 800.0}, {{1.0, 10.0}, 400.0}};
+  for (const Condition& c : conditions) {
+    mrid::SynthOptions o = rig_options(0.0);
+    o.stroke = c.stroke;
+    o.sample_rate_hz = c.fs;
+    o.currents_a = currents;
+    o.duration_s = 2.0 + 18.0 / c.stroke.frequency_hz + 1.0;
+    for (const mrid::SynthRun& r : mrid::generate_synthetic_campaign(o)) {
+      campaign.runs.push_back(trace_of(r, o));
+      campaign.runs.back().file = "stroke_" + std::to_string(c.stroke.frequency_hz) + ".csv";
+    }
+  }
+  const mrid::FitRecord record = mrid::fit_campaign_record(campaign, {}, "test");
+  REQUIRE(record.summary.runs.size() == 8);
+  REQUIRE(record.strokes.size() == 2);
+  CHECK_FALSE(record.has_single_stroke());
+  CHECK(record.summary.all_converged());
+  const mrid::SynthTruth truth;
+  for (const Condition& c : conditions) {
+    for (double current : currents) {
+      INFO(c.stroke.frequency_hz << " Hz, " << current << " A");
+      // Both strokes' steady loops from one joint model: the per-run
+      // accuracy on the bench fixture is 0.06 %, the joint 0.02 %; allow 0.5 %.
+      CHECK(mrid::loop_error_fraction(truth.at(current), record.summary.joint.model.at(current),
+                                      c.stroke) < 0.005);
+    }
+  }
+  // The α(I) polynomial goes through all eight per-run values: four
+  // currents, each twice, still give the full cubic.
+  CHECK(record.summary.alpha_poly.residuals.size() == 8);
 }
