@@ -120,20 +120,23 @@ TEST_CASE("real sine recordings: three strokes in one campaign; tables need --st
   CHECK(tables.peak_velocity_mm_s == Approx(strokes[0].peak_velocity_mm_s()));
 }
 
-TEST_CASE("real sine recordings: the joint model predicts the 10 mm runs at 0.5 A and above",
+TEST_CASE("real sine recordings: the joint model predicts every run of the campaign",
           "[real][validate]") {
   const RealFit& f = real_fit();
-  // The joint model shares its shape (A, r), c0 and f0 across the currents
-  // and strokes. Even one parameter set for the two 1 A runs alone, fitted
-  // to both, leaves 4.4 % on the 10 mm run and 9.0 % on the 25 mm one (the
-  // post-yield force rises less than linearly with velocity); the passive
-  // 0 A runs want a shape of their own. What holds: the 10 mm runs at
-  // 0.5–1 A within 7 %.
-  for (std::size_t i = 0; i < f.runs.size(); ++i) {
-    const mrid::ConditionedRun& run = f.runs[i];
-    if (!is_file(run, "raw_sine_ME10mm2Hz.txt") || run.current_a < 0.5) continue;
+  // One joint model for all three strokes (A, c0, α, k0 varying with current).
+  // The 10 mm runs: the issue's 7 %. The 25 mm runs: one parameter set fitted
+  // to only the two runs of a current at 10 mm and 25 mm already leaves
+  // 7.4 % (0 A), 8.5 % (0.5 A) and 9.0 % (1 A) on the 25 mm one — the thesis
+  // model's post-yield force rises linearly with velocity, the damper's does
+  // not — so no stroke-independent thesis model reaches 7 % there; mrid's
+  // joint model reaches 6.6–9.1 %: allow 10 %. The 2 mm runs (their own
+  // notch, see above): 8.3–10 %, allow 11 %.
+  for (const mrid::ConditionedRun& run : f.runs) {
     const mrid::RunValidation v = mrid::validate_run(f.summary.joint.model, run);
-    INFO(run.current_a << " A: nrmse " << 100 * v.scores.nrmse << " %");
-    CHECK(v.scores.nrmse <= 0.07);
+    INFO(run.file << " " << run.current_a << " A: nrmse " << 100 * v.scores.nrmse << " %");
+    const double bound = is_file(run, "raw_sine_ME10mm2Hz.txt")      ? 0.07
+                         : is_file(run, "raw_sine_ME25mm0x25Hz.txt") ? 0.10
+                                                                     : 0.11;
+    CHECK(v.scores.nrmse <= bound);
   }
 }

@@ -25,6 +25,16 @@ namespace {
 // The thesis truth (NOTES.md) as a current-dependent model.
 CurrentModel truth_model() { return truth_current_model(); }
 
+// The same with the shape's A and c0 varying with current as mrid's joint
+// model lets them (A from 31.7 at 0 A to 19 at 1.1 A; c0 from 2.3 to 3.4):
+// one steady loop per grid current, the inverse linear in I between them.
+CurrentModel varying_model() {
+  CurrentModel m = truth_current_model();
+  m.log_A.coefficients = {std::log(m.shape.A), -0.45, -0.02, 0.0};
+  m.c0_poly.coefficients = {m.c0, 1.0, 0.0, 0.0};
+  return m;
+}
+
 const Stroke kBench{4.0, 4.0};
 
 // Force of a branch of an independently simulated steady loop at velocity v:
@@ -96,7 +106,10 @@ TEST_CASE("solve_current: smallest root of a non-monotone force, else the closes
 }
 
 TEST_CASE("forward grids are within 1 N of independently simulated steady loops") {
-  const CurrentModel m = truth_model();
+  const bool varying = GENERATE(false, true);
+  INFO((varying ? "shape and c0 varying with current" : "shared shape"));
+  const CurrentModel m = varying ? varying_model() : truth_model();
+  if (varying) REQUIRE(m.at(1.1).A < 0.7 * m.at(0.0).A);
   const TableSet t = build_tables(m, kBench, {});
   REQUIRE(t.force_accel_n.rows == 111);
   REQUIRE(t.force_accel_n.cols == 196);
@@ -167,7 +180,9 @@ TEST_CASE("inverse grids: exact where achievable, the closest achievable force e
 }
 
 TEST_CASE("round trip force(v, current(F, v)) at grid nodes and random off-grid points") {
-  const TableSet t = build_tables(truth_model(), kBench, {});
+  const bool varying = GENERATE(false, true);
+  INFO((varying ? "shape and c0 varying with current" : "shared shape"));
+  const TableSet t = build_tables(varying ? varying_model() : truth_model(), kBench, {});
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> uv(-96, 99), uf(-540, 480);
   double worst_achieved = 0.0, worst_closest = 0.0;

@@ -111,31 +111,47 @@ std::size_t distinct_currents(const std::vector<RunFit>& runs) {
       I.begin());
 }
 
+// Start coefficients of a per-run parameter's polynomial (weights 1/σ²).
+std::vector<double> start_polynomial(const FitSummary& s, int degree,
+                                     double (*value)(const RunFit&), double (*error)(const RunFit&)) {
+  std::vector<double> I, v, e;
+  for (const RunFit& r : s.runs) {
+    I.push_back(r.current_a);
+    v.push_back(value(r));
+    e.push_back(error(r));
+  }
+  return fit_polynomial(I, v, e, degree).poly.coefficients;
+}
+
 JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
                    const FitOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const ShapeCoding coding{ShapeGauge::kSaturation, o.free_n};
-  std::vector<double> As, rs, ns;
+  std::vector<double> rs, ns;
   for (const RunFit& r : s.runs) {
-    As.push_back(r.params.value.A);
     rs.push_back((r.params.value.gamma - r.params.value.beta) / r.params.value.A);
     ns.push_back(r.params.value.n);
   }
-  HysteresisShape start{0, 0, median(As), median(ns)};
-  const double r0 = median(rs);
-  start.gamma = 0.5 * start.A * (1 + r0);
-  start.beta = 0.5 * start.A * (1 - r0);
-  std::vector<double> shape = encode_shape(coding, start);
-  double c0f0[2] = {weighted_mean(s.runs, &BoucWenParams::c0),
-                    weighted_mean(s.runs, &BoucWenParams::f0)};
-  // With fewer runs than cubic coefficients the higher ones are not
-  // identifiable: fit only as many as there are runs (reported padded with zeros).
+  // [r(, n)]: the shape block without A, which varies with current.
+  std::vector<double> shared_shape{median(rs)};
+  if (coding.free_n) shared_shape.push_back(median(ns));
+  double f0 = weighted_mean(s.runs, &BoucWenParams::f0);
+  // With fewer distinct currents than cubic coefficients the higher ones are
+  // not identifiable: fit only as many as there are (reported padded with zeros).
   const std::size_t full = s.alpha_poly.poly.coefficients.size();
   const int degree = static_cast<int>(std::min(full, distinct_currents(s.runs))) - 1;
-  std::vector<double> a_poly(s.alpha_poly.poly.coefficients.begin(),
-                             s.alpha_poly.poly.coefficients.begin() + degree + 1);
-  std::vector<double> k_poly(s.k0_poly.poly.coefficients.begin(),
-                             s.k0_poly.poly.coefficients.begin() + degree + 1);
+  const auto head = [&](std::vector<double> c) {
+    c.resize(static_cast<std::size_t>(degree + 1));
+    return c;
+  };
+  std::vector<double> a_poly = head(s.alpha_poly.poly.coefficients);
+  std::vector<double> k_poly = head(s.k0_poly.poly.coefficients);
+  std::vector<double> log_a = head(start_polynomial(
+      s, degree, [](const RunFit& r) { return std::log(r.params.value.A); },
+      [](const RunFit& r) { return r.params.std_error.A / r.params.value.A; }));
+  std::vector<double> c0_poly = head(start_polynomial(
+      s, degree, [](const RunFit& r) { return r.params.value.c0; },
+      [](const RunFit& r) { return r.params.std_error.c0; }));
 
   std::vector<FitData> data;
   int substeps = 1;
@@ -151,15 +167,17 @@ JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
     for (Eigen::Index b = 0; b < n; b += kChunkSamples)
       problem.AddResidualBlock(
           new JointRunCost(*t, b, std::min<Eigen::Index>(kChunkSamples, n - b), degree), nullptr,
-          shape.data(), c0f0, a_poly.data(), k_poly.data());
+          shared_shape.data(), log_a.data(), c0_poly.data(), &f0, a_poly.data(), k_poly.data());
   }
-  problem.SetParameterLowerBound(shape.data(), 0, 1e-6);
+  // As in the per-run fits (|r| ≤ 1000 only stops runaway iterates; 1 ≤ n ≤ 5).
+  problem.SetParameterLowerBound(shared_shape.data(), 0, -1000.0);
+  problem.SetParameterUpperBound(shared_shape.data(), 0, 1000.0);
   if (coding.free_n) {
-    problem.SetParameterLowerBound(shape.data(), 2, 1.0);
-    problem.SetParameterUpperBound(shape.data(), 2, 5.0);
+    problem.SetParameterLowerBound(shared_shape.data(), 1, 1.0);
+    problem.SetParameterUpperBound(shared_shape.data(), 1, 5.0);
   }
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // 12 parameters, ~20 000 residuals
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // ≤ 18 parameters, ~20 000 residuals
   so.max_num_iterations = o.max_iterations;
   so.function_tolerance = 1e-12;
   so.gradient_tolerance = 1e-14;
@@ -170,13 +188,19 @@ JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
   ceres::Solve(so, &problem, &summary);
 
   JointFit j;
-  j.model.shape = decode_shape(coding, shape.data());
-  j.model.c0 = c0f0[0];
-  j.model.f0 = c0f0[1];
-  a_poly.resize(full, 0.0);
-  k_poly.resize(full, 0.0);
-  j.model.alpha.coefficients = a_poly;
-  j.model.k0.coefficients = k_poly;
+  const auto padded = [&](std::vector<double> c) {
+    c.resize(full, 0.0);
+    return c;
+  };
+  j.model.log_A.coefficients = padded(log_a);
+  j.model.c0_poly.coefficients = padded(c0_poly);
+  const double A0 = std::exp(log_a[0]), r = shared_shape[0];
+  j.model.shape = {0.5 * A0 * (1 + r), 0.5 * A0 * (1 - r), A0,
+                   coding.free_n ? shared_shape[1] : 2.0};
+  j.model.c0 = c0_poly[0];
+  j.model.f0 = f0;
+  j.model.alpha.coefficients = padded(a_poly);
+  j.model.k0.coefficients = padded(k_poly);
   j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
   j.termination = summary.message;
   j.iterations = static_cast<int>(summary.iterations.size()) - 1;
@@ -243,7 +267,7 @@ std::string FitSummary::BriefReport() const {
   }
   const CurrentModel& m = joint.model;
   std::snprintf(line, sizeof line,
-                "joint model: gamma %.5g  beta %.5g  A %.5g  n %.3g  c0 %.5g  f0 %.5g  rmse %.3f N  "
+                "joint model (shape, c0 at 0 A): gamma %.5g  beta %.5g  A %.5g  n %.3g  c0 %.5g  f0 %.5g  rmse %.3f N  "
                 "(%s, %d iterations)\n",
                 m.shape.gamma, m.shape.beta, m.shape.A, m.shape.n, m.c0, m.f0, joint.rmse_n,
                 joint.converged ? "converged" : "NOT converged", joint.iterations);
@@ -258,6 +282,10 @@ std::string FitSummary::BriefReport() const {
   };
   poly("alpha", m.alpha);
   poly("k0", m.k0);
+  if (m.shape_varies()) {
+    poly("ln A", m.log_A);
+    poly("c0", m.c0_poly);
+  }
   std::snprintf(line, sizeof line, "total %.1f ms\n", 1e3 * seconds);
   o << line;
   return o.str();

@@ -98,11 +98,18 @@ struct PolynomialFit {
 PolynomialFit fit_polynomial(const std::vector<double>& currents, const std::vector<double>& values,
                              const std::vector<double>& std_errors, int degree = 3);
 
-// The current-dependent model: shared shape, c0, f0; α(I), k0(I) polynomials.
+// The current-dependent model: α(I), k0(I) polynomials; shape and c0 either
+// shared (the thesis's construction: `log_A` and `c0_poly` empty) or, as mrid
+// fits it, A(I) = exp(log_A(I)) and c0(I) polynomials too, with the asymmetry
+// r = (γ − β)/A and n of `shape` and f0 shared.
 struct CurrentModel {
-  HysteresisShape shape;
-  double c0 = 0.0, f0 = 0.0;
+  HysteresisShape shape;     // the shape at 0 A when A varies
+  double c0 = 0.0, f0 = 0.0; // c0 at 0 A when it varies
   Polynomial alpha, k0;
+  Polynomial log_A, c0_poly;
+  bool shape_varies() const { return !log_A.coefficients.empty(); }
+  HysteresisShape shape_at(double current_a) const;
+  double c0_at(double current_a) const;
   BoucWenParams at(double current_a) const;
 };
 

@@ -106,7 +106,8 @@ json to_json(const JointFit& joint) {
   const CurrentModel& m = joint.model;
   return {{"n", m.shape.n}, {"A", m.shape.A}, {"beta", m.shape.beta}, {"gamma", m.shape.gamma},
           {"c0", m.c0}, {"f0", m.f0}, {"alpha_poly", m.alpha.coefficients},
-          {"k0_poly", m.k0.coefficients}, {"converged", joint.converged},
+          {"k0_poly", m.k0.coefficients}, {"log_A_poly", m.log_A.coefficients},
+          {"c0_poly", m.c0_poly.coefficients}, {"converged", joint.converged},
           {"termination", joint.termination}, {"iterations", joint.iterations},
           {"rmse_n", number(joint.rmse_n)}, {"seconds", joint.seconds}};
 }
@@ -236,6 +237,9 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
   cm.f0 = rd.num(m, "f0", "model.");
   cm.alpha.coefficients = rd.nums(m, "alpha_poly", "model.");
   cm.k0.coefficients = rd.nums(m, "k0_poly", "model.");
+  // Absent (records of the thesis mode, or from before): shape and c0 shared.
+  if (m.contains("log_A_poly")) cm.log_A.coefficients = rd.nums(m, "log_A_poly", "model.");
+  if (m.contains("c0_poly")) cm.c0_poly.coefficients = rd.nums(m, "c0_poly", "model.");
   r.summary.joint.converged = m.value("converged", true);
   r.summary.joint.termination = m.value("termination", "");
   r.summary.joint.iterations = m.value("iterations", 0);

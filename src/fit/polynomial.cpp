@@ -52,8 +52,20 @@ PolynomialFit fit_polynomial(const std::vector<double>& currents, const std::vec
   return fit;
 }
 
+HysteresisShape CurrentModel::shape_at(double current_a) const {
+  if (!shape_varies()) return shape;
+  const double A = std::exp(log_A(current_a));
+  const double r = (shape.gamma - shape.beta) / shape.A;
+  return {0.5 * A * (1.0 + r), 0.5 * A * (1.0 - r), A, shape.n};
+}
+
+double CurrentModel::c0_at(double current_a) const {
+  return c0_poly.coefficients.empty() ? c0 : c0_poly(current_a);
+}
+
 BoucWenParams CurrentModel::at(double current_a) const {
-  return {shape.gamma, shape.beta, shape.A, c0, k0(current_a), alpha(current_a), f0, shape.n};
+  const HysteresisShape s = shape_at(current_a);
+  return {s.gamma, s.beta, s.A, c0_at(current_a), k0(current_a), alpha(current_a), f0, s.n};
 }
 
 }  // namespace mrid

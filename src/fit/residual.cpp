@@ -202,31 +202,33 @@ JointRunCost::JointRunCost(const Trajectory& trajectory, Eigen::Index begin, Eig
                            int degree)
     : trajectory_(trajectory), begin_(begin), count_(count), degree_(degree) {
   set_num_residuals(static_cast<int>(count));
-  *mutable_parameter_block_sizes() = {trajectory.coding().size(), 2, degree + 1, degree + 1};
+  const int m = degree + 1;
+  *mutable_parameter_block_sizes() = {trajectory.coding().size() - 1, m, m, 1, m, m};
 }
 
 bool JointRunCost::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
-  const auto view = trajectory_.at(p[0], jacobians && jacobians[0]);
   const FitData& d = trajectory_.data();
-  const int m = degree_ + 1;
+  const int m = degree_ + 1, ks = trajectory_.coding().size();
   Eigen::VectorXd powers(m);
   for (int j = 0; j < m; ++j) powers[j] = std::pow(d.current_a, j);
-  const Eigen::Map<const Eigen::VectorXd> a_poly(p[2], m), k_poly(p[3], m);
-  const double c0 = p[1][0], f0 = p[1][1];
-  const double alpha = a_poly.dot(powers), k0 = k_poly.dot(powers);
+  using Vec = Eigen::Map<const Eigen::VectorXd>;
+  const double A = std::exp(Vec(p[1], m).dot(powers));
+  double shape[3] = {A, p[0][0], ks > 2 ? p[0][1] : 0.0};  // [A, r(, n)] of this run's current
+  const bool need_dz = jacobians && (jacobians[0] || jacobians[1]);
+  const auto view = trajectory_.at(shape, need_dz);
+  const double c0 = Vec(p[2], m).dot(powers), f0 = p[3][0];
+  const double alpha = Vec(p[4], m).dot(powers), k0 = Vec(p[5], m).dot(powers);
   const Eigen::Index b = begin_, n = count_;
   if (!chunk_residuals(d, view.z, b, n, c0, k0, alpha, f0, residuals)) return false;
   if (!jacobians) return true;
   if (jacobians[0])
-    Eigen::Map<RowMat>(jacobians[0], n, trajectory_.coding().size()) =
-        alpha * view.dz.middleRows(b, n);
-  if (jacobians[1]) {
-    Eigen::Map<RowMat> J(jacobians[1], n, 2);
-    J.col(0) = d.v().segment(b, n);
-    J.col(1).setOnes();
-  }
-  if (jacobians[2]) Eigen::Map<RowMat>(jacobians[2], n, m) = view.z.segment(b, n) * powers.transpose();
-  if (jacobians[3]) Eigen::Map<RowMat>(jacobians[3], n, m) = d.x().segment(b, n) * powers.transpose();
+    Eigen::Map<RowMat>(jacobians[0], n, ks - 1) = alpha * view.dz.middleRows(b, n).rightCols(ks - 1);
+  if (jacobians[1])  // ∂A/∂(ln A coefficient j) = A·I^j
+    Eigen::Map<RowMat>(jacobians[1], n, m) = (alpha * A) * view.dz.col(0).segment(b, n) * powers.transpose();
+  if (jacobians[2]) Eigen::Map<RowMat>(jacobians[2], n, m) = d.v().segment(b, n) * powers.transpose();
+  if (jacobians[3]) Eigen::Map<Eigen::VectorXd>(jacobians[3], n).setOnes();
+  if (jacobians[4]) Eigen::Map<RowMat>(jacobians[4], n, m) = view.z.segment(b, n) * powers.transpose();
+  if (jacobians[5]) Eigen::Map<RowMat>(jacobians[5], n, m) = d.x().segment(b, n) * powers.transpose();
   return true;
 }
 

@@ -106,7 +106,12 @@ class RunCost final : public ceres::CostFunction {
   Eigen::Index begin_, count_;
 };
 
-// Joint model, same chunking: blocks (shape, [c0, f0], α-poly, k0-poly).
+// Joint model, same chunking. The shape's A and the viscous c0 vary with
+// current like α and k0 (on real dampers they do: the UTFSM damper's per-run
+// A falls from 15 to 3.8 and c0 rises from 1.1 to 4.0 N·s/mm between 0 and
+// 1 A), the asymmetry r and f0 are shared. Blocks: ([r(, n)], ln A-poly,
+// c0-poly, [f0], α-poly, k0-poly), polynomials of `degree` in the current;
+// A = exp(ln A-poly) keeps z bounded at every current.
 class JointRunCost final : public ceres::CostFunction {
  public:
   JointRunCost(const Trajectory& trajectory, Eigen::Index begin, Eigen::Index count, int degree);

@@ -195,11 +195,21 @@ void joint_model(std::ostream& o, const Page& p) {
   const FitSummary& s = p.record.summary;
   const JointFit& j = s.joint;
   const HysteresisShape& sh = j.model.shape;
-  o << "<h3>Joint current-dependent model</h3>\n<table class=\"meta\">\n"
-    << "<tr><td>shape</td><td>γ = " << fmt("%.5g", sh.gamma) << ", β = " << fmt("%.5g", sh.beta)
-    << ", A = " << fmt("%.5g", sh.A) << ", n = " << fmt("%.4g", sh.n) << "</td></tr>\n"
-    << "<tr><td>c0, f0</td><td>c0 = " << fmt("%.5g", j.model.c0)
-    << " N·s/mm, f0 = " << fmt("%.5g", j.model.f0) << " N</td></tr>\n"
+  o << "<h3>Joint current-dependent model</h3>\n<table class=\"meta\">\n";
+  if (j.model.shape_varies()) {
+    o << "<tr><td>shape</td><td>A(I) = exp(" << polynomial_text(j.model.log_A)
+      << "), r = (γ − β)/A = " << fmt("%.5g", (sh.gamma - sh.beta) / sh.A)
+      << ", n = " << fmt("%.4g", sh.n) << " (at 0 A: γ = " << fmt("%.5g", sh.gamma)
+      << ", β = " << fmt("%.5g", sh.beta) << ", A = " << fmt("%.5g", sh.A) << ")</td></tr>\n"
+      << "<tr><td>c0(I) [N·s/mm], f0</td><td>" << polynomial_text(j.model.c0_poly)
+      << "; f0 = " << fmt("%.5g", j.model.f0) << " N</td></tr>\n";
+  } else {
+    o << "<tr><td>shape</td><td>γ = " << fmt("%.5g", sh.gamma) << ", β = " << fmt("%.5g", sh.beta)
+      << ", A = " << fmt("%.5g", sh.A) << ", n = " << fmt("%.4g", sh.n) << "</td></tr>\n"
+      << "<tr><td>c0, f0</td><td>c0 = " << fmt("%.5g", j.model.c0)
+      << " N·s/mm, f0 = " << fmt("%.5g", j.model.f0) << " N</td></tr>\n";
+  }
+  o
     << "<tr><td>α(I) [N]</td><td>" << polynomial_text(j.model.alpha) << "</td></tr>\n"
     << "<tr><td>k0(I) [N/mm]</td><td>" << polynomial_text(j.model.k0) << "</td></tr>\n"
     << "<tr><td>fit</td><td>RMSE " << fmt("%.3f", j.rmse_n) << " N over all runs, "

@@ -1,5 +1,6 @@
 // Building the grids from the current-dependent model.
 #include <algorithm>
+#include <vector>
 #include <cmath>
 #include <limits>
 
@@ -120,6 +121,60 @@ void fill_model_branch(const CurrentModel& m, const TableSet& t, const BranchSta
   }
 }
 
+// A shape that varies with current: one steady loop per grid current (the
+// state x at a velocity is the stroke's, z the shape's), forward cells exact
+// at the grid currents; the inverse inverts F(I) linear between them — the
+// interpolation a controller applies to the forward grid.
+void fill_varying_branch(const CurrentModel& m, TableSet& t, const std::vector<BranchStates>& states,
+                         bool accelerating) {
+  const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size(), nf = t.force_n.size();
+  Grid& force = accelerating ? t.force_accel_n : t.force_decel_n;
+  FlagGrid<std::uint8_t>& flags = accelerating ? t.force_accel_flags : t.force_decel_flags;
+  Grid& current = accelerating ? t.current_accel_a : t.current_decel_a;
+  FlagGrid<std::uint8_t>& saturation =
+      accelerating ? t.current_accel_saturation : t.current_decel_saturation;
+  force = {ni, nv, std::vector<double>(ni * nv)};
+  flags = {ni, nv, std::vector<std::uint8_t>(ni * nv, kForwardExact)};
+  current = {nv, nf, std::vector<double>(nv * nf)};
+  saturation = {nv, nf, std::vector<std::uint8_t>(nv * nf, kAchieved)};
+  const double peak = t.peak_velocity_mm_s;
+  for (std::size_t i = 0; i < ni; ++i) {
+    const BranchStates& s = states[i];
+    const BoucWenParams p = m.at(t.current_a[i]);
+    for (std::size_t j = 0; j < nv; ++j) {
+      const double v = std::clamp(t.velocity_mm_s[j], -peak, peak);
+      const double x = accelerating ? s.x_accel_mm[j] : s.x_decel_mm[j];
+      const double z = accelerating ? s.z_accel[j] : s.z_decel[j];
+      force.values[i * nv + j] = p.c0 * v + p.f0 + p.k0 * x + p.alpha * z;
+      if (s.clamped[j]) flags.values[i * nv + j] = kBeyondPeakVelocity;
+    }
+  }
+  for (std::size_t j = 0; j < nv; ++j) {
+    const auto F = [&](double I) {
+      const auto hi = std::upper_bound(t.current_a.begin(), t.current_a.end(), I);
+      const std::size_t k = std::clamp<std::size_t>(
+          static_cast<std::size_t>(hi - t.current_a.begin()), 1, ni - 1);
+      const double w = (I - t.current_a[k - 1]) / (t.current_a[k] - t.current_a[k - 1]);
+      return (1 - w) * force.values[(k - 1) * nv + j] + w * force.values[k * nv + j];
+    };
+    for (std::size_t k = 0; k < nf; ++k) {
+      const InverseResult r = solve_current(F, t.current_a, t.force_n[k]);
+      current.values[j * nf + k] = r.current_a;
+      saturation.values[j * nf + k] = r.saturation;
+    }
+  }
+}
+
+void fill_varying_shape(const CurrentModel& m, const Stroke& stroke, const TableOptions& options,
+                        TableSet& t) {
+  std::vector<BranchStates> states;
+  for (double I : t.current_a)
+    states.push_back(
+        steady_branch_states(m.shape_at(I), stroke, t.velocity_mm_s, options.steps_per_cycle));
+  fill_varying_branch(m, t, states, true);
+  fill_varying_branch(m, t, states, false);
+}
+
 }  // namespace
 
 std::vector<double> axis_values(const AxisRange& r, const std::string& name) {
@@ -172,6 +227,10 @@ TableSet build_tables(const CurrentModel& model, const Stroke& stroke,
   t.force_n = axis_values(options.force_n, "force");
   t.peak_velocity_mm_s = stroke.peak_velocity_mm_s();
   t.source = "model";
+  if (model.shape_varies()) {
+    fill_varying_shape(model, stroke, options, t);
+    return t;
+  }
   // z depends on the shape only, so one steady loop serves every current.
   const BranchStates s =
       steady_branch_states(model.shape, stroke, t.velocity_mm_s, options.steps_per_cycle);

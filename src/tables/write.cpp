@@ -37,7 +37,8 @@ json axis_json(const AxisRange& a) { return {{"min", a.min}, {"max", a.max}, {"s
 json model_json(const CurrentModel& m) {
   return {{"n", m.shape.n},         {"A", m.shape.A},   {"beta", m.shape.beta},
           {"gamma", m.shape.gamma}, {"c0", m.c0},       {"f0", m.f0},
-          {"alpha_poly", m.alpha.coefficients}, {"k0_poly", m.k0.coefficients}};
+          {"alpha_poly", m.alpha.coefficients}, {"k0_poly", m.k0.coefficients},
+          {"log_A_poly", m.log_A.coefficients}, {"c0_poly", m.c0_poly.coefficients}};
 }
 
 json notes_json(const TableSet& t) {
