@@ -31,4 +31,5 @@ TEST_CASE("forward tables of the fitted fixture model are within 5 N of the trut
   // issue's bar; a fit with the seed's biases misses it by several times.
   INFO("worst |ΔF| = " << worst << " N");
   CHECK(worst < 5.0);
+  WARN("forward tables of the fitted fixture vs the truth's: worst |dF| = " << worst << " N");
 }
