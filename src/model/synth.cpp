@@ -82,8 +82,6 @@ struct Kinematics {
   Eigen::VectorXd t, x, v, z;
 };
 
-struct PathPoint;
-Kinematics rig_kinematics(const SynthOptions& o);
 
 // Displacement and velocity of a RigProfile motion at time t.
 struct PathPoint {
@@ -115,28 +113,9 @@ PathPoint rig_path(const RigProfile& p, const Stroke& s, double t) {
   return {x, v};
 }
 
-// The stroke and its hysteretic state, shared by all runs because z depends
-// only on the shape parameters, which do not vary with current.
-Kinematics stroke_kinematics(const SynthOptions& o) {
-  if (o.profile.active()) return rig_kinematics(o);
-  const auto n = static_cast<Eigen::Index>(std::llround(o.duration_s * o.sample_rate_hz));
-  const double w = 2.0 * M_PI * o.stroke.frequency_hz;
-  const double X = o.stroke.amplitude_mm;
-  Kinematics k;
-  k.t.resize(n);
-  k.x.resize(n);
-  k.v.resize(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    k.t[i] = static_cast<double>(i) / o.sample_rate_hz;
-    k.x[i] = X * std::sin(w * k.t[i]);
-    k.v[i] = X * w * std::cos(w * k.t[i]);
-  }
-  k.z = integrate_z_cvode(o.truth.shape(), [=](double t) { return X * w * std::cos(w * t); },
-                          k.t, 0.0);
-  return k;
-}
-
-Kinematics rig_kinematics(const SynthOptions& o) {
+// x and v sampled at k/fs, and z from CVODE along the same path.
+template <typename Path>
+Kinematics sampled_kinematics(const SynthOptions& o, Path path) {
   const auto n = static_cast<Eigen::Index>(std::llround(o.duration_s * o.sample_rate_hz));
   Kinematics k;
   k.t.resize(n);
@@ -144,15 +123,23 @@ Kinematics rig_kinematics(const SynthOptions& o) {
   k.v.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) {
     k.t[i] = static_cast<double>(i) / o.sample_rate_hz;
-    const PathPoint p = rig_path(o.profile, o.stroke, k.t[i]);
+    const PathPoint p = path(k.t[i]);
     k.x[i] = p.x;
     k.v[i] = p.v;
   }
-  const RigProfile profile = o.profile;
-  const Stroke stroke = o.stroke;
-  k.z = integrate_z_cvode(o.truth.shape(),
-                          [=](double t) { return rig_path(profile, stroke, t).v; }, k.t, 0.0);
+  k.z = integrate_z_cvode(o.truth.shape(), [&](double t) { return path(t).v; }, k.t, 0.0);
   return k;
+}
+
+// The stroke and its hysteretic state, shared by all runs because z depends
+// only on the shape parameters, which do not vary with current.
+Kinematics stroke_kinematics(const SynthOptions& o) {
+  if (o.profile.active())
+    return sampled_kinematics(o, [&](double t) { return rig_path(o.profile, o.stroke, t); });
+  const double w = 2.0 * M_PI * o.stroke.frequency_hz;
+  const double X = o.stroke.amplitude_mm;
+  return sampled_kinematics(
+      o, [=](double t) { return PathPoint{X * std::sin(w * t), X * w * std::cos(w * t)}; });
 }
 
 SynthRun make_run(const SynthOptions& o, const Kinematics& k, std::size_t run_index) {
