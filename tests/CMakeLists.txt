@@ -15,5 +15,7 @@ foreach(src ${test_sources})
     MRID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MRID_BINARY="$<TARGET_FILE:mrid>")
   add_dependencies(${name} mrid)
-  catch_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  # A name CTest mangles (it splits at ";") would match no test case: fail
+  # then instead of passing with "No tests ran".
+  catch_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests)
 endforeach()

@@ -162,7 +162,7 @@ TEST_CASE("the batch config file sets [filter], [span], [fit] and names bad keys
   CHECK_THAT(error_of([&] { parse_batch_config(t / "syntax.toml"); }), Contains("syntax.toml:1"));
 }
 
-TEST_CASE("mrid batch mirrors the tree; a broken campaign fails alone, named in batch.json") {
+TEST_CASE("mrid batch mirrors the tree, a broken campaign fails alone, named in batch.json") {
   TempDir t;
   const fs::path root = t / "archive", out = t / "out";
   copy_bench(root / "bench");
@@ -196,7 +196,7 @@ TEST_CASE("mrid batch mirrors the tree; a broken campaign fails alone, named in 
   CHECK_FALSE(any_temporary_below(out));
 }
 
-TEST_CASE("a second run skips up-to-date campaigns; --force and changed inputs refit") {
+TEST_CASE("a second run skips up-to-date campaigns, --force and changed inputs refit") {
   TempDir t;
   const fs::path root = t / "archive", out = t / "out";
   copy_bench(root / "a");
@@ -244,7 +244,7 @@ TEST_CASE("a second run skips up-to-date campaigns; --force and changed inputs r
   CHECK(fs::exists(out / "a" / "force_accel.csv"));
 }
 
-TEST_CASE("single campaigns run by --list, --only and --index; a plain run merges them") {
+TEST_CASE("single campaigns run by --list, --only and --index, a plain run merges them") {
   TempDir t;
   const fs::path root = t / "archive", out = t / "out";
   copy_bench(root / "x" / "one");

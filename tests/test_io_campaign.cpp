@@ -434,7 +434,7 @@ TEST_CASE("errors in a segment name the file and the segment", "[io][campaign]")
              Contains("r.mat: segment 0") && Contains("only CSV/text exports"));
 }
 
-TEST_CASE("per-run columns and sample rates; equal currents keep manifest order", "[io][campaign]") {
+TEST_CASE("per-run columns and sample rates, equal currents keep manifest order", "[io][campaign]") {
   TempDir dir;
   write_file(dir / "fast.txt", daq_export(6, {{3, "DAQ Pause"}, {4, "DAQ Resume"}}));
   // The slow file wires the channels the other way round, has a time column, a

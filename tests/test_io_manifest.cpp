@@ -385,7 +385,7 @@ TEST_CASE("without [columns] a run's columns are the bench defaults", "[io][mani
   CHECK_FALSE(m.runs[0].segment);
 }
 
-TEST_CASE("several runs may share a current; one acquisition may not be listed twice",
+TEST_CASE("several runs may share a current, one acquisition may not be listed twice",
           "[io][manifest]") {
   ManifestFolder folder(R"(sample_rate_hz = 800
 [columns]

@@ -92,7 +92,7 @@ TEST_CASE("real sine recordings: per-run error of the thesis model", "[real][fit
   }
 }
 
-TEST_CASE("real sine recordings: three strokes in one campaign; tables need --stroke",
+TEST_CASE("real sine recordings: three strokes in one campaign, tables need --stroke",
           "[real][tables]") {
   const RealFit& f = real_fit();
   const std::vector<mrid::Stroke> strokes = mrid::distinct_strokes(f.runs);

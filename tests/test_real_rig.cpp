@@ -79,7 +79,7 @@ TEST_CASE("synthetic rig: the window is the held cycles, without lead-in or ramp
   CHECK(fitted_loop_error(run, truth) < 0.005);
 }
 
-TEST_CASE("synthetic rig: a pause inside the record splits it; the longer hold is fitted",
+TEST_CASE("synthetic rig: a pause inside the record splits it, the longer hold is fitted",
           "[real][signal]") {
   mrid::SynthOptions o = rig_options(0.3);
   o.profile.hold_cycles = 5.0;

@@ -250,7 +250,7 @@ TEST_CASE("a manifest campaign's runs are found and rebuilt as fitted") {
   }
 }
 
-TEST_CASE("unconverged fits get a warning banner; names are HTML-escaped") {
+TEST_CASE("unconverged fits get a warning banner, names are HTML-escaped") {
   PrivateTmp tmp;
   TempDir out;
   FitRecord record = bench_record();

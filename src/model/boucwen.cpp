@@ -1,6 +1,8 @@
 #include "model/boucwen.h"
 
 #include <algorithm>
+#include <atomic>
+#include <thread>
 #include <cmath>
 #include <numeric>
 
@@ -104,10 +106,49 @@ double branch_phase(double v_over_peak, bool accelerating) {
 
 }  // namespace
 
-BranchStates steady_branch_states(const HysteresisShape& s, const Stroke& stroke,
-                                  const std::vector<double>& velocities,
-                                  int max_steps_per_cycle) {
+namespace {
+
+// The phases a steady loop is integrated over: a uniform grid (for accuracy)
+// plus every target phase, plus the stroke's turning points so each interval
+// has one direction. The same for every shape.
+struct BranchGrid {
+  struct Target {
+    double phase;
+    std::size_t index;
+    bool accelerating;
+  };
+  std::vector<Target> targets;
+  std::vector<double> phases;
+  Eigen::VectorXd x;
+  double dx_max = 0.0;
+  std::vector<bool> clamped;
+};
+
+BranchGrid branch_grid(const Stroke& stroke, const std::vector<double>& velocities,
+                       int max_steps_per_cycle) {
   const double peak = stroke.peak_velocity_mm_s();
+  BranchGrid g;
+  g.targets.reserve(2 * velocities.size());
+  for (std::size_t i = 0; i < velocities.size(); ++i) {
+    g.clamped.push_back(std::abs(velocities[i]) > peak);
+    for (bool acc : {false, true})
+      g.targets.push_back({branch_phase(velocities[i] / peak, acc), i, acc});
+  }
+  g.phases.resize(max_steps_per_cycle + 1);
+  for (int k = 0; k <= max_steps_per_cycle; ++k) g.phases[k] = kTwoPi * k / max_steps_per_cycle;
+  g.phases.push_back(0.5 * M_PI);
+  g.phases.push_back(1.5 * M_PI);
+  for (const auto& t : g.targets) g.phases.push_back(t.phase);
+  std::sort(g.phases.begin(), g.phases.end());
+  g.phases.erase(std::unique(g.phases.begin(), g.phases.end()), g.phases.end());
+  g.x = stroke_x(stroke, Eigen::Map<const Eigen::VectorXd>(g.phases.data(),
+                                                           static_cast<Eigen::Index>(g.phases.size())));
+  g.dx_max = stroke.amplitude_mm * kTwoPi / max_steps_per_cycle;
+  return g;
+}
+
+BranchStates branch_states_on(const BranchGrid& g, const HysteresisShape& s,
+                              const std::vector<double>& velocities) {
   const std::size_t m = velocities.size();
   BranchStates out;
   out.velocity_mm_s = velocities;
@@ -115,43 +156,43 @@ BranchStates steady_branch_states(const HysteresisShape& s, const Stroke& stroke
   out.z_accel.resize(m);
   out.x_decel_mm.resize(m);
   out.z_decel.resize(m);
-  out.clamped.resize(m);
-
-  // Phases to visit: a uniform grid (for accuracy) plus every target phase,
-  // plus the stroke's turning points so each interval has one direction.
-  struct Target {
-    double phase;
-    std::size_t index;
-    bool accelerating;
-  };
-  std::vector<Target> targets;
-  targets.reserve(2 * m);
-  for (std::size_t i = 0; i < m; ++i) {
-    out.clamped[i] = std::abs(velocities[i]) > peak;
-    for (bool acc : {false, true})
-      targets.push_back({branch_phase(velocities[i] / peak, acc), i, acc});
-  }
-  std::vector<double> phases(max_steps_per_cycle + 1);
-  for (int k = 0; k <= max_steps_per_cycle; ++k) phases[k] = kTwoPi * k / max_steps_per_cycle;
-  phases.push_back(0.5 * M_PI);
-  phases.push_back(1.5 * M_PI);
-  for (const auto& t : targets) phases.push_back(t.phase);
-  std::sort(phases.begin(), phases.end());
-  phases.erase(std::unique(phases.begin(), phases.end()), phases.end());
-
-  Eigen::VectorXd phase_vec = Eigen::Map<Eigen::VectorXd>(phases.data(), phases.size());
-  const Eigen::VectorXd x = stroke_x(stroke, phase_vec);
-  const double dx_max = stroke.amplitude_mm * kTwoPi / max_steps_per_cycle;
-  const int substeps = rk4_substeps(s, dx_max);
-  const double z0 = periodic_start_state(s, x, substeps);
-  const Eigen::VectorXd z = simulate_z(s, x, z0, substeps);
-
-  for (const auto& t : targets) {
+  out.clamped = g.clamped;
+  const int substeps = rk4_substeps(s, g.dx_max);
+  const double z0 = periodic_start_state(s, g.x, substeps);
+  const Eigen::VectorXd z = simulate_z(s, g.x, z0, substeps);
+  for (const auto& t : g.targets) {
     const auto k = static_cast<Eigen::Index>(
-        std::lower_bound(phases.begin(), phases.end(), t.phase) - phases.begin());
-    (t.accelerating ? out.x_accel_mm : out.x_decel_mm)[t.index] = x[k];
+        std::lower_bound(g.phases.begin(), g.phases.end(), t.phase) - g.phases.begin());
+    (t.accelerating ? out.x_accel_mm : out.x_decel_mm)[t.index] = g.x[k];
     (t.accelerating ? out.z_accel : out.z_decel)[t.index] = z[k];
   }
+  return out;
+}
+
+}  // namespace
+
+BranchStates steady_branch_states(const HysteresisShape& s, const Stroke& stroke,
+                                  const std::vector<double>& velocities,
+                                  int max_steps_per_cycle) {
+  return branch_states_on(branch_grid(stroke, velocities, max_steps_per_cycle), s, velocities);
+}
+
+std::vector<BranchStates> steady_branch_states(const std::vector<HysteresisShape>& shapes,
+                                               const Stroke& stroke,
+                                               const std::vector<double>& velocities,
+                                               int max_steps_per_cycle) {
+  const BranchGrid g = branch_grid(stroke, velocities, max_steps_per_cycle);
+  std::vector<BranchStates> out(shapes.size());
+  std::atomic<std::size_t> next{0};
+  const auto worker = [&] {
+    for (std::size_t i; (i = next++) < shapes.size();) out[i] = branch_states_on(g, shapes[i], velocities);
+  };
+  const unsigned threads = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(),
+                                                           static_cast<unsigned>(shapes.size())));
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
   return out;
 }
 

@@ -206,4 +206,12 @@ BranchStates steady_branch_states(const HysteresisShape& shape, const Stroke& st
                                   const std::vector<double>& velocities_mm_s,
                                   int max_steps_per_cycle = 8192);
 
+// The same for several shapes (one per grid current of a model whose shape
+// varies with current): the phase grid is built once, the shapes are
+// integrated in parallel (one thread per core).
+std::vector<BranchStates> steady_branch_states(const std::vector<HysteresisShape>& shapes,
+                                               const Stroke& stroke,
+                                               const std::vector<double>& velocities_mm_s,
+                                               int max_steps_per_cycle = 8192);
+
 }  // namespace mrid

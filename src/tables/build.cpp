@@ -167,10 +167,10 @@ void fill_varying_branch(const CurrentModel& m, TableSet& t, const std::vector<B
 
 void fill_varying_shape(const CurrentModel& m, const Stroke& stroke, const TableOptions& options,
                         TableSet& t) {
-  std::vector<BranchStates> states;
-  for (double I : t.current_a)
-    states.push_back(
-        steady_branch_states(m.shape_at(I), stroke, t.velocity_mm_s, options.steps_per_cycle));
+  std::vector<HysteresisShape> shapes;
+  for (double I : t.current_a) shapes.push_back(m.shape_at(I));
+  const std::vector<BranchStates> states =
+      steady_branch_states(shapes, stroke, t.velocity_mm_s, options.steps_per_cycle);
   fill_varying_branch(m, t, states, true);
   fill_varying_branch(m, t, states, false);
 }
