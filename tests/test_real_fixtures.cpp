@@ -86,7 +86,7 @@ TEST_CASE("real sine recordings: per-run error of the thesis model", "[real][fit
     } else {
       // 2 mm at 5 Hz, 40 samples per cycle: the measured loop has a notch at
       // ±400 N on each reversal (lost motion) that no Bouc-Wen loop follows;
-      // mrid reaches 7.6–9.3 % here (hand-cropped, mrid 0.1.0: 6–18 %).
+      // mrid reaches 4.9–6.6 % here (hand-cropped, mrid 0.1.0: 6–18 %).
       CHECK(r.nrmse <= 0.10);
     }
   }

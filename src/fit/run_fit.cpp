@@ -22,7 +22,8 @@ namespace {
 // R² below which more start points are tried: a Bouc-Wen fit in the right
 // basin explains over 99 % of the force variance even on real records (the
 // UTFSM sine tests: 0.983–0.998); their 2 mm fits are multi-modal and the
-// first four starts left two of them at R² 0.954 (16 % error).
+// first four starts left two of them at R² 0.954 (16 % error, together with
+// an integrator bug on long steps since fixed).
 constexpr double kGoodFitR2 = 0.99;
 constexpr int kMaxStartPoints = 8;
 
