@@ -3,17 +3,15 @@
 #include <ceres/ceres.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <memory>
-#include <mutex>
 #include <sstream>
-#include <thread>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "fit/fit.h"
 #include "fit/numeric_util.h"
 #include "fit/residual.h"
@@ -23,35 +21,6 @@ namespace mrid {
 using namespace fit_internal;
 
 namespace {
-
-int thread_count(int requested, std::size_t jobs) {
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  const unsigned n = requested > 0 ? static_cast<unsigned>(requested) : hw;
-  return static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(n, jobs)));
-}
-
-// Runs body(i) for i in [0, count) on `threads` threads; rethrows the first error.
-template <typename F>
-void parallel_for(std::size_t count, int threads, F body) {
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto worker = [&] {
-    for (std::size_t i; (i = next++) < count;) {
-      try {
-        body(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-}
 
 double weighted_mean(const std::vector<RunFit>& runs, double BoucWenParams::*field) {
   double sw = 0, s = 0;
@@ -100,15 +69,10 @@ JointFit single_run_model(const RunFit& r) {
   return j;
 }
 
-// Several strokes per current add runs, not currents: the polynomials' degree
-// is bounded by the distinct currents.
-std::size_t distinct_currents(const std::vector<RunFit>& runs) {
+std::vector<double> currents_of(const std::vector<RunFit>& runs) {
   std::vector<double> I;
   for (const RunFit& r : runs) I.push_back(r.current_a);
-  std::sort(I.begin(), I.end());
-  return static_cast<std::size_t>(
-      std::unique(I.begin(), I.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }) -
-      I.begin());
+  return I;
 }
 
 // Start coefficients of a per-run parameter's polynomial (weights 1/σ²).
@@ -139,7 +103,7 @@ JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
   // With fewer distinct currents than cubic coefficients the higher ones are
   // not identifiable: fit only as many as there are (reported padded with zeros).
   const std::size_t full = s.alpha_poly.poly.coefficients.size();
-  const int degree = static_cast<int>(std::min(full, distinct_currents(s.runs))) - 1;
+  const int degree = static_cast<int>(std::min(full, distinct_current_count(currents_of(s.runs)))) - 1;
   const auto head = [&](std::vector<double> c) {
     c.resize(static_cast<std::size_t>(degree + 1));
     return c;

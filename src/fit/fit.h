@@ -94,7 +94,12 @@ struct PolynomialFit {
   std::vector<double> residuals;  // per-run value − poly(current)
 };
 
-// Weighted least squares (weights 1/σ²) of degree `degree`.
+// Currents that differ by more than 1e-9 A (several strokes at one current
+// add runs, not currents): what bounds a polynomial's degree.
+std::size_t distinct_current_count(std::vector<double> currents);
+
+// Weighted least squares (weights 1/σ²) of degree `degree`, lowered to
+// distinct_current_count − 1 when there are fewer currents.
 PolynomialFit fit_polynomial(const std::vector<double>& currents, const std::vector<double>& values,
                              const std::vector<double>& std_errors, int degree = 3);
 

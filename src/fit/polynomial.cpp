@@ -14,6 +14,14 @@ double Polynomial::operator()(double current_a) const {
   return y;
 }
 
+std::size_t distinct_current_count(std::vector<double> currents) {
+  std::sort(currents.begin(), currents.end());
+  return static_cast<std::size_t>(
+      std::unique(currents.begin(), currents.end(),
+                  [](double a, double b) { return std::abs(a - b) < 1e-9; }) -
+      currents.begin());
+}
+
 PolynomialFit fit_polynomial(const std::vector<double>& currents, const std::vector<double>& values,
                              const std::vector<double>& std_errors, int degree) {
   const auto n = static_cast<Eigen::Index>(currents.size());
@@ -21,12 +29,7 @@ PolynomialFit fit_polynomial(const std::vector<double>& currents, const std::vec
     throw Error("fit_polynomial: currents, values and standard errors differ in length");
   // With fewer distinct currents than coefficients the cubic is undetermined
   // (several strokes at one current add runs, not currents): lower the degree.
-  std::vector<double> distinct = currents;
-  std::sort(distinct.begin(), distinct.end());
-  distinct.erase(std::unique(distinct.begin(), distinct.end(),
-                             [](double a, double b) { return std::abs(a - b) < 1e-9; }),
-                 distinct.end());
-  const int deg = std::min<int>(degree, static_cast<int>(distinct.size()) - 1);
+  const int deg = std::min<int>(degree, static_cast<int>(distinct_current_count(currents)) - 1);
   // Weights 1/σ²; a run without a usable σ gets the median weight.
   std::vector<double> w(n);
   std::vector<double> good;

@@ -1,12 +1,11 @@
 #include "model/boucwen.h"
 
 #include <algorithm>
-#include <atomic>
-#include <thread>
 #include <cmath>
 #include <numeric>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace mrid {
 
@@ -183,16 +182,8 @@ std::vector<BranchStates> steady_branch_states(const std::vector<HysteresisShape
                                                int max_steps_per_cycle) {
   const BranchGrid g = branch_grid(stroke, velocities, max_steps_per_cycle);
   std::vector<BranchStates> out(shapes.size());
-  std::atomic<std::size_t> next{0};
-  const auto worker = [&] {
-    for (std::size_t i; (i = next++) < shapes.size();) out[i] = branch_states_on(g, shapes[i], velocities);
-  };
-  const unsigned threads = std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(),
-                                                           static_cast<unsigned>(shapes.size())));
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
+  parallel_for(shapes.size(), thread_count(0, shapes.size()),
+               [&](std::size_t i) { out[i] = branch_states_on(g, shapes[i], velocities); });
   return out;
 }
 

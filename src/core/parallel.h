@@ -1,0 +1,44 @@
+// A minimal parallel loop over independent jobs (per-run fits, per-current
+// steady loops): a shared counter hands out indices to a few threads.
+#pragma once
+#include <algorithm>
+#include <atomic>
+#include <cstddef>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace mrid {
+
+// `requested` threads (0 = one per core), never more than there are jobs.
+inline int thread_count(int requested, std::size_t jobs) {
+  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned n = requested > 0 ? static_cast<unsigned>(requested) : hw;
+  return static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(n, jobs)));
+}
+
+// Runs body(i) for i in [0, count) on `threads` threads; rethrows the first error.
+template <typename F>
+void parallel_for(std::size_t count, int threads, F body) {
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto worker = [&] {
+    for (std::size_t i; (i = next++) < count;) {
+      try {
+        body(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace mrid
