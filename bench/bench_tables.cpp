@@ -1,23 +1,64 @@
-// Times build_tables at the default grid size (forward 111 × 196 and inverse
-// 196 × 103, both branches) for the thesis truth model; prints milliseconds.
+// Times `mrid tables` in process at the default grid size (forward 111 × 196
+// and inverse 196 × 103, both branches): building the grids, and writing all
+// eight files, for a fit.json given on the command line (default: the thesis
+// truth model, whose shape is shared by all currents). Prints milliseconds,
+// best of 7; with a fit.json of a varying-shape joint model (the default fit)
+// the build has one steady loop per grid current.
+//
+//   build/bench/bench_tables [FIT_JSON]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <unistd.h>
 
+#include "core/error.h"
+#include "fit/fit_json.h"
 #include "report/truth_compare.h"
 #include "tables/tables.h"
 
-int main() {
-  const mrid::CurrentModel m = mrid::truth_current_model();  // the thesis truth
-  const mrid::Stroke stroke{4.0, 4.0};
-  double best_ms = 1e300;
-  for (int rep = 0; rep < 5; ++rep) {
+namespace {
+
+double best_ms(const std::function<void()>& f) {
+  double best = 1e300;
+  for (int rep = 0; rep < 7; ++rep) {
     const auto t0 = std::chrono::steady_clock::now();
-    const mrid::TableSet t = mrid::build_tables(m, stroke, {});
+    f();
     const auto t1 = std::chrono::steady_clock::now();
-    best_ms = std::min(best_ms, std::chrono::duration<double, std::milli>(t1 - t0).count());
-    if (t.current_accel_a.values.empty()) return 1;
+    best = std::min(best, std::chrono::duration<double, std::milli>(t1 - t0).count());
   }
-  std::printf("build_tables (default grids, 4 tables): %.2f ms (best of 5)\n", best_ms);
+  return best;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  namespace fs = std::filesystem;
+  mrid::CurrentModel model = mrid::truth_current_model();
+  mrid::Stroke stroke{4.0, 4.0};
+  std::string what = "thesis truth model";
+  if (argc > 1) {
+    const mrid::FitRecord record = mrid::read_fit_json(argv[1]);
+    model = record.summary.joint.model;
+    mrid::TableOptions o;
+    stroke = mrid::table_stroke(record, o, argv[1]);
+    what = argv[1];
+  }
+  mrid::TableSet t;
+  const double build = best_ms([&] { t = mrid::build_tables(model, stroke, {}); });
+  const fs::path dir = fs::temp_directory_path() / ("mrid-bench-tables-" + std::to_string(::getpid()));
+  mrid::TableProvenance p;
+  p.model = mrid::table_model_json(model);
+  p.stroke = stroke;
+  const double write = best_ms([&] { mrid::write_tables(dir, t, p); });
+  std::uintmax_t bytes = 0;
+  for (const auto& e : fs::directory_iterator(dir)) bytes += e.file_size();
+  fs::remove_all(dir);
+  std::printf("%s: build_tables %.2f ms, write_tables (8 files, %.1f MB) %.2f ms (best of 7)\n",
+              what.c_str(), build, bytes / 1e6, write);
   return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "bench_tables: %s\n", e.what());
+  return 1;
 }

@@ -367,3 +367,30 @@ TEST_CASE("mrid tables CLI: writes every file, warns beyond fitted currents, wri
   CHECK(small.force_n.size() == 5);
   CHECK(small.warnings.empty());
 }
+
+TEST_CASE("the monotone-column inverse returns exactly what the general scan returns") {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> step(0.0, 40.0), start(-300.0, 300.0);
+  std::vector<double> I;
+  for (int k = 0; k <= 110; ++k) I.push_back(0.01 * k);
+  std::size_t compared = 0;
+  for (int column = 0; column < 200; ++column) {
+    std::vector<double> F{start(rng)};
+    for (std::size_t k = 1; k < I.size(); ++k) F.push_back(F.back() + 1e-9 + step(rng));
+    if (column % 2) std::reverse(F.begin(), F.end());
+    const int monotone = mrid::lookup_detail::strict_monotonicity(F);
+    REQUIRE(monotone == (column % 2 ? -1 : 1));
+    // Targets beyond both ends, on the nodes themselves, and between them.
+    std::vector<double> targets = {F.front() - 1.0, F.back() + 1.0, F.front(), F.back(), F[37]};
+    for (int k = 0; k < 50; ++k) targets.push_back(F.front() + (F.back() - F.front()) * (k / 49.0));
+    for (double target : targets) {
+      const auto fast = mrid::lookup_detail::invert_strictly_monotone(I, F, target, monotone > 0);
+      const auto scan = mrid::lookup_detail::invert_piecewise_linear(I, F, target);
+      CHECK(fast.first == scan.first);
+      CHECK(fast.second == scan.second);
+      ++compared;
+    }
+  }
+  CHECK(compared == 200 * 55);
+  CHECK(mrid::lookup_detail::strict_monotonicity({1.0, 2.0, 2.0}) == 0);
+}

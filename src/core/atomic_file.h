@@ -6,6 +6,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <string_view>
 
 namespace mrid {
 
@@ -20,5 +21,8 @@ void write_atomically(const std::filesystem::path& target,
 // Convenience for text outputs.
 void write_text_atomically(const std::filesystem::path& target,
                            const std::function<void(std::ostream&)>& write);
+
+// Writes `bytes` (a file composed in memory) in one piece.
+void write_bytes_atomically(const std::filesystem::path& target, std::string_view bytes);
 
 }  // namespace mrid

@@ -121,7 +121,24 @@ struct BranchGrid {
   Eigen::VectorXd x;
   double dx_max = 0.0;
   std::vector<bool> clamped;
+  // For n = 2 the step is exact between any two samples of a monotone
+  // stretch, so the targets and the turning points are the whole grid (the
+  // uniform points would only repeat the same flow map in pieces).
+  std::vector<double> exact_phases;
+  Eigen::VectorXd exact_x;
+  Eigen::VectorXd turning_x;  // one closed cycle through the turning points only
 };
+
+std::vector<double> sorted_unique(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+  return v;
+}
+
+Eigen::VectorXd x_at(const Stroke& stroke, const std::vector<double>& phases) {
+  return stroke_x(stroke, Eigen::Map<const Eigen::VectorXd>(phases.data(),
+                                                             static_cast<Eigen::Index>(phases.size())));
+}
 
 BranchGrid branch_grid(const Stroke& stroke, const std::vector<double>& velocities,
                        int max_steps_per_cycle) {
@@ -133,15 +150,14 @@ BranchGrid branch_grid(const Stroke& stroke, const std::vector<double>& velociti
     for (bool acc : {false, true})
       g.targets.push_back({branch_phase(velocities[i] / peak, acc), i, acc});
   }
-  g.phases.resize(max_steps_per_cycle + 1);
-  for (int k = 0; k <= max_steps_per_cycle; ++k) g.phases[k] = kTwoPi * k / max_steps_per_cycle;
-  g.phases.push_back(0.5 * M_PI);
-  g.phases.push_back(1.5 * M_PI);
-  for (const auto& t : g.targets) g.phases.push_back(t.phase);
-  std::sort(g.phases.begin(), g.phases.end());
-  g.phases.erase(std::unique(g.phases.begin(), g.phases.end()), g.phases.end());
-  g.x = stroke_x(stroke, Eigen::Map<const Eigen::VectorXd>(g.phases.data(),
-                                                           static_cast<Eigen::Index>(g.phases.size())));
+  std::vector<double> fixed{0.0, 0.5 * M_PI, 1.5 * M_PI, kTwoPi};
+  for (const auto& t : g.targets) fixed.push_back(t.phase);
+  g.exact_phases = sorted_unique(fixed);
+  g.exact_x = x_at(stroke, g.exact_phases);
+  g.turning_x = x_at(stroke, {0.0, 0.5 * M_PI, 1.5 * M_PI, kTwoPi});
+  for (int k = 0; k <= max_steps_per_cycle; ++k) fixed.push_back(kTwoPi * k / max_steps_per_cycle);
+  g.phases = sorted_unique(std::move(fixed));
+  g.x = x_at(stroke, g.phases);
   g.dx_max = stroke.amplitude_mm * kTwoPi / max_steps_per_cycle;
   return g;
 }
@@ -156,13 +172,17 @@ BranchStates branch_states_on(const BranchGrid& g, const HysteresisShape& s,
   out.x_decel_mm.resize(m);
   out.z_decel.resize(m);
   out.clamped = g.clamped;
+  const bool exact = is_two(s.n);
+  const std::vector<double>& phases = exact ? g.exact_phases : g.phases;
+  const Eigen::VectorXd& x = exact ? g.exact_x : g.x;
   const int substeps = rk4_substeps(s, g.dx_max);
-  const double z0 = periodic_start_state(s, g.x, substeps);
-  const Eigen::VectorXd z = simulate_z(s, g.x, z0, substeps);
+  const double z0 = exact ? periodic_start_state(s, g.turning_x, 1)
+                          : periodic_start_state(s, x, substeps);
+  const Eigen::VectorXd z = simulate_z(s, x, z0, substeps);
   for (const auto& t : g.targets) {
     const auto k = static_cast<Eigen::Index>(
-        std::lower_bound(g.phases.begin(), g.phases.end(), t.phase) - g.phases.begin());
-    (t.accelerating ? out.x_accel_mm : out.x_decel_mm)[t.index] = g.x[k];
+        std::lower_bound(phases.begin(), phases.end(), t.phase) - phases.begin());
+    (t.accelerating ? out.x_accel_mm : out.x_decel_mm)[t.index] = x[k];
     (t.accelerating ? out.z_accel : out.z_decel)[t.index] = z[k];
   }
   return out;

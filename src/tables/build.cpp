@@ -127,7 +127,7 @@ void fill_model_branch(const CurrentModel& m, const TableSet& t, const BranchSta
 // interpolation a controller applies to the forward grid.
 void fill_varying_branch(const CurrentModel& m, TableSet& t, const std::vector<BranchStates>& states,
                          bool accelerating) {
-  const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size(), nf = t.force_n.size();
+  const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size();
   Grid& force = accelerating ? t.force_accel_n : t.force_decel_n;
   FlagGrid<std::uint8_t>& flags = accelerating ? t.force_accel_flags : t.force_decel_flags;
   Grid& current = accelerating ? t.current_accel_a : t.current_decel_a;
@@ -135,8 +135,6 @@ void fill_varying_branch(const CurrentModel& m, TableSet& t, const std::vector<B
       accelerating ? t.current_accel_saturation : t.current_decel_saturation;
   force = {ni, nv, std::vector<double>(ni * nv)};
   flags = {ni, nv, std::vector<std::uint8_t>(ni * nv, kForwardExact)};
-  current = {nv, nf, std::vector<double>(nv * nf)};
-  saturation = {nv, nf, std::vector<std::uint8_t>(nv * nf, kAchieved)};
   const double peak = t.peak_velocity_mm_s;
   for (std::size_t i = 0; i < ni; ++i) {
     const BranchStates& s = states[i];
@@ -149,20 +147,7 @@ void fill_varying_branch(const CurrentModel& m, TableSet& t, const std::vector<B
       if (s.clamped[j]) flags.values[i * nv + j] = kBeyondPeakVelocity;
     }
   }
-  for (std::size_t j = 0; j < nv; ++j) {
-    const auto F = [&](double I) {
-      const auto hi = std::upper_bound(t.current_a.begin(), t.current_a.end(), I);
-      const std::size_t k = std::clamp<std::size_t>(
-          static_cast<std::size_t>(hi - t.current_a.begin()), 1, ni - 1);
-      const double w = (I - t.current_a[k - 1]) / (t.current_a[k] - t.current_a[k - 1]);
-      return (1 - w) * force.values[(k - 1) * nv + j] + w * force.values[k * nv + j];
-    };
-    for (std::size_t k = 0; k < nf; ++k) {
-      const InverseResult r = solve_current(F, t.current_a, t.force_n[k]);
-      current.values[j * nf + k] = r.current_a;
-      saturation.values[j * nf + k] = r.saturation;
-    }
-  }
+  fill_inverse_from_forward(t, force, current, saturation);
 }
 
 void fill_varying_shape(const CurrentModel& m, const Stroke& stroke, const TableOptions& options,

@@ -92,24 +92,6 @@ void fill_data_forward(const std::vector<ConditionedRun>& runs, const std::vecto
   }
 }
 
-// Inverse cells from a forward grid: F(I) is piecewise linear between the
-// current nodes, so each piece is monotone and the nodes are the breakpoints.
-void fill_inverse_from_forward(const TableSet& t, const Grid& force, Grid& current,
-                               FlagGrid<std::uint8_t>& saturation) {
-  const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size(), nf = t.force_n.size();
-  current = {nv, nf, std::vector<double>(nv * nf)};
-  saturation = {nv, nf, std::vector<std::uint8_t>(nv * nf)};
-  std::vector<double> column(ni);
-  for (std::size_t j = 0; j < nv; ++j) {
-    for (std::size_t i = 0; i < ni; ++i) column[i] = force(i, j);
-    for (std::size_t k = 0; k < nf; ++k) {
-      const auto [I, sat] = lookup_detail::invert_piecewise_linear(t.current_a, column, t.force_n[k]);
-      current.values[j * nf + k] = I;
-      saturation.values[j * nf + k] = sat;
-    }
-  }
-}
-
 std::vector<ConditionedRun> sorted_runs(std::vector<ConditionedRun> runs) {
   if (runs.empty()) throw Error("build_tables_from_data: no runs");
   std::sort(runs.begin(), runs.end(),
@@ -149,6 +131,29 @@ void check_current_range(TableSet& t, const std::vector<double>& run_currents,
 }
 
 }  // namespace
+
+// Inverse cells from a forward grid: F(I) is piecewise linear between the
+// current nodes, so each piece is monotone and the nodes are the breakpoints.
+void fill_inverse_from_forward(const TableSet& t, const Grid& force, Grid& current,
+                               FlagGrid<std::uint8_t>& saturation) {
+  const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size(), nf = t.force_n.size();
+  current = {nv, nf, std::vector<double>(nv * nf)};
+  saturation = {nv, nf, std::vector<std::uint8_t>(nv * nf)};
+  std::vector<double> column(ni);
+  for (std::size_t j = 0; j < nv; ++j) {
+    for (std::size_t i = 0; i < ni; ++i) column[i] = force(i, j);
+    const int monotone = lookup_detail::strict_monotonicity(column);
+    for (std::size_t k = 0; k < nf; ++k) {
+      const auto [I, sat] =
+          monotone != 0
+              ? lookup_detail::invert_strictly_monotone(t.current_a, column, t.force_n[k], monotone > 0)
+              : lookup_detail::invert_piecewise_linear(t.current_a, column, t.force_n[k]);
+      current.values[j * nf + k] = I;
+      saturation.values[j * nf + k] = sat;
+    }
+  }
+}
+
 
 TableSet build_tables_from_data(const std::vector<ConditionedRun>& unsorted,
                                 const TableOptions& options) {

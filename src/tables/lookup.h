@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -185,6 +186,35 @@ inline std::pair<double, InverseSaturation> invert_piecewise_linear(
   for (std::size_t i = 1; i < I.size(); ++i)
     if (std::abs(F[i] - target) < std::abs(F[best] - target)) best = i;
   return {I[best], F[best] > target ? kBelowAchievable : kAboveAchievable};
+}
+
+// The same for F strictly monotone in I (the usual column: the force grows
+// with current on one sign of velocity and falls on the other), by binary
+// search instead of a scan; returns exactly what invert_piecewise_linear does.
+inline std::pair<double, InverseSaturation> invert_strictly_monotone(
+    const std::vector<double>& I, const std::vector<double>& F, double target, bool increasing) {
+  const std::size_t n = I.size();
+  if (F[0] == target) return {I[0], kAchieved};
+  const bool before = increasing ? target < F[0] : target > F[0];
+  const bool beyond = increasing ? target > F[n - 1] : target < F[n - 1];
+  if (before || n < 2) return {I[0], F[0] > target ? kBelowAchievable : kAboveAchievable};
+  if (beyond) return {I[n - 1], F[n - 1] > target ? kBelowAchievable : kAboveAchievable};
+  const auto k = static_cast<std::size_t>(
+      (increasing ? std::lower_bound(F.begin() + 1, F.end(), target)
+                  : std::lower_bound(F.begin() + 1, F.end(), target, std::greater<double>())) -
+      F.begin());
+  const double ga = F[k - 1] - target, gb = F[k] - target;
+  return {I[k - 1] + (I[k] - I[k - 1]) * ga / (ga - gb), kAchieved};
+}
+
+// +1 strictly increasing, −1 strictly decreasing, 0 otherwise (or NaN).
+inline int strict_monotonicity(const std::vector<double>& F) {
+  bool up = true, down = true;
+  for (std::size_t i = 0; i + 1 < F.size(); ++i) {
+    up = up && F[i] < F[i + 1];
+    down = down && F[i] > F[i + 1];
+  }
+  return F.size() < 2 ? 0 : up ? 1 : down ? -1 : 0;
 }
 
 inline const Grid& pick(bool accelerating, const Grid& a, const Grid& d) {

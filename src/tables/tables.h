@@ -75,6 +75,11 @@ struct InverseResult {
 InverseResult solve_current(const std::function<double(double)>& force_of_current,
                             const std::vector<double>& breakpoints, double force_n);
 
+// Inverse cells from a forward grid whose F(I) is linear between the grid's
+// currents (the interpolation a controller applies): exact, no search.
+void fill_inverse_from_forward(const TableSet& t, const Grid& force, Grid& current,
+                               FlagGrid<std::uint8_t>& saturation);
+
 // What tables.json records about where the tables came from.
 struct TableProvenance {
   std::filesystem::path fit_json;  // may be empty for tables built in code
@@ -96,8 +101,5 @@ std::vector<std::string> table_file_names();
 // leaves the previous outputs untouched.
 void write_tables(const std::filesystem::path& dir, const TableSet& tables,
                   const TableProvenance& provenance);
-
-// tables.json's content (also what load_table_set reads).
-nlohmann::json tables_json(const TableSet& tables, const TableProvenance& provenance);
 
 }  // namespace mrid

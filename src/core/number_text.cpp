@@ -1,0 +1,214 @@
+#include "core/number_text.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <system_error>
+
+namespace mrid {
+
+namespace {
+
+// Longest %g/%e/%f text of a double at precision ≤ 17: sign, 309 integer
+// digits, point, 17 fraction digits.
+constexpr int kBuffer = 400;
+
+// Precision up to which the shortest digits decide printf's text: a
+// rounding boundary at p ≤ 14 digits is ≥ 10^-14 of the value away from its
+// neighbours, ≫ the half-ulp (1.1·10^-16) between the shortest digits and
+// the exact value, so both round alike (and, with ≤ p shortest digits, the
+// exact value's further digits round away).
+constexpr int kFastDigits = 14;
+
+void append_chars(std::string& out, char* first, std::to_chars_result r) {
+  if (r.ec != std::errc()) throw std::runtime_error("number_text: to_chars buffer too small");
+  out.append(first, static_cast<std::size_t>(r.ptr - first));
+}
+
+// A small text composed on the stack and appended once: many small
+// std::string appends cost more than the digits.
+struct Text {
+  char buf[400];
+  char* p = buf;
+  void put(char c) { *p++ = c; }
+  void put(const char* s, int n) {
+    if (n > 0) std::memcpy(p, s, static_cast<std::size_t>(n));
+    p += std::max(n, 0);
+  }
+  void zeros(int n) {
+    if (n > 0) std::memset(p, '0', static_cast<std::size_t>(n));
+    p += std::max(n, 0);
+  }
+  void exponent(int x) {  // printf's: sign and at least two digits
+    put(x < 0 ? '-' : '+');
+    const int a = std::abs(x);
+    if (a >= 100) put(static_cast<char>('0' + a / 100));
+    put(static_cast<char>('0' + a / 10 % 10));
+    put(static_cast<char>('0' + a % 10));
+  }
+  void append_to(std::string& out) const { out.append(buf, static_cast<std::size_t>(p - buf)); }
+};
+
+// printf("%#.*g") straight from std::to_chars: exact, used for ties.
+void exact_keep_point(std::string& out, double v, int p) {
+  char buf[kBuffer];
+  const auto sci = std::to_chars(buf, buf + kBuffer, v, std::chars_format::scientific, p - 1);
+  if (sci.ec != std::errc()) throw std::runtime_error("number_text: to_chars buffer too small");
+  const char* e = std::find(static_cast<const char*>(buf), static_cast<const char*>(sci.ptr), 'e');
+  int x = 0;
+  if (e != sci.ptr) std::from_chars(e + 1 + (e[1] == '+'), static_cast<const char*>(sci.ptr), x);
+  if (e == sci.ptr || x < -4 || x >= p) {
+    out.append(buf, static_cast<std::size_t>(e - buf));
+    if (p == 1 && e != sci.ptr) out += '.';
+    out.append(e, static_cast<std::size_t>(sci.ptr - e));
+    return;
+  }
+  append_chars(out, buf, std::to_chars(buf, buf + kBuffer, v, std::chars_format::fixed, p - 1 - x));
+  if (p - 1 - x == 0) out += '.';
+}
+
+// d rounded to p significant digits, as printf rounds the exact value.
+// The shortest digits lie within half an ulp of the exact value, so they
+// round the same way unless they sit exactly on a rounding boundary
+// (digit p+1 a final 5): then false, and the caller asks to_chars.
+bool round_to(DecimalDigits& d, int p) {
+  // Beyond 14 digits the boundaries are too close to the half-ulp for the
+  // argument above (and shorter digits than p would need the exact tail).
+  if (p > kFastDigits || std::abs(d.value) < std::numeric_limits<double>::min()) return false;
+  if (d.count <= p) return true;
+  if (d.digits[p] == '5' && d.count == p + 1) return false;
+  const bool up = d.digits[p] >= '5';
+  d.count = p;
+  if (up) {
+    int k = p - 1;
+    while (k >= 0 && d.digits[k] == '9') d.digits[k--] = '0';
+    if (k < 0) {
+      d.digits[0] = '1';
+      d.count = 1;
+      ++d.exponent;
+    } else {
+      ++d.digits[k];
+    }
+  }
+  while (d.count > 1 && d.digits[d.count - 1] == '0') --d.count;
+  return true;
+}
+
+void append_g(std::string& out, const DecimalDigits& d, int p, bool keep_point) {
+  Text t;
+  if (d.negative) t.put('-');
+  const int c = d.count, x = d.exponent;
+  if (x < -4 || x >= p) {
+    t.put(d.digits[0]);
+    if (c > 1 || keep_point) t.put('.');
+    t.put(d.digits + 1, c - 1);
+    if (keep_point) t.zeros(p - c);
+    t.put('e');
+    t.exponent(x);
+  } else if (x >= 0) {
+    const int whole = x + 1;
+    t.put(d.digits, std::min(c, whole));
+    t.zeros(whole - c);
+    if (c > whole || keep_point) t.put('.');
+    t.put(d.digits + whole, c - whole);
+    if (keep_point) t.zeros(p - std::max(c, whole));
+  } else {
+    t.put("0.", 2);
+    t.zeros(-x - 1);
+    t.put(d.digits, c);
+    if (keep_point) t.zeros(p - c);
+  }
+  t.append_to(out);
+}
+
+}  // namespace
+
+DecimalDigits decimal_digits(double v) {
+  DecimalDigits d;
+  d.value = v;
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::scientific);
+  const char* s = buf;
+  if (*s == '-') {
+    d.negative = true;
+    ++s;
+  }
+  const char* e = std::find(s, static_cast<const char*>(r.ptr), 'e');
+  if (e == r.ptr) return d;  // inf, nan: count 0
+  for (const char* q = s; q < e; ++q)
+    if (*q != '.') d.digits[d.count++] = *q;
+  std::from_chars(e + 1 + (e[1] == '+'), static_cast<const char*>(r.ptr), d.exponent);
+  return d;
+}
+
+void append_general(std::string& out, const DecimalDigits& digits, int precision) {
+  const int p = std::max(precision, 1);
+  DecimalDigits d = digits;
+  if (d.count == 0 || !round_to(d, p)) {
+    char buf[kBuffer];
+    append_chars(out, buf,
+                 std::to_chars(buf, buf + kBuffer, d.value, std::chars_format::general, p));
+    return;
+  }
+  append_g(out, d, p, false);
+}
+
+void append_general(std::string& out, double v, int precision) {
+  append_general(out, decimal_digits(v), precision);
+}
+
+void append_general_keep_point(std::string& out, const DecimalDigits& digits, int precision) {
+  const int p = std::max(precision, 1);
+  DecimalDigits d = digits;
+  if (d.count == 0 || !round_to(d, p)) {
+    exact_keep_point(out, d.value, p);
+    return;
+  }
+  append_g(out, d, p, true);
+}
+
+void append_general_keep_point(std::string& out, double v, int precision) {
+  append_general_keep_point(out, decimal_digits(v), precision);
+}
+
+void append_json_number(std::string& out, const DecimalDigits& d) {
+  if (d.count == 0) {  // JSON has no inf or nan; nlohmann writes null
+    out += "null";
+    return;
+  }
+  Text t;
+  if (d.negative) t.put('-');
+  const int k = d.count, n = d.exponent + 1;  // n: position of the decimal point
+  if (d.count == 1 && d.digits[0] == '0') {
+    t.put("0.0", 3);
+  } else if (k <= n && n <= 15) {
+    t.put(d.digits, k);
+    t.zeros(n - k);
+    t.put(".0", 2);
+  } else if (0 < n && n <= 15) {
+    t.put(d.digits, n);
+    t.put('.');
+    t.put(d.digits + n, k - n);
+  } else if (-4 < n && n <= 0) {
+    t.put("0.", 2);
+    t.zeros(-n);
+    t.put(d.digits, k);
+  } else {
+    t.put(d.digits[0]);
+    if (k > 1) {
+      t.put('.');
+      t.put(d.digits + 1, k - 1);
+    }
+    t.put('e');
+    const int e = n - 1;  // nlohmann: at least two digits, like printf
+    t.exponent(e);
+  }
+  t.append_to(out);
+}
+
+void append_json_number(std::string& out, double v) { append_json_number(out, decimal_digits(v)); }
+
+}  // namespace mrid

@@ -1,0 +1,41 @@
+// Numbers as text at the speed of the numbers. printf and iostreams parse a
+// format and consult the locale for every value, and a table set holds ~10^5
+// of them, written three ways (CSV, C header, JSON). Here one shortest
+// round-trip conversion (std::to_chars, Ryu) per value yields its digits,
+// from which each format is derived exactly; printf's rounding is reproduced
+// (the rare tie cases fall back to std::to_chars with a precision, which is
+// exact). Each function writes exactly what its printf counterpart writes in
+// the C locale.
+#pragma once
+#include <string>
+
+namespace mrid {
+
+// The shortest decimal that reads back as v: ±0.d1d2…dk · 10^(exponent+1),
+// i.e. d1.d2…dk · 10^exponent, no trailing zeros (0 is "0", exponent 0).
+struct DecimalDigits {
+  double value = 0.0;
+  char digits[17] = {};
+  int count = 0;  // 0 for inf and nan
+  int exponent = 0;
+  bool negative = false;
+};
+DecimalDigits decimal_digits(double v);
+
+// printf("%.*g", precision, v).
+void append_general(std::string& out, const DecimalDigits& d, int precision);
+void append_general(std::string& out, double v, int precision);
+
+// printf("%#.*g", precision, v): the decimal point and trailing zeros kept,
+// so the text is always a floating literal in C.
+void append_general_keep_point(std::string& out, const DecimalDigits& d, int precision);
+void append_general_keep_point(std::string& out, double v, int precision);
+
+// The shortest text that reads back as exactly v, as nlohmann::json writes
+// it: "0.07", "1e-05", "12.0" (an integral value keeps ".0").
+void append_json_number(std::string& out, const DecimalDigits& d);
+void append_json_number(std::string& out, double v);
+
+inline void append_int(std::string& out, long long v) { out += std::to_string(v); }
+
+}  // namespace mrid
