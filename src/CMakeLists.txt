@@ -1,5 +1,5 @@
 # One static library per pipeline stage; each links only the stages above it,
-# so the dependency direction (core → io → signal → model → fit → tables → report)
+# so the dependency direction (core → io → signal → model → fit → tables → report → batch)
 # is enforced by the build, not by convention.
 function(mrid_stage name)
   cmake_parse_arguments(S "" "" "DEPS" ${ARGN})
@@ -28,9 +28,13 @@ mrid_stage(model DEPS mrid_core SUNDIALS::cvodes SUNDIALS::nvecserial)
 mrid_stage(fit DEPS mrid_signal mrid_model Ceres::ceres nlohmann_json::nlohmann_json)
 mrid_stage(tables DEPS mrid_fit mrid_io)
 mrid_stage(report DEPS mrid_tables)
+mrid_stage(batch DEPS mrid_report)
+# Synthetic campaigns with known truth (`mrid synth`, the fixtures): a side
+# branch that writes what io/ reads.
+mrid_stage(synthetic DEPS mrid_io mrid_model)
 
 add_library(mrid_all INTERFACE)
-target_link_libraries(mrid_all INTERFACE mrid_report)
+target_link_libraries(mrid_all INTERFACE mrid_batch mrid_synthetic)
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(mrid ${cli_sources})

@@ -16,7 +16,7 @@
 
 #include "cli_support.h"
 #include "fit/fit_json.h"
-#include "report/batch.h"
+#include "batch/batch.h"
 
 namespace fs = std::filesystem;
 using namespace mrid;
@@ -330,4 +330,81 @@ TEST_CASE("SIGINT stops the batch: exit 130, finished campaigns complete, no tem
   CHECK(batch.at("status") == "interrupted");
   CHECK(batch.at("counts").at("interrupted").get<int>() == kCopies - batch.at("counts").at("fitted").get<int>());
   CHECK(batch.at("counts").at("fitted").get<int>() == finished);
+}
+
+TEST_CASE("--report: changed by default, failed only for failed fits, all redraws, none; never a reason to refit") {
+  TempDir t;
+  const fs::path root = t / "archive", out = t / "out";
+  copy_bench(root / "a");
+  copy_csv(root / "b");
+  // One Levenberg–Marquardt iteration cannot converge: b's fit fails (exit 6).
+  std::ofstream(root / "b" / "campaign.toml", std::ios::app) << "\n[fit]\nmax_iterations = 1\n";
+  const std::string cmd = "batch " + quoted(root) + " -o " + quoted(out) + " --cycles 2";
+  auto reports = [&] {
+    std::map<std::string, std::string> r;
+    const nlohmann::json batch = read_json(out / "batch.json");
+    for (const auto& c : batch.at("campaigns"))
+      r[c.at("campaign").get<std::string>()] = c.at("report").get<std::string>();
+    return r;
+  };
+  using Reports = std::map<std::string, std::string>;
+
+  const auto failed_only = run_mrid(cmd + " --report failed");
+  INFO(failed_only.out << failed_only.err);
+  REQUIRE(failed_only.exit_code == 6);
+  CHECK(statuses(out / "batch.json") == std::map<std::string, std::string>{{"a", "fitted"}, {"b", "failed"}});
+  CHECK(reports() == Reports{{"a", "none"}, {"b", "drawn"}});
+  CHECK_FALSE(fs::exists(out / "a" / "report.html"));
+  CHECK_THAT(read_file(out / "b" / "report.html"), Contains("</html>"));
+  CHECK(read_json(out / "batch.json").at("report_policy") == "failed");
+
+  // The default: reports for what this run fitted; a is up to date (the
+  // report policy is not part of its configuration) and gets none.
+  const auto changed = run_mrid(cmd);
+  INFO(changed.out << changed.err);
+  REQUIRE(changed.exit_code == 6);
+  CHECK(statuses(out / "batch.json") == std::map<std::string, std::string>{{"a", "skipped"}, {"b", "failed"}});
+  CHECK(reports() == Reports{{"a", "none"}, {"b", "drawn"}});
+  CHECK_FALSE(fs::exists(out / "a" / "report.html"));
+
+  // all: the up-to-date campaign's report is drawn from its fit.json, and
+  // the stamp remembers it.
+  const auto fit_before = fs::last_write_time(out / "a" / "fit.json");
+  const auto all = run_mrid(cmd + " --report all");
+  INFO(all.out << all.err);
+  REQUIRE(all.exit_code == 6);
+  CHECK(statuses(out / "batch.json").at("a") == "skipped");
+  CHECK(reports() == Reports{{"a", "drawn"}, {"b", "drawn"}});
+  CHECK_THAT(read_file(out / "a" / "report.html"), Contains("</html>"));
+  CHECK(fs::last_write_time(out / "a" / "fit.json") == fit_before);
+  CHECK(read_json(out / "a" / kBatchStampName).at("result").at("report") == true);
+
+  // none: a keeps the report of its unchanged fit; b, refitted, loses its
+  // old report, which would show the old fit.
+  const auto none = run_mrid(cmd + " --report none");
+  INFO(none.out << none.err);
+  REQUIRE(none.exit_code == 6);
+  CHECK(reports() == Reports{{"a", "kept"}, {"b", "none"}});
+  CHECK(fs::exists(out / "a" / "report.html"));
+  CHECK_FALSE(fs::exists(out / "b" / "report.html"));
+
+  const auto bad = run_mrid(cmd + " --report sometimes");
+  CHECK(bad.exit_code != 0);
+  CHECK_THAT(bad.err, Contains("--report"));
+  CHECK_FALSE(any_temporary_below(out));
+}
+
+TEST_CASE("a campaign of several strokes, which gets no default tables, is up to date on the next run") {
+  TempDir t;
+  const fs::path root = t / "archive", out = t / "out";
+  fs::create_directories(root);
+  fs::copy(source_path("fixtures/real"), root / "real", fs::copy_options::recursive);
+  const std::string cmd = "batch " + quoted(root) + " -o " + quoted(out) + kQuick;
+  const auto first = run_mrid(cmd);
+  INFO(first.out << first.err);
+  REQUIRE(first.exit_code == 0);
+  CHECK_FALSE(fs::exists(out / "real" / "tables.json"));
+  const auto second = run_mrid(cmd);
+  REQUIRE(second.exit_code == 0);
+  CHECK(statuses(out / "batch.json").at("real") == "skipped");
 }

@@ -11,7 +11,7 @@
 #include "io/csv.h"
 #include "io/mat.h"
 #include "model/synth.h"
-#include "report/synth_writer.h"
+#include "synthetic/synth_writer.h"
 
 namespace fs = std::filesystem;
 

@@ -7,7 +7,7 @@
 #include <iostream>
 
 #include "cli/synth_flags.h"
-#include "report/synth_writer.h"
+#include "synthetic/synth_writer.h"
 
 int main(int argc, char** argv) {
   mrid::SynthOptions options;

@@ -14,7 +14,7 @@
 #include "cli/settings_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "report/batch.h"
+#include "batch/batch.h"
 
 namespace mrid::cli {
 
@@ -29,6 +29,7 @@ struct BatchArgs {
   BatchOptions options;
   bool causal = false;
   bool no_report = false;
+  std::string report = "changed";
   bool list = false;
   std::vector<std::string> only;
   std::optional<std::size_t> index;
@@ -92,7 +93,7 @@ BatchOptions options_from(BatchArgs& a) {
   if (a.causal) a.settings.filter.zero_phase = false;
   const CampaignSettings from_file = a.config.empty() ? CampaignSettings{} : parse_batch_config(a.config);
   o.settings = overlay_settings(from_file, a.settings);
-  o.write_report = !a.no_report;
+  o.report = a.no_report ? ReportPolicy::none : parse_report_policy(a.report);
   o.tool_version = MRID_VERSION;
   o.only = a.only;
   if (a.index) {
@@ -168,7 +169,12 @@ void add_batch_command(CLI::App& app) {
                   "Threads per campaign fit (default: all cores with --jobs 1, else 1)");
   cmd->add_flag("--allow-unconverged", a->options.allow_unconverged,
                 "Count an unconverged fit as fitted instead of failed");
-  cmd->add_flag("--no-report", a->no_report, "Do not write report.html");
+  auto* report = cmd->add_option("--report", a->report,
+                                 "Which campaigns get report.html: changed (fitted in this run), failed "
+                                 "(only failed fits), all (up-to-date ones redrawn too), none")
+                     ->check(CLI::IsMember({"changed", "failed", "all", "none"}))
+                     ->capture_default_str();
+  cmd->add_flag("--no-report", a->no_report, "Same as --report none")->excludes(report);
   cmd->add_option("--gnuplot", a->options.gnuplot, "gnuplot executable for the reports")
       ->capture_default_str();
   auto* only = cmd->add_option("--only", a->only,

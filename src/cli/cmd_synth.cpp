@@ -3,7 +3,7 @@
 
 #include "cli/commands.h"
 #include "cli/synth_flags.h"
-#include "report/synth_writer.h"
+#include "synthetic/synth_writer.h"
 
 namespace mrid::cli {
 

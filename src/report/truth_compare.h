@@ -21,7 +21,7 @@ struct TruthRun {
 // campaign generated from it returns (the default: the thesis truth).
 CurrentModel truth_current_model(const SynthTruth& truth = {});
 
-// truth.json as written by report/synth_writer.h. Throws mrid::Error naming the file.
+// truth.json as written by synthetic/synth_writer.h. Throws mrid::Error naming the file.
 std::vector<TruthRun> read_truth_json(const std::filesystem::path& file);
 
 // RMS of the difference of the two steady-state loops / peak |F| of `truth`.

@@ -1,4 +1,4 @@
-#include "report/synth_writer.h"
+#include "synthetic/synth_writer.h"
 
 #include <algorithm>
 #include <charconv>

@@ -1,4 +1,4 @@
-#include "report/batch.h"
+#include "batch/batch.h"
 
 #include <algorithm>
 #include <chrono>
@@ -279,6 +279,22 @@ std::uint64_t hash_campaign_inputs(const BatchCampaign& campaign) {
 
 // ---------------------------------------------------------------- one campaign
 
+std::string to_string(ReportPolicy p) {
+  switch (p) {
+    case ReportPolicy::changed: return "changed";
+    case ReportPolicy::failed: return "failed";
+    case ReportPolicy::all: return "all";
+    case ReportPolicy::none: return "none";
+  }
+  return "?";
+}
+
+ReportPolicy parse_report_policy(const std::string& text) {
+  for (ReportPolicy p : {ReportPolicy::changed, ReportPolicy::failed, ReportPolicy::all, ReportPolicy::none})
+    if (text == to_string(p)) return p;
+  throw Error("--report: '" + text + "' is not one of changed, failed, all, none");
+}
+
 std::string to_string(BatchStatus s) {
   switch (s) {
     case BatchStatus::fitted: return "fitted";
@@ -309,14 +325,14 @@ nlohmann::json effective_configuration(const BatchOptions& o) {
             {"force_n", axis(t.force_n)},
             {"from_data", t.from_data},
             {"steps_per_cycle", t.steps_per_cycle}}},
-          {"report", o.write_report},
           {"allow_unconverged", o.allow_unconverged}};
 }
 
-std::vector<std::string> expected_outputs(const BatchOptions& o) {
-  std::vector<std::string> names = table_file_names();
+// What an up-to-date campaign has; report.html is optional (ReportPolicy).
+// A campaign of several strokes has no default tables (see fit_into).
+std::vector<std::string> expected_outputs(bool with_tables) {
+  std::vector<std::string> names = with_tables ? table_file_names() : std::vector<std::string>{};
   names.push_back("fit.json");
-  if (o.write_report) names.push_back("report.html");
   return names;
 }
 
@@ -338,30 +354,38 @@ std::optional<CampaignOutcome> up_to_date(const fs::path& out_dir, const std::st
   if (stamp->value("mrid_version", "") != o.tool_version || stamp->value("inputs_fnv1a64", "") != inputs ||
       !stamp->contains("configuration") || (*stamp)["configuration"] != config)
     return std::nullopt;
-  for (const std::string& name : expected_outputs(o))
-    if (!fs::is_regular_file(out_dir / name)) return std::nullopt;  // deleted by hand: redo
   CampaignOutcome c;
+  bool tables = true;
   try {
     const nlohmann::json& r = stamp->at("result");
     c.runs = r.at("runs").get<int>();
     c.worst_nrmse = r.at("worst_nrmse").get<double>();
     c.fit_seconds = r.at("seconds").get<double>();
     c.converged = r.at("converged").get<bool>();
+    tables = r.value("tables", true);
+    c.has_report = r.value("report", false) && fs::is_regular_file(out_dir / "report.html");
   } catch (const nlohmann::json::exception&) {
     return std::nullopt;
   }
+  for (const std::string& name : expected_outputs(tables))
+    if (!fs::is_regular_file(out_dir / name)) return std::nullopt;  // deleted by hand: redo
   return c;
 }
 
 void write_stamp(const fs::path& out_dir, const std::string& inputs, const nlohmann::json& config,
-                 const CampaignOutcome& c, const BatchOptions& o) {
+                 const CampaignOutcome& c, bool tables, const BatchOptions& o) {
   const nlohmann::json stamp = {
       {"mrid_version", o.tool_version},
       {"source", c.source.string()},
       {"inputs_fnv1a64", inputs},
       {"configuration", config},
       {"result",
-       {{"runs", c.runs}, {"worst_nrmse", c.worst_nrmse}, {"seconds", c.fit_seconds}, {"converged", c.converged}}}};
+       {{"runs", c.runs},
+        {"worst_nrmse", c.worst_nrmse},
+        {"seconds", c.fit_seconds},
+        {"converged", c.converged},
+        {"tables", tables},
+        {"report", c.has_report}}}};
   write_text_atomically(out_dir / kBatchStampName, [&](std::ostream& out) { out << stamp.dump(2) << "\n"; });
 }
 
@@ -396,15 +420,34 @@ void check_stop(const BatchOptions& o) {
   if (stop_requested(o)) throw Interrupted{};
 }
 
-// Fit, fit.json, tables, report; the stamp is the caller's.
-// Returns why the fit is unacceptable (unconverged), empty when it is fine.
-std::string fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOptions& o,
-                     CampaignOutcome& c) {
-  Campaign campaign;
-  {
-    const std::lock_guard<std::mutex> lock(g_load_mutex);
-    campaign = load_campaign(bc.source);
-  }
+void draw_report(const BatchCampaign& bc, const fs::path& out_dir, const CampaignSettings& effective,
+                 const BatchOptions& o) {
+  ReportOptions ro;
+  ro.fit_json = out_dir / "fit.json";
+  ro.campaign = bc.source;
+  ro.settings = effective;
+  ro.tool_version = o.tool_version;
+  ro.gnuplot = o.gnuplot;
+  write_report(out_dir, ro);
+}
+
+Campaign load_serialised(const BatchCampaign& bc) {
+  const std::lock_guard<std::mutex> lock(g_load_mutex);
+  return load_campaign(bc.source);
+}
+
+bool wants_report(ReportPolicy p, bool failed) {
+  return p == ReportPolicy::all || p == ReportPolicy::changed || (p == ReportPolicy::failed && failed);
+}
+
+struct Fitted {
+  std::string unacceptable;  // why the fit is not accepted (unconverged); empty when fine
+  bool tables = false;
+};
+
+// Fit, fit.json, tables, report (as the policy says); the stamp is the caller's.
+Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOptions& o, CampaignOutcome& c) {
+  Campaign campaign = load_serialised(bc);
   check_stop(o);
   const CampaignSettings effective = merge_settings(o.settings, campaign);
   const FitRecord record = fit_campaign_record(std::move(campaign), o.settings, o.tool_version);
@@ -418,6 +461,7 @@ std::string fit_into(const BatchCampaign& bc, const fs::path& out_dir, const Bat
   write_fit_json(fit_json, record);
   check_stop(o);
 
+  Fitted f;
   // A campaign of several strokes has no default stroke for its tables
   // (`mrid tables --stroke` makes them); the fit itself is what a re-fit needs.
   if (o.tables.stroke || record.has_single_stroke()) {
@@ -430,23 +474,29 @@ std::string fit_into(const BatchCampaign& bc, const fs::path& out_dir, const Bat
     provenance.options = table_options;
     provenance.stroke = *table_options.stroke;
     write_tables(out_dir, tables, provenance);
+    f.tables = true;
   }
+  if (!c.converged && !o.allow_unconverged) f.unacceptable = unconverged_reason(record.summary);
 
-  if (!o.write_report) {
-    // A report from an earlier fit would contradict the new fit.json.
-    std::error_code ec;
-    fs::remove(out_dir / "report.html", ec);
-  } else {
+  // A report from an earlier fit would contradict the new fit.json.
+  std::error_code ec;
+  fs::remove(out_dir / "report.html", ec);
+  if (wants_report(o.report, !f.unacceptable.empty())) {
     check_stop(o);
-    ReportOptions ro;
-    ro.fit_json = fit_json;
-    ro.campaign = bc.source;
-    ro.settings = effective;
-    ro.tool_version = o.tool_version;
-    ro.gnuplot = o.gnuplot;
-    write_report(out_dir, ro);
+    draw_report(bc, out_dir, effective, o);
+    c.report_drawn = c.has_report = true;
   }
-  return c.converged || o.allow_unconverged ? std::string() : unconverged_reason(record.summary);
+  return f;
+}
+
+// An up-to-date campaign under --report all: its report redrawn from its fit.json.
+void redraw_report(const BatchCampaign& bc, const fs::path& out_dir, const std::string& inputs,
+                   const nlohmann::json& config, CampaignOutcome& c, const BatchOptions& o) {
+  const CampaignSettings effective = merge_settings(o.settings, load_serialised(bc));
+  draw_report(bc, out_dir, effective, o);
+  c.report_drawn = c.has_report = true;
+  const auto stamp = read_stamp(out_dir / kBatchStampName);
+  write_stamp(out_dir, inputs, config, c, stamp ? (*stamp)["result"].value("tables", true) : true, o);
 }
 
 }  // namespace
@@ -469,6 +519,10 @@ CampaignOutcome process_campaign(const BatchCampaign& bc, const BatchOptions& o)
         done->rel = c.rel, done->source = c.source, done->output = c.output;
         done->status = BatchStatus::skipped;
         done->reason = "up to date";
+        if (o.report == ReportPolicy::all) {
+          check_stop(o);
+          redraw_report(bc, out_dir, inputs, config, *done, o);
+        }
         done->seconds = elapsed();
         return *done;
       }
@@ -479,14 +533,14 @@ CampaignOutcome process_campaign(const BatchCampaign& bc, const BatchOptions& o)
     std::error_code ec;
     fs::remove(out_dir / kBatchStampName, ec);
     remove_temporaries(out_dir);
-    const std::string unacceptable = fit_into(bc, out_dir, o, c);
+    const Fitted fitted = fit_into(bc, out_dir, o, c);
     c.seconds = c.fit_seconds = elapsed();
-    if (!unacceptable.empty()) {
+    if (!fitted.unacceptable.empty()) {
       c.status = BatchStatus::failed;
-      c.reason = unacceptable;
+      c.reason = fitted.unacceptable;
       return c;
     }
-    write_stamp(out_dir, inputs, config, c, o);
+    write_stamp(out_dir, inputs, config, c, fitted.tables, o);
     c.status = BatchStatus::fitted;
   } catch (const Interrupted&) {
     c.status = BatchStatus::interrupted;
@@ -586,7 +640,8 @@ nlohmann::json batch_json(const BatchResult& r, const BatchOptions& o) {
                         {"output", c.output.string()},
                         {"status", to_string(c.status)},
                         {"reason", c.reason},
-                        {"seconds", c.seconds}};
+                        {"seconds", c.seconds},
+                        {"report", c.report_drawn ? "drawn" : c.has_report ? "kept" : "none"}};
     if (c.status == BatchStatus::fitted || c.status == BatchStatus::skipped ||
         (c.status == BatchStatus::failed && c.runs > 0)) {
       j["runs"] = c.runs;
@@ -602,6 +657,7 @@ nlohmann::json batch_json(const BatchResult& r, const BatchOptions& o) {
           {"out_root", o.out_root.string()},
           {"jobs", r.jobs},
           {"force", o.force},
+          {"report_policy", to_string(o.report)},
           {"configuration", effective_configuration(o)},
           {"seconds", r.seconds},
           {"status", status},

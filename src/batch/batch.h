@@ -4,10 +4,11 @@
 // version are unchanged since their last successful fit.
 //
 // Per campaign output folder OUTROOT/<rel>/: fit.json, the table files,
-// report.html and, written last and only after all of those, .mrid-batch.json
-// (the "stamp": what the outputs were made from). A campaign without a stamp
-// matching its current inputs is refitted; so an interrupted or failed
-// campaign is simply redone next time.
+// report.html (see ReportPolicy) and, written last and only after all of
+// those, .mrid-batch.json (the "stamp": what the outputs were made from). A
+// campaign without a stamp matching its current inputs is refitted; so an
+// interrupted or failed campaign is simply redone next time. Whether it has
+// a report is not part of being up to date.
 #pragma once
 #include <atomic>
 #include <cstdint>
@@ -69,6 +70,8 @@ struct CampaignOutcome {
   double seconds = 0.0;      // time spent on it in this batch
   double fit_seconds = 0.0;  // fit + tables + report time of the run that made its outputs
   bool converged = false;
+  bool report_drawn = false;   // report.html drawn in this batch
+  bool has_report = false;     // OUT/<rel>/report.html shows this campaign's current fit
 };
 
 struct BatchProgress {
@@ -76,11 +79,26 @@ struct BatchProgress {
   const CampaignOutcome* finished = nullptr;  // the campaign just finished
 };
 
+// Which campaigns get a (re)drawn report.html. A report is the slow part of
+// a campaign (gnuplot), and an archive re-fit mostly wants the fit and tables.
+//   changed  every campaign fitted in this run (new, changed or failed
+//            inputs); up-to-date campaigns keep the report they have.
+//   failed   only campaigns whose fit failed (unconverged), to look at why;
+//            fitted ones get none.
+//   all      every campaign, up-to-date ones redrawn from their fit.json.
+//   none     no reports.
+// A refitted campaign that gets no report loses its old one (it would show
+// the old fit). `mrid report OUT/<campaign>` draws any report later.
+enum class ReportPolicy { changed, failed, all, none };
+std::string to_string(ReportPolicy p);
+// "changed", "failed", "all" or "none"; throws mrid::Error otherwise.
+ReportPolicy parse_report_policy(const std::string& text);
+
 struct BatchOptions {
   std::filesystem::path root, out_root;
   CampaignSettings settings;     // command line over config file; threads per campaign
   TableOptions tables;
-  bool write_report = true;
+  ReportPolicy report = ReportPolicy::changed;
   bool allow_unconverged = false;  // an unconverged fit counts as fitted, not failed
   bool force = false;              // refit even up-to-date campaigns
   int jobs = 0;                    // campaigns at once; 0 = all cores
