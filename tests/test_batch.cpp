@@ -332,7 +332,7 @@ TEST_CASE("SIGINT stops the batch: exit 130, finished campaigns complete, no tem
   CHECK(batch.at("counts").at("fitted").get<int>() == finished);
 }
 
-TEST_CASE("--report: changed by default, failed only for failed fits, all redraws, none; never a reason to refit") {
+TEST_CASE("batch reports: changed by default, failed only for failed fits, all redraws, none, never a reason to refit") {
   TempDir t;
   const fs::path root = t / "archive", out = t / "out";
   copy_bench(root / "a");
