@@ -366,3 +366,94 @@ TEST_CASE("mrid report CLI writes the page") {
   CHECK(fs::exists(out.path / "report.html"));
   CHECK(read_text(out.path / "stdout.txt").find("report.html") != std::string::npos);
 }
+
+namespace {
+
+// A hysteresis-like loop: x = 4 sin φ, F = 300 tanh(3 cos φ) + 20 x, with
+// `cycles` cycles of `per_cycle` samples, the k-th cycle shifted by
+// shift_n·k newtons.
+std::pair<Eigen::VectorXd, Eigen::VectorXd> loop_samples(int cycles, int per_cycle, double shift_n) {
+  const Eigen::Index n = static_cast<Eigen::Index>(cycles) * per_cycle;
+  Eigen::VectorXd x(n), f(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double phi = 2.0 * M_PI * static_cast<double>(k) / per_cycle;
+    x[k] = 4.0 * std::sin(phi);
+    f[k] = 300.0 * std::tanh(3.0 * std::cos(phi)) + 20.0 * x[k] + shift_n * static_cast<double>(k / per_cycle);
+  }
+  return {x, f};
+}
+
+std::size_t kept_count(const std::vector<std::vector<Eigen::Index>>& lines) {
+  std::size_t n = 0;
+  for (const auto& l : lines) n += l.size();
+  return n;
+}
+
+// Distance in pixels from (px, py) to the segment a–b.
+double to_segment(double px, double py, double ax, double ay, double bx, double by) {
+  const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
+  const double u = len2 > 0 ? std::clamp(((px - ax) * dx + (py - ay) * dy) / len2, 0.0, 1.0) : 0.0;
+  return std::hypot(px - (ax + u * dx), py - (ay + u * dy));
+}
+
+}  // namespace
+
+TEST_CASE("loops are drawn at the figure's resolution: retraced cycles once, no chords, extremes kept") {
+  constexpr int kW = 400, kH = 300;
+  const auto [x, f] = loop_samples(9, 20000, 0.0);
+  const auto one = report_internal::visible_polylines(x.head(20000), f.head(20000), kW, kH);
+  const auto nine = report_internal::visible_polylines(x, f, kW, kH);
+  // A dense cycle keeps at most one sample per pixel its path enters, and a
+  // path enters at most one pixel per pixel edge it crosses (its length in
+  // |Δx| + |Δy| pixels, plus one); nine
+  // identical cycles add almost nothing (the first step of each later cycle
+  // may land on a pixel boundary).
+  const double sx = kW / (x.maxCoeff() - x.minCoeff()), sy = kH / (f.maxCoeff() - f.minCoeff());
+  double path_px = 0.0;
+  for (Eigen::Index k = 1; k < 20000; ++k)
+    path_px += std::abs(x[k] - x[k - 1]) * sx + std::abs(f[k] - f[k - 1]) * sy;
+  CHECK(kept_count(one) <= path_px + 8);  // + the forced extremes and their line starts
+  CHECK(kept_count(one) < 20000 / 4);
+  CHECK(kept_count(nine) < kept_count(one) + 9 * 4);
+  // No chord: each drawn segment replaces only samples within a pixel of it.
+  double worst_chord = 0.0;
+  for (const auto& line : nine)
+    for (std::size_t k = 1; k < line.size(); ++k) {
+      REQUIRE(line[k] > line[k - 1]);
+      for (Eigen::Index j = line[k - 1] + 1; j < line[k]; ++j)
+        worst_chord = std::max(worst_chord, to_segment(x[j] * sx, f[j] * sy, x[line[k - 1]] * sx, f[line[k - 1]] * sy,
+                                                       x[line[k]] * sx, f[line[k]] * sy));
+    }
+  CHECK(worst_chord <= 1.0);
+  std::set<Eigen::Index> kept;
+  for (const auto& line : nine) kept.insert(line.begin(), line.end());
+  Eigen::Index i = 0;
+  for (const Eigen::VectorXd* v : {&x, &f}) {
+    v->minCoeff(&i);
+    CHECK(kept.count(i) == 1);
+    v->maxCoeff(&i);
+    CHECK(kept.count(i) == 1);
+  }
+  // Every sample lies within a pixel of the drawn curve.
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < x.size(); k += 97) {
+    double best = 1e300;
+    for (const auto& line : nine)
+      for (std::size_t j = 0; j + 1 < line.size(); ++j)
+        best = std::min(best, to_segment(x[k] * sx, f[k] * sy, x[line[j]] * sx, f[line[j]] * sy,
+                                         x[line[j + 1]] * sx, f[line[j + 1]] * sy));
+    worst = std::max(worst, best);
+  }
+  CHECK(worst <= 1.5);  // a pixel's diagonal: the cell a sample shares with a drawn step
+}
+
+TEST_CASE("loops that do not retrace one another are all drawn") {
+  // Each cycle 30 N above the last: ~10 pixels apart at this scale.
+  const auto [x, f] = loop_samples(4, 2000, 30.0);
+  const auto one = report_internal::visible_polylines(x.head(2000), f.head(2000), 400, 300);
+  const auto four = report_internal::visible_polylines(x, f, 400, 300);
+  CHECK(kept_count(four) > 3 * kept_count(one));
+  // Sparse samples (each step several pixels long) are all kept.
+  const auto [xs, fs] = loop_samples(1, 60, 0.0);
+  CHECK(kept_count(report_internal::visible_polylines(xs, fs, 400, 300)) == 60);
+}

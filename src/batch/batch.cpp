@@ -421,8 +421,11 @@ void check_stop(const BatchOptions& o) {
 }
 
 void draw_report(const BatchCampaign& bc, const fs::path& out_dir, const CampaignSettings& effective,
-                 const BatchOptions& o) {
+                 const BatchOptions& o, const FitRecord* record = nullptr,
+                 const TableSet* tables = nullptr) {
   ReportOptions ro;
+  ro.record = record;
+  ro.tables = tables;
   ro.fit_json = out_dir / "fit.json";
   ro.campaign = bc.source;
   ro.settings = effective;
@@ -462,18 +465,19 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
   check_stop(o);
 
   Fitted f;
+  std::optional<TableSet> tables;
   // A campaign of several strokes has no default stroke for its tables
   // (`mrid tables --stroke` makes them); the fit itself is what a re-fit needs.
   if (o.tables.stroke || record.has_single_stroke()) {
     TableOptions table_options = o.tables;
     table_options.stroke = table_stroke(record, table_options, fit_json.string());
-    const TableSet tables = build_tables(record, table_options);
+    tables = build_tables(record, table_options);
     TableProvenance provenance;
     provenance.fit_json = fit_json;
     provenance.model = table_model_json(record.summary.joint.model);
     provenance.options = table_options;
     provenance.stroke = *table_options.stroke;
-    write_tables(out_dir, tables, provenance);
+    write_tables(out_dir, *tables, provenance);
     f.tables = true;
   }
   if (!c.converged && !o.allow_unconverged) f.unacceptable = unconverged_reason(record.summary);
@@ -483,7 +487,7 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
   fs::remove(out_dir / "report.html", ec);
   if (wants_report(o.report, !f.unacceptable.empty())) {
     check_stop(o);
-    draw_report(bc, out_dir, effective, o);
+    draw_report(bc, out_dir, effective, o, &record, tables ? &*tables : nullptr);
     c.report_drawn = c.has_report = true;
   }
   return f;

@@ -76,6 +76,7 @@ void run_fit(FitArgs& a) {
     ReportOptions ro;
     ro.settings = a.settings;
     ro.tool_version = MRID_VERSION;
+    ro.record = &record;
     write_report(out, ro);
   }
   if (!a.quiet) {

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "core/error.h"
+#include "core/number_text.h"
 
 namespace mrid::report_internal {
 
@@ -39,10 +40,11 @@ std::string gp_quote(const std::string& s) {
   return q + "'";
 }
 
+// Seven digits ("%.7g") resolve far finer than a figure's pixels.
 std::string gp_num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.7g", v);
-  return buf;
+  std::string s;
+  append_general(s, v, 7);
+  return s;
 }
 
 DataFile::DataFile(fs::path path) : path_(std::move(path)), out_(path_) {

@@ -12,7 +12,7 @@
 #include <fstream>
 #include <map>
 #include <random>
-#include <regex>
+#include <cctype>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -159,19 +159,33 @@ void erase_between(std::string& s, const std::string& open, const std::string& c
 // file (a plot's group, e.g. for error bars); repeats get a -2, -3, … suffix.
 // Nothing references those, and a reference would resolve to the first anyway.
 std::string prefix_ids(const std::string& s, const std::string& prefix) {
-  static const std::regex id_attr(R"re(\bid=(['"])([^'"]*)\1)re");
+  // A scan, not std::regex: a report's SVG is megabytes, and libstdc++'s
+  // regex took most of the report's own time on it.
+  auto word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; };
   std::map<std::string, int> seen;
   std::string out;
-  auto last = s.cbegin();
-  for (std::sregex_iterator it(s.begin(), s.end(), id_attr), end; it != end; ++it) {
-    const std::smatch& m = *it;
-    out.append(last, m[0].first);
-    const std::string q = m[1], id = m[2];
+  out.reserve(s.size() + s.size() / 16);
+  std::size_t last = 0;
+  for (std::size_t at = s.find("id=", 0); at != std::string::npos; at = s.find("id=", at + 3)) {
+    if ((at > 0 && word(s[at - 1])) || at + 3 >= s.size()) continue;
+    const char q = s[at + 3];
+    if (q != '"' && q != '\'') continue;
+    const std::size_t close = s.find(q, at + 4);
+    if (close == std::string::npos) break;
+    const std::string id = s.substr(at + 4, close - at - 4);
+    if (id.find_first_of("'\"") != std::string::npos) continue;
     const int n = ++seen[id];
-    out += "id=" + q + prefix + id + (n > 1 ? "-" + std::to_string(n) : "") + q;
-    last = m[0].second;
+    out.append(s, last, at - last);
+    out += "id=";
+    out += q;
+    out += prefix;
+    out += id;
+    if (n > 1) out.append(1, '-').append(std::to_string(n));
+    out += q;
+    last = close + 1;
+    at = close - 2;  // the search resumes after the closing quote
   }
-  out.append(last, s.cend());
+  out.append(s, last, std::string::npos);
   return out;
 }
 

@@ -235,8 +235,11 @@ void run_sections(std::ostream& o, const Page& p) {
        "fitted model simulated along the measured displacement, hysteretic state at its periodic "
        "steady state. Residual: fitted − "
     << (p.record.thesis ? "filtered" : "unfiltered measured")
-    << " force, the fit's own residuals. Long spans are thinned to at most "
-    << p.options.max_points_per_plot << " points per curve (residuals keep their extremes).</p>\n";
+    << " force, the fit's own residuals. Curves are drawn at the figure's resolution: loops "
+       "keep every sample that reaches a pixel the curve had not yet passed (steady cycles "
+       "retrace one another), time traces the smallest and largest sample per pixel column "
+       "(at most "
+    << p.options.max_points_per_plot << " points).</p>\n";
   const auto& runs = p.record.summary.runs;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const RunFit& r = runs[i];
@@ -326,11 +329,13 @@ std::optional<TableSet> load_tables(const fs::path& out_dir, std::string& error)
 
 void write_report(const fs::path& out_dir, const ReportOptions& options) {
   const fs::path fit_json = options.fit_json.empty() ? out_dir / "fit.json" : options.fit_json;
-  const FitRecord record = load_record(fit_json);
+  std::optional<FitRecord> loaded;
+  const FitRecord& record = options.record ? *options.record : loaded.emplace(load_record(fit_json));
   const RebuiltCampaign campaign =
       rebuild_campaign(record, fit_json, options.campaign, options.settings);
   std::string tables_error;
-  const std::optional<TableSet> tables = load_tables(out_dir, tables_error);
+  const std::optional<TableSet> tables =
+      options.tables ? std::optional<TableSet>(*options.tables) : load_tables(out_dir, tables_error);
 
   std::map<std::string, std::string> svg;
   {

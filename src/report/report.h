@@ -21,6 +21,7 @@
 #include <string>
 
 #include "fit/pipeline.h"
+#include "tables/tables.h"
 
 namespace mrid {
 
@@ -43,9 +44,13 @@ struct ReportOptions {
   std::string gnuplot = "gnuplot";
   // gnuplot is stopped and an mrid::Error thrown after this long [s].
   double gnuplot_timeout_s = 120.0;
-  // Samples drawn per curve and plot at most; longer spans are thinned
-  // (loops by a stride, residuals keeping each bucket's min and max).
+  // Samples drawn per time trace at most (each pixel column's smallest and
+  // largest); loops are reduced to the pixels they pass through.
   int max_points_per_plot = 2000;
+  // Already in memory (mrid batch has just made them): used instead of
+  // reading fit_json and OUT/tables.json again. Not owned.
+  const FitRecord* record = nullptr;
+  const TableSet* tables = nullptr;
 };
 
 // Writes out_dir/report.html atomically. gnuplot runs on data files and a

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "report/figure_script.h"
 #include "fit/residual.h"
 #include "io/campaign.h"
 
@@ -178,6 +179,93 @@ std::vector<Eigen::Index> envelope_indices(const Eigen::VectorXd& y, int max_poi
     if (imin != imax) idx.push_back(lo + std::max(imin, imax));
   }
   return idx;
+}
+
+std::vector<std::vector<Eigen::Index>> visible_polylines(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                                                         int width_px, int height_px) {
+  const Eigen::Index n = std::min(x.size(), y.size());
+  std::vector<std::vector<Eigen::Index>> lines;
+  if (n == 0) return lines;
+  const int w = std::max(1, width_px), h = std::max(1, height_px);
+  const double x0 = x.head(n).minCoeff(), y0 = y.head(n).minCoeff();
+  const double sx = w / std::max(x.head(n).maxCoeff() - x0, 1e-300);
+  const double sy = h / std::max(y.head(n).maxCoeff() - y0, 1e-300);
+  std::vector<bool> forced(static_cast<std::size_t>(n), false);
+  Eigen::Index k_ext = 0;
+  for (const Eigen::VectorXd* v : {&x, &y}) {
+    v->head(n).minCoeff(&k_ext);
+    forced[static_cast<std::size_t>(k_ext)] = true;
+    v->head(n).maxCoeff(&k_ext);
+    forced[static_cast<std::size_t>(k_ext)] = true;
+  }
+  // Pixels the kept polylines pass through.
+  std::vector<bool> drawn(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), false);
+  auto pixel = [&](double px, double py) {
+    const auto cx = static_cast<std::size_t>(std::clamp(static_cast<long>(px), 0L, static_cast<long>(w - 1)));
+    const auto cy = static_cast<std::size_t>(std::clamp(static_cast<long>(py), 0L, static_cast<long>(h - 1)));
+    return cy * static_cast<std::size_t>(w) + cx;
+  };
+  // The pixels of the step from sample k−1 to k (sampled every ½ pixel).
+  std::vector<std::size_t> step;
+  auto step_pixels = [&](Eigen::Index k) {
+    step.clear();
+    const double ax = (x[k - 1] - x0) * sx, ay = (y[k - 1] - y0) * sy;
+    const double bx = (x[k] - x0) * sx, by = (y[k] - y0) * sy;
+    const int parts = 1 + static_cast<int>(2.0 * std::max(std::abs(bx - ax), std::abs(by - ay)));
+    for (int j = 0; j <= std::min(parts, 4 * (w + h)); ++j) {
+      const double u = static_cast<double>(j) / parts;
+      step.push_back(pixel(ax + u * (bx - ax), ay + u * (by - ay)));
+    }
+  };
+  auto chord_fits = [&](Eigen::Index a, Eigen::Index b) {
+    const double ax = (x[a] - x0) * sx, ay = (y[a] - y0) * sy;
+    const double dx = (x[b] - x0) * sx - ax, dy = (y[b] - y0) * sy - ay;
+    const double len2 = dx * dx + dy * dy;
+    for (Eigen::Index j = a + 1; j < b; ++j) {
+      const double px = (x[j] - x0) * sx - ax, py = (y[j] - y0) * sy - ay;
+      const double u = len2 > 0 ? std::clamp((px * dx + py * dy) / len2, 0.0, 1.0) : 0.0;
+      if (std::hypot(px - u * dx, py - u * dy) > 1.0) return false;
+    }
+    return true;
+  };
+  std::vector<Eigen::Index> line;
+  Eigen::Index last_kept = -2;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (k == 0) {
+      step.assign(1, pixel((x[0] - x0) * sx, (y[0] - y0) * sy));
+    } else {
+      step_pixels(k);
+    }
+    const bool visible = forced[static_cast<std::size_t>(k)] ||
+                         std::any_of(step.begin(), step.end(), [&](std::size_t c) { return !drawn[c]; });
+    if (!visible) continue;  // the step retraces pixels already drawn
+    for (std::size_t c : step) drawn[c] = true;
+    // Samples left out since the last kept one: join straight to k when the
+    // chord passes within a pixel of them (a dense curve moving on to the
+    // next pixel), else break the line (a retraced cycle ends) and draw the
+    // step into k whole.
+    if (last_kept != k - 1 && !(last_kept >= 0 && chord_fits(last_kept, k))) {
+      if (!line.empty()) lines.push_back(std::move(line));
+      line.clear();
+      if (k > 0) line.push_back(k - 1);
+    }
+    line.push_back(k);
+    last_kept = k;
+  }
+  if (!line.empty()) lines.push_back(std::move(line));
+  return lines;
+}
+
+void write_visible_curve(const std::filesystem::path& file, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                         int width_px, int height_px) {
+  DataFile d(file);
+  bool first = true;
+  for (const auto& line : visible_polylines(x, y, width_px, height_px)) {
+    if (!first) d.blank();
+    first = false;
+    for (Eigen::Index k : line) d.row(x[k], y[k]);
+  }
+  d.close();
 }
 
 }  // namespace mrid::report_internal

@@ -54,4 +54,22 @@ std::vector<Eigen::Index> thinned_indices(Eigen::Index n, int max_points);
 // order, so the envelope survives. At most max_points of n indices.
 std::vector<Eigen::Index> envelope_indices(const Eigen::VectorXd& y, int max_points);
 
+// A curve y(x) (a hysteresis loop: many cycles over the same path) reduced to
+// what a width × height pixel figure shows: a sample is kept when the step to
+// it passes through a pixel the kept curve has not been drawn through yet;
+// the smallest and largest x and y are always kept.
+// Returns runs of consecutive sample indices (polylines to draw with breaks
+// between them, so no chord is drawn where samples were left out). Steady
+// cycles retrace one another, so n samples of many cycles shrink to about
+// one cycle's pixel length. Pixels are taken over the data's own range (the
+// plot's is at least as wide), so they are never coarser than the figure's.
+std::vector<std::vector<Eigen::Index>> visible_polylines(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                                                         int width_px, int height_px);
+
+// Writes y(x) as visible_polylines gives it (blank lines between the
+// polylines: gnuplot breaks the line there), at most max_points samples
+// per curve before the reduction.
+void write_visible_curve(const std::filesystem::path& file, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                         int width_px, int height_px);
+
 }  // namespace mrid::report_internal

@@ -1,10 +1,13 @@
 #include "report/report_figures.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <sstream>
 #include <vector>
 
+#include "core/error.h"
 #include "report/figure_script.h"
 
 namespace mrid::report_internal {
@@ -34,39 +37,42 @@ std::string gp_polynomial(const Polynomial& p) {
   return e.str();
 }
 
+// Figures are kWidth × kHeight pixels; the curves are drawn at that resolution.
+constexpr int kWidth = 400, kHeight = 300;
+
 void run_figures(Script& sc, const RunCurves& run, std::size_t i, int max_points) {
-  const std::string loops = "run" + std::to_string(i) + ".dat";
-  const std::string resid = "run" + std::to_string(i) + "_res.dat";
-  DataFile d(sc.path(loops));
-  for (Eigen::Index k : thinned_indices(run.x_mm.size(), max_points))
-    d.row(run.x_mm[k], run.v_mm_s[k], run.force_filtered_n[k], run.force_model_n[k]);
-  d.close();
+  const std::string stem = "run" + std::to_string(i);
+  const std::string resid = stem + "_res.dat";
+  write_visible_curve(sc.path(stem + "_fx_measured.dat"), run.x_mm, run.force_filtered_n, kWidth, kHeight);
+  write_visible_curve(sc.path(stem + "_fx_fitted.dat"), run.x_mm, run.force_model_n, kWidth, kHeight);
+  write_visible_curve(sc.path(stem + "_fv_measured.dat"), run.v_mm_s, run.force_filtered_n, kWidth, kHeight);
+  write_visible_curve(sc.path(stem + "_fv_fitted.dat"), run.v_mm_s, run.force_model_n, kWidth, kHeight);
+  // Time traces: per pixel column the smallest and largest sample.
+  const int trace_points = std::min(max_points, 2 * kWidth);
   const Eigen::VectorXd r = run.residual_n();
   DataFile dr(sc.path(resid));
-  for (Eigen::Index k : envelope_indices(r, max_points)) dr.row(run.t_s[k], r[k]);
+  for (Eigen::Index k : envelope_indices(r, trace_points)) dr.row(run.t_s[k], r[k]);
   dr.close();
 
-  const std::string measured = " with lines ls 1 title 'measured (filtered)'";
-  const std::string fitted = " with lines ls 2 title 'fitted'";
-  sc.figure(run_figure(i, "fx"), 400, 300);
-  sc() << kLoopKey << "set xlabel 'x [mm]'\nset ylabel 'F [N]'\n"
-       << "plot " << sc.data(loops) << " using 1:3" << measured << ", '' using 1:4" << fitted
-       << "\n";
-  sc.figure(run_figure(i, "fv"), 400, 300);
-  sc() << kLoopKey << "set xlabel 'v [mm/s]'\nset ylabel 'F [N]'\n"
-       << "plot " << sc.data(loops) << " using 2:3" << measured << ", '' using 2:4" << fitted
-       << "\n";
-  const std::string record = "run" + std::to_string(i) + "_x.dat";
+  const std::string measured = " using 1:2 with lines ls 1 title 'measured (filtered)'";
+  const std::string fitted = " using 1:2 with lines ls 2 title 'fitted'";
+  for (const char* kind : {"fx", "fv"}) {
+    sc.figure(run_figure(i, kind), kWidth, kHeight);
+    sc() << kLoopKey << (kind[1] == 'x' ? "set xlabel 'x [mm]'\n" : "set xlabel 'v [mm/s]'\n")
+         << "set ylabel 'F [N]'\nplot " << sc.data(stem + "_" + kind + "_measured.dat") << measured << ", "
+         << sc.data(stem + "_" + kind + "_fitted.dat") << fitted << "\n";
+  }
+  const std::string record = stem + "_x.dat";
   DataFile dx(sc.path(record));
-  for (Eigen::Index k : envelope_indices(run.record_x_mm, max_points))
+  for (Eigen::Index k : envelope_indices(run.record_x_mm, trace_points))
     dx.row(run.record_t_s[k], run.record_x_mm[k]);
   dx.close();
-  sc.figure(run_figure(i, "window"), 400, 300);
+  sc.figure(run_figure(i, "window"), kWidth, kHeight);
   sc() << "set key off\nset tmargin 2.5\nset xlabel 't [s]'\nset ylabel 'x (centred) [mm]'\n"
        << "set object 1 rect from " << gp_num(run.window_t0_s) << ", graph 0 to "
        << gp_num(run.window_t1_s) << ", graph 1 behind fc rgb '#cfe3f5' fs solid 0.6 noborder\n"
        << "plot " << sc.data(record) << " using 1:2 with lines ls 3\n";
-  sc.figure(run_figure(i, "res"), 400, 300);
+  sc.figure(run_figure(i, "res"), kWidth, kHeight);
   sc() << "set key off\nset tmargin 2.5\nset xlabel 't [s]'\nset ylabel 'residual F [N]'\n"
        << "plot " << sc.data(resid) << " using 1:2 with lines ls 3, 0 with lines ls 1 notitle\n";
 }
@@ -95,26 +101,35 @@ void current_figure(Script& sc, const char* name, const std::string& ylabel,
        << "j(x) with lines ls 5 title 'joint model'\n";
 }
 
-// rows × cols grid over (row axis, column axis), drawn with columns along x.
+// rows × cols grid over (row axis, column axis), drawn with columns along x
+// (or rows, x_is_rows). The cells go to gnuplot as raw doubles on the grid's
+// uniform axes (mrid's table axes are min + k·step): no text to parse, the
+// same image.
 void heat_map(Script& sc, const char* name, const Grid& g, const std::vector<double>& row_axis,
               const std::vector<double>& col_axis, const std::string& xlabel,
               const std::string& ylabel, const std::string& cblabel, bool x_is_rows,
               double peak_velocity) {
-  const std::string file = std::string(name) + ".dat";
-  DataFile d(sc.path(file));
-  // gnuplot's image style wants scan lines of constant y separated by blank lines.
-  if (x_is_rows) {
-    for (std::size_t c = 0; c < g.cols; ++c) {
-      for (std::size_t r = 0; r < g.rows; ++r) d.row(row_axis[r], col_axis[c], g(r, c));
-      d.blank();
-    }
-  } else {
-    for (std::size_t r = 0; r < g.rows; ++r) {
-      for (std::size_t c = 0; c < g.cols; ++c) d.row(col_axis[c], row_axis[r], g(r, c));
-      d.blank();
-    }
+  const std::string file = std::string(name) + ".bin";
+  const std::vector<double>& xs = x_is_rows ? row_axis : col_axis;
+  const std::vector<double>& ys = x_is_rows ? col_axis : row_axis;
+  for (const auto* a : {&xs, &ys})
+    for (std::size_t k = 0; k < a->size(); ++k)  // a tables.json edited by hand could break this
+      if (std::abs((*a)[k] - (a->front() + (a->back() - a->front()) * static_cast<double>(k) /
+                                                 static_cast<double>(std::max<std::size_t>(1, a->size() - 1)))) >
+          1e-9 * (std::abs(a->back() - a->front()) + 1.0))
+        throw Error(std::string("heat map ") + name + ": the table's axes are not evenly spaced");
+  std::vector<double> cells;  // x fastest, as gnuplot's binary array reads them
+  cells.reserve(g.values.size());
+  for (std::size_t iy = 0; iy < ys.size(); ++iy)
+    for (std::size_t ix = 0; ix < xs.size(); ++ix) cells.push_back(x_is_rows ? g(ix, iy) : g(iy, ix));
+  {
+    std::ofstream out(sc.path(file), std::ios::binary);
+    out.write(reinterpret_cast<const char*>(cells.data()), static_cast<std::streamsize>(cells.size() * sizeof(double)));
+    if (!out) throw Error(sc.path(file).string() + ": cannot write a report data file");
   }
-  d.close();
+  auto step = [](const std::vector<double>& a) {
+    return a.size() > 1 ? (a.back() - a.front()) / static_cast<double>(a.size() - 1) : 1.0;
+  };
   sc.figure(name, 480, 360);
   sc() << "set key off\nset autoscale xfix\nset autoscale yfix\nset xlabel " << gp_quote(xlabel)
        << "\nset ylabel " << gp_quote(ylabel) << "\nset cblabel " << gp_quote(cblabel) << " offset 1.5,0\nset rmargin 11"
@@ -123,7 +138,9 @@ void heat_map(Script& sc, const char* name, const Grid& g, const std::vector<dou
     for (double v : {-peak_velocity, peak_velocity})
       sc() << "set arrow from " << gp_num(v) << ", graph 0 to " << gp_num(v)
            << ", graph 1 nohead front lc rgb '#ffffff' dt 2 lw 1.2\n";
-  sc() << "plot " << sc.data(file) << " using 1:2:3 with image\n";
+  sc() << "plot " << sc.data(file) << " binary array=(" << xs.size() << "," << ys.size() << ") dx="
+       << exact(step(xs)) << " dy=" << exact(step(ys)) << " origin=(" << exact(xs.front()) << ","
+       << exact(ys.front()) << ") format='%float64' using 1 with image\n";
 }
 
 void table_figures(Script& sc, const TableSet& t) {

@@ -32,8 +32,10 @@ void time_figure(Script& sc, const ConditionedRun& run, const RunValidation& v, 
                  int max_points) {
   const std::string measured = "run" + std::to_string(i) + "_measured.dat";
   const std::string predicted = "run" + std::to_string(i) + "_predicted.dat";
-  write_trace(sc.path(measured), run.force_raw_n, run.sample_rate_hz, max_points);
-  write_trace(sc.path(predicted), v.predicted_n, run.sample_rate_hz, max_points);
+  // 1000 px wide: per pixel column the smallest and largest sample.
+  const int points = std::min(max_points, 2 * 1000);
+  write_trace(sc.path(measured), run.force_raw_n, run.sample_rate_hz, points);
+  write_trace(sc.path(predicted), v.predicted_n, run.sample_rate_hz, points);
   const double t0 = static_cast<double>(v.window.first) / run.sample_rate_hz;
   const double t1 = static_cast<double>(v.window.first + v.window.count) / run.sample_rate_hz;
   sc.figure(run_figure(i, "time"), 1000, 280);
@@ -45,25 +47,25 @@ void time_figure(Script& sc, const ConditionedRun& run, const RunValidation& v, 
        << "NaN with boxes " << kWindowFill << " title 'scoring window'\n";
 }
 
-void loop_figures(Script& sc, const ConditionedRun& run, const RunValidation& v, std::size_t i,
-                  int max_points) {
-  const std::string loops = "run" + std::to_string(i) + "_loops.dat";
-  DataFile d(sc.path(loops));
-  const Eigen::Index first = v.window.first;
-  for (Eigen::Index k : thinned_indices(v.window.count, max_points))
-    d.row(run.x_mm[first + k], run.v_mm_s[first + k], run.force_raw_n[first + k],
-          v.predicted_n[first + k]);
-  d.close();
-  const std::string measured = " with lines ls 1 title 'measured (unfiltered)'";
-  const std::string predicted = " with lines ls 2 title 'predicted'";
-  sc.figure(run_figure(i, "fx"), 480, 340);
-  sc() << kLoopKey << "set xlabel 'x [mm]'\nset ylabel 'F [N]'\n"
-       << "plot " << sc.data(loops) << " using 1:3" << measured << ", '' using 1:4" << predicted
-       << "\n";
-  sc.figure(run_figure(i, "fv"), 480, 340);
-  sc() << kLoopKey << "set xlabel 'v [mm/s]'\nset ylabel 'F [N]'\n"
-       << "plot " << sc.data(loops) << " using 2:3" << measured << ", '' using 2:4" << predicted
-       << "\n";
+void loop_figures(Script& sc, const ConditionedRun& run, const RunValidation& v, std::size_t i) {
+  constexpr int kWidth = 480, kHeight = 340;
+  const std::string stem = "run" + std::to_string(i);
+  const Eigen::Index first = v.window.first, count = v.window.count;
+  const Eigen::VectorXd x = run.x_mm.segment(first, count), vel = run.v_mm_s.segment(first, count);
+  const Eigen::VectorXd measured_f = run.force_raw_n.segment(first, count);
+  const Eigen::VectorXd predicted_f = v.predicted_n.segment(first, count);
+  write_visible_curve(sc.path(stem + "_fx_measured.dat"), x, measured_f, kWidth, kHeight);
+  write_visible_curve(sc.path(stem + "_fx_predicted.dat"), x, predicted_f, kWidth, kHeight);
+  write_visible_curve(sc.path(stem + "_fv_measured.dat"), vel, measured_f, kWidth, kHeight);
+  write_visible_curve(sc.path(stem + "_fv_predicted.dat"), vel, predicted_f, kWidth, kHeight);
+  const std::string measured = " using 1:2 with lines ls 1 title 'measured (unfiltered)'";
+  const std::string predicted = " using 1:2 with lines ls 2 title 'predicted'";
+  for (const char* kind : {"fx", "fv"}) {
+    sc.figure(run_figure(i, kind), kWidth, kHeight);
+    sc() << kLoopKey << (kind[1] == 'x' ? "set xlabel 'x [mm]'\n" : "set xlabel 'v [mm/s]'\n")
+         << "set ylabel 'F [N]'\nplot " << sc.data(stem + "_" + kind + "_measured.dat") << measured << ", "
+         << sc.data(stem + "_" + kind + "_predicted.dat") << predicted << "\n";
+  }
 }
 
 std::map<std::string, std::string> draw(const ValidationSummary& s,
@@ -72,7 +74,7 @@ std::map<std::string, std::string> draw(const ValidationSummary& s,
   Script sc(scratch.path());
   for (std::size_t i = 0; i < s.runs.size(); ++i) {
     time_figure(sc, s.conditioned[i], s.runs[i], i, options.max_points_per_plot);
-    loop_figures(sc, s.conditioned[i], s.runs[i], i, options.max_points_per_plot);
+    loop_figures(sc, s.conditioned[i], s.runs[i], i);
   }
   return render_figures(sc, "validation.gp", {options.gnuplot, options.gnuplot_timeout_s});
 }
@@ -142,8 +144,10 @@ void run_sections(std::ostream& o, const ValidationSummary& s,
                   const std::map<std::string, std::string>& svg, int max_points) {
   o << "<h2 id=\"runs\">Runs</h2>\n<p>Force over time: the whole record, scoring window "
        "shaded. Loops: the window; measured is the unfiltered force the scores are against. "
-       "Curves are thinned to at most "
-    << max_points << " points (time traces keep their extremes).</p>\n";
+       "Curves are drawn at the figure's resolution: loops keep every sample that reaches a "
+       "pixel the curve had not yet passed, time traces the smallest and largest sample per "
+       "pixel column (at most "
+    << max_points << " points).</p>\n";
   for (std::size_t i = 0; i < s.runs.size(); ++i) {
     const RunValidation& r = s.runs[i];
     o << "<h3>" << html_escape(run_name(r)) << " — " << fmt("%.3g", r.current_a) << " A, NRMSE "
