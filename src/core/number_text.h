@@ -7,6 +7,7 @@
 // exact). Each function writes exactly what its printf counterpart writes in
 // the C locale.
 #pragma once
+#include <charconv>
 #include <string>
 
 namespace mrid {
@@ -36,6 +37,13 @@ void append_general_keep_point(std::string& out, double v, int precision);
 void append_json_number(std::string& out, const DecimalDigits& d);
 void append_json_number(std::string& out, double v);
 
-inline void append_int(std::string& out, long long v) { out += std::to_string(v); }
+inline void append_int(std::string& out, long long v) {
+  if (v >= 0 && v < 10) {  // flags and codes: the common case, without a conversion
+    out += static_cast<char>('0' + v);
+    return;
+  }
+  char buf[24];
+  out.append(buf, static_cast<std::size_t>(std::to_chars(buf, buf + sizeof buf, v).ptr - buf));
+}
 
 }  // namespace mrid
