@@ -22,5 +22,10 @@
 set -euo pipefail
 : "${ROOT:?set ROOT to the archive folder}" "${OUT:?set OUT to the output root}"
 MRID=${MRID:-mrid}
+# shellcheck disable=SC2206 # MRID_BATCH_FLAGS is a list of words
+flags=(${MRID_BATCH_FLAGS:-})
+# As many fit threads as CPUs allocated: by itself mrid starts one per core
+# of the node (its CPU affinity is not looked at), too many in a 1-CPU task.
+[[ " ${MRID_BATCH_FLAGS:-} " == *" --threads"* ]] || flags+=(--threads "${SLURM_CPUS_PER_TASK:-1}")
 # Exit 6 (the campaign failed) is kept: Slurm then marks the task FAILED.
-exec "$MRID" batch "$ROOT" -o "$OUT" --index "$SLURM_ARRAY_TASK_ID" --jobs 1 ${MRID_BATCH_FLAGS:-}
+exec "$MRID" batch "$ROOT" -o "$OUT" --index "$SLURM_ARRAY_TASK_ID" --jobs 1 "${flags[@]}"
