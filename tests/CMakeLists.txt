@@ -19,3 +19,17 @@ foreach(src ${test_sources})
   # then instead of passing with "No tests ran".
   catch_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests)
 endforeach()
+
+# Scale tests (tests/scale/): the distributed re-fit recipes run for real —
+# scripts/slurm-refit.sbatch on a throw-away one-node Slurm cluster
+# (scripts/slurm-local) and scripts/parallel-refit with GNU parallel — each
+# checked against a local `mrid batch` of the same archive. Label "scale":
+# scripts/test-sanitized leaves them out (-LE scale), as they test the
+# orchestration, not mrid's memory safety. RUN_SERIAL: each wants both cores.
+# Every step in them has its own deadline well inside TIMEOUT, so they stop
+# their daemons and remove their folders even when they fail.
+foreach(scale_test slurm_refit parallel_refit)
+  add_test(NAME scale_${scale_test}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scale/${scale_test}.sh $<TARGET_FILE:mrid> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(scale_${scale_test} PROPERTIES LABELS scale RUN_SERIAL TRUE TIMEOUT 600)
+endforeach()
