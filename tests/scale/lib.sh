@@ -45,9 +45,10 @@ remove_work() {
 #     each (the k-th in name order), 11 runs, bench layout;
 #   rigB/csv: fixtures/csv, a campaign.toml manifest with CSV runs;
 #   rigB/broken: fixtures/bench with 0.5A4Hz.mat cut to 1000 bytes.
+# The archive's folder name has a space, as users' folders do.
 # Sets archive, campaign_count, broken_rel, broken_file.
 make_archive() {
-  archive=$work/archive
+  archive="$work/bench archive"
   local mats k d
   mapfile -t mats < <(cd "$src/fixtures/bench" && ls -- *.mat | sort)
   ((${#mats[@]} >= 6)) || fail "fixtures/bench holds ${#mats[@]} .mat files"
