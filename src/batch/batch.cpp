@@ -1,5 +1,7 @@
 #include "batch/batch.h"
 
+#include "core/parallel.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -600,7 +602,7 @@ BatchResult run_batch(const BatchOptions& options) {
     c.status = BatchStatus::interrupted;
     c.reason = "not started (batch interrupted)";
   }
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int cores = static_cast<int>(usable_cores());
   const int jobs = std::max(1, std::min<int>(options.jobs > 0 ? options.jobs : cores,
                                              static_cast<int>(std::max<std::size_t>(1, campaigns.size()))));
   result.jobs = jobs;

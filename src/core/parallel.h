@@ -6,14 +6,24 @@
 #include <cstddef>
 #include <exception>
 #include <mutex>
+#include <sched.h>
 #include <thread>
 #include <vector>
 
 namespace mrid {
 
-// `requested` threads (0 = one per core), never more than there are jobs.
+// The cores this process may run on: its CPU affinity (what Slurm, taskset
+// or a cgroup cpuset allow), not every core of the machine.
+inline unsigned usable_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+// `requested` threads (0 = one per usable core), never more than there are jobs.
 inline int thread_count(int requested, std::size_t jobs) {
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned hw = usable_cores();
   const unsigned n = requested > 0 ? static_cast<unsigned>(requested) : hw;
   return static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(n, jobs)));
 }

@@ -221,7 +221,7 @@ std::string FitSummary::BriefReport() const {
   for (const RunFit& r : runs) {
     const BoucWenParams& p = r.params.value;
     std::string name = r.file.substr(r.file.find_last_of('/') + 1);
-    if (r.segment) name += "#" + std::to_string(*r.segment);
+    if (r.segment) name.append(1, '#').append(std::to_string(*r.segment));  // (g++ 12 warns falsely on "#" + …)
     std::snprintf(line, sizeof line,
                   "%7.3f %-14s %9.4f %9.4f %9.4f %7.4f %8.4f %9.3f %9.3f %7.3f %7.3f %8.5f %4d %4s\n",
                   r.current_a, name.c_str(), p.gamma,
