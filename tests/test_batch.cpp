@@ -408,3 +408,15 @@ TEST_CASE("a campaign of several strokes, which gets no default tables, is up to
   REQUIRE(second.exit_code == 0);
   CHECK(statuses(out / "batch.json").at("real") == "skipped");
 }
+
+TEST_CASE("mrid batch --list needs no output root, a batch does") {
+  TempDir t;
+  copy_bench(t / "archive" / "a");
+  const auto list = run_mrid("batch " + quoted(t / "archive") + " --list");
+  INFO(list.out << list.err);
+  CHECK(list.exit_code == 0);
+  CHECK(list.out == "a\n");
+  const auto batch = run_mrid("batch " + quoted(t / "archive"));
+  CHECK(batch.exit_code == 2);
+  CHECK_THAT(batch.err, Contains("-o/--out"));
+}

@@ -116,6 +116,7 @@ void report_failures(const BatchResult& r) {
 
 void run_batch_command(BatchArgs& a) {
   if (a.list) return run_list(a);
+  if (a.out.empty()) throw Error("batch: -o/--out OUTROOT is required (only --list works without it)");
   BatchOptions o = options_from(a);
   const bool terminal = ::isatty(STDERR_FILENO);
   o.progress = [terminal](const BatchProgress& p) { print_progress(p, terminal); };
@@ -157,7 +158,7 @@ void add_batch_command(CLI::App& app) {
   cmd->add_option("ROOT", a->root, "Archive folder searched recursively for campaigns")
       ->required()
       ->check(CLI::ExistingDirectory);
-  cmd->add_option("-o,--out", a->out, "Output root (mirrors ROOT's folders)")->required();
+  cmd->add_option("-o,--out", a->out, "Output root (mirrors ROOT's folders; not needed with --list)");
   cmd->add_option("-j,--jobs", a->options.jobs, "Campaigns fitted at once (default: all cores)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--force", a->options.force, "Refit up-to-date campaigns too");
