@@ -18,6 +18,21 @@ std::string run_figure(std::size_t run_index, const char* kind) {
   return "run" + std::to_string(run_index) + "_" + kind;
 }
 
+void loop_figures(Script& sc, std::size_t i, const LoopCurves& c, int width_px, int height_px) {
+  const std::string stem = "run" + std::to_string(i) + "_";
+  for (const char* kind : {"fx", "fv"}) {
+    const Eigen::VectorXd& along = kind[1] == 'x' ? c.x_mm : c.v_mm_s;
+    const std::string measured = stem + kind + "_measured.dat", model = stem + kind + "_" + c.model_name + ".dat";
+    write_visible_curve(sc.path(measured), along, c.measured_n, width_px, height_px);
+    write_visible_curve(sc.path(model), along, c.model_n, width_px, height_px);
+    sc.figure(run_figure(i, kind), width_px, height_px);
+    sc() << kLoopKey << (kind[1] == 'x' ? "set xlabel 'x [mm]'\n" : "set xlabel 'v [mm/s]'\n")
+         << "set ylabel 'F [N]'\nplot " << sc.data(measured) << " using 1:2 with lines ls 1 title "
+         << gp_quote(c.measured_title) << ", " << sc.data(model) << " using 1:2 with lines ls 2 title "
+         << gp_quote(c.model_title) << "\n";
+  }
+}
+
 namespace {
 
 std::string exact(double v) {
@@ -43,10 +58,8 @@ constexpr int kWidth = 400, kHeight = 300;
 void run_figures(Script& sc, const RunCurves& run, std::size_t i, int max_points) {
   const std::string stem = "run" + std::to_string(i);
   const std::string resid = stem + "_res.dat";
-  write_visible_curve(sc.path(stem + "_fx_measured.dat"), run.x_mm, run.force_filtered_n, kWidth, kHeight);
-  write_visible_curve(sc.path(stem + "_fx_fitted.dat"), run.x_mm, run.force_model_n, kWidth, kHeight);
-  write_visible_curve(sc.path(stem + "_fv_measured.dat"), run.v_mm_s, run.force_filtered_n, kWidth, kHeight);
-  write_visible_curve(sc.path(stem + "_fv_fitted.dat"), run.v_mm_s, run.force_model_n, kWidth, kHeight);
+  loop_figures(sc, i, {run.x_mm, run.v_mm_s, run.force_filtered_n, run.force_model_n, "measured (filtered)", "fitted", "fitted"},
+               kWidth, kHeight);
   // Time traces: per pixel column the smallest and largest sample.
   const int trace_points = std::min(max_points, 2 * kWidth);
   const Eigen::VectorXd r = run.residual_n();
@@ -54,14 +67,6 @@ void run_figures(Script& sc, const RunCurves& run, std::size_t i, int max_points
   for (Eigen::Index k : envelope_indices(r, trace_points)) dr.row(run.t_s[k], r[k]);
   dr.close();
 
-  const std::string measured = " using 1:2 with lines ls 1 title 'measured (filtered)'";
-  const std::string fitted = " using 1:2 with lines ls 2 title 'fitted'";
-  for (const char* kind : {"fx", "fv"}) {
-    sc.figure(run_figure(i, kind), kWidth, kHeight);
-    sc() << kLoopKey << (kind[1] == 'x' ? "set xlabel 'x [mm]'\n" : "set xlabel 'v [mm/s]'\n")
-         << "set ylabel 'F [N]'\nplot " << sc.data(stem + "_" + kind + "_measured.dat") << measured << ", "
-         << sc.data(stem + "_" + kind + "_fitted.dat") << fitted << "\n";
-  }
   const std::string record = stem + "_x.dat";
   DataFile dx(sc.path(record));
   for (Eigen::Index k : envelope_indices(run.record_x_mm, trace_points))

@@ -18,6 +18,20 @@ inline constexpr const char* kK0Figure = "k0";
 inline constexpr const char* kTableFigures[] = {"fwd_accel", "fwd_decel", "inv_accel",
                                                 "inv_decel"};
 
+class Script;
+
+// A run's force–displacement and force–velocity loops (figures run<i>_fx and
+// run<i>_fv): the measured force and a model's, over the same samples, each
+// drawn at the figure's resolution (write_visible_curve).
+struct LoopCurves {
+  const Eigen::VectorXd& x_mm;
+  const Eigen::VectorXd& v_mm_s;
+  const Eigen::VectorXd& measured_n;
+  const Eigen::VectorXd& model_n;
+  std::string measured_title, model_title, model_name;  // model_name: data file suffix
+};
+void loop_figures(Script& sc, std::size_t run_index, const LoopCurves& c, int width_px, int height_px);
+
 struct FigureOptions {
   GnuplotOptions gnuplot;
   int max_points_per_plot = 2000;

@@ -49,23 +49,12 @@ void time_figure(Script& sc, const ConditionedRun& run, const RunValidation& v, 
 
 void loop_figures(Script& sc, const ConditionedRun& run, const RunValidation& v, std::size_t i) {
   constexpr int kWidth = 480, kHeight = 340;
-  const std::string stem = "run" + std::to_string(i);
   const Eigen::Index first = v.window.first, count = v.window.count;
   const Eigen::VectorXd x = run.x_mm.segment(first, count), vel = run.v_mm_s.segment(first, count);
   const Eigen::VectorXd measured_f = run.force_raw_n.segment(first, count);
   const Eigen::VectorXd predicted_f = v.predicted_n.segment(first, count);
-  write_visible_curve(sc.path(stem + "_fx_measured.dat"), x, measured_f, kWidth, kHeight);
-  write_visible_curve(sc.path(stem + "_fx_predicted.dat"), x, predicted_f, kWidth, kHeight);
-  write_visible_curve(sc.path(stem + "_fv_measured.dat"), vel, measured_f, kWidth, kHeight);
-  write_visible_curve(sc.path(stem + "_fv_predicted.dat"), vel, predicted_f, kWidth, kHeight);
-  const std::string measured = " using 1:2 with lines ls 1 title 'measured (unfiltered)'";
-  const std::string predicted = " using 1:2 with lines ls 2 title 'predicted'";
-  for (const char* kind : {"fx", "fv"}) {
-    sc.figure(run_figure(i, kind), kWidth, kHeight);
-    sc() << kLoopKey << (kind[1] == 'x' ? "set xlabel 'x [mm]'\n" : "set xlabel 'v [mm/s]'\n")
-         << "set ylabel 'F [N]'\nplot " << sc.data(stem + "_" + kind + "_measured.dat") << measured << ", "
-         << sc.data(stem + "_" + kind + "_predicted.dat") << predicted << "\n";
-  }
+  loop_figures(sc, i, {x, vel, measured_f, predicted_f, "measured (unfiltered)", "predicted", "predicted"}, kWidth,
+               kHeight);
 }
 
 std::map<std::string, std::string> draw(const ValidationSummary& s,
