@@ -3,7 +3,7 @@
 # is enforced by the build, not by convention.
 function(mrid_stage name)
   cmake_parse_arguments(S "" "" "DEPS" ${ARGN})
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
   if(NOT sources)  # a stage still being written
     add_library(mrid_${name} INTERFACE)
     target_link_libraries(mrid_${name} INTERFACE ${S_DEPS})

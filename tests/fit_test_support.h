@@ -5,7 +5,7 @@
 #include <random>
 
 #include "fit/fit.h"
-#include "model/boucwen.h"
+#include "model/boucwen/boucwen.h"
 
 namespace mrid::testing {
 

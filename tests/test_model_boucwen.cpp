@@ -6,8 +6,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "model/boucwen.h"
-#include "model/cvode.h"
+#include "model/boucwen/boucwen.h"
+#include "model/boucwen/cvode.h"
 
 using namespace mrid;
 

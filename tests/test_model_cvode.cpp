@@ -10,7 +10,7 @@
 #include <stdexcept>
 
 #include "core/error.h"
-#include "model/cvode.h"
+#include "model/boucwen/cvode.h"
 
 namespace {
 

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "model/boucwen.h"
+#include "model/boucwen/boucwen.h"
 #include "signal/condition.h"
 
 namespace mrid {

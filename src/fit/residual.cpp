@@ -2,6 +2,8 @@
 
 #include <ceres/jet.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 
@@ -248,6 +250,23 @@ Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, Eigen::MatrixXd J,
   }
   const double dof = static_cast<double>(n) / std::max<double>(1.0, n - J.cols());
   return dof * bread * meat * bread;
+}
+
+// (JᵀJ)⁻¹ — the covariance Ceres's Covariance (DENSE_SVD, pseudo-inverse)
+// computes — formed here from the Jacobian already in hand: Ceres's version
+// copies the n × p Jacobian several times (60 MB at 200 000 samples).
+// Columns are equilibrated first so the rank cut-off is scale free; the
+// thesis mode's seven free parameters have an exact null direction (the
+// gauge), which the pseudo-inverse drops.
+Eigen::MatrixXd normal_pseudo_inverse(const Eigen::MatrixXd& J) {
+  const Eigen::VectorXd scale = J.colwise().norm().cwiseMax(1e-300).cwiseInverse().transpose();
+  const Eigen::MatrixXd N = scale.asDiagonal() * (J.transpose() * J) * scale.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(N);
+  const Eigen::VectorXd ev = es.eigenvalues();
+  const double cutoff = 1e-12 * ev.cwiseAbs().maxCoeff();
+  const Eigen::VectorXd inv = ev.unaryExpr([&](double e) { return e > cutoff ? 1.0 / e : 0.0; });
+  return scale.asDiagonal() * (es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose()) *
+         scale.asDiagonal();
 }
 
 }  // namespace mrid::fit_internal

@@ -124,6 +124,10 @@ class JointRunCost final : public ceres::CostFunction {
   int degree_;
 };
 
+// (JᵀJ)⁻¹ by a column-equilibrated eigen-decomposition, directions below
+// 1e-12 of the largest dropped (a pseudo-inverse: gauge null directions).
+Eigen::MatrixXd normal_pseudo_inverse(const Eigen::MatrixXd& J);
+
 // Heteroscedasticity- and autocorrelation-consistent covariance (Newey–West,
 // Bartlett kernel): bread = (JᵀJ)⁻¹, meat = Σ_l w_l Σ_k g_k g_{k−l}ᵀ, g_k = r_k J_kᵀ.
 // The plain σ²(JᵀJ)⁻¹ understates errors when residuals are correlated (hum,

@@ -140,23 +140,6 @@ BoucWenParams params_of(const ShapeCoding& coding, const Solve& s) {
   return {sh.gamma, sh.beta, sh.A, s.lin[0], s.lin[1], s.lin[2], s.lin[3], sh.n};
 }
 
-// (JᵀJ)⁻¹ — the covariance Ceres's Covariance (DENSE_SVD, pseudo-inverse)
-// computes — formed here from the Jacobian already in hand: Ceres's version
-// copies the n × p Jacobian several times (60 MB at 200 000 samples).
-// Columns are equilibrated first so the rank cut-off is scale free; the
-// thesis mode's seven free parameters have an exact null direction (the
-// gauge), which the pseudo-inverse drops.
-Eigen::MatrixXd normal_pseudo_inverse(const Eigen::MatrixXd& J) {
-  const Eigen::VectorXd scale = J.colwise().norm().cwiseMax(1e-300).cwiseInverse().transpose();
-  const Eigen::MatrixXd N = scale.asDiagonal() * (J.transpose() * J) * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(N);
-  const Eigen::VectorXd ev = es.eigenvalues();
-  const double cutoff = 1e-12 * ev.cwiseAbs().maxCoeff();
-  const Eigen::VectorXd inv = ev.unaryExpr([&](double e) { return e > cutoff ? 1.0 / e : 0.0; });
-  return scale.asDiagonal() * (es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose()) *
-         scale.asDiagonal();
-}
-
 // The solver's parameter names, in the order of [shape block | c0, k0, α, f0].
 std::vector<std::string> coded_names(const ShapeCoding& coding) {
   std::vector<std::string> names = coding.gauge == ShapeGauge::kSaturation

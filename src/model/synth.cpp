@@ -7,7 +7,7 @@
 #include <string>
 
 #include "core/error.h"
-#include "model/cvode.h"
+#include "model/boucwen/cvode.h"
 
 namespace mrid {
 namespace {

@@ -15,7 +15,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "model/boucwen.h"
+#include "model/boucwen/boucwen.h"
 
 namespace mrid {
 

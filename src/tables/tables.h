@@ -13,7 +13,7 @@
 
 #include "fit/fit.h"
 #include "fit/fit_json.h"
-#include "model/boucwen.h"
+#include "model/boucwen/boucwen.h"
 #include "signal/condition.h"
 #include "tables/lookup.h"
 

@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 #include <functional>
 
-#include "model/boucwen.h"
+#include "model/boucwen/boucwen.h"
 
 namespace mrid {
 

@@ -1,4 +1,4 @@
-#include "model/boucwen.h"
+#include "model/boucwen/boucwen.h"
 
 #include <algorithm>
 #include <cmath>

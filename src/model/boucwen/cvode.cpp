@@ -1,4 +1,4 @@
-#include "model/cvode.h"
+#include "model/boucwen/cvode.h"
 
 #include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>

@@ -1,0 +1,429 @@
+// Per-run and joint fits of a model family through its interface.
+#include "fit/family_fit.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "fit/numeric_util.h"
+#include "fit/residual.h"
+
+namespace mrid {
+
+using namespace fit_internal;
+
+namespace {
+
+// As the thesis model's fitter (run_fit.cpp): a family in the right basin
+// explains over 99 % of the force variance.
+constexpr double kGoodFitR2 = 0.99;
+
+ceres::Solver::Options solver_options(int max_iterations, int threads) {
+  ceres::Solver::Options s;
+  s.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // ≤ 30 parameters
+  s.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  s.max_num_iterations = max_iterations;
+  s.function_tolerance = 1e-12;
+  s.gradient_tolerance = 1e-14;
+  s.parameter_tolerance = 1e-10;
+  s.num_threads = std::max(1, threads);
+  s.logging_type = ceres::SILENT;
+  return s;
+}
+
+// Residuals model − measured over a run's span, one block θ.
+class FamilyRunCost final : public ceres::CostFunction {
+ public:
+  FamilyRunCost(const Family& family, const RunPath& path) : family_(family), path_(path) {
+    set_num_residuals(static_cast<int>(path.force_n.size()));
+    mutable_parameter_block_sizes()->push_back(family.parameter_count());
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Eigen::Index n = path_.force_n.size();
+    const int p = family_.parameter_count();
+    const bool jac = jacobians && jacobians[0];
+    if (jac) jac_.resize(n, p);
+    family_.simulate(parameters[0], path_.view(), residuals, jac ? jac_.data() : nullptr);
+    Eigen::Map<Eigen::VectorXd> r(residuals, n);
+    r -= path_.force_n;
+    if (!r.allFinite()) return false;
+    if (jac) Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[0], n, p) = jac_;
+    return true;
+  }
+
+ private:
+  const Family& family_;
+  const RunPath& path_;
+  mutable Eigen::MatrixXd jac_;
+};
+
+struct Solved {
+  std::vector<double> theta;
+  ceres::Solver::Summary summary;
+};
+
+void apply_bounds(ceres::Problem& problem, double* theta, const Family& family,
+                  const FamilyFitOptions& o) {
+  const auto& specs = family.parameters();
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    double lo = specs[i].lower, hi = specs[i].upper;
+    if (auto it = o.lower.find(specs[i].name); it != o.lower.end()) lo = it->second;
+    if (auto it = o.upper.find(specs[i].name); it != o.upper.end()) hi = it->second;
+    if (std::isfinite(lo)) problem.SetParameterLowerBound(theta, static_cast<int>(i), lo);
+    if (std::isfinite(hi)) problem.SetParameterUpperBound(theta, static_cast<int>(i), hi);
+    theta[i] = std::clamp(theta[i], lo, hi);  // Ceres refuses infeasible starts
+  }
+}
+
+Solved solve_run(const Family& family, const RunPath& path, std::vector<double> start,
+                 const FamilyFitOptions& o) {
+  Solved s{std::move(start), {}};
+  ceres::Problem problem;
+  problem.AddResidualBlock(new FamilyRunCost(family, path), nullptr, s.theta.data());
+  apply_bounds(problem, s.theta.data(), family, o);
+  ceres::Solve(solver_options(o.max_iterations, 1), &problem, &s.summary);
+  return s;
+}
+
+std::string percent(double fraction) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.0f %%", 100.0 * fraction);
+  return text;
+}
+
+// Correlations and standard errors from the HAC covariance, with the warnings
+// the report and stderr show (thresholds as the thesis model's: fit.h).
+Identifiability family_identifiability(const Family& family, const std::vector<double>& value,
+                                       const Eigen::MatrixXd& C) {
+  Identifiability id;
+  const auto& specs = family.parameters();
+  for (const auto& s : specs) id.names.push_back(s.name);
+  const auto p = static_cast<Eigen::Index>(specs.size());
+  const Eigen::VectorXd sd = C.diagonal().cwiseMax(0.0).cwiseSqrt();
+  id.correlation = C.array() / (sd * sd.transpose()).array();
+  for (Eigen::Index i = 0; i < p; ++i) {
+    const auto& spec = specs[static_cast<std::size_t>(i)];
+    const double v = value[static_cast<std::size_t>(i)];
+    if (spec.size_matters && sd[i] > kMaxRelativeStdError * std::abs(v))
+      id.problems.push_back(spec.name + ": standard error " + percent(sd[i] / std::abs(v)) + " of the value");
+    for (Eigen::Index j = i + 1; j < p; ++j)
+      if (std::abs(id.correlation(i, j)) > kMaxAbsCorrelation) {
+        char text[128];
+        std::snprintf(text, sizeof text, "%s and %s: correlation %+.4f", spec.name.c_str(),
+                      specs[static_cast<std::size_t>(j)].name.c_str(), id.correlation(i, j));
+        id.problems.emplace_back(text);
+      }
+  }
+  return id;
+}
+
+std::vector<double> user_start(const Family& family, std::vector<double> theta,
+                               const std::map<std::string, double>& start) {
+  for (const auto& [name, v] : start)
+    if (const int i = family.index_of(name); i >= 0) theta[static_cast<std::size_t>(i)] = v;
+  return theta;
+}
+
+}  // namespace
+
+RunPath make_run_path(const ConditionedRun& run, int prelude_cycles) {
+  RunPath p;
+  p.dt_s = 1.0 / run.sample_rate_hz;
+  const Eigen::Index first = run.span.first, count = run.span.count;
+  const auto period = std::max<Eigen::Index>(
+      1, static_cast<Eigen::Index>(std::lround(run.sample_rate_hz / run.stroke_frequency_hz)));
+  Eigen::VectorXd px, pv;
+  if (first >= period) {
+    const Eigen::Index len = std::min<Eigen::Index>(first, prelude_cycles * period);
+    px = run.x_mm.segment(first - len, len);
+    pv = run.v_mm_s.segment(first - len, len);
+  } else {
+    // The span holds whole cycles: its last one ends where the span begins.
+    const Eigen::Index len = std::min(period, count);
+    px.resize(len * prelude_cycles);
+    pv.resize(len * prelude_cycles);
+    for (int c = 0; c < prelude_cycles; ++c) {
+      px.segment(c * len, len) = run.x_mm.segment(first + count - len, len);
+      pv.segment(c * len, len) = run.v_mm_s.segment(first + count - len, len);
+    }
+  }
+  p.prelude = px.size();
+  p.x_mm.resize(p.prelude + count);
+  p.v_mm_s.resize(p.prelude + count);
+  p.x_mm << px, run.x_mm.segment(first, count);
+  p.v_mm_s << pv, run.v_mm_s.segment(first, count);
+  p.force_n = run.force_raw_n.segment(first, count);
+  return p;
+}
+
+FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
+                            const FamilyFitOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const RunPath path = make_run_path(run, o.prelude_cycles);
+  const Eigen::Index n = path.force_n.size();
+  std::vector<std::vector<double>> starts;
+  if (o.start.size() >= static_cast<std::size_t>(family.parameter_count())) {
+    starts.push_back(user_start(family, std::vector<double>(family.parameter_count(), 0.0), o.start));
+  } else {
+    // Start grids look at the span's first cycle only (with its prelude).
+    const auto cycle = static_cast<Eigen::Index>(std::ceil(run.sample_rate_hz / run.stroke_frequency_hz));
+    const SamplePath head = head_of(path.view(), std::min(n, cycle));
+    for (auto& s : family.start_candidates(head, path.force_n.data(), run.stroke_amplitude_mm))
+      starts.push_back(user_start(family, std::move(s), o.start));
+  }
+  if (starts.empty()) throw Error(run.file + ": no usable start values for the " + family.name() + " model");
+
+  const double sst = (path.force_n.array() - path.force_n.mean()).square().sum();
+  Solved best;
+  bool have = false;
+  for (const auto& start : starts) {
+    Solved s = solve_run(family, path, start, o);
+    if (!s.summary.IsSolutionUsable()) continue;
+    if (!have || s.summary.final_cost < best.summary.final_cost) {
+      best = std::move(s);
+      have = true;
+    }
+    if (best.summary.termination_type == ceres::CONVERGENCE && 1.0 - 2.0 * best.summary.final_cost / sst > kGoodFitR2)
+      break;
+  }
+  if (!have) throw Error(run.file + ": the " + family.name() + " fit failed from every start value");
+
+  FamilyRunFit fit;
+  fit.current_a = run.current_a;
+  fit.file = run.file;
+  fit.segment = run.segment;
+  fit.value = best.theta;
+  const int p = family.parameter_count();
+  Eigen::VectorXd r(n);
+  Eigen::MatrixXd J(n, p);
+  family.simulate(best.theta.data(), path.view(), r.data(), J.data());
+  r -= path.force_n;
+  fit.std_error.assign(static_cast<std::size_t>(p), NAN);
+  if (J.allFinite() && r.allFinite()) {
+    const Eigen::MatrixXd bread = normal_pseudo_inverse(J);  // before J is moved from
+    const Eigen::MatrixXd C = hac_covariance(bread, std::move(J), r);
+    for (int i = 0; i < p; ++i) fit.std_error[static_cast<std::size_t>(i)] = std::sqrt(std::max(0.0, C(i, i)));
+    fit.identifiability = family_identifiability(family, fit.value, C);
+  } else {
+    fit.identifiability.problems.push_back("the Jacobian is not finite at the solution");
+  }
+  const double ssr = 2.0 * best.summary.final_cost;
+  fit.rmse_n = std::sqrt(ssr / static_cast<double>(n));
+  fit.nrmse = fit.rmse_n / path.force_n.cwiseAbs().maxCoeff();
+  fit.r2 = 1.0 - ssr / sst;
+  fit.converged = best.summary.termination_type == ceres::CONVERGENCE;
+  fit.termination = best.summary.message;
+  fit.iterations = static_cast<int>(best.summary.iterations.size()) - 1;
+  fit.prelude_cycles = o.prelude_cycles;
+  fit.span_first = static_cast<long>(run.span.first);
+  fit.span_count = static_cast<long>(run.span.count);
+  fit.span_source = to_string(run.span_source);
+  fit.span_cycles = run.span.cycles;
+  fit.sample_rate_hz = run.sample_rate_hz;
+  fit.cutoff_hz = run.cutoff_hz;
+  fit.x_offset_mm = run.x_offset_mm;
+  fit.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
+  fit.warnings = run.warnings;
+  fit.seconds = seconds_since(t0);
+  return fit;
+}
+
+std::vector<int> joint_degrees(const Family& family, const FamilyFitOptions& o,
+                               const std::vector<double>& currents) {
+  const int most = static_cast<int>(distinct_current_count(currents)) - 1;
+  std::vector<int> d;
+  for (const auto& s : family.parameters()) {
+    int deg = s.current_degree;
+    if (auto it = o.degrees.find(s.name); it != o.degrees.end()) deg = it->second;
+    d.push_back(std::clamp(deg, 0, std::max(0, most)));
+  }
+  return d;
+}
+
+FamilyModel start_model(const Family& family, const std::vector<FamilyRunFit>& runs,
+                        const std::vector<int>& degrees) {
+  FamilyModel m;
+  m.family = &family;
+  std::vector<double> I;
+  for (const auto& r : runs) I.push_back(r.current_a);
+  for (int j = 0; j < family.parameter_count(); ++j) {
+    const auto& spec = family.parameters()[static_cast<std::size_t>(j)];
+    std::vector<double> v, e;
+    for (const auto& r : runs) {
+      const double x = r.value[static_cast<std::size_t>(j)], se = r.std_error[static_cast<std::size_t>(j)];
+      v.push_back(spec.log_link ? std::log(std::max(x, 1e-300)) : x);
+      e.push_back(spec.log_link ? se / std::max(x, 1e-300) : se);
+    }
+    m.coefficients.push_back(fit_polynomial(I, v, e, degrees[static_cast<std::size_t>(j)]).poly.coefficients);
+    m.log_link.push_back(spec.log_link);
+  }
+  return m;
+}
+
+namespace {
+
+// One run's residuals under the joint model: θ_j = link⁻¹(Σ_k c_jk I^k) at the
+// run's current, so ∂r/∂c_jk = ∂r/∂θ_j · (θ_j or 1) · I^k.
+class FamilyJointCost final : public ceres::CostFunction {
+ public:
+  FamilyJointCost(const FamilyModel& layout, const RunPath& path, double current_a)
+      : layout_(layout), path_(path), current_(current_a) {
+    set_num_residuals(static_cast<int>(path.force_n.size()));
+    for (const auto& c : layout.coefficients) mutable_parameter_block_sizes()->push_back(static_cast<int>(c.size()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Family& family = *layout_.family;
+    const int p = family.parameter_count();
+    std::vector<double> theta(static_cast<std::size_t>(p)), dlink(static_cast<std::size_t>(p));
+    for (int j = 0; j < p; ++j) {
+      const int deg = static_cast<int>(layout_.coefficients[static_cast<std::size_t>(j)].size());
+      double y = 0.0;
+      for (int k = deg - 1; k >= 0; --k) y = y * current_ + parameters[j][k];
+      theta[static_cast<std::size_t>(j)] = layout_.log_link[static_cast<std::size_t>(j)] ? std::exp(y) : y;
+      dlink[static_cast<std::size_t>(j)] = layout_.log_link[static_cast<std::size_t>(j)] ? theta[static_cast<std::size_t>(j)] : 1.0;
+    }
+    const Eigen::Index n = path_.force_n.size();
+    const bool any = jacobians != nullptr;
+    if (any) jac_.resize(n, p);
+    family.simulate(theta.data(), path_.view(), residuals, any ? jac_.data() : nullptr);
+    Eigen::Map<Eigen::VectorXd> r(residuals, n);
+    r -= path_.force_n;
+    if (!r.allFinite()) return false;
+    if (!any) return true;
+    for (int j = 0; j < p; ++j) {
+      if (!jacobians[j]) continue;
+      const int deg = static_cast<int>(layout_.coefficients[static_cast<std::size_t>(j)].size());
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> out(jacobians[j], n, deg);
+      double power = dlink[static_cast<std::size_t>(j)];
+      for (int k = 0; k < deg; ++k, power *= current_) out.col(k) = power * jac_.col(j);
+    }
+    return true;
+  }
+
+ private:
+  const FamilyModel& layout_;
+  const RunPath& path_;
+  double current_;
+  mutable Eigen::MatrixXd jac_;
+};
+
+}  // namespace
+
+FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
+                                const FamilyFitOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Family& family = *start.family;
+  std::vector<RunPath> paths;
+  paths.reserve(runs.size());
+  for (const auto& r : runs) paths.push_back(make_run_path(r, o.prelude_cycles));
+  FamilyJointFit j;
+  j.model = start;
+  ceres::Problem problem;
+  std::vector<double*> blocks;
+  for (auto& c : j.model.coefficients) blocks.push_back(c.data());
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    problem.AddResidualBlock(new FamilyJointCost(j.model, paths[i], runs[i].current_a), nullptr, blocks);
+  // Shared identity-link parameters keep their physical bounds.
+  for (int p = 0; p < family.parameter_count(); ++p) {
+    const auto& spec = family.parameters()[static_cast<std::size_t>(p)];
+    auto& c = j.model.coefficients[static_cast<std::size_t>(p)];
+    if (c.size() != 1 || spec.log_link) continue;
+    double lo = spec.lower, hi = spec.upper;
+    if (auto it = o.lower.find(spec.name); it != o.lower.end()) lo = it->second;
+    if (auto it = o.upper.find(spec.name); it != o.upper.end()) hi = it->second;
+    c[0] = std::clamp(c[0], lo, hi);
+    if (std::isfinite(lo)) problem.SetParameterLowerBound(c.data(), 0, lo);
+    if (std::isfinite(hi)) problem.SetParameterUpperBound(c.data(), 0, hi);
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options(o.max_iterations, thread_count(o.threads, runs.size())), &problem, &summary);
+  j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
+  j.termination = summary.message;
+  j.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  std::size_t total = 0;
+  for (const auto& p : paths) total += static_cast<std::size_t>(p.force_n.size());
+  j.rmse_n = std::sqrt(2.0 * summary.final_cost / static_cast<double>(total));
+  j.seconds = seconds_since(t0);
+  return j;
+}
+
+FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<ConditionedRun>& runs,
+                                     const FamilyFitOptions& o) {
+  if (runs.empty()) throw Error("fit_family_campaign: the campaign has no runs");
+  const auto t0 = std::chrono::steady_clock::now();
+  FamilyFitSummary s;
+  s.family = &family;
+  s.runs.resize(runs.size());
+  parallel_for(runs.size(), thread_count(o.threads, runs.size()),
+               [&](std::size_t i) { s.runs[i] = fit_family_run(family, runs[i], o); });
+  std::vector<double> I;
+  for (const auto& r : runs) I.push_back(r.current_a);
+  const FamilyModel start = start_model(family, s.runs, joint_degrees(family, o, I));
+  if (runs.size() == 1) {
+    s.joint.model = start;
+    s.joint.converged = s.runs[0].converged;
+    s.joint.termination = "one run: the joint model is that run's fit";
+    s.joint.rmse_n = s.runs[0].rmse_n;
+  } else {
+    s.joint = fit_family_joint(runs, start, o);
+  }
+  s.seconds = seconds_since(t0);
+  return s;
+}
+
+bool FamilyFitSummary::all_converged() const {
+  for (const auto& r : runs)
+    if (!r.converged) return false;
+  return joint.converged;
+}
+
+std::string FamilyFitSummary::BriefReport() const {
+  std::ostringstream o;
+  char cell[64];
+  o << "model " << family->name() << ": " << family->summary() << "\n";
+  std::snprintf(cell, sizeof cell, "%7s %-14s", "I [A]", "file");
+  o << cell;
+  for (const auto& p : family->parameters()) {
+    std::snprintf(cell, sizeof cell, " %10s", p.name.c_str());
+    o << cell;
+  }
+  o << "  rmse N  nrmse%       R2   it  ok\n";
+  for (const auto& r : runs) {
+    std::string name = r.file.substr(r.file.find_last_of('/') + 1);
+    if (r.segment) name.append(1, '#').append(std::to_string(*r.segment));
+    std::snprintf(cell, sizeof cell, "%7.3f %-14s", r.current_a, name.c_str());
+    o << cell;
+    for (double v : r.value) {
+      std::snprintf(cell, sizeof cell, " %10.5g", v);
+      o << cell;
+    }
+    std::snprintf(cell, sizeof cell, " %7.3f %7.3f %8.5f %4d %3s\n", r.rmse_n, 100 * r.nrmse, r.r2,
+                  r.iterations, r.converged ? "yes" : "NO");
+    o << cell;
+  }
+  std::snprintf(cell, sizeof cell, "joint model: rmse %.3f N (%s, %d iterations)\n", joint.rmse_n,
+                joint.converged ? "converged" : "NOT converged", joint.iterations);
+  o << cell;
+  for (int j = 0; j < family->parameter_count(); ++j) {
+    const auto& spec = family->parameters()[static_cast<std::size_t>(j)];
+    o << "  " << (spec.log_link ? "ln " : "") << spec.name << "(I) =";
+    const auto& c = joint.model.coefficients[static_cast<std::size_t>(j)];
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      std::snprintf(cell, sizeof cell, " %+.5g I^%zu", c[k], k);
+      o << cell;
+    }
+    o << "\n";
+  }
+  std::snprintf(cell, sizeof cell, "total %.1f ms\n", 1e3 * seconds);
+  o << cell;
+  return o.str();
+}
+
+}  // namespace mrid

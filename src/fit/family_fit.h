@@ -1,0 +1,105 @@
+// Fits of any registered model family (model/family/family.h): per-run
+// constant-current fits, start polynomials through their values, and the
+// joint current-dependent model (FamilyFitOptions in, FamilyFitSummary out).
+// The thesis model keeps its own fitter (fit.h); this one serves every family
+// through the interface, the thesis model included (model choice compares them).
+#pragma once
+#include <Eigen/Core>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fit/fit.h"
+#include "model/family/family.h"
+#include "signal/condition.h"
+
+namespace mrid {
+
+struct FamilyFitOptions {
+  int max_iterations = 200;
+  int threads = 0;  // 0 = all cores
+  // Polynomial degree in the current per parameter (joint model); unset = the
+  // family's default (ParameterSpec::current_degree).
+  std::map<std::string, int> degrees;
+  // Start values and bounds by parameter name (the family's parameters).
+  std::map<std::string, double> start, lower, upper;
+  int prelude_cycles = 5;  // stroke cycles simulated before the span
+};
+
+// A run's path as the family fits see it: prelude then span (displacement
+// and velocity), the force over the span.
+struct RunPath {
+  Eigen::VectorXd x_mm, v_mm_s;  // prelude + span
+  Eigen::Index prelude = 0;
+  double dt_s = 0.0;
+  Eigen::VectorXd force_n;       // measured (unfiltered) force over the span
+  SamplePath view() const {
+    return {x_mm.data(), v_mm_s.data(), x_mm.size(), prelude, dt_s};
+  }
+};
+
+// The record before the span (up to `prelude_cycles` stroke periods), or the
+// span's last cycle repeated when the record has no cycle before it.
+RunPath make_run_path(const ConditionedRun& run, int prelude_cycles);
+
+struct FamilyRunFit {
+  double current_a = 0.0;
+  std::string file;
+  std::optional<int> segment;
+  std::vector<double> value, std_error;  // in the family's parameter order
+  double rmse_n = 0.0, nrmse = 0.0, r2 = 0.0;
+  bool converged = false;
+  std::string termination;
+  int iterations = 0;
+  double seconds = 0.0;
+  int prelude_cycles = 0;
+  long span_first = 0, span_count = 0;
+  std::string span_source;
+  int span_cycles = 0;
+  double sample_rate_hz = 0.0, cutoff_hz = 0.0, x_offset_mm = 0.0;
+  Stroke stroke;
+  Identifiability identifiability;
+  std::vector<std::string> warnings;
+};
+
+struct FamilyJointFit {
+  FamilyModel model;
+  bool converged = false;
+  std::string termination;
+  int iterations = 0;
+  double seconds = 0.0;
+  double rmse_n = 0.0;  // over all runs' spans
+};
+
+struct FamilyFitSummary {
+  const Family* family = nullptr;
+  std::vector<FamilyRunFit> runs;
+  FamilyJointFit joint;
+  double seconds = 0.0;
+  bool all_converged() const;
+  std::string BriefReport() const;
+};
+
+FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
+                            const FamilyFitOptions& options);
+
+// The joint model's polynomial degrees: the options' or the family's, lowered
+// to (distinct currents − 1).
+std::vector<int> joint_degrees(const Family& family, const FamilyFitOptions& options,
+                               const std::vector<double>& currents);
+
+// Start model from per-run fits: weighted polynomial fits of each parameter
+// (of ln θ for log-link parameters) of the given degrees.
+FamilyModel start_model(const Family& family, const std::vector<FamilyRunFit>& runs,
+                        const std::vector<int>& degrees);
+
+// The joint model fitted to every run's span from `start`.
+FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
+                                const FamilyFitOptions& options);
+
+// All steps for a campaign.
+FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<ConditionedRun>& runs,
+                                     const FamilyFitOptions& options);
+
+}  // namespace mrid

@@ -1,0 +1,30 @@
+// The Bouc-Wen hysteretic state in mrid's saturation gauge, shared by the
+// families built on it (boucwen, boucwen-tanh).
+#pragma once
+#include <vector>
+
+#include "model/boucwen/boucwen.h"
+#include "model/family/family.h"
+
+namespace mrid {
+
+// z over one interval of displacement change dx, n = 2, with γ = A(1+r)/2,
+// β = A(1−r)/2 (z saturates at 1): the exact Riccati step of boucwen.h.
+template <class T>
+void boucwen_z_step(const T& A, const T& r, T& z, double dx) {
+  if (dx == 0.0) return;
+  const T gamma = T(0.5) * A * (T(1.0) + r), beta = T(0.5) * A * (T(1.0) - r);
+  z = detail::riccati_step(z, dx, dx > 0 ? 1.0 : -1.0, gamma, beta, A);
+}
+
+// Specs of A (log link, cubic in I) and r (shared), the first two parameters
+// of every saturation-gauge family.
+std::vector<ParameterSpec> saturation_shape_specs();
+
+// Start grid over (A, r) for a stroke of half range `amplitude_mm`; the other
+// `parameters` − 2 entries are zero.
+std::vector<std::vector<double>> saturation_shape_grid(double amplitude_mm, int parameters);
+
+const Family& boucwen_family();
+
+}  // namespace mrid

@@ -1,0 +1,104 @@
+// Model families: the interface every MR-damper model implements, so that the
+// fit, table and report stages are written once against it. A family is one
+// folder under src/model/ (its equations, parameters and start values) and one
+// line in model/family/registry.cpp.
+//
+// A family's parameters are the solver's: already in the family's gauge (e.g.
+// the Bouc-Wen shapes use A and r = (γ − β)/A with z saturating at 1), each
+// with a unit and physical bounds. The force is simulated along a sampled
+// path (displacement and velocity at a fixed rate, linear between samples)
+// from the family's rest state, with the Jacobian ∂F/∂θ when asked.
+#pragma once
+#include <Eigen/Core>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace mrid {
+
+struct ParameterSpec {
+  std::string name;  // as fit.json and the manifest spell it
+  std::string unit;
+  double lower = -std::numeric_limits<double>::infinity();  // solver box (physical limits)
+  double upper = std::numeric_limits<double>::infinity();
+  // Joint current-dependent model: degree of the parameter's polynomial in I
+  // (0 = shared by all currents) and whether the polynomial is in ln θ (for
+  // positive quantities whose size changes several-fold with current).
+  int current_degree = 0;
+  bool log_link = false;
+  // Identifiability warns when the standard error exceeds |value| — not for
+  // quantities that may well be zero (offsets, asymmetries).
+  bool size_matters = true;
+  std::string description;
+};
+
+// A displacement path sampled every dt seconds, with its velocity. The first
+// `prelude` samples only bring the model's state to where the data begin
+// (a periodic steady state); forces are returned for the rest.
+struct SamplePath {
+  const double* x_mm = nullptr;
+  const double* v_mm_s = nullptr;
+  Eigen::Index size = 0;
+  Eigen::Index prelude = 0;
+  double dt_s = 0.0;
+  Eigen::Index outputs() const { return size - prelude; }
+};
+
+// The first `samples` outputs of `path` (with its prelude): start grids are
+// searched on one stroke cycle, which is cheap and enough to find the basin.
+SamplePath head_of(const SamplePath& path, Eigen::Index samples);
+
+class Family {
+ public:
+  virtual ~Family() = default;
+  virtual const std::string& name() const = 0;
+  virtual const std::string& summary() const = 0;  // the force law, one line
+  virtual const std::vector<ParameterSpec>& parameters() const = 0;
+  int parameter_count() const { return static_cast<int>(parameters().size()); }
+  int index_of(const std::string& parameter) const;  // −1 when not a parameter
+
+  // Force at samples prelude … size−1 (outputs() values) from the rest state
+  // at sample 0; with `jacobian` also ∂F/∂θ (outputs() × parameter_count(),
+  // column-major, leading dimension outputs()).
+  virtual void simulate(const double* theta, const SamplePath& path, double* force,
+                        double* jacobian) const = 0;
+
+  // Start values for a fit to `force` (outputs() samples) along `path`: a
+  // few candidates, best first. `amplitude_mm` is the stroke's half range.
+  virtual std::vector<std::vector<double>> start_candidates(const SamplePath& path,
+                                                            const double* force,
+                                                            double amplitude_mm) const = 0;
+
+  // How the family's gauge and identifiability are handled (README, report).
+  virtual const std::string& gauge() const = 0;
+};
+
+// Every registered family, the thesis model first.
+const std::vector<const Family*>& model_families();
+// nullptr when there is no such family.
+const Family* find_family(const std::string& name);
+// "boucwen, boucwen-tanh, …" for messages.
+std::string family_names();
+
+// A family's current-dependent model: each parameter a polynomial in the
+// coil current (ascending powers), of ln θ where the spec says log_link.
+struct FamilyModel {
+  const Family* family = nullptr;
+  std::vector<std::vector<double>> coefficients;  // one per parameter
+  std::vector<bool> log_link;                      // one per parameter
+
+  std::vector<double> at(double current_a) const;
+  // ∂θ_j/∂c_jk at `current_a`, in the order of flat(): what the joint fit's
+  // chain rule needs.
+  std::vector<double> flat() const;
+  void set_flat(const std::vector<double>& values);
+  int coefficient_count() const;
+};
+
+// Simulates a parameter vector along x/v with its own prelude (a helper for
+// validation, tables and reports): returns outputs() forces.
+Eigen::VectorXd simulate_force(const Family& family, const std::vector<double>& theta,
+                               const SamplePath& path);
+
+}  // namespace mrid

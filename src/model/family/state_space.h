@@ -1,0 +1,94 @@
+// The Family implementation shared by every family whose model is a state
+// equation stepped from sample to sample. A family supplies a model type M:
+//
+//   static constexpr int kParams, kStates;
+//   template <class T> static void rest(const T* theta, T* state);   // state at sample 0
+//   template <class T> static void step(const T* theta, T* state, const Interval&);
+//   template <class T> static T force(const T* theta, const T* state, double x, double v);
+//
+// written once for T = double and T = ceres::Jet (automatic differentiation
+// gives the exact Jacobian of the discrete simulation, which is what the
+// least-squares fit needs).
+#pragma once
+#include <ceres/jet.h>
+
+#include <algorithm>
+#include <array>
+#include <functional>
+
+#include "model/family/family.h"
+
+namespace mrid {
+
+// One sample interval: the displacement and velocity at its ends, linear between.
+struct Interval {
+  double dt_s, x0_mm, x1_mm, v0_mm_s, v1_mm_s;
+};
+
+template <typename M>
+class StateSpaceFamily final : public Family {
+ public:
+  using StartFunction = std::function<std::vector<std::vector<double>>(
+      const Family&, const SamplePath&, const double*, double)>;
+
+  StateSpaceFamily(std::string name, std::string summary, std::string gauge,
+                   std::vector<ParameterSpec> parameters, StartFunction starts)
+      : name_(std::move(name)),
+        summary_(std::move(summary)),
+        gauge_(std::move(gauge)),
+        parameters_(std::move(parameters)),
+        starts_(std::move(starts)) {}
+
+  const std::string& name() const override { return name_; }
+  const std::string& summary() const override { return summary_; }
+  const std::string& gauge() const override { return gauge_; }
+  const std::vector<ParameterSpec>& parameters() const override { return parameters_; }
+
+  void simulate(const double* theta, const SamplePath& path, double* force,
+                double* jacobian) const override {
+    if (!jacobian) return run<double>(theta, path, [&](Eigen::Index k, const double& f) { force[k] = f; });
+    using J = ceres::Jet<double, M::kParams>;
+    std::array<J, M::kParams> th;
+    for (int i = 0; i < M::kParams; ++i) th[i] = J(theta[i], i);
+    const Eigen::Index n = path.outputs();
+    run<J>(th.data(), path, [&](Eigen::Index k, const J& f) {
+      force[k] = f.a;
+      for (int i = 0; i < M::kParams; ++i) jacobian[i * n + k] = f.v[i];
+    });
+  }
+
+  std::vector<std::vector<double>> start_candidates(const SamplePath& path, const double* force,
+                                                    double amplitude_mm) const override {
+    return starts_(*this, path, force, amplitude_mm);
+  }
+
+ private:
+  template <typename T, typename Sink>
+  static void run(const T* theta, const SamplePath& p, Sink&& sink) {
+    std::array<T, std::max(1, M::kStates)> s;
+    M::rest(theta, s.data());
+    for (Eigen::Index k = 0; k < p.size; ++k) {
+      if (k > 0)
+        M::step(theta, s.data(), Interval{p.dt_s, p.x_mm[k - 1], p.x_mm[k], p.v_mm_s[k - 1], p.v_mm_s[k]});
+      if (k >= p.prelude) sink(k - p.prelude, M::force(theta, s.data(), p.x_mm[k], p.v_mm_s[k]));
+    }
+  }
+
+  std::string name_, summary_, gauge_;
+  std::vector<ParameterSpec> parameters_;
+  StartFunction starts_;
+};
+
+// Start values for families whose force is linear in some parameters with a
+// state that does not depend on them (c0, k0, α, f0, … of the Bouc-Wen
+// forms): for each grid point of the other parameters, the linear ones by
+// least squares (from the simulated Jacobian's columns); the `keep` best
+// points by residual, best first. `grid` lists complete parameter vectors
+// (linear entries ignored).
+std::vector<std::vector<double>> linear_grid_starts(const Family& family, const SamplePath& path,
+                                                    const double* force,
+                                                    const std::vector<int>& linear,
+                                                    const std::vector<std::vector<double>>& grid,
+                                                    int keep);
+
+}  // namespace mrid

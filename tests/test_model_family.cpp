@@ -1,0 +1,147 @@
+// The model-family interface: every registered family's Jacobian against
+// finite differences, the stateless tanh model against its closed form, the
+// thesis model as a family against CVODE, and per-run fits recovering known
+// parameters.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <random>
+
+#include "fit/family_fit.h"
+#include "model/boucwen/cvode.h"
+#include "model/boucwen/family.h"
+#include "model/family/family.h"
+
+using namespace mrid;
+
+namespace {
+
+struct Sine {
+  Eigen::VectorXd t, x, v;
+};
+
+Sine sine(double fs, double cycles, double f_hz = 4.0, double X = 4.0) {
+  const auto n = static_cast<Eigen::Index>(std::lround(cycles * fs / f_hz)) + 1;
+  Sine s;
+  s.t = Eigen::VectorXd::LinSpaced(n, 0.0, (n - 1) / fs);
+  const double w = 2 * M_PI * f_hz;
+  s.x = X * (w * s.t.array()).sin();
+  s.v = X * w * (w * s.t.array()).cos();
+  return s;
+}
+
+SamplePath path_of(const Sine& s, Eigen::Index prelude = 0) {
+  return {s.x.data(), s.v.data(), s.x.size(), prelude, s.t[1] - s.t[0]};
+}
+
+// Plausible parameters of each family for the bench (forces of a few hundred N).
+std::vector<double> typical(const Family& f) {
+  if (f.name() == "boucwen") return {1.2, 0.3, 2.3, 1.5, 150.0, -20.0};
+  if (f.name() == "boucwen-tanh") return {1.2, 0.3, 1.5, 1.5, 120.0, 60.0, 8.0, -20.0};
+  if (f.name() == "tanh") return {1.8, 1.2, 180.0, 0.08, 0.4, -15.0};
+  if (f.name() == "spencer") return {1.2, 0.3, 150.0, 0.8, 2.0, 3.0, 0.5, -20.0};
+  FAIL("no typical parameters for family " << f.name());
+  return {};
+}
+
+}  // namespace
+
+TEST_CASE("every family's Jacobian agrees with central finite differences") {
+  const Sine s = sine(1000.0, 1.5);
+  const SamplePath p = path_of(s, 100);
+  for (const Family* f : model_families()) {
+    INFO(f->name());
+    std::vector<double> theta = typical(*f);
+    REQUIRE(static_cast<int>(theta.size()) == f->parameter_count());
+    const Eigen::Index n = p.outputs();
+    Eigen::VectorXd F(n);
+    Eigen::MatrixXd J(n, f->parameter_count());
+    f->simulate(theta.data(), p, F.data(), J.data());
+    REQUIRE(F.allFinite());
+    for (int j = 0; j < f->parameter_count(); ++j) {
+      INFO(f->parameters()[j].name);
+      // Relative step 1e-6: truncation ~1e-12·θ²·F''' and rounding ~1e-16·F/1e-6,
+      // both far below the 1e-5 of the force scale (hundreds of N) checked.
+      const double h = 1e-6 * std::max(1.0, std::abs(theta[j]));
+      std::vector<double> up = theta, dn = theta;
+      up[j] += h;
+      dn[j] -= h;
+      const Eigen::VectorXd fd = (simulate_force(*f, up, p) - simulate_force(*f, dn, p)) / (2 * h);
+      const double scale = std::max(1.0, fd.cwiseAbs().maxCoeff());
+      CHECK((fd - J.col(j)).cwiseAbs().maxCoeff() < 1e-5 * scale);
+    }
+  }
+}
+
+TEST_CASE("the tanh family is the closed-form Kwok model") {
+  const Family* f = find_family("tanh");
+  REQUIRE(f);
+  const Sine s = sine(500.0, 1.0);
+  const std::vector<double> th = typical(*f);
+  const Eigen::VectorXd F = simulate_force(*f, th, path_of(s));
+  for (Eigen::Index k = 0; k < s.x.size(); ++k) {
+    const double sx = s.x[k] > 0 ? 1.0 : (s.x[k] < 0 ? -1.0 : 0.0);
+    const double ref = th[0] * s.v[k] + th[1] * s.x[k] + th[2] * std::tanh(th[3] * s.v[k] + th[4] * sx) + th[5];
+    CHECK(F[k] == Approx(ref).margin(1e-9));
+  }
+}
+
+TEST_CASE("the thesis model as a family agrees with the CVODE reference") {
+  // 20 kHz: the piecewise-linear path is the sine to ~3e-6 mm, so z agrees
+  // with CVODE's time integration to its tolerance, ~1e-5 (see test_model_boucwen).
+  const Sine s = sine(20000.0, 2.0);
+  const std::vector<double> th = typical(boucwen_family());
+  const double A = th[0], r = th[1];
+  const HysteresisShape shape{0.5 * A * (1 + r), 0.5 * A * (1 - r), A, 2.0};
+  const Eigen::VectorXd z = integrate_z_cvode(
+      shape, [](double t) { return 4.0 * 2 * M_PI * 4.0 * std::cos(2 * M_PI * 4.0 * t); }, s.t, 0.0);
+  const Eigen::VectorXd F = simulate_force(boucwen_family(), th, path_of(s));
+  const Eigen::VectorXd ref =
+      (th[2] * s.v.array() + th[3] * s.x.array() + th[4] * z.array() + th[5]).matrix();
+  CHECK((F - ref).cwiseAbs().maxCoeff() < 1e-5 * th[4] + 1e-9);
+}
+
+namespace {
+
+// A conditioned run of `family` at θ along an ideal 4 Hz, 4 mm stroke at 1 kHz
+// for 3 s, white noise of sigma N on the force.
+ConditionedRun family_run(const Family& family, const std::vector<double>& theta, double sigma,
+                          unsigned seed) {
+  const Sine s = sine(1000.0, 12.0);
+  ConditionedRun r;
+  r.file = "synthetic-" + family.name();
+  r.sample_rate_hz = 1000.0;
+  r.x_mm = s.x;
+  r.v_mm_s = s.v;
+  r.a_mm_s2 = Eigen::VectorXd::Zero(s.x.size());
+  r.force_raw_n = simulate_force(family, theta, path_of(s));
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, sigma);
+  for (Eigen::Index k = 0; k < r.force_raw_n.size(); ++k) r.force_raw_n[k] += noise(rng);
+  r.force_n = r.force_raw_n;
+  r.stroke_frequency_hz = 4.0;
+  r.stroke_amplitude_mm = 4.0;
+  r.span = {250, 2500, 10};
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("per-run fits of every family recover the parameters they were made with") {
+  for (const Family* f : model_families()) {
+    INFO(f->name());
+    const std::vector<double> truth = typical(*f);
+    // 3 N of noise on ~300 N over 2500 samples: parameter errors of a few
+    // standard errors are ≪ 2 % for the well-identified ones (checked as
+    // within 4 standard errors and 2 %, whichever is larger).
+    const ConditionedRun run = family_run(*f, truth, 3.0, 7);
+    const FamilyRunFit fit = fit_family_run(*f, run, {});
+    CHECK(fit.converged);
+    CHECK(fit.rmse_n < 3.3);
+    for (int j = 0; j < f->parameter_count(); ++j) {
+      INFO(f->parameters()[j].name << " fitted " << fit.value[j] << " ± " << fit.std_error[j]
+                                   << " truth " << truth[j]);
+      CHECK(std::abs(fit.value[j] - truth[j]) <
+            std::max(4 * fit.std_error[j], 0.02 * std::abs(truth[j])));
+    }
+  }
+}
