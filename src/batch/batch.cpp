@@ -476,7 +476,7 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
     tables = build_tables(record, table_options);
     TableProvenance provenance;
     provenance.fit_json = fit_json;
-    provenance.model = table_model_json(record.summary.joint.model);
+    provenance.model = table_model_json(record);
     provenance.options = table_options;
     provenance.stroke = *table_options.stroke;
     write_tables(out_dir, *tables, provenance);

@@ -11,6 +11,7 @@
 #include "cli/settings_flags.h"
 #include "core/error.h"
 #include "fit/pipeline.h"
+#include "model/family/family.h"
 #include "report/report.h"
 
 namespace mrid::cli {
@@ -26,19 +27,23 @@ struct FitArgs {
   bool no_report = false;
   bool quiet = false;
   std::vector<std::string> start, lower, upper;  // name=value
+  std::vector<std::string> degrees;              // name=degree
 };
 
 std::map<std::string, double> parse_assignments(const std::vector<std::string>& items,
                                                 const char* flag) {
-  static const std::set<std::string> known = {"gamma", "beta", "A",  "c0",
-                                              "k0",    "alpha", "f0", "n"};
+  // The thesis model's names and every family's (the chosen family checks its own).
+  std::set<std::string> known = {"gamma", "beta", "A", "c0", "k0", "alpha", "f0", "n"};
+  for (const Family* f : model_families())
+    for (const ParameterSpec& p : f->parameters()) known.insert(p.name);
   std::map<std::string, double> out;
   for (const std::string& item : items) {
     const auto eq = item.find('=');
     const std::string key = item.substr(0, eq);
     if (eq == std::string::npos || !known.count(key))
       throw Error(std::string(flag) + " '" + item +
-                  "': expected NAME=VALUE with NAME one of gamma, beta, A, c0, k0, alpha, f0, n");
+                  "': expected NAME=VALUE with NAME a model parameter (gamma, beta, A, c0, k0, "
+                  "alpha, f0, n of the thesis model, or another family's)");
     try {
       out[key] = std::stod(item.substr(eq + 1));
     } catch (const std::exception&) {
@@ -48,24 +53,59 @@ std::map<std::string, double> parse_assignments(const std::vector<std::string>& 
   return out;
 }
 
+template <class Runs>
+void warn_runs(const Runs& runs) {
+  for (const auto& r : runs) {
+    const std::string where = r.file + (r.segment ? " (segment " + std::to_string(*r.segment) + ")" : "");
+    for (const std::string& w : r.warnings) std::cerr << "mrid: warning: " << w << "\n";
+    for (const std::string& why : r.identifiability.problems)
+      std::cerr << "mrid: warning: " << where << ": poorly identified: " << why << "\n";
+  }
+}
+
+void finish_family_fit(const FitArgs& a, const FitRecord& record, const std::string& name,
+                       std::size_t run_count) {
+  const FamilyFitSummary& s = *record.family;
+  warn_runs(s.runs);
+  const std::filesystem::path out(a.out);
+  std::filesystem::create_directories(out);
+  write_fit_json(out / "fit.json", record);
+  if (!a.no_report) {
+    ReportOptions ro;
+    ro.settings = a.settings;
+    ro.tool_version = MRID_VERSION;
+    ro.record = &record;
+    write_report(out, ro);
+  }
+  if (!a.quiet)
+    std::cout << "campaign " << name << " (" << run_count << " runs)\n"
+              << s.BriefReport() << "wrote " << (out / "fit.json").string() << "\n";
+  if (s.all_converged()) return;
+  for (const auto& r : s.runs)
+    if (!r.converged)
+      std::cerr << "mrid: fit did not converge for " << r.file
+                << (r.segment ? " (segment " + std::to_string(*r.segment) + ")" : "") << " ("
+                << r.termination << ")\n";
+  if (!s.joint.converged) std::cerr << "mrid: joint model did not converge (" << s.joint.termination << ")\n";
+  if (!a.allow_unconverged) {
+    std::cerr << "mrid: fit.json records the unconverged fit; pass --allow-unconverged to accept it\n";
+    throw ExitCode{4};
+  }
+}
+
 void run_fit(FitArgs& a) {
   if (a.causal) a.settings.filter.zero_phase = false;
   a.settings.fit.start = parse_assignments(a.start, "--start");
   a.settings.fit.lower = parse_assignments(a.lower, "--lower");
   a.settings.fit.upper = parse_assignments(a.upper, "--upper");
+  a.settings.fit.degrees = parse_degrees(a.degrees);
   Campaign campaign = load_campaign(a.campaign);
   for (const std::string& w : campaign.warnings) std::cerr << "mrid: warning: " << w << "\n";
   const std::string name = campaign.name;
   const std::size_t run_count = campaign.runs.size();
   const FitRecord record = fit_campaign_record(std::move(campaign), a.settings, MRID_VERSION);
-  for (const RunFit& r : record.summary.runs) {
-    for (const std::string& w : r.warnings) std::cerr << "mrid: warning: " << w << "\n";
-    if (r.identifiability.poor())
-      for (const std::string& why : r.identifiability.problems)
-        std::cerr << "mrid: warning: " << r.file
-                  << (r.segment ? " (segment " + std::to_string(*r.segment) + ")" : "")
-                  << ": poorly identified: " << why << "\n";
-  }
+  if (record.family) return finish_family_fit(a, record, name, run_count);
+  warn_runs(record.summary.runs);
 
   // Everything is computed before anything is written: a failed fit leaves
   // OUT as it was.
@@ -116,6 +156,8 @@ void add_fit_command(CLI::App& app) {
   cmd->add_option("--start", args->start, "Start value NAME=VALUE (repeatable)");
   cmd->add_option("--lower", args->lower, "Lower bound NAME=VALUE (repeatable)");
   cmd->add_option("--upper", args->upper, "Upper bound NAME=VALUE (repeatable)");
+  cmd->add_option("--degree", args->degrees,
+                  "Polynomial degree in the current of a family parameter NAME=D (repeatable)");
   cmd->add_option("--threads", args->settings.threads, "Threads (default: all cores)");
   cmd->add_flag("--allow-unconverged", args->allow_unconverged,
                 "Exit 0 even if a fit did not converge");

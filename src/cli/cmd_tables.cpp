@@ -58,7 +58,7 @@ void run_tables(TablesArgs args) {
   const TableSet tables = build_tables(record, args.options);
   TableProvenance provenance;
   provenance.fit_json = args.fit_json;
-  provenance.model = table_model_json(record.summary.joint.model);
+  provenance.model = table_model_json(record);
   provenance.options = args.options;
   provenance.stroke = *args.options.stroke;
   write_tables(args.out_dir, tables, provenance);

@@ -3,7 +3,9 @@
 #pragma once
 #include <CLI/CLI.hpp>
 
+#include "core/error.h"
 #include "fit/pipeline.h"
+#include "model/family/family.h"
 
 namespace mrid::cli {
 
@@ -19,6 +21,25 @@ inline void add_settings_flags(CLI::App& cmd, CampaignSettings& s, bool& causal)
   cmd.add_flag("--free-n", s.fit.free_n, "Fit the exponent n too (default n = 2)");
   cmd.add_option("--multistart", s.fit.multistart, "Start points per run");
   cmd.add_option("--max-iterations", s.fit.max_iterations, "LM iterations per solve");
+  cmd.add_option("--model", s.fit.model,
+                 "Model family: " + family_names() + " (default boucwen, the thesis model)");
+}
+
+// --degree NAME=D (repeatable): a family parameter's polynomial degree in the current.
+inline std::map<std::string, int> parse_degrees(const std::vector<std::string>& items) {
+  std::map<std::string, int> out;
+  for (const std::string& item : items) {
+    const auto eq = item.find('=');
+    int d = -1;
+    try {
+      if (eq != std::string::npos) d = std::stoi(item.substr(eq + 1));
+    } catch (const std::exception&) {
+    }
+    if (eq == std::string::npos || eq == 0 || d < 0 || d > 6)
+      throw Error("--degree '" + item + "': expected NAME=D with D between 0 and 6");
+    out[item.substr(0, eq)] = d;
+  }
+  return out;
 }
 
 }  // namespace mrid::cli

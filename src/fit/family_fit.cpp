@@ -14,6 +14,7 @@
 #include "core/parallel.h"
 #include "fit/numeric_util.h"
 #include "fit/residual.h"
+#include "model/boucwen/family.h"
 
 namespace mrid {
 
@@ -111,7 +112,10 @@ Identifiability family_identifiability(const Family& family, const std::vector<d
   for (Eigen::Index i = 0; i < p; ++i) {
     const auto& spec = specs[static_cast<std::size_t>(i)];
     const double v = value[static_cast<std::size_t>(i)];
-    if (spec.size_matters && sd[i] > kMaxRelativeStdError * std::abs(v))
+    // A term at its bound (c2 = 0: the data do not need it) is switched off,
+    // not poorly identified.
+    const bool at_bound = v == spec.lower || v == spec.upper;
+    if (spec.size_matters && !at_bound && sd[i] > kMaxRelativeStdError * std::abs(v))
       id.problems.push_back(spec.name + ": standard error " + percent(sd[i] / std::abs(v)) + " of the value");
     for (Eigen::Index j = i + 1; j < p; ++j)
       if (std::abs(id.correlation(i, j)) > kMaxAbsCorrelation) {
@@ -376,6 +380,29 @@ FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<Con
   }
   s.seconds = seconds_since(t0);
   return s;
+}
+
+FamilyModel boucwen_family_model(const CurrentModel& m) {
+  if (m.shape.n != 2.0) throw Error("the boucwen family has n = 2; this model has n = " + std::to_string(m.shape.n));
+  FamilyModel f;
+  f.family = &boucwen_family();
+  double zs = 1.0;  // z's saturation value in the model's own gauge
+  std::vector<double> log_a;
+  HysteresisShape shape = m.shape;
+  if (m.shape_varies()) {
+    log_a = m.log_A.coefficients;
+  } else {
+    zs = z_saturation(shape);
+    log_a = {std::log(shape.A / zs)};
+    shape = {shape.gamma * zs, shape.beta * zs, shape.A / zs, shape.n};  // n = 2: β, γ scale by z_sat
+  }
+  std::vector<double> alpha = m.alpha.coefficients;
+  for (double& c : alpha) c *= zs;
+  f.coefficients = {log_a, {(shape.gamma - shape.beta) / shape.A},
+                    m.c0_poly.coefficients.empty() ? std::vector<double>{m.c0} : m.c0_poly.coefficients,
+                    m.k0.coefficients, alpha, {m.f0}};
+  f.log_link = {true, false, false, false, false, false};
+  return f;
 }
 
 bool FamilyFitSummary::all_converged() const {

@@ -98,6 +98,10 @@ FamilyModel start_model(const Family& family, const std::vector<FamilyRunFit>& r
 FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
                                 const FamilyFitOptions& options);
 
+// The thesis model's current-dependent model as the boucwen family's (its
+// saturation gauge: a thesis-mode model, fitted without a gauge, is rescaled).
+FamilyModel boucwen_family_model(const CurrentModel& model);
+
 // All steps for a campaign.
 FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<ConditionedRun>& runs,
                                      const FamilyFitOptions& options);

@@ -1,5 +1,7 @@
 #include "fit/fit_json.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -24,7 +26,8 @@ json params_json(const BoucWenParams& p) {
 }
 
 // The fitted window, in samples and in seconds from the record's first sample.
-json span_json(const RunFit& f) {
+template <class Fit>
+json span_json(const Fit& f) {
   json j = {{"first_sample", f.span_first}, {"count", f.span_count},
             {"cycles", f.span_cycles}, {"source", f.span_source}};
   if (f.sample_rate_hz > 0) {
@@ -69,6 +72,30 @@ json strokes_json(const std::vector<Stroke>& strokes) {
   return a;
 }
 
+// What every run's record holds, whatever the model family.
+template <class Fit>
+json run_meta_json(const Fit& f) {
+  json j = {{"current_a", f.current_a},
+            {"file", f.file},
+            {"rmse_n", number(f.rmse_n)},
+            {"nrmse", number(f.nrmse)},
+            {"r2", number(f.r2)},
+            {"converged", f.converged},
+            {"termination", f.termination},
+            {"iterations", f.iterations},
+            {"seconds", f.seconds},
+            {"prelude_cycles", f.prelude_cycles},
+            {"sample_rate_hz", f.sample_rate_hz},
+            {"cutoff_hz", f.cutoff_hz},
+            {"x_offset_mm", f.x_offset_mm},
+            {"stroke", {{"frequency_hz", f.stroke.frequency_hz}, {"amplitude_mm", f.stroke.amplitude_mm}}},
+            {"span", span_json(f)},
+            {"identifiability", identifiability_json(f.identifiability)},
+            {"warnings", f.warnings}};
+  if (f.segment) j["segment"] = *f.segment;
+  return j;
+}
+
 struct Reader {
   const std::string& file;
 
@@ -100,6 +127,34 @@ struct Reader {
   }
 };
 
+template <class Fit>
+void read_run_meta(const Reader& rd, const json& jr, const std::string& where, Fit& f) {
+  f.current_a = rd.num(jr, "current_a", where);
+  f.file = jr.value("file", "");
+  f.rmse_n = jr.contains("rmse_n") ? rd.num(jr, "rmse_n", where) : NAN;
+  f.nrmse = jr.contains("nrmse") ? rd.num(jr, "nrmse", where) : NAN;
+  f.r2 = jr.contains("r2") ? rd.num(jr, "r2", where) : NAN;
+  f.converged = jr.value("converged", false);
+  f.termination = jr.value("termination", "");
+  f.iterations = jr.value("iterations", 0);
+  f.seconds = jr.value("seconds", 0.0);
+  f.prelude_cycles = jr.value("prelude_cycles", 0);
+  if (jr.contains("span") && jr["span"].is_object()) {
+    f.span_first = jr["span"].value("first_sample", 0L);
+    f.span_count = jr["span"].value("count", 0L);
+    f.span_cycles = jr["span"].value("cycles", 0);
+    f.span_source = jr["span"].value("source", "");
+  }
+  f.sample_rate_hz = jr.value("sample_rate_hz", 0.0);
+  f.cutoff_hz = jr.value("cutoff_hz", 0.0);
+  f.x_offset_mm = jr.value("x_offset_mm", 0.0);
+  if (jr.contains("segment") && jr["segment"].is_number_integer()) f.segment = jr["segment"].get<int>();
+  if (jr.contains("stroke") && jr["stroke"].is_object())
+    f.stroke = {jr["stroke"].value("frequency_hz", 0.0), jr["stroke"].value("amplitude_mm", 0.0)};
+  if (jr.contains("identifiability")) f.identifiability = identifiability_from_json(jr["identifiability"]);
+  f.warnings = jr.value("warnings", std::vector<std::string>{});
+}
+
 }  // namespace
 
 json to_json(const JointFit& joint) {
@@ -112,33 +167,107 @@ json to_json(const JointFit& joint) {
           {"rmse_n", number(joint.rmse_n)}, {"seconds", joint.seconds}};
 }
 
+json to_json(const FamilyJointFit& joint) {
+  const Family& f = *joint.model.family;
+  json params = json::object();
+  for (int i = 0; i < f.parameter_count(); ++i)
+    params[f.parameters()[static_cast<std::size_t>(i)].name] = {
+        {"coefficients", joint.model.coefficients[static_cast<std::size_t>(i)]},
+        {"link", joint.model.log_link[static_cast<std::size_t>(i)] ? "log" : "identity"}};
+  return {{"family", f.name()}, {"parameters", params}, {"converged", joint.converged},
+          {"termination", joint.termination}, {"iterations", joint.iterations},
+          {"rmse_n", number(joint.rmse_n)}, {"seconds", joint.seconds}};
+}
+
+FamilyJointFit family_joint_from_json(const json& m, const std::string& file) {
+  const Reader rd{file};
+  const std::string name = rd.at(m, "family", "model.").get<std::string>();
+  const Family* f = find_family(name);
+  if (!f) throw Error(file + ": model.family '" + name + "' is not a model family (" + family_names() + ")");
+  FamilyJointFit j;
+  j.model.family = f;
+  const json& params = rd.at(m, "parameters", "model.");
+  for (const ParameterSpec& spec : f->parameters()) {
+    const std::string where = "model.parameters." + spec.name + ".";
+    const json& p = rd.at(params, spec.name, "model.parameters.");
+    j.model.coefficients.push_back(rd.nums(p, "coefficients", where));
+    if (j.model.coefficients.back().empty()) throw Error(file + ": key '" + where + "coefficients' is empty");
+    j.model.log_link.push_back(p.value("link", "identity") == "log");
+  }
+  j.converged = m.value("converged", true);
+  j.termination = m.value("termination", "");
+  j.iterations = m.value("iterations", 0);
+  j.rmse_n = m.contains("rmse_n") ? rd.num(m, "rmse_n", "model.") : NAN;
+  j.seconds = m.value("seconds", 0.0);
+  return j;
+}
+
+namespace {
+
+json named(const Family& f, const std::vector<double>& v) {
+  json j = json::object();
+  for (std::size_t i = 0; i < v.size() && i < f.parameters().size(); ++i) j[f.parameters()[i].name] = number(v[i]);
+  return j;
+}
+
+json family_json(const Family& f) {
+  json params = json::array();
+  for (const ParameterSpec& p : f.parameters())
+    params.push_back({{"name", p.name}, {"unit", p.unit}, {"description", p.description},
+                      {"default_degree", p.current_degree}, {"link", p.log_link ? "log" : "identity"}});
+  return {{"name", f.name()}, {"force", f.summary()}, {"gauge", f.gauge()}, {"parameters", params}};
+}
+
+void write_family(json& j, const FamilyFitSummary& s) {
+  const Family& f = *s.family;
+  json runs = json::array();
+  for (const FamilyRunFit& r : s.runs) {
+    runs.push_back(run_meta_json(r));
+    runs.back()["params"] = named(f, r.value);
+    runs.back()["std_error"] = named(f, r.std_error);
+  }
+  j["family"] = family_json(f);
+  j["gauge"] = f.gauge();
+  j["runs"] = runs;
+  j["model"] = to_json(s.joint);
+  j["converged"] = s.all_converged();
+  j["seconds"] = s.seconds;
+}
+
+FamilyFitSummary read_family(const Reader& rd, const json& j) {
+  FamilyFitSummary s;
+  s.joint = family_joint_from_json(rd.at(j, "model", ""), rd.file);
+  s.family = s.joint.model.family;
+  const json& runs = rd.at(j, "runs", "");
+  if (!runs.is_array()) throw Error(rd.file + ": key 'runs' is not an array");
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const std::string where = "runs[" + std::to_string(i) + "].";
+    FamilyRunFit r;
+    read_run_meta(rd, runs[i], where, r);
+    const json& params = rd.at(runs[i], "params", where);
+    for (const ParameterSpec& p : s.family->parameters()) {
+      r.value.push_back(rd.num(params, p.name, where + "params."));
+      r.std_error.push_back(runs[i].contains("std_error") && runs[i]["std_error"].contains(p.name)
+                                ? rd.num(runs[i]["std_error"], p.name, where + "std_error.")
+                                : NAN);
+    }
+    s.runs.push_back(std::move(r));
+  }
+  s.seconds = j.value("seconds", 0.0);
+  return s;
+}
+
+}  // namespace
+
 json to_json(const FitRecord& r) {
   json runs = json::array();
   for (const RunFit& f : r.summary.runs) {
-    runs.push_back({{"current_a", f.current_a},
-                    {"file", f.file},
-                    {"params", params_json(f.params.value)},
-                    {"std_error", params_json(f.params.std_error)},
-                    {"rmse_n", number(f.rmse_n)},
-                    {"nrmse", number(f.nrmse)},
-                    {"r2", number(f.r2)},
-                    {"converged", f.converged},
-                    {"termination", f.termination},
-                    {"iterations", f.iterations},
-                    {"seconds", f.seconds},
-                    {"prelude_cycles", f.prelude_cycles},
-                    {"sample_rate_hz", f.sample_rate_hz},
-                    {"cutoff_hz", f.cutoff_hz},
-                    {"x_offset_mm", f.x_offset_mm},
-                    {"stroke", {{"frequency_hz", f.stroke.frequency_hz},
-                                {"amplitude_mm", f.stroke.amplitude_mm}}},
-                    {"span", span_json(f)},
-                    {"identifiability", identifiability_json(f.identifiability)},
-                    {"warnings", f.warnings}});
-    if (f.segment) runs.back()["segment"] = *f.segment;
+    runs.push_back(run_meta_json(f));
+    runs.back()["params"] = params_json(f.params.value);
+    runs.back()["std_error"] = params_json(f.params.std_error);
   }
   auto residuals = [&](const PolynomialFit& p) { return json(p.residuals); };
-  return {
+  json j = {
       {"tool", {{"name", "mrid"}, {"version", r.tool_version}}},
       {"campaign", {{"name", r.campaign_name}, {"source", r.campaign_source.string()}}},
       {"conditioning",
@@ -159,6 +288,12 @@ json to_json(const FitRecord& r) {
       {"model", to_json(r.summary.joint)},
       {"converged", r.summary.all_converged()},
       {"seconds", r.summary.seconds}};
+  j["model_family"] = r.model_family();
+  if (r.family) {
+    j.erase("polynomials");
+    write_family(j, *r.family);
+  }
+  return j;
 }
 
 FitRecord fit_record_from_json(const json& j, const std::string& file) {
@@ -187,39 +322,20 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
   } else {
     r.strokes = {r.stroke};  // written before campaigns could hold several strokes
   }
+  if (j.value("model_family", "boucwen") != "boucwen") {
+    r.family = read_family(rd, j);
+    return r;
+  }
   const json& runs = rd.at(j, "runs", "");
   if (!runs.is_array()) throw Error(file + ": key 'runs' is not an array");
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const std::string where = "runs[" + std::to_string(i) + "].";
     const json& jr = runs[i];
     RunFit f;
-    f.current_a = rd.num(jr, "current_a", where);
-    f.file = jr.value("file", "");
+    read_run_meta(rd, jr, where, f);
     f.params.value = rd.params(rd.at(jr, "params", where), where + "params.");
     if (jr.contains("std_error"))
       f.params.std_error = rd.params(jr["std_error"], where + "std_error.");
-    f.rmse_n = jr.contains("rmse_n") ? rd.num(jr, "rmse_n", where) : NAN;
-    f.nrmse = jr.contains("nrmse") ? rd.num(jr, "nrmse", where) : NAN;
-    f.r2 = jr.contains("r2") ? rd.num(jr, "r2", where) : NAN;
-    f.converged = jr.value("converged", false);
-    f.termination = jr.value("termination", "");
-    f.iterations = jr.value("iterations", 0);
-    f.seconds = jr.value("seconds", 0.0);
-    f.prelude_cycles = jr.value("prelude_cycles", 0);
-    if (jr.contains("span") && jr["span"].is_object()) {
-      f.span_first = jr["span"].value("first_sample", 0L);
-      f.span_count = jr["span"].value("count", 0L);
-      f.span_cycles = jr["span"].value("cycles", 0);
-      f.span_source = jr["span"].value("source", "");
-    }
-    f.sample_rate_hz = jr.value("sample_rate_hz", 0.0);
-    f.cutoff_hz = jr.value("cutoff_hz", 0.0);
-    f.x_offset_mm = jr.value("x_offset_mm", 0.0);
-    if (jr.contains("segment") && jr["segment"].is_number_integer()) f.segment = jr["segment"].get<int>();
-    if (jr.contains("stroke") && jr["stroke"].is_object())
-      f.stroke = {jr["stroke"].value("frequency_hz", 0.0), jr["stroke"].value("amplitude_mm", 0.0)};
-    if (jr.contains("identifiability")) f.identifiability = identifiability_from_json(jr["identifiability"]);
-    f.warnings = jr.value("warnings", std::vector<std::string>{});
     r.summary.runs.push_back(f);
   }
   if (j.contains("polynomials")) {

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "fit/family_fit.h"
 #include "fit/fit.h"
 
 namespace mrid {
@@ -19,7 +20,11 @@ struct FitRecord {
   Stroke stroke;                          // the campaign's stroke (median over runs); zero
                                           // when the runs hold several (see `strokes`)
   std::vector<Stroke> strokes;            // the distinct strokes of the runs
-  FitSummary summary;
+  FitSummary summary;                     // the thesis model (model_family "boucwen")
+  // Any other family (`--model NAME`): its fits instead of `summary`'s.
+  std::optional<FamilyFitSummary> family;
+  std::string model_family() const { return family ? family->family->name() : "boucwen"; }
+  bool all_converged() const { return family ? family->all_converged() : summary.all_converged(); }
   bool has_single_stroke() const { return strokes.size() <= 1 && stroke.frequency_hz > 0; }
 };
 
@@ -28,6 +33,11 @@ nlohmann::json to_json(const FitRecord& record);
 // fit.json's "model": the joint current-dependent model and how its fit ended
 // (also written into validation.json, so both spell the model the same way).
 nlohmann::json to_json(const JointFit& joint);
+
+// A family's joint model as fit.json's "model" spells it, and back (throws
+// mrid::Error naming `file` for an unknown family or a missing parameter).
+nlohmann::json to_json(const FamilyJointFit& joint);
+FamilyJointFit family_joint_from_json(const nlohmann::json& model, const std::string& file);
 
 // Throws mrid::Error naming `file` and the missing or mistyped key.
 FitRecord fit_record_from_json(const nlohmann::json& j, const std::string& file);

@@ -95,6 +95,8 @@ CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSe
   s.fit.free_n = first_set(top.fit.free_n, base.fit.free_n);
   s.fit.multistart = first_set(top.fit.multistart, base.fit.multistart);
   s.fit.max_iterations = first_set(top.fit.max_iterations, base.fit.max_iterations);
+  s.fit.model = first_set(top.fit.model, base.fit.model);
+  for (const auto& [k, v] : top.fit.degrees) s.fit.degrees[k] = v;
   s.fit.start = overlay(base.fit.start, top.fit.start);
   s.fit.lower = overlay(base.fit.lower, top.fit.lower);
   s.fit.upper = overlay(base.fit.upper, top.fit.upper);
@@ -138,6 +140,56 @@ FitOptions fit_options(const CampaignSettings& s) {
   return o;
 }
 
+namespace {
+
+std::string parameter_list(const Family& f) {
+  std::string out;
+  for (const ParameterSpec& p : f.parameters()) out += (out.empty() ? "" : ", ") + p.name;
+  return out;
+}
+
+void check_names(const Family& f, const std::vector<std::string>& names, const std::string& what,
+                 const std::string& where) {
+  for (const std::string& n : names)
+    if (f.index_of(n) < 0)
+      throw Error(where + ": " + what + " '" + n + "' is not a parameter of the " + f.name() +
+                  " model (" + parameter_list(f) + ")");
+}
+
+template <class Map>
+std::vector<std::string> keys(const Map& m) {
+  std::vector<std::string> k;
+  for (const auto& [name, v] : m) k.push_back(name);
+  return k;
+}
+
+}  // namespace
+
+const Family* settings_family(const CampaignSettings& s, const std::string& where) {
+  const std::string name = s.fit.model.value_or("boucwen");
+  if (name == "boucwen") return nullptr;
+  const Family* f = find_family(name);
+  if (!f) throw Error(where + ": model '" + name + "' is not a model family (" + family_names() + ")");
+  if (s.thesis) throw Error(where + ": the thesis mode fits the thesis model only (model boucwen), not " + name);
+  if (s.fit.free_n.value_or(false)) throw Error(where + ": a free exponent n is a boucwen option, not one of " + name);
+  return f;
+}
+
+FamilyFitOptions family_fit_options(const CampaignSettings& s, const Family& f, const std::string& where) {
+  check_names(f, keys(s.fit.start), "start value", where);
+  check_names(f, keys(s.fit.lower), "lower bound", where);
+  check_names(f, keys(s.fit.upper), "upper bound", where);
+  check_names(f, keys(s.fit.degrees), "polynomial degree", where);
+  FamilyFitOptions o;
+  if (s.fit.max_iterations) o.max_iterations = *s.fit.max_iterations;
+  o.threads = s.threads;
+  o.degrees = s.fit.degrees;
+  o.start = s.fit.start;
+  o.lower = s.fit.lower;
+  o.upper = s.fit.upper;
+  return o;
+}
+
 std::vector<ConditionedRun> condition_campaign(const Campaign& c, const ConditionOptions& o) {
   std::vector<ConditionedRun> runs;
   runs.reserve(c.runs.size());
@@ -149,6 +201,12 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
                               const std::string& tool_version) {
   if (campaign.runs.empty()) throw Error(campaign.source.string() + ": the campaign has no runs");
   const CampaignSettings s = merge_settings(cli, campaign);
+  const Family* family = settings_family(s, campaign.source.string());
+  if (!family && !s.fit.degrees.empty())
+    throw Error(campaign.source.string() + ": polynomial degrees are set per parameter for the "
+                "other model families; the boucwen model's are cubic");
+  const FamilyFitOptions family_options =
+      family ? family_fit_options(s, *family, campaign.source.string()) : FamilyFitOptions{};
   std::vector<ConditionedRun> runs;
   for (RunTrace& trace : campaign.runs) {
     runs.push_back(condition_run(trace, condition_options(s)));
@@ -176,6 +234,11 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
     r.strokes = {r.stroke};
   } else {
     r.stroke = {0.0, 0.0};  // tables need --stroke
+  }
+  if (family) {
+    r.family = fit_family_campaign(*family, runs, family_options);
+    for (FamilyRunFit& f : r.family->runs) f.file = campaign_relative_name(f.file, campaign.source);
+    return r;
   }
   r.summary = fit_campaign(runs, fit_options(s));
   for (RunFit& f : r.summary.runs) f.file = campaign_relative_name(f.file, campaign.source);

@@ -30,6 +30,14 @@ CampaignSettings merge_settings(const CampaignSettings& cli, const Campaign& cam
 ConditionOptions condition_options(const CampaignSettings& s);
 FitOptions fit_options(const CampaignSettings& s);
 
+// The family the settings choose: nullptr for the thesis model (boucwen, the
+// default, with its own fitter). Throws mrid::Error naming `where` for an
+// unknown family or thesis-model options given to another one.
+const Family* settings_family(const CampaignSettings& s, const std::string& where);
+// Options of a family fit; parameter names are checked against the family.
+FamilyFitOptions family_fit_options(const CampaignSettings& s, const Family& family,
+                                    const std::string& where);
+
 // Runs whose stroke frequency and amplitude agree to 5 % share a stroke:
 // amplitudes vary by a few tenths of a percent with current (rig compliance),
 // nominal strokes of a test programme by far more.

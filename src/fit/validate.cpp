@@ -47,7 +47,14 @@ Eigen::VectorXd predict_force(const CurrentModel& model, const ConditionedRun& r
                         prediction_substeps(model, run));
 }
 
-RunValidation validate_run(const CurrentModel& model, const ConditionedRun& run) {
+Eigen::VectorXd predict_force(const FamilyModel& model, const ConditionedRun& run) {
+  const SamplePath path{run.x_mm.data(), run.v_mm_s.data(), run.x_mm.size(), 0, 1.0 / run.sample_rate_hz};
+  return simulate_force(*model.family, model.at(run.current_a), path);
+}
+
+namespace {
+
+RunValidation score_run(const ConditionedRun& run, Eigen::VectorXd predicted, int substeps) {
   RunValidation v;
   v.file = run.file;
   v.segment = run.segment;
@@ -57,12 +64,22 @@ RunValidation validate_run(const CurrentModel& model, const ConditionedRun& run)
   v.sample_rate_hz = run.sample_rate_hz;
   v.x_offset_mm = run.x_offset_mm;
   v.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
-  v.substeps = prediction_substeps(model, run);
-  v.predicted_n = predict_force(model, run);
+  v.substeps = substeps;
+  v.predicted_n = std::move(predicted);
   const Eigen::Index first = run.span.first, count = run.span.count;
   v.scores = score_prediction(run.force_raw_n.segment(first, count),
                               v.predicted_n.segment(first, count));
   return v;
+}
+
+}  // namespace
+
+RunValidation validate_run(const CurrentModel& model, const ConditionedRun& run) {
+  return score_run(run, predict_force(model, run), prediction_substeps(model, run));
+}
+
+RunValidation validate_run(const FamilyModel& model, const ConditionedRun& run) {
+  return score_run(run, predict_force(model, run), 1);
 }
 
 namespace {
@@ -105,24 +122,41 @@ std::string ValidationSummary::BriefReport() const {
   return o.str();
 }
 
-ValidationSummary validate_campaign(const JointFit& joint, const Campaign& campaign,
-                                    const CampaignSettings& cli) {
+namespace {
+
+template <class Model>
+ValidationSummary validate_with(const Model& model, const Campaign& campaign,
+                                const CampaignSettings& cli, ValidationSummary s) {
   if (campaign.runs.empty()) throw Error(campaign.source.string() + ": the campaign has no runs");
   const auto start = std::chrono::steady_clock::now();
-  ValidationSummary s;
   s.campaign_name = campaign.name;
   s.campaign_source = fs::weakly_canonical(fs::absolute(campaign.source));
-  s.joint = joint;
   s.warnings = campaign.warnings;
   // Exactly `mrid fit`'s conditioning, so the windows are the fit's spans.
   s.conditioned = condition_campaign(campaign, condition_options(merge_settings(cli, campaign)));
   for (const ConditionedRun& run : s.conditioned) {
     s.warnings.insert(s.warnings.end(), run.warnings.begin(), run.warnings.end());
-    s.runs.push_back(validate_run(joint.model, run));
+    s.runs.push_back(validate_run(model, run));
     s.runs.back().file = campaign_relative_name(run.file, campaign.source);
   }
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return s;
+}
+
+}  // namespace
+
+ValidationSummary validate_campaign(const JointFit& joint, const Campaign& campaign,
+                                    const CampaignSettings& cli) {
+  ValidationSummary s;
+  s.joint = joint;
+  return validate_with(joint.model, campaign, cli, std::move(s));
+}
+
+ValidationSummary validate_campaign(const FamilyJointFit& joint, const Campaign& campaign,
+                                    const CampaignSettings& cli) {
+  ValidationSummary s;
+  s.family_joint = joint;
+  return validate_with(joint.model, campaign, cli, std::move(s));
 }
 
 ValidationSummary validate(const ValidateOptions& options) {
@@ -132,7 +166,8 @@ ValidationSummary validate(const ValidateOptions& options) {
   if (!fs::exists(options.campaign))
     throw Error(options.campaign.string() + ": the campaign to validate on does not exist");
   ValidationSummary s =
-      validate_campaign(record.summary.joint, load_campaign(options.campaign), options.settings);
+      record.family ? validate_campaign(record.family->joint, load_campaign(options.campaign), options.settings)
+                    : validate_campaign(record.summary.joint, load_campaign(options.campaign), options.settings);
   s.tool_version = options.tool_version;
   s.fit_json = options.fit_json;
   return s;

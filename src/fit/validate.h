@@ -58,12 +58,18 @@ struct RunValidation {
 // One conditioned run predicted by the model and scored over its span.
 RunValidation validate_run(const CurrentModel& model, const ConditionedRun& run);
 
+// The same for any other model family (the model from the family's rest state
+// at the record's first sample).
+Eigen::VectorXd predict_force(const FamilyModel& model, const ConditionedRun& run);
+RunValidation validate_run(const FamilyModel& model, const ConditionedRun& run);
+
 struct ValidationSummary {
   std::string tool_version;
   std::filesystem::path fit_json;          // the record the model came from
   std::string campaign_name;
   std::filesystem::path campaign_source;   // absolute
-  JointFit joint;                          // the model (and how its fit ended)
+  JointFit joint;                          // the model (and how its fit ended) …
+  std::optional<FamilyJointFit> family_joint;  // … or, for another family, this one
   std::vector<ConditionedRun> conditioned; // what was predicted, in run order (for figures)
   std::vector<RunValidation> runs;         // files relative to the campaign
   std::vector<std::string> warnings;       // campaign and conditioning warnings
@@ -84,6 +90,8 @@ struct ValidateOptions {
 // Predicts every run of an already loaded campaign with `joint.model`.
 // Errors name the run's file.
 ValidationSummary validate_campaign(const JointFit& joint, const Campaign& campaign,
+                                    const CampaignSettings& cli);
+ValidationSummary validate_campaign(const FamilyJointFit& joint, const Campaign& campaign,
                                     const CampaignSettings& cli);
 
 // Reads options.fit_json, loads options.campaign and validates. Throws

@@ -53,9 +53,10 @@ json to_json(const ValidationSummary& s) {
           {"fit_json", s.fit_json.string()},
           {"campaign", {{"name", s.campaign_name}, {"source", s.campaign_source.string()}}},
           {"prediction", "joint current-dependent model from each record's first sample "
-                         "(z = 0), along the conditioned displacement; no refit"},
+                         "(the model's rest state: z = 0), along the conditioned displacement; no refit"},
           {"scored_against", "calibrated, unfiltered force over each run's window"},
-          {"model", to_json(s.joint)},
+          {"model", s.family_joint ? to_json(*s.family_joint) : to_json(s.joint)},
+          {"model_family", s.family_joint ? s.family_joint->model.family->name() : "boucwen"},
           {"runs", runs},
           {"worst_nrmse", number(s.worst_nrmse())},
           {"worst_nrmse_offset_free", number(s.worst_nrmse_offset_free())},

@@ -130,7 +130,7 @@ std::optional<double> positive(const Context& ctx, const toml::table& table, std
 void read_top_level(const Context& ctx, const toml::table& root, Manifest& m) {
   warn_unknown_keys(ctx, root, "",
                     {"sample_rate_hz", "name", "calibration", "columns", "csv", "stroke", "filter",
-                     "span", "fit", "run"});
+                     "span", "fit", "model", "run"});
   m.sample_rate_hz = positive(ctx, root, "sample_rate_hz", "sample_rate_hz");
   m.name = text(ctx, root, "name", "name");
 }
@@ -255,8 +255,12 @@ void read_span(const Context& ctx, const toml::table& root, Manifest& m) {
 const std::set<std::string, std::less<>> kFitParameters = {"gamma", "beta", "A",     "c0",
                                                            "k0",    "alpha", "f0", "n"};
 
+// Names of another family's parameters are checked against the family when
+// the campaign is fitted (the model stage knows them; io/ does not).
+bool thesis_model(const FitSettings& s) { return !s.model || *s.model == "boucwen"; }
+
 std::map<std::string, double> read_parameter_table(const Context& ctx, const toml::table& fit,
-                                                   std::string_view name) {
+                                                   std::string_view name, bool thesis_names) {
   std::map<std::string, double> values;
   const std::string key = "fit." + std::string(name);
   const toml::node* node = fit.get(name);
@@ -265,7 +269,7 @@ std::map<std::string, double> read_parameter_table(const Context& ctx, const tom
     fail(ctx, node, key, "expected a table ([" + key + "]), got " + type_name(*node));
   for (auto&& [param, value] : *node->as_table()) {
     const std::string param_key = key + "." + std::string(param.str());
-    if (!kFitParameters.count(param.str()))
+    if (thesis_names && !kFitParameters.count(param.str()))
       fail(ctx, &value, param_key,
            "unknown parameter; expected one of gamma, beta, A, c0, k0, alpha, f0, n");
     values[std::string(param.str())] = *number(ctx, *node->as_table(), param.str(), param_key);
@@ -305,10 +309,28 @@ void read_fit(const Context& ctx, const toml::table& root, Manifest& m) {
         [](auto v) { return v >= 1 && v <= 100000000; }, "must be >= 1");
   if (multistart) m.fit.multistart = static_cast<int>(*multistart);
   if (iterations) m.fit.max_iterations = static_cast<int>(*iterations);
-  m.fit.start = read_parameter_table(ctx, *t, "start");
-  m.fit.lower = read_parameter_table(ctx, *t, "lower");
-  m.fit.upper = read_parameter_table(ctx, *t, "upper");
+  const bool thesis_names = thesis_model(m.fit);
+  m.fit.start = read_parameter_table(ctx, *t, "start", thesis_names);
+  m.fit.lower = read_parameter_table(ctx, *t, "lower", thesis_names);
+  m.fit.upper = read_parameter_table(ctx, *t, "upper", thesis_names);
   check_bounds(ctx, *t, m.fit);
+}
+
+void read_model(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::table* t = section(ctx, root, "model");
+  if (!t) return;
+  warn_unknown_keys(ctx, *t, "model", {"family", "degrees"});
+  m.fit.model = text(ctx, *t, "family", "model.family");
+  const toml::node* node = t->get("degrees");
+  if (!node) return;
+  if (!node->is_table()) fail(ctx, node, "model.degrees", "expected a table ([model.degrees]), got " + type_name(*node));
+  for (auto&& [param, value] : *node->as_table()) {
+    const std::string key = "model.degrees." + std::string(param.str());
+    const auto d = integer(ctx, *node->as_table(), param.str(), key);
+    check(ctx, *node->as_table(), param.str(), key, d, [](auto v) { return v >= 0 && v <= 6; },
+          "must be between 0 and 6");
+    m.fit.degrees[std::string(param.str())] = static_cast<int>(*d);
+  }
 }
 
 std::filesystem::path resolve_run_file(const Context& ctx, const toml::table& run,
@@ -479,6 +501,7 @@ Manifest parse_manifest(const std::filesystem::path& file) {
   read_stroke(ctx, root, m);
   read_filter(ctx, root, m);
   read_span(ctx, root, m);
+  read_model(ctx, root, m);
   read_fit(ctx, root, m);
   read_runs(ctx, root, m);
   return m;

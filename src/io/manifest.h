@@ -47,6 +47,8 @@ struct FitSettings {
   std::optional<bool> free_n;           // [fit] free_n
   std::optional<int> multistart;        // [fit] multistart: number of start points
   std::optional<int> max_iterations;    // [fit] max_iterations
+  std::optional<std::string> model;     // [model] family: "boucwen" (default), another family, "auto"
+  std::map<std::string, int> degrees;   // [model.degrees] alpha = 3, …: polynomial degree in I
 };
 
 struct Manifest {

@@ -76,19 +76,31 @@ void header(std::ostream& o, const ValidationSummary& s) {
   const auto row = [&o](const std::string& k, const std::string& v) {
     o << "<tr><td>" << k << "</td><td>" << v << "</td></tr>\n";
   };
-  const CurrentModel& m = s.joint.model;
   o << "<h1>Validation: " << html_escape(s.campaign_name) << "</h1>\n<table class=\"meta\">\n";
   row("Fit record", "<code>" + html_escape(s.fit_json.string()) + "</code>");
   row("Campaign", html_escape(s.campaign_name) + " — <code>" +
                       html_escape(s.campaign_source.string()) + "</code>");
   if (!s.tool_version.empty()) row("Validated with", "mrid " + html_escape(s.tool_version));
-  row("Model shape", "γ = " + fmt("%.5g", m.shape.gamma) + ", β = " + fmt("%.5g", m.shape.beta) +
-                         ", A = " + fmt("%.5g", m.shape.A) + ", n = " + fmt("%.4g", m.shape.n));
-  row("c0, f0", "c0 = " + fmt("%.5g", m.c0) + " N·s/mm, f0 = " + fmt("%.5g", m.f0) + " N");
-  row("α(I) [N]", polynomial_text(m.alpha));
-  row("k0(I) [N/mm]", polynomial_text(m.k0));
-  row("Joint fit", s.joint.converged ? "<span class=\"ok\">converged</span>"
-                                     : "<span class=\"bad\">NOT converged</span>");
+  if (s.family_joint) {
+    const FamilyModel& fm = s.family_joint->model;
+    row("Model", html_escape(fm.family->name()) + ": " + html_escape(fm.family->summary()));
+    for (int j = 0; j < fm.family->parameter_count(); ++j) {
+      const ParameterSpec& p = fm.family->parameters()[static_cast<std::size_t>(j)];
+      row((fm.log_link[static_cast<std::size_t>(j)] ? "ln " : "") + html_escape(p.name) + "(I) [" +
+              html_escape(p.unit) + "]",
+          polynomial_text(Polynomial{fm.coefficients[static_cast<std::size_t>(j)]}));
+    }
+  } else {
+    const CurrentModel& m = s.joint.model;
+    row("Model shape", "γ = " + fmt("%.5g", m.shape.gamma) + ", β = " + fmt("%.5g", m.shape.beta) +
+                           ", A = " + fmt("%.5g", m.shape.A) + ", n = " + fmt("%.4g", m.shape.n));
+    row("c0, f0", "c0 = " + fmt("%.5g", m.c0) + " N·s/mm, f0 = " + fmt("%.5g", m.f0) + " N");
+    row("α(I) [N]", polynomial_text(m.alpha));
+    row("k0(I) [N/mm]", polynomial_text(m.k0));
+  }
+  const bool converged = s.family_joint ? s.family_joint->converged : s.joint.converged;
+  row("Joint fit", converged ? "<span class=\"ok\">converged</span>"
+                             : "<span class=\"bad\">NOT converged</span>");
   row("Prediction", "the joint model at each run's current, from the record's first sample "
                     "(z = 0) along the conditioned displacement; no refit");
   row("Runs", std::to_string(s.runs.size()));

@@ -214,9 +214,13 @@ TableSet build_tables(const FitRecord& record, const TableOptions& options) {
                   std::to_string(stroke.amplitude_mm) + " mm asked for the tables");
     return build_tables_from_data(runs, options);
   }
-  TableSet t = build_tables(record.summary.joint.model, stroke, options);
+  TableSet t = record.family ? build_tables(record.family->joint.model, stroke, options)
+                             : build_tables(record.summary.joint.model, stroke, options);
   std::vector<double> currents;
-  for (const auto& r : record.summary.runs) currents.push_back(r.current_a);
+  if (record.family)
+    for (const auto& r : record.family->runs) currents.push_back(r.current_a);
+  else
+    for (const auto& r : record.summary.runs) currents.push_back(r.current_a);
   check_current_range(t, currents, "fitted runs' currents");
   return t;
 }

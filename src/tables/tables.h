@@ -57,6 +57,12 @@ std::vector<double> axis_values(const AxisRange& range, const std::string& name)
 TableSet build_tables(const CurrentModel& model, const Stroke& stroke,
                       const TableOptions& options);
 
+// From any other model family's current-dependent model: forward cells on the
+// steady loop of the model at each grid current, simulated at the grid's own
+// phases; inverse cells invert F(I) linear between the grid currents (what a
+// controller interpolates), with the same saturation rules.
+TableSet build_tables(const FamilyModel& model, const Stroke& stroke, const TableOptions& options);
+
 // From conditioned runs (options.from_data is implied).
 TableSet build_tables_from_data(const std::vector<ConditionedRun>& runs,
                                 const TableOptions& options);
@@ -90,6 +96,7 @@ struct TableProvenance {
 
 // The model as tables.json records it (same keys as fit.json's "model").
 nlohmann::json table_model_json(const CurrentModel& model);
+nlohmann::json table_model_json(const FitRecord& record);
 
 // Names of the files write_tables produces.
 std::vector<std::string> table_file_names();

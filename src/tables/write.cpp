@@ -127,6 +127,13 @@ static json tables_json_meta(const TableSet& t, const TableProvenance& p) {
 
 nlohmann::json table_model_json(const CurrentModel& model) { return model_json(model); }
 
+nlohmann::json table_model_json(const FitRecord& record) {
+  if (!record.family) return model_json(record.summary.joint.model);
+  json j = to_json(record.family->joint);
+  for (const char* fit_only : {"converged", "termination", "iterations", "rmse_n", "seconds"}) j.erase(fit_only);
+  return j;
+}
+
 void write_tables(const std::filesystem::path& dir, const TableSet& t, const TableProvenance& p) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

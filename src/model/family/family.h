@@ -42,7 +42,9 @@ struct SamplePath {
   Eigen::Index size = 0;
   Eigen::Index prelude = 0;
   double dt_s = 0.0;
+  const double* t_s = nullptr;  // sample times when they are not k·dt_s (tables' cycles)
   Eigen::Index outputs() const { return size - prelude; }
+  double step_s(Eigen::Index k) const { return t_s ? t_s[k] - t_s[k - 1] : dt_s; }  // into sample k
 };
 
 // The first `samples` outputs of `path` (with its prelude): start grids are

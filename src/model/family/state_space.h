@@ -69,7 +69,7 @@ class StateSpaceFamily final : public Family {
     M::rest(theta, s.data());
     for (Eigen::Index k = 0; k < p.size; ++k) {
       if (k > 0)
-        M::step(theta, s.data(), Interval{p.dt_s, p.x_mm[k - 1], p.x_mm[k], p.v_mm_s[k - 1], p.v_mm_s[k]});
+        M::step(theta, s.data(), Interval{p.step_s(k), p.x_mm[k - 1], p.x_mm[k], p.v_mm_s[k - 1], p.v_mm_s[k]});
       if (k >= p.prelude) sink(k - p.prelude, M::force(theta, s.data(), p.x_mm[k], p.v_mm_s[k]));
     }
   }

@@ -1,0 +1,153 @@
+// Grids of any model family: forward cells from the steady loop of the model
+// at each grid current (the ideal stroke simulated until it repeats itself),
+// inverse cells from the forward grid, linear in I between grid currents —
+// the interpolation a controller applies to the forward grid.
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "tables/tables.h"
+
+namespace mrid {
+
+namespace {
+
+// A stroke cycle x = X·sin φ sampled at phases 0 … 2π: uniform steps plus
+// each grid velocity's phase on both branches, so forward cells are read
+// exactly where they are, not interpolated.
+struct CyclePath {
+  std::vector<double> x, v;
+  std::vector<std::size_t> accel_index, decel_index;  // per grid velocity
+  std::vector<bool> clamped;
+  double dt_s = 0.0;  // largest step (the path's steps vary slightly)
+  std::vector<double> phase;
+};
+
+CyclePath cycle_path(const Stroke& stroke, const std::vector<double>& velocities, int steps) {
+  const double peak = stroke.peak_velocity_mm_s();
+  std::vector<double> phases;
+  for (int k = 0; k <= steps; ++k) phases.push_back(2 * M_PI * k / steps);
+  std::vector<double> accel, decel;
+  CyclePath c;
+  for (double v : velocities) {
+    const double u = std::clamp(v / peak, -1.0, 1.0);
+    c.clamped.push_back(std::abs(v) > peak);
+    // v = X·ω·cos φ: decelerating (ẍ ≤ 0) for φ ∈ [0, π], accelerating beyond.
+    decel.push_back(std::acos(u));
+    accel.push_back(2 * M_PI - std::acos(u));
+  }
+  phases.insert(phases.end(), accel.begin(), accel.end());
+  phases.insert(phases.end(), decel.begin(), decel.end());
+  std::sort(phases.begin(), phases.end());
+  phases.erase(std::unique(phases.begin(), phases.end()), phases.end());
+  const auto index_of = [&](double p) {
+    return static_cast<std::size_t>(std::lower_bound(phases.begin(), phases.end(), p) - phases.begin());
+  };
+  for (std::size_t j = 0; j < velocities.size(); ++j) {
+    c.accel_index.push_back(index_of(accel[j]));
+    c.decel_index.push_back(index_of(decel[j]));
+  }
+  const double w = 2 * M_PI * stroke.frequency_hz;
+  for (double p : phases) {
+    c.x.push_back(stroke.amplitude_mm * std::sin(p));
+    c.v.push_back(stroke.amplitude_mm * w * std::cos(p));
+  }
+  c.phase = phases;
+  return c;
+}
+
+// Forces over the last of `cycles` repetitions of the cycle from the rest state.
+Eigen::VectorXd cycle_forces(const Family& family, const std::vector<double>& theta,
+                             const CyclePath& c, const Stroke& stroke, int cycles, int outputs) {
+  const std::size_t m = c.x.size() - 1;  // the phase 2π is the next cycle's 0
+  const double w = 2 * M_PI * stroke.frequency_hz;
+  std::vector<double> x, v, t;
+  const std::size_t total = static_cast<std::size_t>(cycles) * m + 1;
+  x.reserve(total);
+  v.reserve(total);
+  t.reserve(total);
+  for (int k = 0; k < cycles; ++k)
+    for (std::size_t i = 0; i < m; ++i) {
+      x.push_back(c.x[i]);
+      v.push_back(c.v[i]);
+      t.push_back((2 * M_PI * k + c.phase[i]) / w);
+    }
+  x.push_back(c.x[0]);  // φ = 2π is φ = 0 (sin 2π is −2.4e-16 in doubles: sgn(x) would flip)
+  v.push_back(c.v[0]);
+  t.push_back(2 * M_PI * cycles / w);
+  SamplePath p{x.data(), v.data(), static_cast<Eigen::Index>(x.size()),
+               static_cast<Eigen::Index>((cycles - outputs) * m), 0.0, t.data()};
+  Eigen::VectorXd f(p.outputs());
+  family.simulate(theta.data(), p, f.data(), nullptr);
+  return f;
+}
+
+// The steady loop's forces at the cycle's phases: more cycles until two
+// successive ones agree to 1e-9 of the force (Bouc-Wen's z settles in a few
+// cycles; Spencer's internal displacement y may take many more).
+Eigen::VectorXd steady_cycle_force(const Family& family, const std::vector<double>& theta,
+                                   const CyclePath& c, const Stroke& stroke, bool& settled) {
+  const auto m = static_cast<Eigen::Index>(c.x.size() - 1);
+  Eigen::VectorXd f;
+  for (int cycles : {8, 32, 128, 512}) {
+    f = cycle_forces(family, theta, c, stroke, cycles, 2);
+    const double change = (f.segment(m, m + 1) - f.head(m + 1)).cwiseAbs().maxCoeff();
+    settled = std::isfinite(change) && change <= 1e-9 * std::max(1.0, f.cwiseAbs().maxCoeff());
+    if (settled) break;
+  }
+  return f.tail(m + 1);
+}
+
+void check_family_model(const FamilyModel& m, const Stroke& stroke) {
+  for (const auto& c : m.coefficients)
+    for (double v : c)
+      if (!std::isfinite(v)) throw Error("build_tables: the model has a non-finite polynomial coefficient");
+  if (!(stroke.frequency_hz > 0) || !(stroke.amplitude_mm > 0))
+    throw Error("build_tables: the stroke needs a positive frequency and amplitude (got " +
+                std::to_string(stroke.frequency_hz) + " Hz, " + std::to_string(stroke.amplitude_mm) + " mm)");
+}
+
+}  // namespace
+
+TableSet build_tables(const FamilyModel& model, const Stroke& stroke, const TableOptions& options) {
+  check_family_model(model, stroke);
+  if (options.steps_per_cycle < 64) throw Error("build_tables: steps_per_cycle must be at least 64");
+  TableSet t;
+  t.velocity_mm_s = axis_values(options.velocity_mm_s, "velocity");
+  t.current_a = axis_values(options.current_a, "current");
+  t.force_n = axis_values(options.force_n, "force");
+  t.peak_velocity_mm_s = stroke.peak_velocity_mm_s();
+  t.source = "model";
+  const CyclePath c = cycle_path(stroke, t.velocity_mm_s, options.steps_per_cycle);
+  const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size();
+  t.force_accel_n = {ni, nv, std::vector<double>(ni * nv)};
+  t.force_decel_n = t.force_accel_n;
+  t.force_accel_flags = {ni, nv, std::vector<std::uint8_t>(ni * nv, kForwardExact)};
+  t.force_decel_flags = t.force_accel_flags;
+  std::vector<char> settled(ni, 1);
+  parallel_for(ni, thread_count(0, ni), [&](std::size_t i) {
+    bool ok = false;
+    const Eigen::VectorXd f = steady_cycle_force(*model.family, model.at(t.current_a[i]), c, stroke, ok);
+    settled[i] = ok;
+    for (std::size_t j = 0; j < nv; ++j) {
+      t.force_accel_n.values[i * nv + j] = f[static_cast<Eigen::Index>(c.accel_index[j])];
+      t.force_decel_n.values[i * nv + j] = f[static_cast<Eigen::Index>(c.decel_index[j])];
+      if (c.clamped[j]) {
+        t.force_accel_flags.values[i * nv + j] = kBeyondPeakVelocity;
+        t.force_decel_flags.values[i * nv + j] = kBeyondPeakVelocity;
+      }
+    }
+  });
+  for (std::size_t i = 0; i < ni; ++i)
+    if (!settled[i]) {
+      t.warnings.push_back("the model's loop at " + std::to_string(t.current_a[i]) +
+                           " A did not settle within 512 cycles: its cells are the last cycle's");
+      break;
+    }
+  fill_inverse_from_forward(t, t.force_accel_n, t.current_accel_a, t.current_accel_saturation);
+  fill_inverse_from_forward(t, t.force_decel_n, t.current_decel_a, t.current_decel_saturation);
+  return t;
+}
+
+}  // namespace mrid
