@@ -2,6 +2,7 @@
 #include "model/boucwen/family.h"
 #include "model/boucwen_tanh/boucwen_tanh.h"
 #include "model/family/family.h"
+#include "model/spencer/spencer.h"
 #include "model/tanh/tanh.h"
 
 namespace mrid {
@@ -11,6 +12,7 @@ const std::vector<const Family*>& model_families() {
       &boucwen_family(),
       &boucwen_tanh_family(),
       &tanh_family(),
+      &spencer_family(),
   };
   return families;
 }
