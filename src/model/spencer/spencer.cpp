@@ -10,6 +10,7 @@
 
 #include <ceres/jet.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -166,25 +167,56 @@ class SpencerFamily final : public Family {
       "reaches the low-speed roll-off";
 };
 
-// Start values. With c1 → ∞ the internal dashpot locks (ẏ → 0) and the model
-// becomes the thesis model F = α·z + c0·ẋ + (k0 + k1)·x + f0, so the thesis
-// family's grid starts (A, r, α, c0, stiffness) are mapped over a range of
-// c1 around the force-to-speed ratio (where the roll-off shows) and two
-// stiffness splits; k1 and f0 are exactly linear (the state does not depend
-// on them) and are solved by least squares.
+// Start values by equation error: for a trial c1 the measured force gives
+// ẏ = (F − f0)/c1 (k1·x neglected), so w = ẋ − ẏ and u = ∫w are known without
+// integrating the stiff system; z then follows u exactly (the thesis model's
+// Riccati step in u instead of x), and F = α·z + c0·w + k0·u + k1·x + f0 is
+// linear in the remaining five. The grid is (A, r) × c1 around the
+// force-to-speed ratio; the best by equation error are ranked by simulation.
+struct Trial {
+  double ssr;
+  std::vector<double> theta;
+};
+
+Trial equation_error(const SamplePath& path, const double* force, double A, double r, double c1) {
+  const Eigen::Index n = path.outputs(), o = path.prelude;
+  const Eigen::Map<const Eigen::VectorXd> F(force, n);
+  const double mean = F.mean();
+  Eigen::VectorXd w(n), u(n), z(n);
+  for (Eigen::Index k = 0; k < n; ++k) w[k] = path.v_mm_s[o + k] - (force[k] - mean) / c1;
+  u[0] = 0.0;
+  for (Eigen::Index k = 1; k < n; ++k) u[k] = u[k - 1] + 0.5 * path.dt_s * (w[k - 1] + w[k]);
+  double zk = 0.0;
+  for (int pass = 0; pass < 2; ++pass)  // the second pass starts from the first's end state
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (k > 0) boucwen_z_step(A, r, zk, u[k] - u[k - 1]);
+      z[k] = zk;
+    }
+  Eigen::MatrixXd X(n, 5);
+  X << z, w, u, Eigen::Map<const Eigen::VectorXd>(path.x_mm + o, n), Eigen::VectorXd::Ones(n);
+  const Eigen::VectorXd c = X.colPivHouseholderQr().solve(F);
+  // f0 absorbs k0·u(0), unknown at the span's start.
+  return {(X * c - F).squaredNorm(),
+          {A, r, std::max(c[0], 0.0), std::max(c[1], 0.0), c1, std::max(c[2], 0.0), c[3], c[4]}};
+}
+
 std::vector<std::vector<double>> SpencerFamily::start_candidates(const SamplePath& path,
                                                                  const double* force,
                                                                  double amplitude_mm) const {
   const Eigen::Index n = path.outputs();
-  double mean = 0.0;
-  for (Eigen::Index k = 0; k < n; ++k) mean += force[k] / std::max<Eigen::Index>(n, 1);
-  const double scale = std::max(peak(force, 0, n, mean), 1e-6) /
+  if (n < 8) return {};
+  const Eigen::Map<const Eigen::VectorXd> F(force, n);
+  const double scale = std::max(peak(force, 0, n, F.mean()), 1e-6) /
                        std::max(peak(path.v_mm_s, path.prelude, path.size), 1e-6);
+  std::vector<Trial> trials;
+  for (const auto& shape : saturation_shape_grid(amplitude_mm, 2))
+    for (double m : {1.0, 1.5, 2.5, 4.0, 8.0, 32.0})
+      trials.push_back(equation_error(path, force, shape[0], shape[1], m * scale));
+  std::sort(trials.begin(), trials.end(), [](const Trial& a, const Trial& b) { return a.ssr < b.ssr; });
+  // Equation error favours some shapes the simulation does not: rank the best
+  // few again by the simulated force, with k1 and f0 re-solved exactly.
   std::vector<std::vector<double>> grid;
-  for (const auto& bw : boucwen_family().start_candidates(path, force, amplitude_mm))
-    for (double m : {0.5, 1.0, 2.0, 4.0, 16.0})
-      for (double k0 : {0.0, std::max(bw[3], 0.0)})
-        grid.push_back({bw[0], bw[1], bw[4], bw[2], m * scale, k0, 0.0, 0.0});
+  for (std::size_t i = 0; i < trials.size() && i < 8; ++i) grid.push_back(trials[i].theta);
   return linear_grid_starts(*this, path, force, {kK1, kF0}, grid, 4);
 }
 

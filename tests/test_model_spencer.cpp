@@ -1,0 +1,128 @@
+// The Spencer family: its CVODES reference against the closed-form linear
+// case and its own sensitivities against finite differences, and the
+// registered fixed-step (SDIRK) integrator against the tight-tolerance
+// CVODES reference at bench and real-data sample rates.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <complex>
+
+#include "model/spencer/spencer.h"
+
+using namespace mrid;
+
+namespace {
+
+struct Sine {
+  Eigen::VectorXd x, v;
+  double dt;
+  SamplePath path(Eigen::Index prelude = 0) const { return {x.data(), v.data(), x.size(), prelude, dt}; }
+};
+
+constexpr double kW = 2 * M_PI * 4.0, kX = 4.0;  // the bench stroke: 4 Hz, 4 mm
+
+Sine sine(double fs, double seconds) {
+  const auto n = static_cast<Eigen::Index>(std::lround(seconds * fs)) + 1;
+  Sine s{Eigen::VectorXd(n), Eigen::VectorXd(n), 1.0 / fs};
+  for (Eigen::Index k = 0; k < n; ++k) {
+    s.x[k] = kX * std::sin(kW * k / fs);
+    s.v[k] = kX * kW * std::cos(kW * k / fs);
+  }
+  return s;
+}
+
+// The test_model_family values (forces of a few hundred N, mildly stiff).
+const std::vector<double> kTypical{1.2, 0.3, 150.0, 0.8, 2.0, 3.0, 0.5, -20.0};
+// Spencer et al. (1997) at 1 V in mm and the saturation gauge (bench_spencer):
+// eigenvalues up to ~5e3 1/s on this stroke, stiff at every sample rate here.
+const std::vector<double> k1997{46.75, 0.0, 537.7, 2.45, 28.595, 4.69, 0.5, -71.5};
+
+Eigen::VectorXd cvodes_force(const std::vector<double>& th, const SamplePath& p,
+                             const SpencerCvodesOptions& o = spencer_cvodes_reference()) {
+  Eigen::VectorXd F(p.outputs());
+  simulate_spencer_cvodes(th.data(), p, F.data(), nullptr, o);
+  return F;
+}
+
+double max_abs(const Eigen::VectorXd& a) { return a.cwiseAbs().maxCoeff(); }
+
+}  // namespace
+
+TEST_CASE("with alpha zero the CVODES force is the linear model's periodic solution") {
+  // α = 0 leaves ẏ = (c0·ẋ + k0·(x − y))/(c0 + c1): for x = X sin ωt,
+  // F = Im(X·H(iω)·e^{iωt}) + f0 with H(s) = c1·s·(c0·s + k0)/((c0 + c1)·s + k0) + k1.
+  // k0 = 30 N/mm makes the transient decay at k0/(c0 + c1) ≈ 11 1/s, so after
+  // 1.5 s it is e^-16 ≈ 1e-7 of its size.
+  std::vector<double> th = kTypical;
+  th[2] = 0.0;
+  th[5] = 30.0;
+  const double c0 = th[3], c1 = th[4], k0 = th[5], k1 = th[6], f0 = th[7];
+  // 10 kHz: ẋ linear between samples is within X·ω³·dt²/8 ≈ 8e-5 mm/s of
+  // the sine, i.e. < 1e-3 N of force through c1 (the tolerance below).
+  const Sine s = sine(10000.0, 2.0);
+  const Eigen::Index prelude = 15000;
+  const Eigen::VectorXd F = cvodes_force(th, s.path(prelude));
+  const std::complex<double> iw(0.0, kW);
+  const std::complex<double> H = c1 * iw * (c0 * iw + k0) / ((c0 + c1) * iw + k0) + k1;
+  double worst = 0.0;
+  for (Eigen::Index k = 0; k < F.size(); ++k) {
+    const double t = (k + prelude) * s.dt;
+    const double ref = std::imag(kX * H * std::exp(iw * t)) + f0;
+    worst = std::max(worst, std::abs(F[k] - ref));
+  }
+  INFO("force amplitude " << kX * std::abs(H) << " N");
+  CHECK(worst < 1e-3);
+}
+
+TEST_CASE("CVODES sensitivities agree with central finite differences of the CVODES force") {
+  const Sine s = sine(1000.0, 0.4);
+  for (const auto& th : {kTypical, k1997}) {
+    const SamplePath p = s.path(100);
+    const Eigen::Index n = p.outputs();
+    Eigen::VectorXd F(n);
+    Eigen::MatrixXd J(n, 8);
+    simulate_spencer_cvodes(th.data(), p, F.data(), J.data(), spencer_cvodes_reference());
+    for (int j = 0; j < 8; ++j) {
+      INFO("parameter " << j << " at alpha " << th[2]);
+      // Relative step 1e-4. ∂²F/∂θ² jumps where ẋ − ẏ changes sign (the |w|
+      // kink), so there central differences are only first order: an error
+      // ~h·|jump|, measured up to 1.3e-4 of the column scale; the reference's
+      // tolerance noise (1e-10 relative, ~1e-7 N) over 2h is ~1e-5 of it.
+      // 5e-4 bounds both; a wrong sensitivity term is off by O(1).
+      const double h = 1e-4 * std::max(1.0, std::abs(th[j]));
+      std::vector<double> up = th, dn = th;
+      up[j] += h;
+      dn[j] -= h;
+      const Eigen::VectorXd fd = (cvodes_force(up, p) - cvodes_force(dn, p)) / (2 * h);
+      CHECK(max_abs(fd - J.col(j)) < 5e-4 * std::max(1.0, max_abs(fd)));
+    }
+  }
+}
+
+TEST_CASE("the SDIRK family agrees with tight-tolerance CVODES at bench and real-data rates") {
+  const Family& f = spencer_family();
+  for (double fs : {200.0, 1000.0, 3000.0}) {
+    for (const auto& th : {kTypical, k1997}) {
+      INFO(fs << " Hz, alpha " << th[2]);
+      const Sine s = sine(fs, 1.25);
+      const SamplePath p = s.path(static_cast<Eigen::Index>(fs / 4.0));
+      const Eigen::Index n = p.outputs();
+      Eigen::VectorXd F(n), Fr(n);
+      Eigen::MatrixXd J(n, 8), Jr(n, 8);
+      f.simulate(th.data(), p, F.data(), J.data());
+      simulate_spencer_cvodes(th.data(), p, Fr.data(), Jr.data(), spencer_cvodes_reference());
+      // SDIRK2 at h ≤ 1/4000 s is second order in the force: bench_spencer
+      // measured ≤ 8e-4 of the peak force (≤ 0.7 N of 800 N, below bench
+      // noise) at these rates; 2e-3 leaves margin, one substep per 1 ms
+      // sample (11 %) would fail. The discrete Jacobian is exact for the
+      // discrete model (test_model_family checks it by finite differences)
+      // but only first order against the continuous sensitivities at the
+      // |w| kinks, where it spikes at velocity reversal: checked in the
+      // least-squares (RMS) norm the fit uses.
+      CHECK(max_abs(F - Fr) < 2e-3 * max_abs(Fr));
+      for (int j = 0; j < 8; ++j) {
+        INFO("parameter " << j);
+        CHECK((J.col(j) - Jr.col(j)).norm() < 0.03 * std::max(1e-9, Jr.col(j).norm()));
+      }
+    }
+  }
+}
