@@ -210,7 +210,7 @@ std::vector<std::vector<double>> SpencerFamily::start_candidates(const SamplePat
                        std::max(peak(path.v_mm_s, path.prelude, path.size), 1e-6);
   std::vector<Trial> trials;
   for (const auto& shape : saturation_shape_grid(amplitude_mm, 2))
-    for (double m : {1.0, 1.5, 2.5, 4.0, 8.0, 32.0})
+    for (double m : {0.3, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0, 32.0})
       trials.push_back(equation_error(path, force, shape[0], shape[1], m * scale));
   std::sort(trials.begin(), trials.end(), [](const Trial& a, const Trial& b) { return a.ssr < b.ssr; });
   // Equation error favours some shapes the simulation does not: rank the best
