@@ -1,0 +1,234 @@
+// The Spencer family. Its internal state (u = x − y, z) has no exact step and
+// is stiff at realistic parameters (eigenvalues ~1e4 1/s against sample rates
+// of 200–3000 Hz), so it is stepped with an L-stable 2-stage SDIRK (Alexander
+// 1977, γ = 1 − 1/√2, stiffly accurate, order 2): A-stability alone (the
+// trapezoidal rule) would let the fast mode ring at λ·h ≫ 1. Newton on the
+// 2×2 stage equations runs in double; with Jets one more Newton step with
+// the converged matrix gives the derivative part exactly (implicit function
+// theorem), so the Jacobian is that of the discrete simulation.
+#include "model/spencer/spencer.h"
+
+#include <ceres/jet.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <type_traits>
+
+#include "model/boucwen/family.h"
+#include "model/family/state_space.h"
+#include "model/spencer/equations.h"
+
+namespace mrid {
+
+namespace {
+
+using namespace spencer;
+using Jet = ceres::Jet<double, kParams>;
+
+constexpr double kGamma = 0.29289321881345248;  // 1 − 1/√2
+
+inline double value_of(double t) { return t; }
+inline double value_of(const Jet& t) { return t.a; }
+
+// d = M⁻¹·r for the stage matrix M = I − gh·∂f/∂(u, z).
+struct StageMatrix {
+  double m00, m01, m10, m11, det;
+  StageMatrix(const Linearization& L, double gh)
+      : m00(1 - gh * L.w_u), m01(-gh * L.w_z), m10(-gh * L.g_u), m11(1 - gh * L.g_z),
+        det(m00 * m11 - m01 * m10) {}
+  template <class T>
+  void solve(const T& r0, const T& r1, T& d0, T& d1) const {
+    d0 = (m11 * r0 - m01 * r1) / det;
+    d1 = (m00 * r1 - m10 * r0) / det;
+  }
+};
+
+// Y = base + gh·f(Y) at velocity v; Y holds the initial guess. The |w| kink
+// can make plain Newton alternate between its two sides, so steps are
+// halved once it has not converged in a few iterations.
+template <class T>
+void solve_stage(const T* p, const double* pv, const T* base, double v, double gh, T* Y) {
+  const double b0 = value_of(base[0]), b1 = value_of(base[1]);
+  double y0 = value_of(Y[0]), y1 = value_of(Y[1]);
+  for (int it = 0; it < 60; ++it) {
+    const Linearization L = linearize(pv, y0, y1, v);
+    double d0, d1;
+    StageMatrix(L, gh).solve(y0 - b0 - gh * L.w, y1 - b1 - gh * L.g, d0, d1);
+    const double damping = it < 8 ? 1.0 : 0.5;
+    y0 -= damping * d0;
+    y1 -= damping * d1;
+    if (std::abs(d0) <= 1e-13 * (1 + std::abs(y0)) && std::abs(d1) <= 1e-13) break;
+  }
+  if constexpr (std::is_same_v<T, double>) {
+    Y[0] = y0;
+    Y[1] = y1;
+  } else {
+    const StageMatrix M(linearize(pv, y0, y1, v), gh);
+    const T u(y0), z(y1);
+    const T w = relative_velocity(p, u, z, T(v));
+    T d0, d1;
+    M.solve(u - base[0] - gh * w, z - base[1] - gh * z_rate(p, z, w), d0, d1);
+    Y[0] = u - d0;
+    Y[1] = z - d1;
+  }
+}
+
+// One sample interval in ⌈rate·dt⌉ SDIRK steps, ẋ linear across it.
+template <class T>
+void step_interval(const T* p, const double* pv, T* s, double dt, double v0, double v1, double rate) {
+  const int k = std::max(1, static_cast<int>(std::ceil(rate * dt - 1e-9)));
+  const double h = dt / k;
+  for (int j = 0; j < k; ++j) {
+    const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
+    T Y1[2] = {s[0], s[1]};
+    solve_stage(p, pv, s, va, kGamma * h, Y1);
+    // f(Y1) = (Y1 − s)/(γh) exactly at the stage solution: no evaluation.
+    const double c = (1 - kGamma) / kGamma;
+    const T base[2] = {s[0] + c * (Y1[0] - s[0]), s[1] + c * (Y1[1] - s[1])};
+    T Y2[2] = {Y1[0], Y1[1]};
+    solve_stage(p, pv, base, vb, kGamma * h, Y2);
+    s[0] = Y2[0];
+    s[1] = Y2[1];
+  }
+}
+
+template <class T, class Sink>
+void run_sdirk(const T* p, const SamplePath& path, double rate, Sink&& sink) {
+  double pv[kParams];
+  for (int i = 0; i < kParams; ++i) pv[i] = value_of(p[i]);
+  T s[2] = {T(0.0), T(0.0)};  // rest: y = x, z = 0
+  for (Eigen::Index k = 0; k < path.size; ++k) {
+    if (k > 0) step_interval(p, pv, s, path.dt_s, path.v_mm_s[k - 1], path.v_mm_s[k], rate);
+    if (k < path.prelude) continue;
+    const T w = relative_velocity(p, s[0], s[1], T(path.v_mm_s[k]));
+    sink(k - path.prelude, force(p, w, path.x_mm[k], path.v_mm_s[k]));
+  }
+}
+
+std::vector<ParameterSpec> specs() {
+  const double inf = INFINITY;
+  auto s = saturation_shape_specs();
+  s.push_back({"alpha", "N", 0.0, inf, 3, false, true, "hysteretic force amplitude of the Bouc-Wen element"});
+  s.push_back({"c0", "N·s/mm", 0.0, inf, 1, false, true, "viscous damping in parallel with the Bouc-Wen element (high speed)"});
+  // c0 + c1 > 0 keeps ẏ defined; c1 is the low-speed roll-off dashpot.
+  s.push_back({"c1", "N·s/mm", 1e-3, inf, 1, false, true, "dashpot in series (roll-off at low speed)"});
+  s.push_back({"k0", "N/mm", 0.0, inf, 0, false, true, "stiffness in parallel with the Bouc-Wen element"});
+  s.push_back({"k1", "N/mm", -inf, inf, 0, false, true, "accumulator stiffness"});
+  s.push_back({"f0", "N", -inf, inf, 0, false, false, "force offset −k1·x0"});
+  return s;
+}
+
+double peak(const double* a, Eigen::Index from, Eigen::Index to, double centre = 0.0) {
+  double m = 0.0;
+  for (Eigen::Index k = from; k < to; ++k) m = std::max(m, std::abs(a[k] - centre));
+  return m;
+}
+
+class SpencerFamily final : public Family {
+ public:
+  explicit SpencerFamily(SpencerIntegration i) : integration_(i), parameters_(specs()) {}
+
+  const std::string& name() const override { return name_; }
+  const std::string& summary() const override { return summary_; }
+  const std::string& gauge() const override { return gauge_; }
+  const std::vector<ParameterSpec>& parameters() const override { return parameters_; }
+
+  void simulate(const double* theta, const SamplePath& path, double* F, double* jacobian) const override {
+    if (integration_.method == SpencerIntegration::Method::kCvodes)
+      return simulate_spencer_cvodes(theta, path, F, jacobian, integration_.cvodes);
+    const double rate = integration_.substep_rate_hz;
+    if (!jacobian) return run_sdirk(theta, path, rate, [&](Eigen::Index k, double f) { F[k] = f; });
+    std::array<Jet, kParams> th;
+    for (int i = 0; i < kParams; ++i) th[i] = Jet(theta[i], i);
+    const Eigen::Index n = path.outputs();
+    run_sdirk(th.data(), path, rate, [&](Eigen::Index k, const Jet& f) {
+      F[k] = f.a;
+      for (int i = 0; i < kParams; ++i) jacobian[i * n + k] = f.v[i];
+    });
+  }
+
+  std::vector<std::vector<double>> start_candidates(const SamplePath& path, const double* force,
+                                                    double amplitude_mm) const override;
+
+ private:
+  SpencerIntegration integration_;
+  std::vector<ParameterSpec> parameters_;
+  std::string name_ = "spencer";
+  std::string summary_ =
+      "F = c1·ẏ + k1·x + f0, ẏ = (α·z + c0·ẋ + k0·(x − y))/(c0 + c1), z Bouc-Wen in ẋ − ẏ "
+      "(n = 2, Spencer et al. 1997)";
+  std::string gauge_ =
+      "z saturation fixed to 1 (A = β + γ, r = (γ − β)/A): α is the hysteretic force amplitude "
+      "in N; x0 enters only as f0 = −k1·x0, so the offset is fitted, not x0. k0 and k1 act on "
+      "x − y and x, which differ only by the slow drift of y: on a single sine they may be "
+      "weakly identified (strongly correlated), as may the c0/c1 split when the stroke never "
+      "reaches the low-speed roll-off";
+};
+
+// Start values by equation error: for a trial c1 the measured force gives
+// ẏ = (F − f0)/c1 (k1·x neglected), so w = ẋ − ẏ and u = ∫w are known without
+// integrating the stiff system; z then follows u exactly (the thesis model's
+// Riccati step in u instead of x), and F = α·z + c0·w + k0·u + k1·x + f0 is
+// linear in the remaining five. The grid is (A, r) × c1 around the
+// force-to-speed ratio; the best by equation error are ranked by simulation.
+struct Trial {
+  double ssr;
+  std::vector<double> theta;
+};
+
+Trial equation_error(const SamplePath& path, const double* force, double A, double r, double c1) {
+  const Eigen::Index n = path.outputs(), o = path.prelude;
+  const Eigen::Map<const Eigen::VectorXd> F(force, n);
+  const double mean = F.mean();
+  Eigen::VectorXd w(n), u(n), z(n);
+  for (Eigen::Index k = 0; k < n; ++k) w[k] = path.v_mm_s[o + k] - (force[k] - mean) / c1;
+  u[0] = 0.0;
+  for (Eigen::Index k = 1; k < n; ++k) u[k] = u[k - 1] + 0.5 * path.dt_s * (w[k - 1] + w[k]);
+  double zk = 0.0;
+  for (int pass = 0; pass < 2; ++pass)  // the second pass starts from the first's end state
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (k > 0) boucwen_z_step(A, r, zk, u[k] - u[k - 1]);
+      z[k] = zk;
+    }
+  Eigen::MatrixXd X(n, 5);
+  X << z, w, u, Eigen::Map<const Eigen::VectorXd>(path.x_mm + o, n), Eigen::VectorXd::Ones(n);
+  const Eigen::VectorXd c = X.colPivHouseholderQr().solve(F);
+  // f0 absorbs k0·u(0), unknown at the span's start.
+  return {(X * c - F).squaredNorm(),
+          {A, r, std::max(c[0], 0.0), std::max(c[1], 0.0), c1, std::max(c[2], 0.0), c[3], c[4]}};
+}
+
+std::vector<std::vector<double>> SpencerFamily::start_candidates(const SamplePath& path,
+                                                                 const double* force,
+                                                                 double amplitude_mm) const {
+  const Eigen::Index n = path.outputs();
+  if (n < 8) return {};
+  const Eigen::Map<const Eigen::VectorXd> F(force, n);
+  const double scale = std::max(peak(force, 0, n, F.mean()), 1e-6) /
+                       std::max(peak(path.v_mm_s, path.prelude, path.size), 1e-6);
+  std::vector<Trial> trials;
+  for (const auto& shape : saturation_shape_grid(amplitude_mm, 2))
+    for (double m : {0.3, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0, 32.0})
+      trials.push_back(equation_error(path, force, shape[0], shape[1], m * scale));
+  std::sort(trials.begin(), trials.end(), [](const Trial& a, const Trial& b) { return a.ssr < b.ssr; });
+  // Equation error favours some shapes the simulation does not: rank the best
+  // few again by the simulated force, with k1 and f0 re-solved exactly.
+  std::vector<std::vector<double>> grid;
+  for (std::size_t i = 0; i < trials.size() && i < 8; ++i) grid.push_back(trials[i].theta);
+  return linear_grid_starts(*this, path, force, {kK1, kF0}, grid, 4);
+}
+
+}  // namespace
+
+const Family& spencer_family() {
+  static const SpencerFamily family{SpencerIntegration{}};
+  return family;
+}
+
+std::unique_ptr<Family> make_spencer_family(const SpencerIntegration& integration) {
+  return std::make_unique<SpencerFamily>(integration);
+}
+
+}  // namespace mrid
