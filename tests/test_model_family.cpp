@@ -38,7 +38,9 @@ std::vector<double> typical(const Family& f) {
   if (f.name() == "boucwen") return {1.2, 0.3, 2.3, 1.5, 150.0, -20.0};
   if (f.name() == "boucwen-tanh") return {1.2, 0.3, 1.5, 1.5, 120.0, 60.0, 8.0, -20.0};
   if (f.name() == "tanh") return {1.8, 1.2, 180.0, 0.08, 0.4, -15.0};
-  if (f.name() == "spencer") return {1.2, 0.3, 150.0, 0.8, 2.0, 3.0, 0.5, -20.0};
+  // Spencer et al. 1997 at 1 V in mrid's units and gauge, with a wider z
+  // transition (A 5 /mm instead of 47) so the 4 mm bench stroke shows it.
+  if (f.name() == "spencer") return {5.0, 0.0, 537.7, 2.45, 28.6, 4.69, 0.5, -71.5};
   FAIL("no typical parameters for family " << f.name());
   return {};
 }

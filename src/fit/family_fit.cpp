@@ -179,6 +179,14 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
     // Start grids look at the span's first cycle only (with its prelude).
     const auto cycle = static_cast<Eigen::Index>(std::ceil(run.sample_rate_hz / run.stroke_frequency_hz));
     const SamplePath head = head_of(path.view(), std::min(n, cycle));
+    if (const Family* inner = family.nested()) {
+      FamilyFitOptions io = o;
+      io.start.clear();
+      io.lower.clear();
+      io.upper.clear();
+      const FamilyRunFit nested_fit = fit_family_run(*inner, run, io);
+      starts.push_back(user_start(family, family.embed(nested_fit.value), o.start));
+    }
     for (auto& s : family.start_candidates(head, path.force_n.data(), run.stroke_amplitude_mm))
       starts.push_back(user_start(family, std::move(s), o.start));
   }

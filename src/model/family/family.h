@@ -72,6 +72,12 @@ class Family {
                                                             const double* force,
                                                             double amplitude_mm) const = 0;
 
+  // A simpler family this one contains as a limit (Spencer's c1 → ∞ is the
+  // thesis model): its fit, mapped by embed(), is tried as a start point —
+  // so the family fits at least as well as the one it extends.
+  virtual const Family* nested() const { return nullptr; }
+  virtual std::vector<double> embed(const std::vector<double>& /*nested_theta*/) const { return {}; }
+
   // How the family's gauge and identifiability are handled (README, report).
   virtual const std::string& gauge() const = 0;
 };

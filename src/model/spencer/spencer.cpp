@@ -100,7 +100,7 @@ void run_sdirk(const T* p, const SamplePath& path, double rate, Sink&& sink) {
   for (int i = 0; i < kParams; ++i) pv[i] = value_of(p[i]);
   T s[2] = {T(0.0), T(0.0)};  // rest: y = x, z = 0
   for (Eigen::Index k = 0; k < path.size; ++k) {
-    if (k > 0) step_interval(p, pv, s, path.dt_s, path.v_mm_s[k - 1], path.v_mm_s[k], rate);
+    if (k > 0) step_interval(p, pv, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k], rate);
     if (k < path.prelude) continue;
     const T w = relative_velocity(p, s[0], s[1], T(path.v_mm_s[k]));
     sink(k - path.prelude, force(p, w, path.x_mm[k], path.v_mm_s[k]));
@@ -151,6 +151,16 @@ class SpencerFamily final : public Family {
 
   std::vector<std::vector<double>> start_candidates(const SamplePath& path, const double* force,
                                                     double amplitude_mm) const override;
+
+  // c1 → ∞ freezes y, so w = ẋ and F = α·z + c0·ẋ + (k0 + k1)·x + const: the
+  // thesis model. Its fit with c1 = 100·c0 (ẏ carries 1 % of the force) is
+  // the start closest to that limit the solver can move away from.
+  const Family* nested() const override { return &boucwen_family(); }
+  std::vector<double> embed(const std::vector<double>& bw) const override {
+    // boucwen: A, r, c0, k0, alpha, f0
+    return {bw[0], bw[1], bw[4], bw[2], 100.0 * std::max(bw[2], 0.01), std::max(bw[3], 0.0),
+            std::min(bw[3], 0.0), bw[5]};
+  }
 
  private:
   SpencerIntegration integration_;
