@@ -1,4 +1,5 @@
 #include "batch/batch.h"
+#include "model/family/family.h"
 
 #include "core/parallel.h"
 
@@ -139,14 +140,16 @@ struct ConfigReader {
   }
 
   std::map<std::string, double> parameters(const toml::table& fit, std::string_view name) const {
-    static const std::set<std::string, std::less<>> known = {"gamma", "beta", "A",  "c0",
-                                                            "k0",    "alpha", "f0", "n"};
+    // The thesis model's names and every family's; the chosen family checks its own.
+    std::set<std::string, std::less<>> known = {"gamma", "beta", "A", "c0", "k0", "alpha", "f0", "n"};
+    for (const Family* f : model_families())
+      for (const ParameterSpec& p : f->parameters()) known.insert(p.name);
     std::map<std::string, double> out;
     const toml::table* t = section(fit, name, "fit." + std::string(name));
     if (!t) return out;
     for (const auto& [key, node] : *t) {
       const std::string full = "fit." + std::string(name) + "." + std::string(key.str());
-      if (!known.count(key.str())) fail(&node, full, "not a parameter (gamma, beta, A, c0, k0, alpha, f0, n)");
+      if (!known.count(key.str())) fail(&node, full, "not a parameter of any model family");
       out[std::string(key.str())] = *number(*t, key.str(), full);
     }
     return out;
@@ -167,7 +170,21 @@ CampaignSettings parse_batch_config(const fs::path& file) {
   }
   const ConfigReader r{file};
   CampaignSettings s;
-  r.only_keys(root, "", {"thesis", "filter", "span", "fit"});
+  r.only_keys(root, "", {"thesis", "filter", "span", "fit", "model"});
+  if (const toml::table* t = r.section(root, "model", "model")) {
+    r.only_keys(*t, "model", {"family", "degrees"});
+    if (const toml::node* n = t->get("family")) {
+      if (!n->is_string()) r.fail(n, "model.family", "must be a string");
+      s.fit.model = *n->value<std::string>();
+    }
+    if (const toml::table* d = r.section(*t, "degrees", "model.degrees"))
+      for (const auto& [key, node] : *d) {
+        const std::string full = "model.degrees." + std::string(key.str());
+        const auto v = r.integer(*d, key.str(), full, 0);
+        if (*v > 6) r.fail(&node, full, "must be between 0 and 6");
+        s.fit.degrees[std::string(key.str())] = static_cast<int>(*v);
+      }
+  }
   s.thesis = r.boolean(root, "thesis", "thesis").value_or(false);
   if (const toml::table* t = r.section(root, "filter", "filter")) {
     r.only_keys(*t, "filter", {"cutoff_hz", "zero_phase"});
@@ -200,7 +217,7 @@ CampaignSettings parse_batch_config(const fs::path& file) {
 
 nlohmann::json settings_json(const CampaignSettings& s) {
   auto opt = [](const auto& o) { return o ? nlohmann::json(*o) : nlohmann::json(nullptr); };
-  return {{"thesis", s.thesis},
+  nlohmann::json j = {{"thesis", s.thesis},
           {"filter", {{"cutoff_hz", opt(s.filter.cutoff_hz)}, {"zero_phase", opt(s.filter.zero_phase)}}},
           {"span",
            {{"first_sample", opt(s.span.first_sample)},
@@ -214,6 +231,10 @@ nlohmann::json settings_json(const CampaignSettings& s) {
             {"start", s.fit.start},
             {"lower", s.fit.lower},
             {"upper", s.fit.upper}}}};
+  // Only when set, so archives re-fitted before model families keep their key.
+  if (s.fit.model || !s.fit.degrees.empty())
+    j["model"] = {{"family", opt(s.fit.model)}, {"degrees", s.fit.degrees}};
+  return j;
 }
 
 // ---------------------------------------------------------------- input hash
@@ -406,9 +427,10 @@ void remove_temporaries(const fs::path& out_dir) {
   for (const fs::path& p : doomed) fs::remove_all(p, ec);
 }
 
-std::string unconverged_reason(const FitSummary& s) {
+template <class Summary>
+std::string unconverged_reason(const Summary& s) {
   std::string why;
-  for (const RunFit& r : s.runs)
+  for (const auto& r : s.runs)
     if (!r.converged) why += (why.empty() ? "" : ", ") + r.file;
   if (!why.empty()) why = "fit did not converge for " + why;
   if (!s.joint.converged)
@@ -456,9 +478,15 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
   check_stop(o);
   const CampaignSettings effective = merge_settings(o.settings, campaign);
   const FitRecord record = fit_campaign_record(std::move(campaign), o.settings, o.tool_version);
-  c.runs = static_cast<int>(record.summary.runs.size());
-  for (const RunFit& r : record.summary.runs) c.worst_nrmse = std::max(c.worst_nrmse, r.nrmse);
-  c.converged = record.summary.all_converged();
+  const auto tally = [&c](const auto& runs) {
+    c.runs = static_cast<int>(runs.size());
+    for (const auto& r : runs) c.worst_nrmse = std::max(c.worst_nrmse, r.nrmse);
+  };
+  if (record.family)
+    tally(record.family->runs);
+  else
+    tally(record.summary.runs);
+  c.converged = record.all_converged();
   check_stop(o);
 
   fs::create_directories(out_dir);
@@ -482,7 +510,8 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
     write_tables(out_dir, *tables, provenance);
     f.tables = true;
   }
-  if (!c.converged && !o.allow_unconverged) f.unacceptable = unconverged_reason(record.summary);
+  if (!c.converged && !o.allow_unconverged)
+    f.unacceptable = record.family ? unconverged_reason(*record.family) : unconverged_reason(record.summary);
 
   // A report from an earlier fit would contradict the new fit.json.
   std::error_code ec;

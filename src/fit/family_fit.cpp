@@ -413,6 +413,48 @@ FamilyModel boucwen_family_model(const CurrentModel& m) {
   return f;
 }
 
+FamilyFitSummary as_family_summary(const FitSummary& fit) {
+  FamilyFitSummary s;
+  s.family = &boucwen_family();
+  for (const RunFit& r : fit.runs) {
+    FamilyRunFit f;
+    f.current_a = r.current_a;
+    f.file = r.file;
+    f.segment = r.segment;
+    const BoucWenParams& p = r.params.value;
+    const BoucWenParams& e = r.params.std_error;
+    f.value = {p.A, (p.gamma - p.beta) / p.A, p.c0, p.k0, p.alpha, p.f0};
+    f.std_error = {e.A, NAN, e.c0, e.k0, e.alpha, e.f0};
+    f.rmse_n = r.rmse_n;
+    f.nrmse = r.nrmse;
+    f.r2 = r.r2;
+    f.converged = r.converged;
+    f.termination = r.termination;
+    f.iterations = r.iterations;
+    f.seconds = r.seconds;
+    f.prelude_cycles = r.prelude_cycles;
+    f.span_first = r.span_first;
+    f.span_count = r.span_count;
+    f.span_source = r.span_source;
+    f.span_cycles = r.span_cycles;
+    f.sample_rate_hz = r.sample_rate_hz;
+    f.cutoff_hz = r.cutoff_hz;
+    f.x_offset_mm = r.x_offset_mm;
+    f.stroke = r.stroke;
+    f.identifiability = r.identifiability;
+    f.warnings = r.warnings;
+    s.runs.push_back(std::move(f));
+  }
+  s.joint.model = boucwen_family_model(fit.joint.model);
+  s.joint.converged = fit.joint.converged;
+  s.joint.termination = fit.joint.termination;
+  s.joint.iterations = fit.joint.iterations;
+  s.joint.seconds = fit.joint.seconds;
+  s.joint.rmse_n = fit.joint.rmse_n;
+  s.seconds = fit.seconds;
+  return s;
+}
+
 bool FamilyFitSummary::all_converged() const {
   for (const auto& r : runs)
     if (!r.converged) return false;

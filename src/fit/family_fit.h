@@ -102,6 +102,12 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
 // saturation gauge: a thesis-mode model, fitted without a gauge, is rescaled).
 FamilyModel boucwen_family_model(const CurrentModel& model);
 
+// A thesis-model fit (mrid's gauge, n = 2) seen as the boucwen family's:
+// per-run (A, r, c0, k0, α, f0) and the joint model, so model choice and
+// comparisons treat every family alike. r's standard error is not recorded
+// by the thesis fitter (NaN).
+FamilyFitSummary as_family_summary(const FitSummary& summary);
+
 // All steps for a campaign.
 FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<ConditionedRun>& runs,
                                      const FamilyFitOptions& options);

@@ -151,29 +151,34 @@ SynthRun make_run(const SynthOptions& o, const Kinematics& k, std::size_t run_in
   run.velocity_mm_s = k.v;
   run.z = k.z;
 
-  NoiseSource noise(mix_seed(o.seed, run_index));
-  run.hum_phase_rad = 2.0 * M_PI * noise.uniform_open0();
-  const double hum_w = 2.0 * M_PI * o.noise.hum_frequency_hz;
-
   const Eigen::Index n = k.t.size();
   run.force_n.resize(n);
-  run.C1V.resize(n);
-  run.C2V.resize(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    // The LVDT offset is the sensor's, not a preload: the damper's force
-    // depends on the displacement from the stroke's centre.
+  // The LVDT offset is the sensor's, not a preload: the damper's force
+  // depends on the displacement from the stroke's centre.
+  for (Eigen::Index i = 0; i < n; ++i)
     run.force_n[i] = bouc_wen_force(run.truth, k.x[i] - o.profile.offset_mm, k.v[i], k.z[i]);
-    const auto [lvdt_noise, loadcell_noise] = noise.normal_pair();
-    const double x_meas = k.x[i] + o.noise.lvdt_sigma_mm * lvdt_noise;
-    const double f_meas = run.force_n[i] + o.noise.loadcell_sigma_n * loadcell_noise +
-                          o.noise.hum_amplitude_n * std::sin(hum_w * k.t[i] + run.hum_phase_rad);
-    run.C1V[i] = quantise(x_meas / o.mm_per_volt, o.noise);
-    run.C2V[i] = quantise(f_meas / o.newton_per_volt, o.noise);
-  }
+  record_noisy_run(o, run_index, run);
   return run;
 }
 
 }  // namespace
+
+void record_noisy_run(const SynthOptions& o, std::size_t run_index, SynthRun& run) {
+  NoiseSource noise(mix_seed(o.seed, run_index));
+  run.hum_phase_rad = 2.0 * M_PI * noise.uniform_open0();
+  const double hum_w = 2.0 * M_PI * o.noise.hum_frequency_hz;
+  const Eigen::Index n = run.t_s.size();
+  run.C1V.resize(n);
+  run.C2V.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto [lvdt_noise, loadcell_noise] = noise.normal_pair();
+    const double x_meas = run.displacement_mm[i] + o.noise.lvdt_sigma_mm * lvdt_noise;
+    const double f_meas = run.force_n[i] + o.noise.loadcell_sigma_n * loadcell_noise +
+                          o.noise.hum_amplitude_n * std::sin(hum_w * run.t_s[i] + run.hum_phase_rad);
+    run.C1V[i] = quantise(x_meas / o.mm_per_volt, o.noise);
+    run.C2V[i] = quantise(f_meas / o.newton_per_volt, o.noise);
+  }
+}
 
 double polynomial_value(const std::vector<double>& c, double x) {
   double value = 0.0;

@@ -111,6 +111,11 @@ struct SynthRun {
 // β + γ ≤ 0, fewer than 2 samples).
 std::vector<SynthRun> generate_synthetic_campaign(const SynthOptions& options);
 
+// The recording of a run: from run.t_s, run.displacement_mm and the truth
+// run.force_n, the noisy, quantised volts C1V and C2V and the hum phase, with
+// run `run_index`'s own noise stream (as generate_synthetic_campaign).
+void record_noisy_run(const SynthOptions& options, std::size_t run_index, SynthRun& run);
+
 // Gauge-free size of the hysteretic force: α·z_saturation = α·(A/(β+γ))^(1/n) [N].
 // Invariant under the (A, α, β, γ) scale symmetry, so fits can be compared on it.
 double hysteretic_force_amplitude(const BoucWenParams& p);

@@ -79,9 +79,12 @@ void header(std::ostream& o, const Page& p) {
                      (r.zero_phase ? "zero-phase (forward-backward)" : "causal (the seed's filter)");
   cond += r.thesis ? "; velocity by backward differences" : "; velocity by central differences";
   row("Conditioning", cond);
-  row("Gauge", r.thesis ? "none: all seven parameters free (the seed's procedure); α values are "
-                          "not comparable between runs"
-                        : html_escape(kGaugeDescription));
+  if (r.family)
+    row("Model", html_escape(r.family->family->name()) + ": " + html_escape(r.family->family->summary()));
+  row("Gauge", r.family ? html_escape(r.family->family->gauge())
+               : r.thesis ? "none: all seven parameters free (the seed's procedure); α values are "
+                            "not comparable between runs"
+                          : html_escape(kGaugeDescription));
   if (r.has_single_stroke()) {
     row("Stroke", stroke_text(r.stroke) + ", peak velocity " +
                       fmt("%.4g", r.stroke.peak_velocity_mm_s()) + " mm/s");
@@ -91,38 +94,41 @@ void header(std::ostream& o, const Page& p) {
     row("Strokes", std::to_string(r.strokes.size()) + ": " + list +
                        " (tables need <code>mrid tables --stroke F,X</code>)");
   }
-  row("Fit time", fmt("%.3f", r.summary.seconds) + " s (fit.json written " +
-                      fit_json_time(p.fit_json) + ")");
-  row("Runs", std::to_string(r.summary.runs.size()));
+  row("Fit time", fmt("%.3f", r.family ? r.family->seconds : r.summary.seconds) +
+                      " s (fit.json written " + fit_json_time(p.fit_json) + ")");
+  row("Runs", std::to_string(r.family ? r.family->runs.size() : r.summary.runs.size()));
   o << "</table>\n";
 }
 
-void banners(std::ostream& o, const Page& p) {
-  const FitSummary& s = p.record.summary;
-  if (!s.all_converged()) {
+template <class Runs, class Joint>
+void banners_for(std::ostream& o, const Page& p, const Runs& runs, const Joint& joint,
+                 const std::string& solver_parameters) {
+  bool all = joint.converged;
+  for (const auto& r : runs) all = all && r.converged;
+  if (!all) {
     o << "<div class=\"warn\"><h2>⚠ Not every fit converged</h2><ul>\n";
-    for (std::size_t i = 0; i < s.runs.size(); ++i)
-      if (const RunFit& r = s.runs[i]; !r.converged)
+    for (std::size_t i = 0; i < runs.size(); ++i)
+      if (const auto& r = runs[i]; !r.converged)
         o << "<li><b>" << html_escape(p.campaign.runs[i].file) << "</b> (" << fmt("%.3g", r.current_a)
           << " A): " << html_escape(r.termination) << "</li>\n";
-    if (!s.joint.converged)
-      o << "<li><b>joint model</b>: " << html_escape(s.joint.termination) << "</li>\n";
+    if (!joint.converged)
+      o << "<li><b>joint model</b>: " << html_escape(joint.termination) << "</li>\n";
     o << "</ul>Parameters of these fits are not reliable.</div>\n";
   }
   std::vector<std::string> poorly;
-  for (std::size_t i = 0; i < s.runs.size(); ++i)
-    if (s.runs[i].identifiability.poor())
-      poorly.push_back(p.campaign.runs[i].file + " (" + fmt("%.3g", s.runs[i].current_a) +
-                       " A): " + join(s.runs[i].identifiability.problems, "; "));
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    if (runs[i].identifiability.poor())
+      poorly.push_back(p.campaign.runs[i].file + " (" + fmt("%.3g", runs[i].current_a) +
+                       " A): " + join(runs[i].identifiability.problems, "; "));
   if (!poorly.empty()) {
     o << "<div class=\"warn\"><h2>⚠ Poorly identified parameters</h2><ul>\n";
     for (const std::string& line : poorly) o << "<li>" << html_escape(line) << "</li>\n";
     o << "</ul>The data do not pin these down (standard error above 100 % of the value, or "
-         "|correlation| &gt; 0.99 in the solver's parameters A, r = (γ − β)/A, c0, k0, α, f0): "
-         "read them as one combination, not separately.</div>\n";
+         "|correlation| &gt; 0.99 in the solver's parameters "
+      << html_escape(solver_parameters) << "): read them as one combination, not separately.</div>\n";
   }
   std::vector<std::string> notes = p.campaign.warnings;
-  for (const RunFit& r : s.runs) notes.insert(notes.end(), r.warnings.begin(), r.warnings.end());
+  for (const auto& r : runs) notes.insert(notes.end(), r.warnings.begin(), r.warnings.end());
   if (p.tables) notes.insert(notes.end(), p.tables->warnings.begin(), p.tables->warnings.end());
   if (!p.tables_error.empty()) notes.push_back(p.tables_error);
   if (notes.empty()) return;
@@ -131,13 +137,48 @@ void banners(std::ostream& o, const Page& p) {
   o << "</ul></div>\n";
 }
 
+std::string parameter_names(const Family& f) {
+  std::string out;
+  for (const ParameterSpec& s : f.parameters()) out += (out.empty() ? "" : ", ") + s.name;
+  return out;
+}
+
+void banners(std::ostream& o, const Page& p) {
+  if (p.record.family)
+    return banners_for(o, p, p.record.family->runs, p.record.family->joint,
+                       parameter_names(*p.record.family->family));
+  banners_for(o, p, p.record.summary.runs, p.record.summary.joint, "A, r = (γ − β)/A, c0, k0, α, f0");
+}
+
 bool any_free_n(const FitSummary& s) {
   for (const RunFit& r : s.runs)
     if (r.params.value.n != 2.0 || r.params.std_error.n != 0.0) return true;
   return false;
 }
 
+void family_parameter_table(std::ostream& o, const Page& p) {
+  const FamilyFitSummary& s = *p.record.family;
+  o << "<h2 id=\"parameters\">Per-run parameters (" << html_escape(s.family->name())
+    << ")</h2>\n<div class=\"scroll\"><table>\n<tr><th>I [A]</th><th class=\"l\">file</th>";
+  for (const ParameterSpec& spec : s.family->parameters())
+    o << "<th>" << html_escape(spec.name) << " [" << html_escape(spec.unit) << "]</th>";
+  o << "<th>RMSE [N]</th><th>NRMSE [%]</th><th>R²</th><th>iterations</th><th>converged</th></tr>\n";
+  for (std::size_t i = 0; i < s.runs.size(); ++i) {
+    const FamilyRunFit& r = s.runs[i];
+    o << "<tr><td>" << fmt("%.3g", r.current_a) << "</td><td class=\"l\">" << html_escape(p.campaign.runs[i].file)
+      << "</td>";
+    for (std::size_t j = 0; j < r.value.size(); ++j) o << "<td>" << value_with_error(r.value[j], r.std_error[j]) << "</td>";
+    o << "<td>" << fmt("%.3f", r.rmse_n) << "</td><td>" << fmt("%.3f", 100.0 * r.nrmse) << "</td><td>"
+      << fmt("%.5f", r.r2) << "</td><td>" << r.iterations << "</td><td>"
+      << (r.converged ? "<span class=\"ok\">yes</span>" : "<span class=\"bad\">NO</span>") << "</td></tr>\n";
+  }
+  o << "</table></div>\n<p class=\"se\">± values are standard errors (Newey–West corrected "
+       "covariance). RMSE is against the unfiltered measured force over the fitted span; "
+       "NRMSE = RMSE / peak |measured force|.</p>\n";
+}
+
 void parameter_table(std::ostream& o, const Page& p) {
+  if (p.record.family) return family_parameter_table(o, p);
   const FitSummary& s = p.record.summary;
   const bool show_n = any_free_n(s);
   const std::string zu = show_n ? "mm⁻ⁿ" : "mm⁻²";
@@ -170,13 +211,13 @@ void parameter_table(std::ostream& o, const Page& p) {
     << "NRMSE = RMSE / peak |measured force|.</p>\n";
 }
 
-void window_table(std::ostream& o, const Page& p) {
-  const FitSummary& s = p.record.summary;
+template <class Runs>
+void window_table_for(std::ostream& o, const Page& p, const Runs& runs) {
   o << "<h2 id=\"windows\">Fitted windows</h2>\n<div class=\"scroll\"><table>\n<tr>"
     << "<th>I [A]</th><th class=\"l\">file</th><th>stroke</th><th class=\"l\">window</th>"
     << "<th>t0 [s]</th><th>t1 [s]</th><th>cycles</th><th>offset removed [mm]</th></tr>\n";
-  for (std::size_t i = 0; i < s.runs.size(); ++i) {
-    const RunFit& r = s.runs[i];
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto& r = runs[i];
     const double fs = r.sample_rate_hz > 0 ? r.sample_rate_hz : NAN;
     o << "<tr><td>" << fmt("%.3g", r.current_a) << "</td><td class=\"l\">"
       << html_escape(p.campaign.runs[i].file) << "</td><td>" << stroke_text(r.stroke)
@@ -191,7 +232,30 @@ void window_table(std::ostream& o, const Page& p) {
        "centred on its mean over the window before fitting.</p>\n";
 }
 
+void window_table(std::ostream& o, const Page& p) {
+  if (p.record.family) return window_table_for(o, p, p.record.family->runs);
+  window_table_for(o, p, p.record.summary.runs);
+}
+
+void family_joint_model(std::ostream& o, const Page& p) {
+  const FamilyJointFit& j = p.record.family->joint;
+  const Family& f = *j.model.family;
+  o << "<h3>Joint current-dependent model</h3>\n<table class=\"meta\">\n";
+  for (int k = 0; k < f.parameter_count(); ++k) {
+    const ParameterSpec& spec = f.parameters()[static_cast<std::size_t>(k)];
+    const bool log = j.model.log_link[static_cast<std::size_t>(k)];
+    const std::string poly = polynomial_text(Polynomial{j.model.coefficients[static_cast<std::size_t>(k)]});
+    o << "<tr><td>" << html_escape(spec.name) << "(I) [" << html_escape(spec.unit) << "]</td><td>"
+      << (log ? "exp(" + poly + ")" : poly) << "</td></tr>\n";
+  }
+  o << "<tr><td>fit</td><td>RMSE " << fmt("%.3f", j.rmse_n) << " N over all runs, " << j.iterations
+    << " iterations, "
+    << (j.converged ? "<span class=\"ok\">converged</span>" : "<span class=\"bad\">NOT converged</span>")
+    << "</td></tr>\n</table>\n";
+}
+
 void joint_model(std::ostream& o, const Page& p) {
+  if (p.record.family) return family_joint_model(o, p);
   const FitSummary& s = p.record.summary;
   const JointFit& j = s.joint;
   const HysteresisShape& sh = j.model.shape;
@@ -230,6 +294,9 @@ void current_section(std::ostream& o, const Page& p) {
     << "</div>\n";
 }
 
+template <class Runs>
+void run_headings(std::ostream& o, const Page& p, const Runs& runs);
+
 void run_sections(std::ostream& o, const Page& p) {
   o << "<h2 id=\"runs\">Runs</h2>\n<p>Loops: conditioned (filtered) measured force and the "
        "fitted model simulated along the measured displacement, hysteretic state at its periodic "
@@ -240,9 +307,14 @@ void run_sections(std::ostream& o, const Page& p) {
        "retrace one another), time traces the smallest and largest sample per pixel column "
        "(at most "
     << p.options.max_points_per_plot << " points).</p>\n";
-  const auto& runs = p.record.summary.runs;
+  if (p.record.family) return run_headings(o, p, p.record.family->runs);
+  run_headings(o, p, p.record.summary.runs);
+}
+
+template <class Runs>
+void run_headings(std::ostream& o, const Page& p, const Runs& runs) {
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const RunFit& r = runs[i];
+    const auto& r = runs[i];
     o << "<h3>" << html_escape(p.campaign.runs[i].file) << " — " << fmt("%.3g", r.current_a) << " A, RMSE "
       << fmt("%.3f", r.rmse_n) << " N, R² " << fmt("%.5f", r.r2)
       << (r.converged ? "" : " <span class=\"bad\">NOT converged</span>") << "</h3>\n"

@@ -46,11 +46,13 @@ std::string recorded_name(const RunTrace& run, const Campaign& c) {
   return (rel.empty() ? run.file : rel).string();
 }
 
-bool same_current(const RunTrace& run, const RunFit& fit) {
+template <class Fit>
+bool same_current(const RunTrace& run, const Fit& fit) {
   return std::abs(run.current_a - fit.current_a) < 1e-9;
 }
 
-const RunTrace& find_run(const Campaign& c, const RunFit& fit, const fs::path& fit_json) {
+template <class Fit>
+const RunTrace& find_run(const Campaign& c, const Fit& fit, const fs::path& fit_json) {
   if (!fit.file.empty()) {
     for (const RunTrace& run : c.runs)
       if ((recorded_name(run, c) == fit.file || run.file == fs::path(fit.file)) &&
@@ -114,16 +116,45 @@ RunCurves curves_of(const ConditionedRun& run, const RunFit& fit, bool thesis,
   return c;
 }
 
-}  // namespace
+// The same for another family: its per-run parameters along the fitter's own
+// path (fit/family_fit.h make_run_path: prelude cycles, then the span).
+RunCurves curves_of(const ConditionedRun& run, const FamilyRunFit& fit, const Family& family,
+                    const std::string& file) {
+  const RunPath path = make_run_path(run, std::max(1, fit.prelude_cycles));
+  RunCurves c;
+  c.file = file;
+  c.current_a = fit.current_a;
+  const Eigen::Index first = run.span.first, count = run.span.count;
+  c.t_s = Eigen::VectorXd::LinSpaced(count, static_cast<double>(first),
+                                     static_cast<double>(first + count - 1)) /
+          run.sample_rate_hz;
+  c.x_mm = run.x_mm.segment(first, count);
+  c.v_mm_s = run.v_mm_s.segment(first, count);
+  c.force_filtered_n = run.force_n.segment(first, count);
+  c.force_target_n = path.force_n;
+  c.force_model_n = simulate_force(family, fit.value, path.view());
+  const Eigen::Index n = run.x_mm.size();
+  c.record_t_s = Eigen::VectorXd::LinSpaced(n, 0.0, static_cast<double>(n - 1)) / run.sample_rate_hz;
+  c.record_x_mm = run.x_mm;
+  c.window_t0_s = static_cast<double>(first) / run.sample_rate_hz;
+  c.window_t1_s = static_cast<double>(first + count) / run.sample_rate_hz;
+  return c;
+}
 
-RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_json,
-                                 const std::optional<fs::path>& campaign_override,
-                                 const std::optional<CampaignSettings>& settings) {
-  const Campaign campaign = load_campaign(campaign_path(record, fit_json, campaign_override));
-  ConditionOptions options = conditioning_as_fitted(record, campaign, settings);
-  RebuiltCampaign out;
-  out.warnings = campaign.warnings;
-  for (const RunFit& fit : record.summary.runs) {
+RunCurves curves_for(const ConditionedRun& run, const RunFit& fit, const FitRecord& record,
+                     const std::string& file) {
+  return curves_of(run, fit, record.thesis, file);
+}
+
+RunCurves curves_for(const ConditionedRun& run, const FamilyRunFit& fit, const FitRecord& record,
+                     const std::string& file) {
+  return curves_of(run, fit, *record.family->family, file);
+}
+
+template <class Fit>
+void rebuild_runs(const FitRecord& record, const std::vector<Fit>& fits, const Campaign& campaign,
+                  ConditionOptions options, const fs::path& fit_json, RebuiltCampaign& out) {
+  for (const Fit& fit : fits) {
     const RunTrace& trace = find_run(campaign, fit, fit_json);
     if (fit.span_count > 0) {  // the samples the fit used, as recorded in fit.json
       options.span.first_sample = fit.span_first;
@@ -134,13 +165,13 @@ RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_js
     ConditionOptions run_options = options;
     if (fit.cutoff_hz > 0) run_options.cutoff_hz = fit.cutoff_hz;
     ConditionedRun run = condition_run(trace, run_options);
-    if (fit.cutoff_hz <= 0 && &fit == &record.summary.runs.front() && record.cutoff_hz > 0 &&
+    if (fit.cutoff_hz <= 0 && &fit == &fits.front() && record.cutoff_hz > 0 &&
         std::abs(run.cutoff_hz - record.cutoff_hz) > 1e-9 * record.cutoff_hz) {
       options.cutoff_hz = record.cutoff_hz;  // the automatic choice differs: use the recorded one
       run = condition_run(trace, options);
     }
     const std::string file = fit.file.empty() ? recorded_name(trace, campaign) : fit.file;
-    out.runs.push_back(curves_of(run, fit, record.thesis, file));
+    out.runs.push_back(curves_for(run, fit, record, file));
     const double rebuilt = out.runs.back().rmse_n();
     // The fit's RMSE comes from Ceres's final cost; the same residual vector
     // rebuilt here agrees to rounding. A larger gap means the data changed
@@ -154,6 +185,21 @@ RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_js
       out.warnings.push_back(m.str());
     }
   }
+}
+
+}  // namespace
+
+RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_json,
+                                 const std::optional<fs::path>& campaign_override,
+                                 const std::optional<CampaignSettings>& settings) {
+  const Campaign campaign = load_campaign(campaign_path(record, fit_json, campaign_override));
+  ConditionOptions options = conditioning_as_fitted(record, campaign, settings);
+  RebuiltCampaign out;
+  out.warnings = campaign.warnings;
+  if (record.family)
+    rebuild_runs(record, record.family->runs, campaign, options, fit_json, out);
+  else
+    rebuild_runs(record, record.summary.runs, campaign, options, fit_json, out);
   return out;
 }
 

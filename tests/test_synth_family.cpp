@@ -1,0 +1,70 @@
+// Every family's synthetic campaign (mrid synth --model NAME: the bench's
+// stroke, currents and noise), fitted with that family from the written .mat
+// files: the targets — identifiable parameters within 2 % and the
+// joint model's steady loops within 0.5 % of peak force of the truth's.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "fit/family_fit.h"
+#include "fit/pipeline.h"
+#include "model/family/family.h"
+#include "synthetic/family_synth.h"
+#include "test_io_support.h"
+
+using namespace mrid;
+
+namespace {
+
+// The last of 12 cycles of the 4 Hz, 4 mm stroke at 4 kHz from rest.
+Eigen::VectorXd steady_loop(const Family& f, const std::vector<double>& theta) {
+  const double fs = 4000.0, w = 2 * M_PI * 4.0;
+  const Eigen::Index cycle = 1000, n = 12 * cycle + 1;
+  Eigen::VectorXd x(n), v(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    x[k] = 4.0 * std::sin(w * k / fs);
+    v[k] = 4.0 * w * std::cos(w * k / fs);
+  }
+  return simulate_force(f, theta, {x.data(), v.data(), n, n - cycle, 1.0 / fs});
+}
+
+}  // namespace
+
+TEST_CASE("each family's synthetic campaign is recovered by its own fit") {
+  for (const Family* f : model_families()) {
+    INFO(f->name());
+    const FamilyModel truth = default_family_truth(*f);
+    SynthOptions o;  // the fixtures' bench: 800 Hz, 2.5 s, 12 currents, bench noise
+    if (f->name() == "spencer") o.currents_a = {0.0, 0.2, 0.4, 0.6, 0.8, 1.0};  // CVODES truth is slow
+    mrid::testing::TempDir dir;
+    write_family_campaign(truth, o, dir.path() / f->name());
+    CampaignSettings s;
+    s.fit.model = f->name();
+    const FitRecord r = fit_campaign_record(load_campaign(dir.path() / f->name()), s, "test");
+    // The thesis model keeps its own fitter; seen through the family interface.
+    const FamilyFitSummary fit = r.family ? *r.family : as_family_summary(r.summary);
+    CHECK(fit.all_converged());
+    for (const FamilyRunFit& run : fit.runs) {
+      const std::vector<double> t = truth.at(run.current_a);
+      // Peak force of this run's truth loop: the scale the 0.5 % is of.
+      const Eigen::VectorXd loop_truth = steady_loop(*f, t);
+      const Eigen::VectorXd loop_joint = steady_loop(*f, fit.joint.model.at(run.current_a));
+      const double peak = loop_truth.cwiseAbs().maxCoeff();
+      INFO("I = " << run.current_a);
+      CHECK((loop_joint - loop_truth).cwiseAbs().maxCoeff() < 0.005 * peak);
+      // Parameters the data identify (no identifiability warning naming them,
+      // and a size that matters) within 2 % or 3 standard errors: the bench
+      // noise (3 N white, 2 N hum) leaves errors of a few tenths of a percent
+      // on the well-determined ones.
+      for (int j = 0; j < f->parameter_count(); ++j) {
+        const ParameterSpec& spec = f->parameters()[static_cast<std::size_t>(j)];
+        bool flagged = false;
+        for (const std::string& why : run.identifiability.problems)
+          flagged = flagged || why.rfind(spec.name + ":", 0) == 0 || why.rfind(spec.name + " and", 0) == 0 ||
+                    why.find(" and " + spec.name + ":") != std::string::npos;
+        if (flagged || !spec.size_matters) continue;
+        INFO(spec.name << " fitted " << run.value[j] << " ± " << run.std_error[j] << ", truth " << t[j]);
+        CHECK(std::abs(run.value[j] - t[j]) < std::max(0.02 * std::abs(t[j]), 3 * run.std_error[j]));
+      }
+    }
+  }
+}
