@@ -131,3 +131,26 @@ TEST_CASE("the SDIRK family agrees with tight-tolerance CVODES at bench and real
     }
   }
 }
+
+TEST_CASE("explicit SDIRK sensitivities equal the automatic-differentiation ones") {
+  // Both differentiate the same discrete steps (implicit function theorem at
+  // each converged stage), so they agree to rounding: 1e-9 of each column.
+  SpencerIntegration jets;
+  jets.explicit_sensitivities = false;
+  const auto by_jets = make_spencer_family(jets);
+  const Family& fast = spencer_family();
+  for (const auto& th : {kTypical, k1997}) {
+    const Sine s = sine(1000.0, 1.25);
+    const SamplePath p = s.path(250);
+    const Eigen::Index n = p.outputs();
+    Eigen::VectorXd F1(n), F2(n);
+    Eigen::MatrixXd J1(n, 8), J2(n, 8);
+    fast.simulate(th.data(), p, F1.data(), J1.data());
+    by_jets->simulate(th.data(), p, F2.data(), J2.data());
+    CHECK(max_abs(F1 - F2) <= 1e-9 * max_abs(F2));
+    for (int j = 0; j < 8; ++j) {
+      INFO("parameter " << j);
+      CHECK(max_abs(J1.col(j) - J2.col(j)) <= 1e-9 * std::max(1.0, max_abs(J2.col(j))));
+    }
+  }
+}

@@ -68,3 +68,26 @@ TEST_CASE("each family's synthetic campaign is recovered by its own fit") {
     }
   }
 }
+
+TEST_CASE("model auto picks the family a synthetic campaign was made with") {
+  // Six currents keep the four families' fits and cross-validation short; the
+  // held-out half of every run's cycles is predicted by each joint model.
+  for (const char* name : {"tanh"}) {  // (boucwen-tanh is picked on its own too: README)
+    INFO(name);
+    const Family* f = find_family(name);
+    REQUIRE(f);
+    SynthOptions o;
+    o.currents_a = {0.0, 0.2, 0.4, 0.6, 0.8, 1.0};
+    mrid::testing::TempDir dir;
+    write_family_campaign(default_family_truth(*f), o, dir.path() / name);
+    CampaignSettings s;
+    s.fit.model = "auto";
+    const FitRecord r = fit_campaign_record(load_campaign(dir.path() / name), s, "test");
+    REQUIRE(r.selection);
+    CHECK(r.selection->method == "held-out cycles");
+    CHECK(r.selection->chosen == name);
+    REQUIRE(r.family);
+    CHECK(r.family->family == f);
+    CHECK(r.selection->scores.size() == model_families().size());
+  }
+}

@@ -104,6 +104,7 @@ void run_fit(FitArgs& a) {
   const std::string name = campaign.name;
   const std::size_t run_count = campaign.runs.size();
   const FitRecord record = fit_campaign_record(std::move(campaign), a.settings, MRID_VERSION);
+  if (record.selection && !a.quiet) std::cout << record.selection->BriefReport();
   if (record.family) return finish_family_fit(a, record, name, run_count);
   warn_runs(record.summary.runs);
 

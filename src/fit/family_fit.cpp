@@ -31,9 +31,12 @@ ceres::Solver::Options solver_options(int max_iterations, int threads) {
   s.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // ≤ 30 parameters
   s.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
   s.max_num_iterations = max_iterations;
-  s.function_tolerance = 1e-12;
+  // A relative cost change of 1e-10 moves the RMSE by 5e-11 of itself and the
+  // parameters far inside their standard errors; the last iterations to
+  // 1e-12 cost Spencer's stiff integration seconds and change nothing.
+  s.function_tolerance = 1e-10;
   s.gradient_tolerance = 1e-14;
-  s.parameter_tolerance = 1e-10;
+  s.parameter_tolerance = 1e-8;
   s.num_threads = std::max(1, threads);
   s.logging_type = ceres::SILENT;
   return s;

@@ -257,6 +257,45 @@ FamilyFitSummary read_family(const Reader& rd, const json& j) {
   return s;
 }
 
+json selection_json(const ModelSelection& m) {
+  json scores = json::array();
+  for (const FamilyScore& s : m.scores) {
+    json j = {{"family", s.family}, {"parameters", s.parameters}, {"joint_coefficients", s.coefficients},
+              {"fit_rmse_n", number(s.fit_rmse_n)}, {"fit_nrmse_mean", number(s.fit_nrmse)},
+              {"cv_nrmse_mean", number(s.cv_nrmse)}, {"cv_nrmse_worst", number(s.cv_nrmse_worst)},
+              {"converged", s.converged}, {"seconds", s.seconds}};
+    if (!s.error.empty()) j["error"] = s.error;
+    scores.push_back(j);
+  }
+  return {{"method", m.method}, {"folds", m.folds}, {"families", scores}, {"chosen", m.chosen},
+          {"rule", "lowest mean held-out NRMSE; within 1 % of it, the fewest joint coefficients"}};
+}
+
+ModelSelection selection_from_json(const Reader& rd, const json& j) {
+  ModelSelection m;
+  m.method = j.value("method", "");
+  m.folds = j.value("folds", 0);
+  m.chosen = rd.at(j, "chosen", "model_selection.").get<std::string>();
+  if (j.contains("families") && j["families"].is_array())
+    for (std::size_t i = 0; i < j["families"].size(); ++i) {
+      const json& f = j["families"][i];
+      const std::string where = "model_selection.families[" + std::to_string(i) + "].";
+      FamilyScore s;
+      s.family = rd.at(f, "family", where).get<std::string>();
+      s.parameters = f.value("parameters", 0);
+      s.coefficients = f.value("joint_coefficients", 0);
+      s.fit_rmse_n = rd.num(f, "fit_rmse_n", where);
+      s.fit_nrmse = rd.num(f, "fit_nrmse_mean", where);
+      s.cv_nrmse = rd.num(f, "cv_nrmse_mean", where);
+      s.cv_nrmse_worst = rd.num(f, "cv_nrmse_worst", where);
+      s.converged = f.value("converged", false);
+      s.seconds = f.value("seconds", 0.0);
+      s.error = f.value("error", "");
+      m.scores.push_back(std::move(s));
+    }
+  return m;
+}
+
 }  // namespace
 
 json to_json(const FitRecord& r) {
@@ -289,6 +328,7 @@ json to_json(const FitRecord& r) {
       {"converged", r.summary.all_converged()},
       {"seconds", r.summary.seconds}};
   j["model_family"] = r.model_family();
+  if (r.selection) j["model_selection"] = selection_json(*r.selection);
   if (r.family) {
     j.erase("polynomials");
     write_family(j, *r.family);
@@ -322,6 +362,7 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
   } else {
     r.strokes = {r.stroke};  // written before campaigns could hold several strokes
   }
+  if (j.contains("model_selection")) r.selection = selection_from_json(rd, j["model_selection"]);
   if (j.value("model_family", "boucwen") != "boucwen") {
     r.family = read_family(rd, j);
     return r;

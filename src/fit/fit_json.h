@@ -6,6 +6,7 @@
 #include <string>
 
 #include "fit/family_fit.h"
+#include "fit/model_choice.h"
 #include "fit/fit.h"
 
 namespace mrid {
@@ -23,6 +24,8 @@ struct FitRecord {
   FitSummary summary;                     // the thesis model (model_family "boucwen")
   // Any other family (`--model NAME`): its fits instead of `summary`'s.
   std::optional<FamilyFitSummary> family;
+  // `--model auto`: every family's fit and cross-validation, and the choice.
+  std::optional<ModelSelection> selection;
   std::string model_family() const { return family ? family->family->name() : "boucwen"; }
   bool all_converged() const { return family ? family->all_converged() : summary.all_converged(); }
   bool has_single_stroke() const { return strokes.size() <= 1 && stroke.frequency_hz > 0; }

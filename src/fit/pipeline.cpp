@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "model/boucwen/family.h"
 
 namespace mrid {
 
@@ -168,6 +169,10 @@ std::vector<std::string> keys(const Map& m) {
 const Family* settings_family(const CampaignSettings& s, const std::string& where) {
   const std::string name = s.fit.model.value_or("boucwen");
   if (name == "boucwen") return nullptr;
+  if (name == "auto") {
+    if (s.thesis) throw Error(where + ": the thesis mode fits the thesis model only (model boucwen), not auto");
+    return &boucwen_family();  // every family is fitted; the thesis model's names are checked
+  }
   const Family* f = find_family(name);
   if (!f) throw Error(where + ": model '" + name + "' is not a model family (" + family_names() + ")");
   if (s.thesis) throw Error(where + ": the thesis mode fits the thesis model only (model boucwen), not " + name);
@@ -205,8 +210,18 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
   if (!family && !s.fit.degrees.empty())
     throw Error(campaign.source.string() + ": polynomial degrees are set per parameter for the "
                 "other model families; the boucwen model's are cubic");
-  const FamilyFitOptions family_options =
-      family ? family_fit_options(s, *family, campaign.source.string()) : FamilyFitOptions{};
+  const bool automatic = s.fit.model.value_or("") == "auto";
+  if (automatic && !(s.fit.start.empty() && s.fit.lower.empty() && s.fit.upper.empty()))
+    throw Error(campaign.source.string() + ": --model auto takes no start values or bounds: "
+                "parameters differ between families (fit one family with --model NAME to set them)");
+  FamilyFitOptions family_options;
+  if (automatic) {
+    family_options = family_fit_options(CampaignSettings{s.filter, s.span, {}, false, s.threads}, *family, "");
+    family_options.degrees = s.fit.degrees;  // each family takes the names it has
+    if (s.fit.max_iterations) family_options.max_iterations = *s.fit.max_iterations;
+  } else if (family) {
+    family_options = family_fit_options(s, *family, campaign.source.string());
+  }
   std::vector<ConditionedRun> runs;
   for (RunTrace& trace : campaign.runs) {
     runs.push_back(condition_run(trace, condition_options(s)));
@@ -234,6 +249,18 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
     r.strokes = {r.stroke};
   } else {
     r.stroke = {0.0, 0.0};  // tables need --stroke
+  }
+  if (automatic) {
+    std::vector<FamilyFitSummary> fits;
+    r.selection = choose_model(runs, family_options, fits);
+    const auto& families = model_families();
+    for (std::size_t k = 0; k < families.size(); ++k)
+      if (families[k]->name() == r.selection->chosen && families[k] != &boucwen_family()) r.family = fits[k];
+    if (r.family) {
+      for (FamilyRunFit& f : r.family->runs) f.file = campaign_relative_name(f.file, campaign.source);
+      return r;
+    }
+    family = nullptr;  // the thesis model is chosen: refitted below with its own fitter
   }
   if (family) {
     r.family = fit_family_campaign(*family, runs, family_options);

@@ -53,7 +53,7 @@ void solve_stage(const T* p, const double* pv, const T* base, double v, double g
   const double b0 = value_of(base[0]), b1 = value_of(base[1]);
   double y0 = value_of(Y[0]), y1 = value_of(Y[1]);
   for (int it = 0; it < 60; ++it) {
-    const Linearization L = linearize(pv, y0, y1, v);
+    const Linearization L = linearize_state(pv, y0, y1, v);
     double d0, d1;
     StageMatrix(L, gh).solve(y0 - b0 - gh * L.w, y1 - b1 - gh * L.g, d0, d1);
     const double damping = it < 8 ? 1.0 : 0.5;
@@ -65,7 +65,7 @@ void solve_stage(const T* p, const double* pv, const T* base, double v, double g
     Y[0] = y0;
     Y[1] = y1;
   } else {
-    const StageMatrix M(linearize(pv, y0, y1, v), gh);
+    const StageMatrix M(linearize_state(pv, y0, y1, v), gh);
     const T u(y0), z(y1);
     const T w = relative_velocity(p, u, z, T(v));
     T d0, d1;
@@ -107,6 +107,66 @@ void run_sdirk(const T* p, const SamplePath& path, double rate, Sink&& sink) {
   }
 }
 
+// The same stepping in double with the sensitivities carried explicitly:
+// at a converged stage Y = base + γh·f(Y), the implicit function theorem gives
+// dY/dθ = M⁻¹·(dbase/dθ + γh·∂f/∂θ), M = I − γh·∂f/∂Y — exactly what the
+// Jet version computes, without evaluating f in 8-lane Jets (4× faster).
+struct Sensitive {
+  double u = 0.0, z = 0.0;
+  double du[kParams] = {}, dz[kParams] = {};
+};
+
+void sensitive_stage(const double* p, const Sensitive& base, double v, double gh, Sensitive& Y) {
+  double y[2] = {Y.u, Y.z};
+  const double b[2] = {base.u, base.z};
+  solve_stage(p, p, b, v, gh, y);
+  Y.u = y[0];
+  Y.z = y[1];
+  const Linearization L = linearize(p, Y.u, Y.z, v);
+  const StageMatrix M(L, gh);
+  for (int i = 0; i < kParams; ++i)
+    M.solve(base.du[i] + gh * L.w_p[i], base.dz[i] + gh * L.g_p[i], Y.du[i], Y.dz[i]);
+}
+
+void sensitive_interval(const double* p, Sensitive& s, double dt, double v0, double v1, double rate) {
+  const int k = std::max(1, static_cast<int>(std::ceil(rate * dt - 1e-9)));
+  const double h = dt / k, c = (1 - kGamma) / kGamma;
+  for (int j = 0; j < k; ++j) {
+    const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
+    Sensitive Y1 = s;
+    sensitive_stage(p, s, va, kGamma * h, Y1);
+    Sensitive base;
+    base.u = s.u + c * (Y1.u - s.u);
+    base.z = s.z + c * (Y1.z - s.z);
+    for (int i = 0; i < kParams; ++i) {
+      base.du[i] = s.du[i] + c * (Y1.du[i] - s.du[i]);
+      base.dz[i] = s.dz[i] + c * (Y1.dz[i] - s.dz[i]);
+    }
+    Sensitive Y2 = Y1;
+    sensitive_stage(p, base, vb, kGamma * h, Y2);
+    s = Y2;
+  }
+}
+
+void run_sdirk_sensitivities(const double* p, const SamplePath& path, double rate, double* F, double* J) {
+  Sensitive s;
+  const Eigen::Index n = path.outputs();
+  for (Eigen::Index k = 0; k < path.size; ++k) {
+    if (k > 0) sensitive_interval(p, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k], rate);
+    if (k < path.prelude) continue;
+    const double v = path.v_mm_s[k], x = path.x_mm[k];
+    const Linearization L = linearize(p, s.u, s.z, v);
+    const Eigen::Index o = k - path.prelude;
+    F[o] = force(p, L.w, x, v);
+    // F = c1·(v − w) + k1·x + f0 with w(u, z; θ).
+    for (int i = 0; i < kParams; ++i)
+      J[i * n + o] = -p[kC1] * (L.w_u * s.du[i] + L.w_z * s.dz[i] + L.w_p[i]);
+    J[kC1 * n + o] += v - L.w;
+    J[kK1 * n + o] += x;
+    J[kF0 * n + o] += 1.0;
+  }
+}
+
 std::vector<ParameterSpec> specs() {
   const double inf = INFINITY;
   auto s = saturation_shape_specs();
@@ -140,6 +200,7 @@ class SpencerFamily final : public Family {
       return simulate_spencer_cvodes(theta, path, F, jacobian, integration_.cvodes);
     const double rate = integration_.substep_rate_hz;
     if (!jacobian) return run_sdirk(theta, path, rate, [&](Eigen::Index k, double f) { F[k] = f; });
+    if (integration_.explicit_sensitivities) return run_sdirk_sensitivities(theta, path, rate, F, jacobian);
     std::array<Jet, kParams> th;
     for (int i = 0; i < kParams; ++i) th[i] = Jet(theta[i], i);
     const Eigen::Index n = path.outputs();

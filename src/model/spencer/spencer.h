@@ -17,6 +17,9 @@ struct SpencerIntegration {
   // coarse real-data sampling gets more of them). bench_spencer measured the
   // default against the CVODES reference.
   double substep_rate_hz = 4000.0;
+  // The Jacobian from sensitivities carried in double (default) or from
+  // ceres::Jet through the same steps: the same numbers, the first 4× faster.
+  bool explicit_sensitivities = true;
   SpencerCvodesOptions cvodes;  // for Method::kCvodes
 };
 

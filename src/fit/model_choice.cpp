@@ -1,0 +1,202 @@
+#include "fit/model_choice.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "core/parallel.h"
+#include "core/error.h"
+#include "fit/pipeline.h"
+#include "fit/validate.h"
+
+namespace mrid {
+
+namespace {
+
+struct Fold {
+  std::vector<ConditionedRun> train;  // fitted
+  std::vector<ConditionedRun> test;   // predicted, scored over their span
+  std::vector<std::size_t> train_index;  // into the campaign's runs (stroke folds)
+};
+
+// Leave one stroke out: a fold per distinct stroke.
+std::vector<Fold> stroke_folds(const std::vector<ConditionedRun>& runs) {
+  std::vector<Fold> folds;
+  for (const Stroke& s : distinct_strokes(runs)) {
+    Fold f;
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const bool held = same_stroke({runs[i].stroke_frequency_hz, runs[i].stroke_amplitude_mm}, s);
+      (held ? f.test : f.train).push_back(runs[i]);
+      if (!held) f.train_index.push_back(i);
+    }
+    folds.push_back(std::move(f));
+  }
+  return folds;
+}
+
+// Held-out cycles: every run's span split into a first half (fitted) and the
+// rest (predicted).
+Fold cycle_fold(const std::vector<ConditionedRun>& runs) {
+  Fold f;
+  for (const ConditionedRun& r : runs) {
+    ConditionedRun train = r, test = r;
+    const Eigen::Index cycles = std::max(1, r.span.cycles);
+    const Eigen::Index per = r.span.count / cycles;
+    const Eigen::Index keep = r.span.cycles >= 2 ? (cycles / 2) * per : r.span.count / 2;
+    train.span = {r.span.first, keep, r.span.cycles >= 2 ? static_cast<int>(cycles / 2) : 0};
+    test.span = {r.span.first + keep, r.span.count - keep,
+                 r.span.cycles >= 2 ? static_cast<int>(cycles - cycles / 2) : 0};
+    f.train.push_back(std::move(train));
+    f.test.push_back(std::move(test));
+  }
+  return f;
+}
+
+std::vector<double> currents_of(const std::vector<ConditionedRun>& runs) {
+  std::vector<double> I;
+  for (const auto& r : runs) I.push_back(r.current_a);
+  return I;
+}
+
+struct FoldResult {
+  std::vector<double> nrmse;
+  bool converged = false;
+  double seconds = 0.0;
+};
+
+// The joint model fitted to the fold's training runs (started from their
+// per-run fits) predicting its test runs.
+FoldResult run_fold(const Family& family, const Fold& fold, const std::vector<FamilyRunFit>& run_fits,
+                    const FamilyFitOptions& o) {
+  FamilyFitOptions single = o;
+  single.threads = 1;
+  std::vector<FamilyRunFit> train_fits;
+  bool converged = true;
+  if (!fold.train_index.empty()) {
+    for (std::size_t i : fold.train_index) train_fits.push_back(run_fits[i]);
+  } else {
+    for (const ConditionedRun& r : fold.train) {
+      train_fits.push_back(fit_family_run(family, r, single));
+      converged = converged && train_fits.back().converged;
+    }
+  }
+  const FamilyModel start = start_model(family, train_fits, joint_degrees(family, single, currents_of(fold.train)));
+  FamilyJointFit joint;
+  if (fold.train.size() == 1) {
+    joint.model = start;
+    joint.converged = train_fits.front().converged;
+  } else {
+    joint = fit_family_joint(fold.train, start, single);
+  }
+  FoldResult r;
+  r.seconds = joint.seconds;
+  r.converged = converged && joint.converged;
+  for (const ConditionedRun& t : fold.test) r.nrmse.push_back(validate_run(joint.model, t).scores.nrmse);
+  return r;
+}
+
+double mean(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x;
+  return v.empty() ? NAN : s / static_cast<double>(v.size());
+}
+
+}  // namespace
+
+ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const FamilyFitOptions& o,
+                            std::vector<FamilyFitSummary>& fits) {
+  ModelSelection sel;
+  const std::vector<Stroke> strokes = distinct_strokes(runs);
+  std::vector<Fold> folds;
+  if (strokes.size() > 1) {
+    sel.method = "leave one stroke out";
+    folds = stroke_folds(runs);
+  } else {
+    sel.method = "held-out cycles";
+    folds = {cycle_fold(runs)};
+  }
+  sel.folds = static_cast<int>(folds.size());
+  const auto& families = model_families();
+  fits.assign(families.size(), FamilyFitSummary{});
+  sel.scores.resize(families.size());
+  for (std::size_t k = 0; k < families.size(); ++k) {
+    FamilyScore& s = sel.scores[k];
+    s.family = families[k]->name();
+    s.parameters = families[k]->parameter_count();
+    try {
+      fits[k] = fit_family_campaign(*families[k], runs, o);
+    } catch (const std::exception& e) {
+      s.error = e.what();
+    }
+  }
+  // Every (family, fold) joint fit is independent: in parallel, one thread each.
+  const std::size_t jobs = families.size() * folds.size();
+  std::vector<FoldResult> results(jobs);
+  std::vector<std::string> errors(jobs);
+  parallel_for(jobs, thread_count(o.threads, jobs), [&](std::size_t j) {
+    const std::size_t k = j / folds.size(), f = j % folds.size();
+    if (!sel.scores[k].error.empty()) return;
+    try {
+      results[j] = run_fold(*families[k], folds[f], fits[k].runs, o);
+    } catch (const std::exception& e) {
+      errors[j] = e.what();
+    }
+  });
+  for (std::size_t k = 0; k < families.size(); ++k) {
+    FamilyScore& s = sel.scores[k];
+    if (!s.error.empty()) continue;
+    std::vector<double> held;
+    bool converged = fits[k].all_converged();
+    s.seconds = fits[k].seconds;
+    for (std::size_t f = 0; f < folds.size(); ++f) {
+      const std::size_t j = k * folds.size() + f;
+      if (!errors[j].empty() && s.error.empty()) s.error = errors[j];
+      held.insert(held.end(), results[j].nrmse.begin(), results[j].nrmse.end());
+      converged = converged && results[j].converged;
+      s.seconds += results[j].seconds;
+    }
+    s.coefficients = fits[k].joint.model.coefficient_count();
+    s.fit_rmse_n = fits[k].joint.rmse_n;
+    std::vector<double> per_run;
+    for (const auto& r : fits[k].runs) per_run.push_back(r.nrmse);
+    s.fit_nrmse = mean(per_run);
+    s.cv_nrmse = mean(held);
+    s.cv_nrmse_worst = held.empty() ? NAN : *std::max_element(held.begin(), held.end());
+    s.converged = converged;
+    if (!std::isfinite(s.cv_nrmse) && s.error.empty()) s.error = "cross-validation gave no finite score";
+  }
+  const FamilyScore* best = nullptr;
+  for (const FamilyScore& s : sel.scores)
+    if (s.error.empty() && (!best || s.cv_nrmse < best->cv_nrmse)) best = &s;
+  if (!best) throw Error("--model auto: no model family could be fitted and cross-validated");
+  const FamilyScore* chosen = best;
+  for (const FamilyScore& s : sel.scores)
+    if (s.error.empty() && s.cv_nrmse <= 1.01 * best->cv_nrmse && s.coefficients < chosen->coefficients)
+      chosen = &s;
+  sel.chosen = chosen->family;
+  return sel;
+}
+
+std::string ModelSelection::BriefReport() const {
+  std::ostringstream o;
+  char line[256];
+  o << "model choice by cross-validation (" << method << ", " << folds << " fold" << (folds == 1 ? "" : "s") << "):\n";
+  std::snprintf(line, sizeof line, "  %-14s %6s %6s %10s %9s %9s %10s %9s\n", "family", "params", "coeffs",
+                "fit nrmse%", "joint N", "cv nrmse%", "cv worst%", "seconds");
+  o << line;
+  for (const FamilyScore& s : scores) {
+    if (!s.error.empty()) {
+      o << "  " << s.family << ": not scored (" << s.error << ")\n";
+      continue;
+    }
+    std::snprintf(line, sizeof line, "  %-14s %6d %6d %10.3f %9.3f %9.3f %10.3f %9.2f%s%s\n", s.family.c_str(),
+                  s.parameters, s.coefficients, 100 * s.fit_nrmse, s.fit_rmse_n, 100 * s.cv_nrmse,
+                  100 * s.cv_nrmse_worst, s.seconds, s.converged ? "" : "  (not all converged)",
+                  s.family == chosen ? "  <- chosen" : "");
+    o << line;
+  }
+  return o.str();
+}
+
+}  // namespace mrid
