@@ -360,6 +360,31 @@ void table_section(std::ostream& o, const Page& p) {
     << figure(p, kTableFigures[3], "inverse table I(v, F), decelerating (a ≤ 0)") << "</div>\n";
 }
 
+void selection_section(std::ostream& o, const Page& p) {
+  if (!p.record.selection) return;
+  const ModelSelection& m = *p.record.selection;
+  o << "<h2 id=\"choice\">Model choice</h2>\n<p>Every family fitted to all runs, then scored by "
+    << html_escape(m.method) << " (" << m.folds << " fold" << (m.folds == 1 ? "" : "s")
+    << "): the joint model fitted without the held-out data predicts it from the record's first "
+       "sample. Chosen: the lowest mean held-out NRMSE; within 1 % of it, the fewest joint "
+       "coefficients.</p>\n<div class=\"scroll\"><table>\n<tr><th class=\"l\">family</th><th>parameters</th>"
+       "<th>joint coefficients</th><th>fit NRMSE [%] (mean per run)</th><th>joint RMSE [N]</th>"
+       "<th>held-out NRMSE [%] (mean)</th><th>held-out NRMSE [%] (worst)</th><th>time [s]</th><th class=\"l\"></th></tr>\n";
+  for (const FamilyScore& s : m.scores) {
+    o << "<tr><td class=\"l\">" << html_escape(s.family) << "</td>";
+    if (!s.error.empty()) {
+      o << "<td colspan=\"7\" class=\"l\">not scored: " << html_escape(s.error) << "</td><td></td></tr>\n";
+      continue;
+    }
+    o << "<td>" << s.parameters << "</td><td>" << s.coefficients << "</td><td>" << fmt("%.3f", 100 * s.fit_nrmse)
+      << "</td><td>" << fmt("%.3f", s.fit_rmse_n) << "</td><td>" << fmt("%.3f", 100 * s.cv_nrmse) << "</td><td>"
+      << fmt("%.3f", 100 * s.cv_nrmse_worst) << "</td><td>" << fmt("%.2f", s.seconds) << "</td><td class=\"l\">"
+      << (s.family == m.chosen ? "<b>chosen</b>" : "") << (s.converged ? "" : " <span class=\"bad\">not all converged</span>")
+      << "</td></tr>\n";
+  }
+  o << "</table></div>\n";
+}
+
 std::string render(const Page& p) {
   std::ostringstream o;
   o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
@@ -368,6 +393,7 @@ std::string render(const Page& p) {
     << kPageStyle << "</style>\n</head>\n<body>\n";
   header(o, p);
   banners(o, p);
+  selection_section(o, p);
   parameter_table(o, p);
   window_table(o, p);
   joint_model(o, p);
