@@ -110,9 +110,9 @@ TEST_CASE("the SDIRK family agrees with tight-tolerance CVODES at bench and real
       Eigen::MatrixXd J(n, 8), Jr(n, 8);
       f.simulate(th.data(), p, F.data(), J.data());
       simulate_spencer_cvodes(th.data(), p, Fr.data(), Jr.data(), spencer_cvodes_reference());
-      // SDIRK2 at h ≤ 1/4000 s is second order in the force: bench_spencer
-      // measured ≤ 8e-4 of the peak force (≤ 0.7 N of 800 N, below bench
-      // noise) at these rates; 2e-3 leaves margin, one substep per 1 ms
+      // SDIRK2 with steps of ≤ 0.03 mm of travel (the default rule) is second
+      // order in the force; the worst case here, 200 Hz at the 1997
+      // parameters' sharp z switch (A = 47 /mm), measured 1.8e-3 of peak; 2e-3 leaves margin, one substep per 1 ms
       // sample (11 %) would fail. The discrete Jacobian is exact for the
       // discrete model (test_model_family checks it by finite differences)
       // but only first order against the continuous sensitivities at the

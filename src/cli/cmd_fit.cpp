@@ -63,10 +63,12 @@ void warn_runs(const Runs& runs) {
   }
 }
 
-void finish_family_fit(const FitArgs& a, const FitRecord& record, const std::string& name,
-                       std::size_t run_count) {
-  const FamilyFitSummary& s = *record.family;
-  warn_runs(s.runs);
+// Everything is computed before anything is written: a failed fit leaves
+// OUT as it was.
+template <class Runs, class Joint>
+void finish_fit(const FitArgs& a, const FitRecord& record, const Runs& runs, const Joint& joint,
+                const std::string& header, const std::string& brief) {
+  warn_runs(runs);
   const std::filesystem::path out(a.out);
   std::filesystem::create_directories(out);
   write_fit_json(out / "fit.json", record);
@@ -77,16 +79,14 @@ void finish_family_fit(const FitArgs& a, const FitRecord& record, const std::str
     ro.record = &record;
     write_report(out, ro);
   }
-  if (!a.quiet)
-    std::cout << "campaign " << name << " (" << run_count << " runs)\n"
-              << s.BriefReport() << "wrote " << (out / "fit.json").string() << "\n";
-  if (s.all_converged()) return;
-  for (const auto& r : s.runs)
+  if (!a.quiet) std::cout << header << brief << "wrote " << (out / "fit.json").string() << "\n";
+  if (record.all_converged()) return;
+  for (const auto& r : runs)
     if (!r.converged)
       std::cerr << "mrid: fit did not converge for " << r.file
                 << (r.segment ? " (segment " + std::to_string(*r.segment) + ")" : "") << " ("
                 << r.termination << ")\n";
-  if (!s.joint.converged) std::cerr << "mrid: joint model did not converge (" << s.joint.termination << ")\n";
+  if (!joint.converged) std::cerr << "mrid: joint model did not converge (" << joint.termination << ")\n";
   if (!a.allow_unconverged) {
     std::cerr << "mrid: fit.json records the unconverged fit; pass --allow-unconverged to accept it\n";
     throw ExitCode{4};
@@ -105,48 +105,19 @@ void run_fit(FitArgs& a) {
   const std::size_t run_count = campaign.runs.size();
   const FitRecord record = fit_campaign_record(std::move(campaign), a.settings, MRID_VERSION);
   if (record.selection && !a.quiet) std::cout << record.selection->BriefReport();
-  if (record.family) return finish_family_fit(a, record, name, run_count);
-  warn_runs(record.summary.runs);
-
-  // Everything is computed before anything is written: a failed fit leaves
-  // OUT as it was.
-  const std::filesystem::path out(a.out);
-  std::filesystem::create_directories(out);
-  write_fit_json(out / "fit.json", record);
-  if (!a.no_report) {
-    ReportOptions ro;
-    ro.settings = a.settings;
-    ro.tool_version = MRID_VERSION;
-    ro.record = &record;
-    write_report(out, ro);
-  }
-  if (!a.quiet) {
-    std::cout << "campaign " << name << " (" << run_count << " runs, "
-              << (record.thesis ? "thesis mode" : "mrid method") << ")\n"
-              << record.summary.BriefReport() << "wrote " << (out / "fit.json").string() << "\n";
-  }
-  if (!record.summary.all_converged()) {
-    for (const RunFit& r : record.summary.runs)
-      if (!r.converged)
-        std::cerr << "mrid: fit did not converge for " << r.file
-                  << (r.segment ? " (segment " + std::to_string(*r.segment) + ")" : "") << " ("
-                  << r.termination << ")\n";
-    if (!record.summary.joint.converged)
-      std::cerr << "mrid: joint model did not converge (" << record.summary.joint.termination
-                << ")\n";
-    if (!a.allow_unconverged) {
-      std::cerr << "mrid: fit.json records the unconverged fit; pass --allow-unconverged to "
-                   "accept it\n";
-      throw ExitCode{4};
-    }
-  }
+  const std::string header = "campaign " + name + " (" + std::to_string(run_count) + " runs" +
+                             (record.family ? "" : record.thesis ? ", thesis mode" : ", mrid method") + ")\n";
+  if (record.family)
+    finish_fit(a, record, record.family->runs, record.family->joint, header, record.family->BriefReport());
+  else
+    finish_fit(a, record, record.summary.runs, record.summary.joint, header, record.summary.BriefReport());
 }
 
 }  // namespace
 
 void add_fit_command(CLI::App& app) {
   auto args = std::make_shared<FitArgs>();
-  auto* cmd = app.add_subcommand("fit", "Fit the Bouc-Wen model to a campaign and write fit.json");
+  auto* cmd = app.add_subcommand("fit", "Fit a damper model (the thesis Bouc-Wen by default) to a campaign and write fit.json");
   cmd->add_option("campaign", args->campaign,
                   "Folder of bench .mat files, a folder with campaign.toml, or a campaign.toml")
       ->required();

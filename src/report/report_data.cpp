@@ -86,6 +86,25 @@ ConditionOptions conditioning_as_fitted(const FitRecord& record, const Campaign&
   return condition_options(merge_settings(cli, campaign));
 }
 
+// What every run's curves hold whatever the model: times, the measured
+// force over the span and the whole record's displacement with the window.
+RunCurves span_curves(const ConditionedRun& run, double current_a, const std::string& file) {
+  RunCurves c;
+  c.file = file;
+  c.current_a = current_a;
+  const Eigen::Index first = run.span.first, count = run.span.count;
+  c.t_s = Eigen::VectorXd::LinSpaced(count, static_cast<double>(first),
+                                     static_cast<double>(first + count - 1)) /
+          run.sample_rate_hz;
+  c.force_filtered_n = run.force_n.segment(first, count);
+  const Eigen::Index n = run.x_mm.size();
+  c.record_t_s = Eigen::VectorXd::LinSpaced(n, 0.0, static_cast<double>(n - 1)) / run.sample_rate_hz;
+  c.record_x_mm = run.x_mm;
+  c.window_t0_s = static_cast<double>(first) / run.sample_rate_hz;
+  c.window_t1_s = static_cast<double>(first + count) / run.sample_rate_hz;
+  return c;
+}
+
 RunCurves curves_of(const ConditionedRun& run, const RunFit& fit, bool thesis,
                     const std::string& file) {
   using fit_internal::make_fit_data;
@@ -96,23 +115,11 @@ RunCurves curves_of(const ConditionedRun& run, const RunFit& fit, bool thesis,
   const int substeps = std::max({1, fit.substeps, rk4_substeps(shape_of(p), d.dx_max)});
   const Eigen::VectorXd z =
       simulate_z(shape_of(p), d.x_path, 0.0, substeps).segment(d.prelude, d.x().size());
-  RunCurves c;
-  c.file = file;
-  c.current_a = fit.current_a;
-  const Eigen::Index first = run.span.first, count = run.span.count;
-  c.t_s = Eigen::VectorXd::LinSpaced(count, static_cast<double>(first),
-                                     static_cast<double>(first + count - 1)) /
-          run.sample_rate_hz;
+  RunCurves c = span_curves(run, fit.current_a, file);
   c.x_mm = d.x();
   c.v_mm_s = d.v();
-  c.force_filtered_n = run.force_n.segment(first, count);
   c.force_target_n = d.f();
   c.force_model_n = (p.c0 * d.v() + p.k0 * d.x() + p.alpha * z).array() + p.f0;
-  const Eigen::Index n = run.x_mm.size();
-  c.record_t_s = Eigen::VectorXd::LinSpaced(n, 0.0, static_cast<double>(n - 1)) / run.sample_rate_hz;
-  c.record_x_mm = run.x_mm;
-  c.window_t0_s = static_cast<double>(first) / run.sample_rate_hz;
-  c.window_t1_s = static_cast<double>(first + count) / run.sample_rate_hz;
   return c;
 }
 
@@ -121,23 +128,12 @@ RunCurves curves_of(const ConditionedRun& run, const RunFit& fit, bool thesis,
 RunCurves curves_of(const ConditionedRun& run, const FamilyRunFit& fit, const Family& family,
                     const std::string& file) {
   const RunPath path = make_run_path(run, std::max(1, fit.prelude_cycles));
-  RunCurves c;
-  c.file = file;
-  c.current_a = fit.current_a;
+  RunCurves c = span_curves(run, fit.current_a, file);
   const Eigen::Index first = run.span.first, count = run.span.count;
-  c.t_s = Eigen::VectorXd::LinSpaced(count, static_cast<double>(first),
-                                     static_cast<double>(first + count - 1)) /
-          run.sample_rate_hz;
   c.x_mm = run.x_mm.segment(first, count);
   c.v_mm_s = run.v_mm_s.segment(first, count);
-  c.force_filtered_n = run.force_n.segment(first, count);
   c.force_target_n = path.force_n;
   c.force_model_n = simulate_force(family, fit.value, path.view());
-  const Eigen::Index n = run.x_mm.size();
-  c.record_t_s = Eigen::VectorXd::LinSpaced(n, 0.0, static_cast<double>(n - 1)) / run.sample_rate_hz;
-  c.record_x_mm = run.x_mm;
-  c.window_t0_s = static_cast<double>(first) / run.sample_rate_hz;
-  c.window_t1_s = static_cast<double>(first + count) / run.sample_rate_hz;
   return c;
 }
 

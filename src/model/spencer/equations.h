@@ -46,7 +46,7 @@ struct Linearization {
 
 // Only (u̇, ż) and ∂(u̇, ż)/∂(u, z): what Newton's iterations need.
 inline Linearization linearize_state(const double* p, double u, double z, double v) {
-  Linearization L;
+  Linearization L{};  // parameter partials zero: linearize() fills the non-zero ones
   const double D = p[kC0] + p[kC1], A = p[kA], r = p[kR];
   const double gamma = 0.5 * A * (1 + r), beta = 0.5 * A * (1 - r);
   L.w = relative_velocity(p, u, z, v);
@@ -61,17 +61,9 @@ inline Linearization linearize_state(const double* p, double u, double z, double
 }
 
 inline Linearization linearize(const double* p, double u, double z, double v) {
-  Linearization L{};
-  const double D = p[kC0] + p[kC1], A = p[kA], r = p[kR];
-  const double gamma = 0.5 * A * (1 + r), beta = 0.5 * A * (1 - r);
-  L.w = relative_velocity(p, u, z, v);
-  L.g = z_rate(p, z, L.w);
-  const double sw = L.w >= 0 ? 1.0 : -1.0, az = std::abs(z);
-  L.w_u = -p[kK0] / D;
-  L.w_z = -p[kAlpha] / D;
-  L.g_w = A - beta * z * z - gamma * sw * z * az;
-  L.g_u = L.g_w * L.w_u;
-  L.g_z = L.g_w * L.w_z - 2.0 * gamma * std::abs(L.w) * az - 2.0 * beta * L.w * z;
+  Linearization L = linearize_state(p, u, z, v);
+  const double D = p[kC0] + p[kC1], A = p[kA];
+  const double az = std::abs(z);
   L.w_p[kAlpha] = -z / D;
   L.w_p[kC0] = -L.w / D;
   L.w_p[kC1] = (v - L.w) / D;

@@ -76,9 +76,20 @@ void solve_stage(const T* p, const double* pv, const T* base, double v, double g
 }
 
 // One sample interval in ⌈rate·dt⌉ SDIRK steps, ẋ linear across it.
+// SDIRK steps for one sample interval: enough that none moves the displacement
+// by more than `mm` (the error lives where z switches, over a relative travel
+// of ~1/A, so it follows the travel per step, not the time step), and at least
+// rate·dt of them when a rate is set.
+struct StepRule {
+  double mm, rate_hz;
+  int count(double dt, double dx) const {
+    const double by_travel = mm > 0 ? std::abs(dx) / mm : 0.0;
+    return std::clamp(static_cast<int>(std::ceil(std::max(by_travel, rate_hz * dt) - 1e-9)), 1, 1000);
+  }
+};
+
 template <class T>
-void step_interval(const T* p, const double* pv, T* s, double dt, double v0, double v1, double rate) {
-  const int k = std::max(1, static_cast<int>(std::ceil(rate * dt - 1e-9)));
+void step_interval(const T* p, const double* pv, T* s, double dt, double v0, double v1, int k) {
   const double h = dt / k;
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
@@ -95,12 +106,14 @@ void step_interval(const T* p, const double* pv, T* s, double dt, double v0, dou
 }
 
 template <class T, class Sink>
-void run_sdirk(const T* p, const SamplePath& path, double rate, Sink&& sink) {
+void run_sdirk(const T* p, const SamplePath& path, const StepRule& rule, Sink&& sink) {
   double pv[kParams];
   for (int i = 0; i < kParams; ++i) pv[i] = value_of(p[i]);
   T s[2] = {T(0.0), T(0.0)};  // rest: y = x, z = 0
   for (Eigen::Index k = 0; k < path.size; ++k) {
-    if (k > 0) step_interval(p, pv, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k], rate);
+    if (k > 0)
+      step_interval(p, pv, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
+                    rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1]));
     if (k < path.prelude) continue;
     const T w = relative_velocity(p, s[0], s[1], T(path.v_mm_s[k]));
     sink(k - path.prelude, force(p, w, path.x_mm[k], path.v_mm_s[k]));
@@ -128,8 +141,7 @@ void sensitive_stage(const double* p, const Sensitive& base, double v, double gh
     M.solve(base.du[i] + gh * L.w_p[i], base.dz[i] + gh * L.g_p[i], Y.du[i], Y.dz[i]);
 }
 
-void sensitive_interval(const double* p, Sensitive& s, double dt, double v0, double v1, double rate) {
-  const int k = std::max(1, static_cast<int>(std::ceil(rate * dt - 1e-9)));
+void sensitive_interval(const double* p, Sensitive& s, double dt, double v0, double v1, int k) {
   const double h = dt / k, c = (1 - kGamma) / kGamma;
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
@@ -148,11 +160,13 @@ void sensitive_interval(const double* p, Sensitive& s, double dt, double v0, dou
   }
 }
 
-void run_sdirk_sensitivities(const double* p, const SamplePath& path, double rate, double* F, double* J) {
+void run_sdirk_sensitivities(const double* p, const SamplePath& path, const StepRule& rule, double* F, double* J) {
   Sensitive s;
   const Eigen::Index n = path.outputs();
   for (Eigen::Index k = 0; k < path.size; ++k) {
-    if (k > 0) sensitive_interval(p, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k], rate);
+    if (k > 0)
+      sensitive_interval(p, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
+                         rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1]));
     if (k < path.prelude) continue;
     const double v = path.v_mm_s[k], x = path.x_mm[k];
     const Linearization L = linearize(p, s.u, s.z, v);
@@ -198,7 +212,7 @@ class SpencerFamily final : public Family {
   void simulate(const double* theta, const SamplePath& path, double* F, double* jacobian) const override {
     if (integration_.method == SpencerIntegration::Method::kCvodes)
       return simulate_spencer_cvodes(theta, path, F, jacobian, integration_.cvodes);
-    const double rate = integration_.substep_rate_hz;
+    const StepRule rate{integration_.substep_mm, integration_.substep_rate_hz};
     if (!jacobian) return run_sdirk(theta, path, rate, [&](Eigen::Index k, double f) { F[k] = f; });
     if (integration_.explicit_sensitivities) return run_sdirk_sensitivities(theta, path, rate, F, jacobian);
     std::array<Jet, kParams> th;

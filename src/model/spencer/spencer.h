@@ -13,10 +13,12 @@ namespace mrid {
 struct SpencerIntegration {
   enum class Method { kSdirk, kCvodes };
   Method method = Method::kSdirk;
-  // L-stable 2-stage SDIRK: substeps per sample interval = ⌈rate·dt⌉ (so
+  // L-stable 2-stage SDIRK: substeps per sample interval ≥ ⌈rate·dt⌉ (so
   // coarse real-data sampling gets more of them). bench_spencer measured the
   // default against the CVODES reference.
-  double substep_rate_hz = 4000.0;
+  double substep_rate_hz = 0.0;
+  // … and at least |Δx| / substep_mm of them (the default rule).
+  double substep_mm = 0.03;
   // The Jacobian from sensitivities carried in double (default) or from
   // ceres::Jet through the same steps: the same numbers, the first 4× faster.
   bool explicit_sensitivities = true;
