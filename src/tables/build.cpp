@@ -201,9 +201,7 @@ InverseResult solve_current(const std::function<double(double)>& F,
   return {breaks[best], g(breaks[best]) > 0 ? kBelowAchievable : kAboveAchievable};
 }
 
-TableSet build_tables(const CurrentModel& model, const Stroke& stroke,
-                      const TableOptions& options) {
-  check_model(model, stroke);
+TableSet model_table_axes(const Stroke& stroke, const TableOptions& options) {
   if (options.steps_per_cycle < 64)
     throw Error("build_tables: steps_per_cycle must be at least 64");
   TableSet t;
@@ -212,6 +210,13 @@ TableSet build_tables(const CurrentModel& model, const Stroke& stroke,
   t.force_n = axis_values(options.force_n, "force");
   t.peak_velocity_mm_s = stroke.peak_velocity_mm_s();
   t.source = "model";
+  return t;
+}
+
+TableSet build_tables(const CurrentModel& model, const Stroke& stroke,
+                      const TableOptions& options) {
+  check_model(model, stroke);
+  TableSet t = model_table_axes(stroke, options);
   if (model.shape_varies()) {
     fill_varying_shape(model, stroke, options, t);
     return t;

@@ -112,13 +112,7 @@ void check_family_model(const FamilyModel& m, const Stroke& stroke) {
 
 TableSet build_tables(const FamilyModel& model, const Stroke& stroke, const TableOptions& options) {
   check_family_model(model, stroke);
-  if (options.steps_per_cycle < 64) throw Error("build_tables: steps_per_cycle must be at least 64");
-  TableSet t;
-  t.velocity_mm_s = axis_values(options.velocity_mm_s, "velocity");
-  t.current_a = axis_values(options.current_a, "current");
-  t.force_n = axis_values(options.force_n, "force");
-  t.peak_velocity_mm_s = stroke.peak_velocity_mm_s();
-  t.source = "model";
+  TableSet t = model_table_axes(stroke, options);
   const CyclePath c = cycle_path(stroke, t.velocity_mm_s, options.steps_per_cycle);
   const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size();
   t.force_accel_n = {ni, nv, std::vector<double>(ni * nv)};

@@ -51,6 +51,10 @@ Stroke table_stroke(const FitRecord& record, const TableOptions& options,
 // Values of an axis; throws mrid::Error naming `name` when the range is invalid.
 std::vector<double> axis_values(const AxisRange& range, const std::string& name);
 
+// A model table set with its axes and nothing else: what every model's
+// builder starts from (throws mrid::Error for invalid axes or steps_per_cycle).
+TableSet model_table_axes(const Stroke& stroke, const TableOptions& options);
+
 // From the model: forward cells are F = c0·v + f0 + k0(I)·x + α(I)·z with the
 // steady-loop state (x, z) at each grid velocity; inverse cells the smallest
 // current in the current range that gives F*, else the one closest to it.
