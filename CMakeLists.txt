@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(MRID_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(MRID_BUILD_BENCH "Build the benchmarks in bench/" ON)
 
 # Link only the shared libraries a binary really uses: matio's HDF5 drags in
 # curl, gnutls, krb5 and ldap, whose loading cost ~25 ms at every start.
@@ -39,7 +40,9 @@ if(MRID_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-add_subdirectory(bench)
+if(MRID_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 
 # Install rules and the CMake package config (find_package(mrid)) for controller projects.
 include(cmake/install.cmake OPTIONAL)

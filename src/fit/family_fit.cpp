@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "fit/bounded_solve.h"
 #include "fit/numeric_util.h"
 #include "fit/residual.h"
 #include "model/boucwen/family.h"
@@ -71,19 +72,26 @@ class FamilyRunCost final : public ceres::CostFunction {
 struct Solved {
   std::vector<double> theta;
   ceres::Solver::Summary summary;
+  int iterations = 0;
 };
 
-void apply_bounds(ceres::Problem& problem, double* theta, const Family& family,
-                  const FamilyFitOptions& o) {
-  const auto& specs = family.parameters();
-  for (std::size_t i = 0; i < specs.size(); ++i) {
-    double lo = specs[i].lower, hi = specs[i].upper;
-    if (auto it = o.lower.find(specs[i].name); it != o.lower.end()) lo = it->second;
-    if (auto it = o.upper.find(specs[i].name); it != o.upper.end()) hi = it->second;
-    if (std::isfinite(lo)) problem.SetParameterLowerBound(theta, static_cast<int>(i), lo);
-    if (std::isfinite(hi)) problem.SetParameterUpperBound(theta, static_cast<int>(i), hi);
-    theta[i] = std::clamp(theta[i], lo, hi);  // Ceres refuses infeasible starts
-  }
+// The parameter's bounds: the family's, or the user's where given.
+std::pair<double, double> bounds_of(const ParameterSpec& spec, const FamilyFitOptions& o) {
+  double lo = spec.lower, hi = spec.upper;
+  if (auto it = o.lower.find(spec.name); it != o.lower.end()) lo = it->second;
+  if (auto it = o.upper.find(spec.name); it != o.upper.end()) hi = it->second;
+  return {lo, hi};
+}
+
+// Sets entry `index` of `block`'s bounds (clamping the start into them:
+// Ceres refuses infeasible starts) and lists it when it has any.
+void bound_entry(ceres::Problem& problem, double* block, int size, int index, std::pair<double, double> b,
+                 std::vector<BoundedEntry>& bounded) {
+  const auto [lo, hi] = b;
+  block[index] = std::clamp(block[index], lo, hi);
+  if (std::isfinite(lo)) problem.SetParameterLowerBound(block, index, lo);
+  if (std::isfinite(hi)) problem.SetParameterUpperBound(block, index, hi);
+  if (std::isfinite(lo) || std::isfinite(hi)) bounded.push_back({block, size, index, lo, hi});
 }
 
 Solved solve_run(const Family& family, const RunPath& path, std::vector<double> start,
@@ -91,8 +99,13 @@ Solved solve_run(const Family& family, const RunPath& path, std::vector<double> 
   Solved s{std::move(start), {}};
   ceres::Problem problem;
   problem.AddResidualBlock(new FamilyRunCost(family, path), nullptr, s.theta.data());
-  apply_bounds(problem, s.theta.data(), family, o);
-  ceres::Solve(solver_options(o.max_iterations, 1), &problem, &s.summary);
+  const auto& specs = family.parameters();
+  std::vector<BoundedEntry> bounded;
+  for (std::size_t i = 0; i < specs.size(); ++i)
+    bound_entry(problem, s.theta.data(), family.parameter_count(), static_cast<int>(i), bounds_of(specs[i], o), bounded);
+  BoundedSolve solved = solve_holding_bounds(problem, solver_options(o.max_iterations, 1), bounded);
+  s.summary = std::move(solved.summary);
+  s.iterations = solved.iterations;
   return s;
 }
 
@@ -170,8 +183,17 @@ RunPath make_run_path(const ConditionedRun& run, int prelude_cycles) {
   return p;
 }
 
+FamilyFitOptions nested_options(const FamilyFitOptions& o) {
+  FamilyFitOptions n = o;
+  n.start.clear();
+  n.lower.clear();
+  n.upper.clear();
+  n.degrees.clear();
+  return n;
+}
+
 FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
-                            const FamilyFitOptions& o) {
+                            const FamilyFitOptions& o, const FamilyRunFit* nested_fit) {
   const auto t0 = std::chrono::steady_clock::now();
   const RunPath path = make_run_path(run, o.prelude_cycles);
   const Eigen::Index n = path.force_n.size();
@@ -183,12 +205,8 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
     const auto cycle = static_cast<Eigen::Index>(std::ceil(run.sample_rate_hz / run.stroke_frequency_hz));
     const SamplePath head = head_of(path.view(), std::min(n, cycle));
     if (const Family* inner = family.nested()) {
-      FamilyFitOptions io = o;
-      io.start.clear();
-      io.lower.clear();
-      io.upper.clear();
-      const FamilyRunFit nested_fit = fit_family_run(*inner, run, io);
-      starts.push_back(user_start(family, family.embed(nested_fit.value), o.start));
+      const FamilyRunFit own = nested_fit ? FamilyRunFit{} : fit_family_run(*inner, run, nested_options(o));
+      starts.push_back(user_start(family, family.embed((nested_fit ? *nested_fit : own).value), o.start));
     }
     for (auto& s : family.start_candidates(head, path.force_n.data(), run.stroke_amplitude_mm))
       starts.push_back(user_start(family, std::move(s), o.start));
@@ -235,7 +253,7 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
   fit.r2 = 1.0 - ssr / sst;
   fit.converged = best.summary.termination_type == ceres::CONVERGENCE;
   fit.termination = best.summary.message;
-  fit.iterations = static_cast<int>(best.summary.iterations.size()) - 1;
+  fit.iterations = best.iterations;
   fit.prelude_cycles = o.prelude_cycles;
   fit.span_first = static_cast<long>(run.span.first);
   fit.span_count = static_cast<long>(run.span.count);
@@ -248,6 +266,12 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
   fit.warnings = run.warnings;
   fit.seconds = seconds_since(t0);
   return fit;
+}
+
+std::vector<double> currents_of(const std::vector<ConditionedRun>& runs) {
+  std::vector<double> I;
+  for (const auto& r : runs) I.push_back(r.current_a);
+  return I;
 }
 
 std::vector<int> joint_degrees(const Family& family, const FamilyFitOptions& o,
@@ -280,6 +304,47 @@ FamilyModel start_model(const Family& family, const std::vector<FamilyRunFit>& r
     m.log_link.push_back(spec.log_link);
   }
   return m;
+}
+
+namespace {
+
+// Σ residual² of a model over the runs (no Jacobian): ranks joint starts.
+double model_ssr(const FamilyModel& m, const std::vector<RunPath>& paths, const std::vector<double>& currents) {
+  double ssr = 0.0;
+  for (std::size_t i = 0; i < paths.size(); ++i) {
+    const Eigen::VectorXd f = simulate_force(*m.family, m.at(currents[i]), paths[i].view());
+    ssr += (f - paths[i].force_n).squaredNorm();
+  }
+  return std::isfinite(ssr) ? ssr : INFINITY;
+}
+
+// The nested family's joint model mapped into `family`: its parameters at
+// each run's current embedded, and polynomials of the family's degrees
+// through them.
+FamilyModel embed_model(const Family& family, const FamilyModel& nested, const std::vector<double>& currents,
+                        const std::vector<int>& degrees) {
+  std::vector<FamilyRunFit> points(currents.size());
+  for (std::size_t i = 0; i < currents.size(); ++i) {
+    points[i].current_a = currents[i];
+    points[i].value = family.embed(nested.at(currents[i]));
+    points[i].std_error.assign(points[i].value.size(), 1.0);  // unweighted
+  }
+  return start_model(family, points, degrees);
+}
+
+}  // namespace
+
+FamilyModel joint_start(const Family& family, const std::vector<ConditionedRun>& runs,
+                        const std::vector<FamilyRunFit>& fits, const FamilyFitOptions& o,
+                        const FamilyModel* nested_joint) {
+  const std::vector<double> I = currents_of(runs);
+  const std::vector<int> degrees = joint_degrees(family, o, I);
+  FamilyModel start = start_model(family, fits, degrees);
+  if (!nested_joint || !family.nested()) return start;
+  std::vector<RunPath> paths;
+  for (const auto& r : runs) paths.push_back(make_run_path(r, o.prelude_cycles));
+  FamilyModel embedded = embed_model(family, *nested_joint, I, degrees);
+  return model_ssr(embedded, paths, I) < model_ssr(start, paths, I) ? embedded : start;
 }
 
 namespace {
@@ -346,22 +411,18 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
   for (std::size_t i = 0; i < runs.size(); ++i)
     problem.AddResidualBlock(new FamilyJointCost(j.model, paths[i], runs[i].current_a), nullptr, blocks);
   // Shared identity-link parameters keep their physical bounds.
+  std::vector<BoundedEntry> bounded;
   for (int p = 0; p < family.parameter_count(); ++p) {
     const auto& spec = family.parameters()[static_cast<std::size_t>(p)];
     auto& c = j.model.coefficients[static_cast<std::size_t>(p)];
-    if (c.size() != 1 || spec.log_link) continue;
-    double lo = spec.lower, hi = spec.upper;
-    if (auto it = o.lower.find(spec.name); it != o.lower.end()) lo = it->second;
-    if (auto it = o.upper.find(spec.name); it != o.upper.end()) hi = it->second;
-    c[0] = std::clamp(c[0], lo, hi);
-    if (std::isfinite(lo)) problem.SetParameterLowerBound(c.data(), 0, lo);
-    if (std::isfinite(hi)) problem.SetParameterUpperBound(c.data(), 0, hi);
+    if (c.size() == 1 && !spec.log_link) bound_entry(problem, c.data(), 1, 0, bounds_of(spec, o), bounded);
   }
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options(o.max_iterations, thread_count(o.threads, runs.size())), &problem, &summary);
+  BoundedSolve solved =
+      solve_holding_bounds(problem, solver_options(o.max_iterations, thread_count(o.threads, runs.size())), bounded);
+  const ceres::Solver::Summary& summary = solved.summary;
   j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
   j.termination = summary.message;
-  j.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  j.iterations = solved.iterations;
   std::size_t total = 0;
   for (const auto& p : paths) total += static_cast<std::size_t>(p.force_n.size());
   j.rmse_n = std::sqrt(2.0 * summary.final_cost / static_cast<double>(total));
@@ -370,17 +431,18 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
 }
 
 FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<ConditionedRun>& runs,
-                                     const FamilyFitOptions& o) {
+                                     const FamilyFitOptions& o, const FamilyFitSummary* nested) {
   if (runs.empty()) throw Error("fit_family_campaign: the campaign has no runs");
   const auto t0 = std::chrono::steady_clock::now();
+  std::optional<FamilyFitSummary> own_nested;
+  if (family.nested() && !nested) nested = &own_nested.emplace(fit_family_campaign(*family.nested(), runs, nested_options(o)));
   FamilyFitSummary s;
   s.family = &family;
   s.runs.resize(runs.size());
-  parallel_for(runs.size(), thread_count(o.threads, runs.size()),
-               [&](std::size_t i) { s.runs[i] = fit_family_run(family, runs[i], o); });
-  std::vector<double> I;
-  for (const auto& r : runs) I.push_back(r.current_a);
-  const FamilyModel start = start_model(family, s.runs, joint_degrees(family, o, I));
+  parallel_for(runs.size(), thread_count(o.threads, runs.size()), [&](std::size_t i) {
+    s.runs[i] = fit_family_run(family, runs[i], o, nested ? &nested->runs[i] : nullptr);
+  });
+  const FamilyModel start = joint_start(family, runs, s.runs, o, nested ? &nested->joint.model : nullptr);
   if (runs.size() == 1) {
     s.joint.model = start;
     s.joint.converged = s.runs[0].converged;

@@ -81,8 +81,12 @@ struct FamilyFitSummary {
   std::string BriefReport() const;
 };
 
+// `nested_fit`: the run's fit of family.nested(), when already made (its
+// embedding is a start candidate; without it the nested family is fitted here).
 FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
-                            const FamilyFitOptions& options);
+                            const FamilyFitOptions& options, const FamilyRunFit* nested_fit = nullptr);
+
+std::vector<double> currents_of(const std::vector<ConditionedRun>& runs);
 
 // The joint model's polynomial degrees: the options' or the family's, lowered
 // to (distinct currents − 1).
@@ -93,6 +97,16 @@ std::vector<int> joint_degrees(const Family& family, const FamilyFitOptions& opt
 // (of ln θ for log-link parameters) of the given degrees.
 FamilyModel start_model(const Family& family, const std::vector<FamilyRunFit>& runs,
                         const std::vector<int>& degrees);
+
+// The joint fit's start: the polynomials through the per-run fits or, for a
+// family with a nested one, the nested family's joint model embedded (when
+// given), whichever simulates the runs with the smaller residual. Per-run
+// fits of a family like Spencer's scatter along its degenerate directions
+// (c1 at its bound in one run, small in the next), and polynomials through
+// them can start the joint fit far from the nested model it contains.
+FamilyModel joint_start(const Family& family, const std::vector<ConditionedRun>& runs,
+                        const std::vector<FamilyRunFit>& fits, const FamilyFitOptions& options,
+                        const FamilyModel* nested_joint = nullptr);
 
 // The joint model fitted to every run's span from `start`.
 FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
@@ -108,8 +122,14 @@ FamilyModel boucwen_family_model(const CurrentModel& model);
 // by the thesis fitter (NaN).
 FamilyFitSummary as_family_summary(const FitSummary& summary);
 
-// All steps for a campaign.
+// All steps for a campaign. A family with a nested one starts from the
+// nested family's campaign fit: `nested` when already made, else fitted here.
 FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<ConditionedRun>& runs,
-                                     const FamilyFitOptions& options);
+                                     const FamilyFitOptions& options,
+                                     const FamilyFitSummary* nested = nullptr);
+
+// Options for fitting family.nested() on the way: the user's start values
+// and bounds name the outer family's parameters, so they are dropped.
+FamilyFitOptions nested_options(const FamilyFitOptions& options);
 
 }  // namespace mrid

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
 #include "core/parallel.h"
@@ -53,22 +54,18 @@ Fold cycle_fold(const std::vector<ConditionedRun>& runs) {
   return f;
 }
 
-std::vector<double> currents_of(const std::vector<ConditionedRun>& runs) {
-  std::vector<double> I;
-  for (const auto& r : runs) I.push_back(r.current_a);
-  return I;
-}
-
 struct FoldResult {
+  FamilyModel model;  // the fold's joint model
   std::vector<double> nrmse;
   bool converged = false;
   double seconds = 0.0;
 };
 
 // The joint model fitted to the fold's training runs (started from their
-// per-run fits) predicting its test runs.
+// per-run fits, or the nested family's joint model of the same fold)
+// predicting its test runs.
 FoldResult run_fold(const Family& family, const Fold& fold, const std::vector<FamilyRunFit>& run_fits,
-                    const FamilyFitOptions& o) {
+                    const FamilyFitOptions& o, const FamilyModel* nested_joint) {
   FamilyFitOptions single = o;
   single.threads = 1;
   std::vector<FamilyRunFit> train_fits;
@@ -81,7 +78,7 @@ FoldResult run_fold(const Family& family, const Fold& fold, const std::vector<Fa
       converged = converged && train_fits.back().converged;
     }
   }
-  const FamilyModel start = start_model(family, train_fits, joint_degrees(family, single, currents_of(fold.train)));
+  const FamilyModel start = joint_start(family, fold.train, train_fits, single, nested_joint);
   FamilyJointFit joint;
   if (fold.train.size() == 1) {
     joint.model = start;
@@ -92,6 +89,7 @@ FoldResult run_fold(const Family& family, const Fold& fold, const std::vector<Fa
   FoldResult r;
   r.seconds = joint.seconds;
   r.converged = converged && joint.converged;
+  r.model = joint.model;
   for (const ConditionedRun& t : fold.test) r.nrmse.push_back(validate_run(joint.model, t).scores.nrmse);
   return r;
 }
@@ -120,29 +118,46 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
   const auto& families = model_families();
   fits.assign(families.size(), FamilyFitSummary{});
   sel.scores.resize(families.size());
-  for (std::size_t k = 0; k < families.size(); ++k) {
-    FamilyScore& s = sel.scores[k];
-    s.family = families[k]->name();
-    s.parameters = families[k]->parameter_count();
-    try {
-      fits[k] = fit_family_campaign(*families[k], runs, o);
-    } catch (const std::exception& e) {
-      s.error = e.what();
-    }
-  }
-  // Every (family, fold) joint fit is independent: in parallel, one thread each.
+  auto nested_index = [&](std::size_t k) -> std::optional<std::size_t> {
+    for (std::size_t i = 0; i < families.size(); ++i)
+      if (families[i] == families[k]->nested() && sel.scores[i].error.empty()) return i;
+    return std::nullopt;
+  };
   const std::size_t jobs = families.size() * folds.size();
   std::vector<FoldResult> results(jobs);
   std::vector<std::string> errors(jobs);
-  parallel_for(jobs, thread_count(o.threads, jobs), [&](std::size_t j) {
-    const std::size_t k = j / folds.size(), f = j % folds.size();
-    if (!sel.scores[k].error.empty()) return;
-    try {
-      results[j] = run_fold(*families[k], folds[f], fits[k].runs, o);
-    } catch (const std::exception& e) {
-      errors[j] = e.what();
+  // Families that extend another start from its fits: those go second.
+  for (const bool second : {false, true}) {
+    std::vector<std::size_t> phase;
+    for (std::size_t k = 0; k < families.size(); ++k)
+      if ((families[k]->nested() != nullptr) == second) phase.push_back(k);
+    for (std::size_t k : phase) {
+      FamilyScore& s = sel.scores[k];
+      s.family = families[k]->name();
+      s.parameters = families[k]->parameter_count();
+      try {
+        const auto inner = nested_index(k);
+        fits[k] = fit_family_campaign(*families[k], runs, o, inner ? &fits[*inner] : nullptr);
+      } catch (const std::exception& e) {
+        s.error = e.what();
+      }
     }
-  });
+    // Every (family, fold) joint fit of the phase is independent: in
+    // parallel, one thread each.
+    const std::size_t phase_jobs = phase.size() * folds.size();
+    parallel_for(phase_jobs, thread_count(o.threads, phase_jobs), [&](std::size_t q) {
+      const std::size_t k = phase[q / folds.size()], f = q % folds.size(), j = k * folds.size() + f;
+      if (!sel.scores[k].error.empty()) return;
+      try {
+        const auto inner = nested_index(k);
+        const FoldResult* nested = inner ? &results[*inner * folds.size() + f] : nullptr;
+        results[j] = run_fold(*families[k], folds[f], fits[k].runs, o,
+                              nested && errors[*inner * folds.size() + f].empty() ? &nested->model : nullptr);
+      } catch (const std::exception& e) {
+        errors[j] = e.what();
+      }
+    });
+  }
   for (std::size_t k = 0; k < families.size(); ++k) {
     FamilyScore& s = sel.scores[k];
     if (!s.error.empty()) continue;

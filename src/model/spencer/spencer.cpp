@@ -187,7 +187,7 @@ std::vector<ParameterSpec> specs() {
   s.push_back({"alpha", "N", 0.0, inf, 3, false, true, "hysteretic force amplitude of the Bouc-Wen element"});
   s.push_back({"c0", "N·s/mm", 0.0, inf, 1, false, true, "viscous damping in parallel with the Bouc-Wen element (high speed)"});
   // c0 + c1 > 0 keeps ẏ defined; c1 is the low-speed roll-off dashpot.
-  s.push_back({"c1", "N·s/mm", 1e-3, inf, 1, false, true, "dashpot in series (roll-off at low speed)"});
+  s.push_back({"c1", "N·s/mm", 1e-3, 1e4, 1, false, true, "dashpot in series (roll-off at low speed)"});
   s.push_back({"k0", "N/mm", 0.0, inf, 0, false, true, "stiffness in parallel with the Bouc-Wen element"});
   s.push_back({"k1", "N/mm", -inf, inf, 0, false, true, "accumulator stiffness"});
   s.push_back({"f0", "N", -inf, inf, 0, false, false, "force offset −k1·x0"});

@@ -1,0 +1,117 @@
+// solve_holding_bounds against closed-form bounded least-squares optima.
+// Ceres first: glog's CHECK must give way to Catch's.
+#include "fit/bounded_solve.h"
+#undef CHECK
+
+#include <catch2/catch.hpp>
+
+#include <Eigen/Dense>
+
+using namespace mrid::fit_internal;
+
+namespace {
+
+// r = M·θ − b: linear, so the optimum on any face of the box is a small
+// least-squares problem solved exactly here.
+struct Linear final : ceres::CostFunction {
+  Eigen::MatrixXd M;
+  Eigen::VectorXd b;
+  Linear(Eigen::MatrixXd m, Eigen::VectorXd rhs) : M(std::move(m)), b(std::move(rhs)) {
+    set_num_residuals(static_cast<int>(M.rows()));
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(M.cols()));
+  }
+  bool Evaluate(double const* const* p, double* r, double** J) const override {
+    const Eigen::Map<const Eigen::VectorXd> theta(p[0], M.cols());
+    Eigen::Map<Eigen::VectorXd>(r, M.rows()) = M * theta - b;
+    if (J && J[0])
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(J[0], M.rows(), M.cols()) = M;
+    return true;
+  }
+};
+
+ceres::Solver::Options options() {
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::DENSE_QR;
+  o.function_tolerance = 1e-14;
+  o.parameter_tolerance = 1e-14;
+  o.gradient_tolerance = 1e-16;
+  o.max_num_iterations = 500;
+  o.logging_type = ceres::SILENT;
+  return o;
+}
+
+// Two nearly collinear columns: the unconstrained optimum has θ0 < 0, so with
+// θ0 ≥ 0 the projected steps undershoot their predicted decrease.
+Eigen::MatrixXd collinear() {
+  Eigen::MatrixXd M(3, 2);
+  M << 1.0, 1.0, 1.0, 1.05, 0.5, 0.47;
+  return M;
+}
+
+}  // namespace
+
+TEST_CASE("solve_holding_bounds: a parameter pressed on its bound ends at the bounded optimum") {
+  const Eigen::MatrixXd M = collinear();
+  const Eigen::Vector3d b(1.0, 1.3, 0.2);
+  const Eigen::Vector2d free = M.colPivHouseholderQr().solve(b);
+  REQUIRE(free[0] < 0.0);  // the bound is active
+  // On the face θ0 = 0 the optimum is θ1 alone; KKT: the gradient pushes θ0 out.
+  const double theta1 = M.col(1).dot(b) / M.col(1).squaredNorm();
+  REQUIRE(M.col(0).dot(M.col(1) * theta1 - b) > 0.0);
+
+  double theta[2] = {2.0, -1.0};
+  ceres::Problem problem;
+  problem.AddResidualBlock(new Linear(M, b), nullptr, theta);
+  problem.SetParameterLowerBound(theta, 0, 0.0);
+  const BoundedSolve s = solve_holding_bounds(problem, options(), {{theta, 2, 0, 0.0, INFINITY}});
+  REQUIRE(s.summary.IsSolutionUsable());
+  CHECK(theta[0] == 0.0);
+  // The projected steps crawled and θ0 was held (Ceres 2.1's LM path here).
+  CHECK(s.holds >= 1);
+  // A linear least-squares problem: solvers reach it to rounding.
+  CHECK(theta[1] == Approx(theta1).epsilon(1e-9));
+}
+
+TEST_CASE("solve_holding_bounds: a parameter held on its bound is released when the optimum is inside") {
+  const Eigen::MatrixXd M = collinear();
+  const Eigen::Vector3d b(1.0, 1.3, 0.2);
+  const Eigen::Vector2d free = M.colPivHouseholderQr().solve(b);
+  // θ0's bound below its free optimum: the solver may touch it on the way
+  // (started beyond the optimum, across it), but it must not stay there.
+  const double lower = free[0] - 0.5;
+  double theta[2] = {lower, 3.0};
+  ceres::Problem problem;
+  problem.AddResidualBlock(new Linear(M, b), nullptr, theta);
+  problem.SetParameterLowerBound(theta, 0, lower);
+  const BoundedSolve s = solve_holding_bounds(problem, options(), {{theta, 2, 0, lower, INFINITY}});
+  REQUIRE(s.summary.IsSolutionUsable());
+  CHECK(theta[0] == Approx(free[0]).epsilon(1e-8));
+  CHECK(theta[1] == Approx(free[1]).epsilon(1e-8));
+  // Nothing is left held: the problem is as the caller made it.
+  CHECK_FALSE(problem.HasManifold(theta));
+}
+
+TEST_CASE("solve_holding_bounds: whole blocks on their bounds are held and released") {
+  // Two one-entry blocks (as the joint fit's shared parameters): x ≥ 1 binds,
+  // y's optimum is free. r = (x + 2, x − y − 3): on x = 1, y = −2.
+  struct Cost final : ceres::SizedCostFunction<2, 1, 1> {
+    bool Evaluate(double const* const* p, double* r, double** J) const override {
+      r[0] = p[0][0] + 2.0;
+      r[1] = p[0][0] - p[1][0] - 3.0;
+      if (J && J[0]) J[0][0] = 1.0, J[0][1] = 1.0;
+      if (J && J[1]) J[1][0] = 0.0, J[1][1] = -1.0;
+      return true;
+    }
+  };
+  double x = 5.0, y = 0.0;
+  ceres::Problem problem;
+  problem.AddResidualBlock(new Cost, nullptr, &x, &y);
+  problem.SetParameterLowerBound(&x, 0, 1.0);
+  const BoundedSolve s = solve_holding_bounds(problem, options(), {{&x, 1, 0, 1.0, INFINITY}});
+  REQUIRE(s.summary.IsSolutionUsable());
+  CHECK(x == 1.0);
+  // The cost (4.5) is the held residual's: the function tolerance (1e-14
+  // relative) stops y once its residual² is ~1e-16, i.e. y within ~1e-8.
+  CHECK(y == Approx(-2.0).epsilon(1e-6));
+  CHECK_FALSE(problem.IsParameterBlockConstant(&x));
+}
