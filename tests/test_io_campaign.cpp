@@ -4,7 +4,9 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <functional>
 #include <map>
 
 #include "io/campaign.h"
@@ -216,6 +218,74 @@ current_a = 0.2
     CHECK(run.displacement_mm.isApprox(v.c1v * 2.0, 1e-15));
     CHECK(run.force_n.isApprox(v.c2v * -250.0, 1e-15));
   }
+}
+
+// A white-noise rig's export as distributed: time, acceleration,
+// displacement in cm, the driver's command voltage, an fs column empty after
+// its first row, velocity, force; a trailing comma on every line.
+void write_rig_export(const std::filesystem::path& file, const std::function<double(int)>& volts) {
+  std::string text = "time,acc,disp_cm,voltage,fs,vel,force,\n";
+  for (int k = 0; k < 3000; ++k) {
+    const double t = k / 1000.0, x = 0.4 * std::sin(2 * M_PI * 2.0 * t);
+    char row[256];
+    std::snprintf(row, sizeof row, "%.4f,%.5f,%.6f,%.5f,%s,%.5f,%.4f,\n", t, -x * 158.0, x, volts(k),
+                  k == 0 ? "1000" : "", x * 12.6, 300.0 * std::cos(2 * M_PI * 2.0 * t));
+    text += row;
+  }
+  write_file(file, text);
+}
+
+std::string rig_manifest(const std::string& runs) {
+  return R"(
+[calibration]
+displacement_mm_per_volt = 10.0   # the column is in cm
+force_n_per_volt = 1.0
+current_a_per_volt = 0.4          # the current driver's gain
+[columns]
+time = "time"
+displacement = "disp_cm"
+force = "force"
+current = "voltage"
+)" + runs;
+}
+
+TEST_CASE("a current channel gives the run's current", "[io][campaign]") {
+  TempDir dir;
+  // 1.25 V ± 5 mV of ripple → 0.5 A, rounded to 1 mA.
+  write_rig_export(dir / "steady.csv", [](int k) { return 1.25 + 0.005 * std::sin(0.7 * k); });
+  write_file(dir / "campaign.toml", rig_manifest("[[run]]\nfile = \"steady.csv\"\n"));
+  const auto campaign = mrid::load_campaign(dir.path());
+  REQUIRE(campaign.runs.size() == 1);
+  CHECK(campaign.runs[0].current_a == 0.5);
+  CHECK(campaign.runs[0].sample_rate_hz == Approx(1000.0).epsilon(1e-9));
+  CHECK(campaign.runs[0].displacement_mm.maxCoeff() == Approx(4.0).epsilon(1e-4));  // 0.4 cm
+  CHECK(campaign.warnings.empty());
+
+  // The manifest's current_a wins over the channel, with a warning when they disagree.
+  write_file(dir / "campaign.toml", rig_manifest("[[run]]\nfile = \"steady.csv\"\ncurrent_a = 0.75\n"));
+  const auto stated = mrid::load_campaign(dir.path());
+  CHECK(stated.runs[0].current_a == 0.75);
+  REQUIRE(stated.warnings.size() == 1);
+  CHECK_THAT(stated.warnings[0], Contains("steady.csv") && Contains("reads 0.5 A") && Contains("using current_a"));
+}
+
+TEST_CASE("a current that switches within a run is refused, naming the file and the column", "[io][campaign]") {
+  TempDir dir;
+  // The command switches between 0 and 2.25 V every 0.25 s, as a white-noise test's does.
+  write_rig_export(dir / "switching.csv", [](int k) { return (k / 250) % 2 ? 2.25 : 0.0; });
+  write_file(dir / "campaign.toml", rig_manifest("[[run]]\nfile = \"switching.csv\"\n"));
+  CHECK_THROWS_WITH(mrid::load_campaign(dir.path()),
+                    Contains("switching.csv") && Contains("column 'voltage'") && Contains("varies from 0 to 0.9 A") &&
+                        Contains("one constant current per run"));
+}
+
+TEST_CASE("a run without current_a needs a current channel", "[io][campaign]") {
+  TempDir dir;
+  write_rig_export(dir / "steady.csv", [](int) { return 1.0; });
+  write_file(dir / "campaign.toml", "sample_rate_hz = 1000\n[columns]\ndisplacement = \"disp_cm\"\n"
+                                    "force = \"force\"\n[[run]]\nfile = \"steady.csv\"\n");
+  CHECK_THROWS_WITH(mrid::load_campaign(dir.path()),
+                    Contains("campaign.toml") && Contains("current_a") && Contains("[columns] current"));
 }
 
 TEST_CASE("a manifest campaign of MAT runs uses the named variables", "[io][campaign]") {

@@ -164,6 +164,32 @@ TEST_CASE("stroke period errors name the file and the problem", "[signal][condit
                     Contains(kFile) && Contains("sample rate 0 Hz"));
 }
 
+TEST_CASE("stroke period: a random displacement is not a stroke", "[signal][condition]") {
+  // Band-limited noise (200 sines between 0.5 and 50 Hz, random phases) as in
+  // a white-noise characterisation: its mean crossings come at random
+  // intervals, and a "stroke" at their mean rate would be invented.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> frequency(0.5, 50.0), phase(0.0, 2.0 * kPi);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(10 * kFs));
+  for (int c = 0; c < 200; ++c) {
+    const double f = frequency(rng), p = phase(rng);
+    for (Eigen::Index k = 0; k < x.size(); ++k) x[k] += 0.5 / (1.0 + f) * std::sin(2 * kPi * f * k / kFs + p);
+  }
+  CHECK_THROWS_WITH(mrid::estimate_stroke_period(x, kFs, kFile),
+                    Contains(kFile) && Contains("not a periodic stroke") && Contains("not supported yet"));
+}
+
+TEST_CASE("stroke period: lead-in at rest and an amplitude ramp are still a stroke", "[signal][condition]") {
+  // 1 s at rest, then 4 Hz with the amplitude ramped from 0 over 3 cycles:
+  // the ramp's first small cycles miss the crossing hysteresis (one interval
+  // of two periods), which the median absolute deviation ignores.
+  const Eigen::VectorXd sine = stroke(static_cast<Eigen::Index>(4 * kFs));
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(5 * kFs));
+  for (Eigen::Index k = 0; k < sine.size(); ++k)
+    x[static_cast<Eigen::Index>(kFs) + k] = std::min(1.0, k / (3.0 * kFs / kStrokeHz)) * sine[k];
+  CHECK(mrid::estimate_stroke_period(x, kFs, kFile) == Approx(0.25).margin(2e-3));
+}
+
 // ---------------------------------------------------------------- span
 
 TEST_CASE("automatic span: whole cycles after the skipped transient", "[signal][condition]") {

@@ -126,6 +126,7 @@ CsvReadOptions csv_options(const Manifest& m, const ManifestRun& entry) {
   CsvReadOptions options;
   options.numeric = {entry.columns.displacement, entry.columns.force};
   if (entry.columns.time) options.numeric.push_back(*entry.columns.time);
+  if (entry.columns.current) options.numeric.push_back(*entry.columns.current);
   // Events are read only to split a file: a campaign's single-acquisition
   // CSVs need not have the column [columns] events names for its DAQ exports.
   if (entry.segment) options.text.push_back(*entry.columns.events);
@@ -165,18 +166,60 @@ Eigen::VectorXd rows_of(const Eigen::VectorXd& column, const Acquisition& rows) 
                         static_cast<Eigen::Index>(rows.end - rows.begin));
 }
 
-RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry, CsvCache& cache) {
+// The run's constant coil current: the manifest's current_a, or the mean of
+// its current channel (× the driver's gain, rounded to 1 mA so that runs at
+// one driver setting share a current). A channel that varies within the run
+// is refused: a constant-current model fitted to a switching current misses
+// by tens of percent (white-noise tests switch it), and a time-varying fit
+// does not exist yet. Spikes do not count: the range is taken between the
+// 1st and 99th percentiles.
+double run_current(const ManifestRun& entry, const Eigen::VectorXd* volts, const Acquisition& rows,
+                   double amps_per_volt, const std::string& kind, const std::string& name,
+                   std::vector<std::string>& warnings) {
+  if (!volts) return *entry.current_a;
+  const std::string label = kind + *entry.columns.current + "'";
+  std::vector<double> amps(rows.end - rows.begin);
+  for (size_t i = 0; i < amps.size(); ++i) amps[i] = (*volts)[static_cast<Eigen::Index>(rows.begin + i)] * amps_per_volt;
+  if (amps.empty()) throw Error(name + ": " + label + " (current) has no samples");
+  std::vector<double> sorted = amps;
+  std::sort(sorted.begin(), sorted.end());
+  const auto at = [&](double q) { return sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))]; };
+  const double low = at(0.01), high = at(0.99);
+  double mean = 0.0;
+  for (double a : amps) mean += a / static_cast<double>(amps.size());
+  // A driver's command is clean; a measured coil current carries ~10 mA of
+  // noise and ripple: 20 mA or 5 % of the current is "constant".
+  const double tolerance = std::max(0.02, 0.05 * std::abs(mean));
+  if (high - low > tolerance)
+    throw Error(name + ": " + label + " (current) varies from " + number_text(low) + " to " +
+                number_text(high) + " A within the run (1st to 99th percentile); mrid fits one "
+                "constant current per run — fit a window where it is constant (window_s), or split the record");
+  if (mean < -tolerance)
+    throw Error(name + ": " + label + " (current) reads " + number_text(mean) +
+                " A; a coil current is >= 0 (check [calibration] current_a_per_volt)");
+  const double channel = std::max(0.0, std::round(mean * 1000.0) / 1000.0);
+  if (!entry.current_a) return channel;
+  if (std::abs(channel - *entry.current_a) > tolerance)
+    warnings.push_back(name + ": current_a = " + number_text(*entry.current_a) + " A but " + label +
+                       " reads " + number_text(channel) + " A; using current_a");
+  return *entry.current_a;
+}
+
+RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry, CsvCache& cache,
+                      std::vector<std::string>& warnings) {
   const CsvReadOptions options = csv_options(m, entry);
   const CsvTable& table = cached_csv(cache, entry, options);
   const Acquisition rows = csv_rows(table, entry);
   RunTrace run;
   run.file = entry.file;
-  run.current_a = entry.current_a;
   run.segment = entry.segment;
   run.window_s = entry.window_s;
   run.displacement_mm = rows_of(table.columns[0], rows) * m.displacement_mm_per_volt;
   run.force_n = rows_of(table.columns[1], rows) * m.force_n_per_volt;
   const std::string name = run_label(entry.file, entry.segment);
+  const std::size_t current_column = entry.columns.time ? 3 : 2;
+  run.current_a = run_current(entry, entry.columns.current ? &table.columns[current_column] : nullptr,
+                              rows, m.current_a_per_volt, "column '", name, warnings);
   if (entry.columns.time) {
     const auto where = [&](Eigen::Index row) {
       return entry.file.string() + ":" +
@@ -211,16 +254,25 @@ RunTrace mat_run(const fs::path& file, double current_a, const std::vector<Eigen
 MatVectorRequest manifest_mat_request(const ManifestRun& entry) {
   MatVectorRequest request{entry.file, {entry.columns.displacement, entry.columns.force}};
   if (entry.columns.time) request.names.push_back(*entry.columns.time);
+  if (entry.columns.current) request.names.push_back(*entry.columns.current);
   return request;
 }
 
 // `volts` as asked for by manifest_mat_request.
 RunTrace manifest_mat_run(const Manifest& m, const ManifestRun& entry,
-                          const std::vector<Eigen::VectorXd>& volts) {
+                          const std::vector<Eigen::VectorXd>& volts, std::vector<std::string>& warnings) {
   const RunColumns& c = entry.columns;
-  RunTrace run = mat_run(entry.file, entry.current_a, volts, c.displacement, c.force,
+  RunTrace run = mat_run(entry.file, 0.0, volts, c.displacement, c.force,
                          m.displacement_mm_per_volt, m.force_n_per_volt);
   run.window_s = entry.window_s;
+  const Eigen::VectorXd* current = c.current ? &volts[c.time ? 3 : 2] : nullptr;
+  if (current) check_finite(*current, entry.file, "variable '" + *c.current + "'");
+  if (current && current->size() != run.displacement_mm.size())
+    throw Error(entry.file.string() + ": variable '" + *c.current + "' has " +
+                std::to_string(current->size()) + " samples but '" + c.displacement + "' has " +
+                std::to_string(run.displacement_mm.size()));
+  run.current_a = run_current(entry, current, {0, static_cast<size_t>(run.displacement_mm.size())},
+                              m.current_a_per_volt, "variable '", entry.file.string(), warnings);
   if (c.time) {
     const Eigen::VectorXd& time = volts[2];
     check_finite(time, entry.file, "variable '" + *c.time + "'");
@@ -275,9 +327,9 @@ Campaign load_manifest_campaign(const fs::path& manifest_file) {
   CsvCache csv_tables;
   for (const auto& entry : m.runs) {
     if (has_extension(entry.file, ".mat"))
-      campaign.runs.push_back(manifest_mat_run(m, entry, mat_volts[next_mat++]));
+      campaign.runs.push_back(manifest_mat_run(m, entry, mat_volts[next_mat++], campaign.warnings));
     else
-      campaign.runs.push_back(load_csv_run(m, entry, csv_tables));
+      campaign.runs.push_back(load_csv_run(m, entry, csv_tables, campaign.warnings));
   }
   return campaign;
 }

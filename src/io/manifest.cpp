@@ -138,7 +138,8 @@ void read_top_level(const Context& ctx, const toml::table& root, Manifest& m) {
 void read_calibration(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "calibration");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "calibration", {"displacement_mm_per_volt", "force_n_per_volt"});
+  warn_unknown_keys(ctx, *t, "calibration",
+                    {"displacement_mm_per_volt", "force_n_per_volt", "current_a_per_volt"});
   // A negative factor is a legitimate sign flip (load cell mounted the other
   // way round); zero would erase the channel.
   const auto nonzero = [](double v) { return v != 0.0; };
@@ -149,6 +150,10 @@ void read_calibration(const Context& ctx, const toml::table& root, Manifest& m) 
   check(ctx, *t, "force_n_per_volt", "calibration.force_n_per_volt", f, nonzero, "must not be 0");
   if (d) m.displacement_mm_per_volt = *d;
   if (f) m.force_n_per_volt = *f;
+  const auto i = number(ctx, *t, "current_a_per_volt", "calibration.current_a_per_volt");
+  check(ctx, *t, "current_a_per_volt", "calibration.current_a_per_volt", i,
+        [](double v) { return v > 0.0; }, "must be > 0 (A per volt of the current channel)");
+  if (i) m.current_a_per_volt = *i;
 }
 
 // Two of a run's columns naming one header column would read it twice (or as
@@ -158,7 +163,8 @@ void check_distinct_columns(const Context& ctx, const toml::table& t, const std:
                             const RunColumns& c) {
   const std::pair<const char*, const std::string*> named[] = {
       {"displacement", &c.displacement}, {"force", &c.force},
-      {"time", c.time ? &*c.time : nullptr}, {"events", c.events ? &*c.events : nullptr}};
+      {"time", c.time ? &*c.time : nullptr}, {"events", c.events ? &*c.events : nullptr},
+      {"current", c.current ? &*c.current : nullptr}};
   const auto key_of = [&](const char* name) {
     return (t.contains(name) ? prefix : std::string("columns")) + "." + name;
   };
@@ -173,20 +179,21 @@ void check_distinct_columns(const Context& ctx, const toml::table& t, const std:
   }
 }
 
-// displacement/force/time/events from `t` over `base`.
+// displacement/force/time/events/current from `t` over `base`.
 RunColumns read_column_names(const Context& ctx, const toml::table& t, const std::string& prefix,
                              RunColumns base) {
-  warn_unknown_keys(ctx, t, prefix, {"displacement", "force", "time", "events"});
+  warn_unknown_keys(ctx, t, prefix, {"displacement", "force", "time", "events", "current"});
   if (auto d = text(ctx, t, "displacement", prefix + ".displacement")) base.displacement = *d;
   if (auto f = text(ctx, t, "force", prefix + ".force")) base.force = *f;
   if (auto time = text(ctx, t, "time", prefix + ".time")) base.time = time;
   if (auto events = text(ctx, t, "events", prefix + ".events")) base.events = events;
+  if (auto current = text(ctx, t, "current", prefix + ".current")) base.current = current;
   check_distinct_columns(ctx, t, prefix, base);
   return base;
 }
 
 RunColumns top_level_columns(const Manifest& m) {
-  return {m.displacement_column, m.force_column, m.time_column, m.events_column};
+  return {m.displacement_column, m.force_column, m.time_column, m.events_column, m.current_column};
 }
 
 void read_columns(const Context& ctx, const toml::table& root, Manifest& m) {
@@ -197,6 +204,7 @@ void read_columns(const Context& ctx, const toml::table& root, Manifest& m) {
   m.force_column = c.force;
   m.time_column = c.time;
   m.events_column = c.events;
+  m.current_column = c.current;
 }
 
 void read_csv_section(const Context& ctx, const toml::table& root, Manifest& m) {
@@ -410,12 +418,14 @@ ManifestRun read_run(const Context& ctx, const toml::table& run, const std::stri
                     {"file", "current_a", "segment", "sample_rate_hz", "window_s", "columns"});
   ManifestRun r;
   const auto current = number(ctx, run, "current_a", key + ".current_a");
-  if (!current) fail(ctx, &run, key + ".current_a", "missing (each [[run]] needs current_a = …)");
   check(ctx, run, "current_a", key + ".current_a", current, [](double v) { return v >= 0; },
         "must be >= 0 A");
-  r.current_a = *current;
+  r.current_a = current;
   r.file = resolve_run_file(ctx, run, key + ".file");
   r.columns = read_run_columns(ctx, run, key, m);
+  if (!current && !r.columns.current)
+    fail(ctx, &run, key + ".current_a",
+         "missing (each [[run]] needs current_a = …, or a current channel: [columns] current = \"…\")");
   r.segment = read_segment(ctx, run, key, r.columns);
   r.sample_rate_hz = positive(ctx, run, "sample_rate_hz", key + ".sample_rate_hz");
   r.window_s = read_window(ctx, run, key);

@@ -17,11 +17,12 @@ struct RunColumns {
   std::string force = "C2V";
   std::optional<std::string> time;    // seconds
   std::optional<std::string> events;  // text: DAQ Pause / DAQ Resume … (CSV only)
+  std::optional<std::string> current; // coil current (or the driver's command), per sample
 };
 
 struct ManifestRun {
   std::filesystem::path file;  // absolute (resolved against the manifest's folder)
-  double current_a = 0.0;
+  std::optional<double> current_a;  // required unless the run has a current channel
   std::optional<int> segment;                     // k-th acquisition of the file (0-based)
   std::optional<double> sample_rate_hz;           // the run's own; overrides the top-level one
   std::optional<std::array<double, 2>> window_s;  // [t0, t1] s from the run's first sample
@@ -56,10 +57,12 @@ struct Manifest {
   std::optional<double> sample_rate_hz;      // or a time column
   double displacement_mm_per_volt = 1.0;     // [calibration]
   double force_n_per_volt = 1000.0;          // [calibration]
+  double current_a_per_volt = 1.0;           // [calibration] the current driver's gain
   std::string displacement_column = "C1V";   // [columns] (CSV header or .mat variable)
   std::string force_column = "C2V";
   std::optional<std::string> time_column;    // [columns] time (seconds)
   std::optional<std::string> events_column;  // [columns] events (text column of DAQ events)
+  std::optional<std::string> current_column; // [columns] current (per-sample coil current)
   std::optional<long> csv_header_row;        // [csv] header_row (1-based file line)
   std::optional<double> stroke_frequency_hz; // [stroke] frequency_hz (detected when absent)
   std::optional<double> stroke_amplitude_mm; // [stroke] amplitude_mm (detected when absent)

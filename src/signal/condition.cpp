@@ -26,6 +26,13 @@ constexpr double kNoExcitationRelative = 1e-6;
 // this fraction of its amplitude, so noise around zero cannot add crossings.
 constexpr double kHysteresisFraction = 0.10;
 
+// A sinusoidal stroke crosses its mean at one interval; the intervals of a
+// random (white-noise) displacement scatter by half their median or more.
+// Lead-in, amplitude ramps and a skipped small cycle leave the median
+// absolute deviation of the intervals far below this.
+constexpr double kMaxCrossingScatter = 0.2;
+constexpr std::size_t kMinCrossingsForScatter = 6;
+
 // The seed's conditioning: butter(2, 0.09) → cut-off 0.09 × Nyquist = 0.045 × fs, and
 // MATLAB span 100:350 at 800 Hz.
 constexpr double kThesisCutoffPerSampleRate = 0.045;
@@ -249,6 +256,32 @@ Eigen::VectorXd differentiate(const Eigen::VectorXd& y, double dt) {
   return d;
 }
 
+namespace {
+
+// Refuses a displacement that is not a periodic stroke (white noise, random
+// road profiles) instead of inventing a stroke from its mean crossing rate.
+void require_periodic(const std::vector<double>& crossings, double sample_rate_hz, const std::string& file) {
+  if (crossings.size() < kMinCrossingsForScatter) return;
+  std::vector<double> intervals;
+  for (std::size_t i = 1; i < crossings.size(); ++i) intervals.push_back(crossings[i] - crossings[i - 1]);
+  const auto median_of = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  const double median = median_of(intervals);
+  std::vector<double> deviation;
+  for (double d : intervals) deviation.push_back(std::abs(d - median));
+  const double scatter = median_of(deviation) / median;
+  if (scatter <= kMaxCrossingScatter) return;
+  throw Error(file + ": the displacement is not a periodic stroke: the intervals between its " +
+              str(static_cast<Eigen::Index>(crossings.size())) + " upward mean crossings scatter by " +
+              str(std::round(100.0 * scatter)) + " % (median absolute deviation; median interval " +
+              str(median / sample_rate_hz) + " s), a sine's by a few %. mrid fits sinusoidal strokes; "
+              "random or white-noise excitation is not supported yet");
+}
+
+}  // namespace
+
 double estimate_stroke_period(const Eigen::VectorXd& x_mm, double sample_rate_hz,
                               const std::string& file) {
   require_sample_rate(sample_rate_hz, file);
@@ -271,6 +304,7 @@ double estimate_stroke_period(const Eigen::VectorXd& x_mm, double sample_rate_hz
                 " upward zero crossing(s) of the mean-removed displacement, need ≥ 2 "
                 "(one whole cycle)");
   }
+  require_periodic(crossings, sample_rate_hz, file);
   const double samples_per_cycle =
       (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
   return samples_per_cycle / sample_rate_hz;

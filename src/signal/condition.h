@@ -29,7 +29,8 @@ struct Span {
 
 // Stroke period of a roughly sinusoidal displacement [s], from the mean-removed
 // signal's upward zero crossings (sub-sample interpolated). Throws mrid::Error
-// naming `file` when the signal has no excitation or less than one cycle.
+// naming `file` when the signal has no excitation, less than one cycle, or
+// is not periodic (the crossing intervals scatter by over 20 %: white noise).
 double estimate_stroke_period(const Eigen::VectorXd& x_mm, double sample_rate_hz,
                               const std::string& file);
 
