@@ -9,6 +9,7 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <vector>
 
 #include "fit/fit_json.h"
 #include "fit_test_support.h"
@@ -149,14 +150,16 @@ TEST_CASE("inverse grids: exact where achievable, the closest achievable force e
       const double z = acc ? s.z_accel[j] : s.z_decel[j];
       const auto F = [&](double I) { return bouc_wen_force(m.at(I), x, v, z); };
       // Dense scan for the closest achievable force (10001 points: the force
-      // changes < 0.02 N between them, the tolerance below).
+      // changes < 0.02 N between them, the tolerance below), evaluated once
+      // per velocity and branch rather than once per demanded force.
+      std::vector<double> scan(10001);
+      for (int q = 0; q <= 10000; ++q) scan[static_cast<std::size_t>(q)] = F(1.1 * q / 10000);
       for (std::size_t k = 0; k < t.force_n.size(); ++k) {
         const double target = t.force_n[k], I = inv(j, k);
         REQUIRE(I >= 0.0);
         REQUIRE(I <= 1.1);
         double closest = INFINITY;
-        for (int q = 0; q <= 10000; ++q)
-          closest = std::min(closest, std::abs(F(1.1 * q / 10000) - target));
+        for (double f : scan) closest = std::min(closest, std::abs(f - target));
         if (sat(j, k) == kAchieved) {
           ++achieved;
           CHECK(std::abs(F(I) - target) < 1e-6);  // a root, to bisection precision
