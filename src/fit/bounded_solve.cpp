@@ -1,7 +1,6 @@
 #include "fit/bounded_solve.h"
 
 #include <map>
-#include <memory>
 #include <set>
 
 namespace mrid::fit_internal {

@@ -4,13 +4,11 @@
 #include <chrono>
 #include <vector>
 
+#include "core/statistics.h"
+
 namespace mrid::fit_internal {
 
-inline double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using mrid::median;  // core/statistics.h
 
 inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -168,32 +168,29 @@ Eigen::VectorXd rows_of(const Eigen::VectorXd& column, const Acquisition& rows) 
 
 // The run's constant coil current: the manifest's current_a, or the mean of
 // its current channel (× the driver's gain, rounded to 1 mA so that runs at
-// one driver setting share a current). A channel that varies within the run
-// is refused: a constant-current model fitted to a switching current misses
-// by tens of percent (white-noise tests switch it), and a time-varying fit
-// does not exist yet. Spikes do not count: the range is taken between the
-// 1st and 99th percentiles.
+// one driver setting share a current). A channel that varies within the
+// record is refused: a constant-current model fitted to a switching current
+// misses by tens of percent (white-noise tests switch it), and a
+// time-varying fit does not exist yet. Spikes do not count: the range is
+// taken between the 1st and 99th percentiles.
 double run_current(const ManifestRun& entry, const Eigen::VectorXd* volts, const Acquisition& rows,
                    double amps_per_volt, const std::string& kind, const std::string& name,
                    std::vector<std::string>& warnings) {
   if (!volts) return *entry.current_a;
   const std::string label = kind + *entry.columns.current + "'";
-  std::vector<double> amps(rows.end - rows.begin);
-  for (size_t i = 0; i < amps.size(); ++i) amps[i] = (*volts)[static_cast<Eigen::Index>(rows.begin + i)] * amps_per_volt;
-  if (amps.empty()) throw Error(name + ": " + label + " (current) has no samples");
-  std::vector<double> sorted = amps;
+  const Eigen::VectorXd amps = rows_of(*volts, rows) * amps_per_volt;
+  if (amps.size() == 0) throw Error(name + ": " + label + " (current) has no samples");
+  std::vector<double> sorted(amps.begin(), amps.end());
   std::sort(sorted.begin(), sorted.end());
   const auto at = [&](double q) { return sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))]; };
-  const double low = at(0.01), high = at(0.99);
-  double mean = 0.0;
-  for (double a : amps) mean += a / static_cast<double>(amps.size());
+  const double low = at(0.01), high = at(0.99), mean = amps.mean();
   // A driver's command is clean; a measured coil current carries ~10 mA of
   // noise and ripple: 20 mA or 5 % of the current is "constant".
   const double tolerance = std::max(0.02, 0.05 * std::abs(mean));
   if (high - low > tolerance)
     throw Error(name + ": " + label + " (current) varies from " + number_text(low) + " to " +
-                number_text(high) + " A within the run (1st to 99th percentile); mrid fits one "
-                "constant current per run — fit a window where it is constant (window_s), or split the record");
+                number_text(high) + " A within the record (1st to 99th percentile); mrid fits one "
+                "constant current per run (time-varying currents are not supported yet)");
   if (mean < -tolerance)
     throw Error(name + ": " + label + " (current) reads " + number_text(mean) +
                 " A; a coil current is >= 0 (check [calibration] current_a_per_volt)");

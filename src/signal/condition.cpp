@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/statistics.h"
 #include "signal/butterworth.h"
 #include "signal/steady.h"
 
@@ -264,19 +265,15 @@ void require_periodic(const std::vector<double>& crossings, double sample_rate_h
   if (crossings.size() < kMinCrossingsForScatter) return;
   std::vector<double> intervals;
   for (std::size_t i = 1; i < crossings.size(); ++i) intervals.push_back(crossings[i] - crossings[i - 1]);
-  const auto median_of = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-  };
-  const double median = median_of(intervals);
+  const double typical = median(intervals);
   std::vector<double> deviation;
-  for (double d : intervals) deviation.push_back(std::abs(d - median));
-  const double scatter = median_of(deviation) / median;
+  for (double d : intervals) deviation.push_back(std::abs(d - typical));
+  const double scatter = median(deviation) / typical;
   if (scatter <= kMaxCrossingScatter) return;
   throw Error(file + ": the displacement is not a periodic stroke: the intervals between its " +
               str(static_cast<Eigen::Index>(crossings.size())) + " upward mean crossings scatter by " +
               str(std::round(100.0 * scatter)) + " % (median absolute deviation; median interval " +
-              str(median / sample_rate_hz) + " s), a sine's by a few %. mrid fits sinusoidal strokes; "
+              str(typical / sample_rate_hz) + " s), a sine's by a few %. mrid fits sinusoidal strokes; "
               "random or white-noise excitation is not supported yet");
 }
 

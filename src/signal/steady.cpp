@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/statistics.h"
+
 namespace mrid {
 
 namespace {
@@ -15,13 +17,6 @@ constexpr double kArmFraction = 0.10;
 // Cycles this close to the largest amplitude define the held stroke; ramp
 // cycles are smaller, and the median over the candidates ignores a glitch.
 constexpr double kHeldAmplitudeFraction = 0.9;
-
-double median(std::vector<double> v) {
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  if (v.size() % 2) return *mid;
-  return 0.5 * (*mid + *std::max_element(v.begin(), mid));
-}
 
 struct HeldStroke {
   double high_mm, low_mm, period_samples;
