@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <map>
+#include <signal.h>
 #include <csignal>
 #include <stdexcept>
 #include <new>
@@ -12,6 +14,7 @@
 
 #include "core/error.h"
 #include "core/isolated.h"
+#include "core/process_pool.h"
 
 using mrid::IsolatedOutcome;
 using Kind = IsolatedOutcome::Kind;
@@ -110,4 +113,70 @@ TEST_CASE("signal_name spells the usual crash signals", "[core][isolated]") {
   CHECK(mrid::signal_name(SIGABRT) == "SIGABRT");
   CHECK(mrid::signal_name(SIGBUS) == "SIGBUS");
   CHECK(mrid::signal_name(SIGKILL) == "SIGKILL");
+}
+
+// ------------------------------------------------------------ run_process_pool
+
+namespace {
+volatile std::sig_atomic_t g_usr1 = 0;
+extern "C" void on_usr1(int) { g_usr1 = 1; }
+}  // namespace
+
+TEST_CASE("run_process_pool returns each task's result, its exception or how it died", "[core][pool]") {
+  std::map<std::size_t, mrid::TaskEnd> ends;
+  mrid::ProcessPoolOptions o;
+  o.jobs = 2;
+  // 200 kB is beyond a pipe's 64 kB: the parent must read while children write.
+  const std::string big(200000, 'x');
+  mrid::run_process_pool(
+      5, o,
+      [&](std::size_t i) -> std::string {
+        if (i == 1) throw mrid::Error("campaign 1: no runs");
+        if (i == 2) std::raise(SIGKILL);  // a crash no handler can intercept
+        if (i == 3) ::_exit(9);
+        return i == 4 ? big : "task " + std::to_string(i);
+      },
+      [&](std::size_t i, const mrid::TaskEnd& end) { ends[i] = end; });
+  REQUIRE(ends.size() == 5);
+  CHECK(ends[0].returned);
+  CHECK(ends[0].payload == "task 0");
+  CHECK_FALSE(ends[1].returned);
+  CHECK(ends[1].payload == "campaign 1: no runs");
+  CHECK_FALSE(ends[2].returned);
+  CHECK(ends[2].signal == SIGKILL);
+  CHECK_FALSE(ends[3].returned);
+  CHECK(ends[3].exit_status == 9);
+  CHECK(ends[4].returned);
+  CHECK(ends[4].payload == big);
+}
+
+TEST_CASE("run_process_pool starts no task after a stop and passes the stop on to running ones", "[core][pool]") {
+  // Installed in the parent, so each child has it from its first instruction.
+  struct sigaction sa {}, old {};
+  sa.sa_handler = on_usr1;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGUSR1, &sa, &old);
+  std::vector<std::size_t> order;
+  std::map<std::size_t, std::string> payloads;
+  mrid::ProcessPoolOptions o;
+  o.jobs = 2;
+  o.stop = [&] { return !order.empty(); };  // stop once the first task is done
+  o.forward_signal = SIGUSR1;
+  mrid::run_process_pool(
+      6, o,
+      [](std::size_t i) -> std::string {
+        if (i == 0) return "quick";
+        // Waits for the forwarded signal (a minute at most, so a failing
+        // test ends).
+        for (int k = 0; k < 6000 && !g_usr1; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        return g_usr1 ? "stopped" : "never told";
+      },
+      [&](std::size_t i, const mrid::TaskEnd& end) {
+        order.push_back(i);
+        payloads[i] = end.payload;
+      });
+  sigaction(SIGUSR1, &old, nullptr);
+  CHECK(order == std::vector<std::size_t>{0, 1});
+  CHECK(payloads[0] == "quick");
+  CHECK(payloads[1] == "stopped");
 }

@@ -1,17 +1,18 @@
 #include "batch/batch.h"
 #include "model/family/family.h"
 
+#include "core/isolated.h"
 #include "core/parallel.h"
+#include "core/process_pool.h"
 
 #include <algorithm>
+#include <csignal>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
-#include <mutex>
 #include <set>
 #include <sstream>
-#include <thread>
 #include <toml++/toml.h>
 
 #include "core/atomic_file.h"
@@ -330,11 +331,6 @@ std::string to_string(BatchStatus s) {
 
 namespace {
 
-// Campaign loading reads .mat files through matio (and HDF5 for v7.3 files),
-// which is not safe to call from several threads at once; loading is a small
-// part of a campaign's time, so it is serialised.
-std::mutex g_load_mutex;
-
 bool stop_requested(const BatchOptions& o) { return o.stop && o.stop->load(); }
 
 // What the outputs depend on besides the input bytes.
@@ -458,11 +454,6 @@ void draw_report(const BatchCampaign& bc, const fs::path& out_dir, const Campaig
   write_report(out_dir, ro);
 }
 
-Campaign load_serialised(const BatchCampaign& bc) {
-  const std::lock_guard<std::mutex> lock(g_load_mutex);
-  return load_campaign(bc.source);
-}
-
 bool wants_report(ReportPolicy p, bool failed) {
   return p == ReportPolicy::all || p == ReportPolicy::changed || (p == ReportPolicy::failed && failed);
 }
@@ -474,7 +465,7 @@ struct Fitted {
 
 // Fit, fit.json, tables, report (as the policy says); the stamp is the caller's.
 Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOptions& o, CampaignOutcome& c) {
-  Campaign campaign = load_serialised(bc);
+  Campaign campaign = load_campaign(bc.source);
   check_stop(o);
   const CampaignSettings effective = merge_settings(o.settings, campaign);
   const FitRecord record = fit_campaign_record(std::move(campaign), o.settings, o.tool_version);
@@ -527,7 +518,7 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
 // An up-to-date campaign under --report all: its report redrawn from its fit.json.
 void redraw_report(const BatchCampaign& bc, const fs::path& out_dir, const std::string& inputs,
                    const nlohmann::json& config, CampaignOutcome& c, const BatchOptions& o) {
-  const CampaignSettings effective = merge_settings(o.settings, load_serialised(bc));
+  const CampaignSettings effective = merge_settings(o.settings, load_campaign(bc.source));
   draw_report(bc, out_dir, effective, o);
   c.report_drawn = c.has_report = true;
   const auto stamp = read_stamp(out_dir / kBatchStampName);
@@ -616,6 +607,43 @@ std::vector<BatchCampaign> select_campaigns(const BatchOptions& o) {
   return chosen;
 }
 
+// A campaign's outcome as its worker process sends it back.
+nlohmann::json outcome_json(const CampaignOutcome& c) {
+  return {{"status", to_string(c.status)}, {"reason", c.reason},       {"runs", c.runs},
+          {"worst_nrmse", c.worst_nrmse},  {"seconds", c.seconds},     {"fit_seconds", c.fit_seconds},
+          {"converged", c.converged},      {"report_drawn", c.report_drawn}, {"has_report", c.has_report}};
+}
+
+BatchStatus status_named(const std::string& name) {
+  for (BatchStatus s : {BatchStatus::fitted, BatchStatus::skipped, BatchStatus::failed, BatchStatus::interrupted})
+    if (to_string(s) == name) return s;
+  throw Error("worker process: unknown campaign status '" + name + "'");
+}
+
+// `base` names the campaign; a worker that died says nothing else.
+CampaignOutcome outcome_of(const TaskEnd& end, const CampaignOutcome& base) {
+  CampaignOutcome c;
+  c.rel = base.rel, c.source = base.source, c.output = base.output;
+  c.status = BatchStatus::failed;
+  if (!end.returned) {
+    c.reason = end.signal != 0 ? "mrid crashed on this campaign (" + signal_name(end.signal) + "); `mrid fit` on it alone shows where"
+               : !end.payload.empty() ? end.payload
+                                      : "the worker process ended with exit status " + std::to_string(end.exit_status);
+    return c;
+  }
+  const nlohmann::json j = nlohmann::json::parse(end.payload);
+  c.status = status_named(j.at("status").get<std::string>());
+  c.reason = j.at("reason").get<std::string>();
+  c.runs = j.at("runs").get<int>();
+  c.worst_nrmse = j.at("worst_nrmse").get<double>();
+  c.seconds = j.at("seconds").get<double>();
+  c.fit_seconds = j.at("fit_seconds").get<double>();
+  c.converged = j.at("converged").get<bool>();
+  c.report_drawn = j.at("report_drawn").get<bool>();
+  c.has_report = j.at("has_report").get<bool>();
+  return c;
+}
+
 }  // namespace
 
 BatchResult run_batch(const BatchOptions& options) {
@@ -640,25 +668,23 @@ BatchResult run_batch(const BatchOptions& options) {
   // top would only contend.
   if (jobs > 1 && per_campaign.settings.threads == 0) per_campaign.settings.threads = 1;
 
-  std::atomic<std::size_t> next{0};
-  std::mutex done_mutex;
+  // Each campaign in a process of its own (see core/process_pool.h); its
+  // outcome comes back as JSON. A stop (SIGINT/SIGTERM) is passed on to the
+  // running campaigns, which finish their current step and clean up.
+  ProcessPoolOptions pool;
+  pool.jobs = jobs;
+  pool.stop = [&options] { return stop_requested(options); };
+  pool.forward_signal = SIGINT;
   std::size_t done = 0;
-  auto worker = [&] {
-    for (;;) {
-      if (stop_requested(options)) return;
-      const std::size_t i = next++;
-      if (i >= campaigns.size()) return;
-      CampaignOutcome outcome = process_campaign(campaigns[i], per_campaign);
-      const std::lock_guard<std::mutex> lock(done_mutex);
-      result.campaigns[i] = std::move(outcome);
-      ++done;
-      if (options.progress) options.progress({done, campaigns.size(), &result.campaigns[i]});
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int j = 1; j < jobs; ++j) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
+  run_process_pool(
+      campaigns.size(), pool,
+      [&](std::size_t i) { return outcome_json(process_campaign(campaigns[i], per_campaign)).dump(); },
+      [&](std::size_t i, const TaskEnd& end) {
+        CampaignOutcome& c = result.campaigns[i];
+        c = outcome_of(end, c);
+        ++done;
+        if (options.progress) options.progress({done, campaigns.size(), &c});
+      });
   result.interrupted = std::any_of(result.campaigns.begin(), result.campaigns.end(),
                                    [](const CampaignOutcome& c) { return c.status == BatchStatus::interrupted; });
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -1,5 +1,7 @@
 #include "core/isolated.h"
 
+#include "core/child_reply.h"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -29,20 +31,7 @@
 namespace mrid {
 namespace {
 
-constexpr char kReturned = 'R';
-constexpr char kThrew = 'T';
-constexpr char kOutOfMemory = 'M';
-constexpr int kChildWriteFailed = 120;
-
-void write_all_or_exit(int fd, const char* data, size_t size) {
-  while (size > 0) {
-    const ssize_t n = ::write(fd, data, size);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) ::_exit(kChildWriteFailed);
-    data += n;
-    size -= static_cast<size_t>(n);
-  }
-}
+using namespace child_reply;
 
 // Address space the process has mapped now (first field of /proc/self/statm, in pages).
 std::size_t mapped_bytes() {
@@ -84,19 +73,9 @@ void prepare_child(std::size_t memory_limit_bytes) {
 [[noreturn]] void run_child(int fd, const std::function<std::string()>& work,
                             std::size_t memory_limit_bytes) {
   prepare_child(memory_limit_bytes);
-  char status = kReturned;
   std::string payload;
-  try {
-    payload = work();
-  } catch (const std::bad_alloc&) {
-    status = kOutOfMemory;
-  } catch (const std::exception& e) {
-    status = kThrew;
-    payload = e.what();
-  } catch (...) {
-    status = kThrew;
-    payload = "unknown exception";
-  }
+  const char status = child_reply::run(work, payload);
+  if (status == kOutOfMemory) payload.clear();
   // The status byte, then the payload's length, so the parent can size its
   // buffer once instead of growing it page fault by page fault.
   const std::uint64_t length = payload.size();
