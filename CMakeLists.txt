@@ -15,6 +15,14 @@ option(MRID_BUILD_BENCH "Build the benchmarks in bench/" ON)
 # Link only the shared libraries a binary really uses: matio's HDF5 drags in
 # curl, gnutls, krb5 and ldap, whose loading cost ~25 ms at every start.
 add_link_options(-Wl,--as-needed)
+# No RPATH: every library mrid links is a system library the dynamic loader
+# finds in its default paths. matio's pkg-config names HDF5's
+# .../hdf5/serial/lib, which CMake put in the build tree's RUNPATH together
+# with an empty entry; an empty entry means the current directory, so mrid
+# looked for libglog.so.1 & co. in whatever folder it ran in (336 failed
+# opens at start, and a library planted in a data folder would have been
+# loaded).
+set(CMAKE_SKIP_RPATH ON)
 option(MRID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MRID_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
