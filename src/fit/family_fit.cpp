@@ -442,17 +442,22 @@ FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<Con
   parallel_for(runs.size(), thread_count(o.threads, runs.size()), [&](std::size_t i) {
     s.runs[i] = fit_family_run(family, runs[i], o, nested ? &nested->runs[i] : nullptr);
   });
-  const FamilyModel start = joint_start(family, runs, s.runs, o, nested ? &nested->joint.model : nullptr);
-  if (runs.size() == 1) {
-    s.joint.model = start;
-    s.joint.converged = s.runs[0].converged;
-    s.joint.termination = "one run: the joint model is that run's fit";
-    s.joint.rmse_n = s.runs[0].rmse_n;
-  } else {
-    s.joint = fit_family_joint(runs, start, o);
-  }
+  s.joint = fit_family_joint_stage(family, runs, s.runs, o, nested ? &nested->joint.model : nullptr);
   s.seconds = seconds_since(t0);
   return s;
+}
+
+FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<ConditionedRun>& runs,
+                                      const std::vector<FamilyRunFit>& fits, const FamilyFitOptions& o,
+                                      const FamilyModel* nested_joint) {
+  const FamilyModel start = joint_start(family, runs, fits, o, nested_joint);
+  if (runs.size() != 1) return fit_family_joint(runs, start, o);
+  FamilyJointFit joint;
+  joint.model = start;
+  joint.converged = fits[0].converged;
+  joint.termination = "one run: the joint model is that run's fit";
+  joint.rmse_n = fits[0].rmse_n;
+  return joint;
 }
 
 FamilyModel boucwen_family_model(const CurrentModel& m) {

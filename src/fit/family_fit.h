@@ -112,6 +112,12 @@ FamilyModel joint_start(const Family& family, const std::vector<ConditionedRun>&
 FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
                                 const FamilyFitOptions& options);
 
+// The joint stage of fit_family_campaign, after the per-run fits `fits`:
+// joint_start, then fit_family_joint (one run: that run's fit).
+FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<ConditionedRun>& runs,
+                                      const std::vector<FamilyRunFit>& fits, const FamilyFitOptions& options,
+                                      const FamilyModel* nested_joint = nullptr);
+
 // The thesis model's current-dependent model as the boucwen family's (its
 // saturation gauge: a thesis-mode model, fitted without a gauge, is rescaled).
 FamilyModel boucwen_family_model(const CurrentModel& model);

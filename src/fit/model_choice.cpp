@@ -78,14 +78,7 @@ FoldResult run_fold(const Family& family, const Fold& fold, const std::vector<Fa
       converged = converged && train_fits.back().converged;
     }
   }
-  const FamilyModel start = joint_start(family, fold.train, train_fits, single, nested_joint);
-  FamilyJointFit joint;
-  if (fold.train.size() == 1) {
-    joint.model = start;
-    joint.converged = train_fits.front().converged;
-  } else {
-    joint = fit_family_joint(fold.train, start, single);
-  }
+  const FamilyJointFit joint = fit_family_joint_stage(family, fold.train, train_fits, single, nested_joint);
   FoldResult r;
   r.seconds = joint.seconds;
   r.converged = converged && joint.converged;
@@ -123,40 +116,68 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
       if (families[i] == families[k]->nested() && sel.scores[i].error.empty()) return i;
     return std::nullopt;
   };
-  const std::size_t jobs = families.size() * folds.size();
-  std::vector<FoldResult> results(jobs);
-  std::vector<std::string> errors(jobs);
-  // Families that extend another start from its fits: those go second.
+  const std::size_t n = runs.size(), n_folds = folds.size();
+  std::vector<FoldResult> results(families.size() * n_folds);
+  std::vector<std::string> errors(results.size());
+  FamilyFitOptions single = o;
+  single.threads = 1;
+  // Every fit is a job of one thread, and the jobs of a stage run together:
+  // per family, 15 per-run fits of very different lengths on 2 threads, or
+  // 3 folds, would leave a core idle. Families that extend another start
+  // from its fits: those go second.
   for (const bool second : {false, true}) {
     std::vector<std::size_t> phase;
     for (std::size_t k = 0; k < families.size(); ++k)
       if ((families[k]->nested() != nullptr) == second) phase.push_back(k);
     for (std::size_t k : phase) {
-      FamilyScore& s = sel.scores[k];
-      s.family = families[k]->name();
-      s.parameters = families[k]->parameter_count();
-      try {
-        const auto inner = nested_index(k);
-        fits[k] = fit_family_campaign(*families[k], runs, o, inner ? &fits[*inner] : nullptr);
-      } catch (const std::exception& e) {
-        s.error = e.what();
-      }
+      sel.scores[k].family = families[k]->name();
+      sel.scores[k].parameters = families[k]->parameter_count();
+      fits[k].family = families[k];
+      fits[k].runs.resize(n);
     }
-    // Every (family, fold) joint fit of the phase is independent: in
-    // parallel, one thread each.
-    const std::size_t phase_jobs = phase.size() * folds.size();
-    parallel_for(phase_jobs, thread_count(o.threads, phase_jobs), [&](std::size_t q) {
-      const std::size_t k = phase[q / folds.size()], f = q % folds.size(), j = k * folds.size() + f;
-      if (!sel.scores[k].error.empty()) return;
+    std::vector<std::string> run_errors(phase.size() * n);
+    parallel_for(run_errors.size(), thread_count(o.threads, run_errors.size()), [&](std::size_t q) {
+      const std::size_t k = phase[q / n], i = q % n;
+      const auto inner = nested_index(k);
       try {
-        const auto inner = nested_index(k);
-        const FoldResult* nested = inner ? &results[*inner * folds.size() + f] : nullptr;
-        results[j] = run_fold(*families[k], folds[f], fits[k].runs, o,
-                              nested && errors[*inner * folds.size() + f].empty() ? &nested->model : nullptr);
+        fits[k].runs[i] = fit_family_run(*families[k], runs[i], single, inner ? &fits[*inner].runs[i] : nullptr);
+      } catch (const std::exception& e) {
+        run_errors[q] = e.what();
+      }
+    });
+    for (std::size_t q = 0; q < run_errors.size(); ++q)
+      if (!run_errors[q].empty() && sel.scores[phase[q / n]].error.empty()) sel.scores[phase[q / n]].error = run_errors[q];
+    // The campaign's joint fit (job 0 of a family) and each fold's.
+    const std::size_t per_family = 1 + n_folds;
+    std::vector<std::string> joint_errors(phase.size());
+    parallel_for(phase.size() * per_family, thread_count(o.threads, phase.size() * per_family), [&](std::size_t q) {
+      const std::size_t p = q / per_family, k = phase[p], f = q % per_family;
+      if (!sel.scores[k].error.empty()) return;
+      const auto inner = nested_index(k);
+      if (f == 0) {
+        try {
+          fits[k].joint = fit_family_joint_stage(*families[k], runs, fits[k].runs, single,
+                                                 inner ? &fits[*inner].joint.model : nullptr);
+        } catch (const std::exception& e) {
+          joint_errors[p] = e.what();
+        }
+        return;
+      }
+      const std::size_t j = k * n_folds + f - 1;
+      try {
+        const std::size_t nj = inner ? *inner * n_folds + f - 1 : 0;
+        const FamilyModel* nested = inner && errors[nj].empty() ? &results[nj].model : nullptr;
+        results[j] = run_fold(*families[k], folds[f - 1], fits[k].runs, o, nested);
       } catch (const std::exception& e) {
         errors[j] = e.what();
       }
     });
+    for (std::size_t p = 0; p < phase.size(); ++p) {
+      const std::size_t k = phase[p];
+      if (!joint_errors[p].empty() && sel.scores[k].error.empty()) sel.scores[k].error = joint_errors[p];
+      fits[k].seconds = fits[k].joint.seconds;
+      for (const FamilyRunFit& r : fits[k].runs) fits[k].seconds += r.seconds;
+    }
   }
   for (std::size_t k = 0; k < families.size(); ++k) {
     FamilyScore& s = sel.scores[k];
@@ -165,7 +186,7 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
     bool converged = fits[k].all_converged();
     s.seconds = fits[k].seconds;
     for (std::size_t f = 0; f < folds.size(); ++f) {
-      const std::size_t j = k * folds.size() + f;
+      const std::size_t j = k * n_folds + f;
       if (!errors[j].empty() && s.error.empty()) s.error = errors[j];
       held.insert(held.end(), results[j].nrmse.begin(), results[j].nrmse.end());
       converged = converged && results[j].converged;

@@ -32,7 +32,9 @@ template <int K>
 void z_with_jets(const FitData& d, const ShapeCoding& coding, const double* shape, int substeps,
                  Eigen::VectorXd& z, Eigen::MatrixXd& dz) {
   using J = ceres::Jet<double, K>;
-  J s[K];
+  // Room for the largest coding (4): decode_shape_t's branches for the other
+  // codings index past K, and GCC warns although they are never taken.
+  J s[4] = {J(0.0), J(0.0), J(0.0), J(0.0)};
   for (int i = 0; i < K; ++i) s[i] = J(shape[i], i);
   const ShapeT<J> sh = decode_shape_t<J>(coding, s);
   const Eigen::Index n = d.x().size();

@@ -110,7 +110,8 @@ std::string ValidationSummary::BriefReport() const {
   o << line;
   for (const RunValidation& r : runs) {
     std::string name = r.file.substr(r.file.find_last_of('/') + 1);
-    if (r.segment) name += "#" + std::to_string(*r.segment);
+    // append, not += "#" + …: GCC 12 warns falsely (-Wrestrict, PR 105329) on the latter.
+    if (r.segment) name.append("#").append(std::to_string(*r.segment));
     std::snprintf(line, sizeof line, "%-20s %7.3f %9.3f %8.3f %8.3f %9.5f\n", name.c_str(),
                   r.current_a, r.scores.rmse_n, 100 * r.scores.nrmse,
                   100 * r.scores.nrmse_offset_free, r.scores.r2);
