@@ -269,14 +269,26 @@ TEST_CASE("a current channel gives the run's current", "[io][campaign]") {
   CHECK_THAT(stated.warnings[0], Contains("steady.csv") && Contains("reads 0.5 A") && Contains("using current_a"));
 }
 
-TEST_CASE("a current that switches within a run is refused, naming the file and the column", "[io][campaign]") {
+TEST_CASE("a current that switches within a run is kept sample by sample", "[io][campaign]") {
   TempDir dir;
   // The command switches between 0 and 2.25 V every 0.25 s, as a white-noise test's does.
-  write_rig_export(dir / "switching.csv", [](int k) { return (k / 250) % 2 ? 2.25 : 0.0; });
+  const auto volts = [](int k) { return (k / 250) % 2 ? 2.25 : 0.0; };
+  write_rig_export(dir / "switching.csv", volts);
   write_file(dir / "campaign.toml", rig_manifest("[[run]]\nfile = \"switching.csv\"\n"));
+  const auto campaign = mrid::load_campaign(dir.path());
+  REQUIRE(campaign.runs.size() == 1);
+  const auto& run = campaign.runs[0];
+  REQUIRE(run.current_series_a.size() == run.displacement_mm.size());
+  // × the driver's gain of rig_manifest (0.4 A/V): 0 and 0.9 A, exactly.
+  for (Eigen::Index k = 0; k < run.current_series_a.size(); ++k)
+    REQUIRE(run.current_series_a[k] == Approx(0.4 * volts(static_cast<int>(k))).margin(1e-12));
+  CHECK(run.current_a == Approx(run.current_series_a.mean()).margin(5e-4));  // rounded to 1 mA
+
+  // A stated constant current contradicts the channel: which one is meant is the user's call.
+  write_file(dir / "campaign.toml", rig_manifest("[[run]]\nfile = \"switching.csv\"\ncurrent_a = 0.5\n"));
   CHECK_THROWS_WITH(mrid::load_campaign(dir.path()),
                     Contains("switching.csv") && Contains("column 'voltage'") && Contains("varies from 0 to 0.9 A") &&
-                        Contains("one constant current per run"));
+                        Contains("remove current_a"));
 }
 
 TEST_CASE("a run without current_a needs a current channel", "[io][campaign]") {

@@ -176,7 +176,7 @@ TEST_CASE("stroke period: a random displacement is not a stroke", "[signal][cond
     for (Eigen::Index k = 0; k < x.size(); ++k) x[k] += 0.5 / (1.0 + f) * std::sin(2 * kPi * f * k / kFs + p);
   }
   CHECK_THROWS_WITH(mrid::estimate_stroke_period(x, kFs, kFile),
-                    Contains(kFile) && Contains("not a periodic stroke") && Contains("not supported yet"));
+                    Contains(kFile) && Contains("not a periodic stroke") && Contains("without a stroke"));
 }
 
 TEST_CASE("stroke period: lead-in at rest and an amplitude ramp are still a stroke", "[signal][condition]") {

@@ -23,6 +23,10 @@ inline void add_settings_flags(CLI::App& cmd, CampaignSettings& s, bool& causal)
   cmd.add_option("--max-iterations", s.fit.max_iterations, "LM iterations per solve");
   cmd.add_option("--model", s.fit.model,
                  "Model family: " + family_names() + " (default boucwen, the thesis model)");
+  cmd.add_option("--current-lag-hz", s.fit.current_lag_hz,
+                 "Runs with a current channel: fix the coil's lag behind the driver (corner "
+                 "frequency eta/2pi, Hz; default: fitted)")
+      ->check(CLI::PositiveNumber);
 }
 
 // --degree NAME=D (repeatable): a family parameter's polynomial degree in the current.

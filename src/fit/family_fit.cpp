@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <sstream>
 
 #include "core/error.h"
@@ -40,6 +41,7 @@ ceres::Solver::Options solver_options(int max_iterations, int threads) {
   s.parameter_tolerance = 1e-8;
   s.num_threads = std::max(1, threads);
   s.logging_type = ceres::SILENT;
+  s.max_num_line_search_step_size_iterations = 0;
   return s;
 }
 
@@ -157,30 +159,69 @@ RunPath make_run_path(const ConditionedRun& run, int prelude_cycles) {
   RunPath p;
   p.dt_s = 1.0 / run.sample_rate_hz;
   const Eigen::Index first = run.span.first, count = run.span.count;
+  const bool varying = has_varying_current(run);
+  p.force_n = run.force_raw_n.segment(first, count);
+  if (!run.has_stroke) {
+    // No periodic state to settle into: the model starts at rest at the
+    // record's first sample and runs through everything before the span.
+    p.prelude = first;
+    p.x_mm = run.x_mm.head(first + count);
+    p.v_mm_s = run.v_mm_s.head(first + count);
+    if (varying) p.current_a = run.current_series_a.head(first + count);
+    return p;
+  }
   const auto period = std::max<Eigen::Index>(
       1, static_cast<Eigen::Index>(std::lround(run.sample_rate_hz / run.stroke_frequency_hz)));
-  Eigen::VectorXd px, pv;
-  if (first >= period) {
-    const Eigen::Index len = std::min<Eigen::Index>(first, prelude_cycles * period);
-    px = run.x_mm.segment(first - len, len);
-    pv = run.v_mm_s.segment(first - len, len);
-  } else {
+  // The prelude then the span of one channel.
+  const auto assemble = [&](const Eigen::VectorXd& y) {
+    Eigen::VectorXd out;
+    if (first >= period) {
+      const Eigen::Index len = std::min<Eigen::Index>(first, prelude_cycles * period);
+      out = y.segment(first - len, len + count);
+      return out;
+    }
     // The span holds whole cycles: its last one ends where the span begins.
     const Eigen::Index len = std::min(period, count);
-    px.resize(len * prelude_cycles);
-    pv.resize(len * prelude_cycles);
-    for (int c = 0; c < prelude_cycles; ++c) {
-      px.segment(c * len, len) = run.x_mm.segment(first + count - len, len);
-      pv.segment(c * len, len) = run.v_mm_s.segment(first + count - len, len);
-    }
-  }
-  p.prelude = px.size();
-  p.x_mm.resize(p.prelude + count);
-  p.v_mm_s.resize(p.prelude + count);
-  p.x_mm << px, run.x_mm.segment(first, count);
-  p.v_mm_s << pv, run.v_mm_s.segment(first, count);
-  p.force_n = run.force_raw_n.segment(first, count);
+    out.resize(len * prelude_cycles + count);
+    for (int c = 0; c < prelude_cycles; ++c) out.segment(c * len, len) = y.segment(first + count - len, len);
+    out.tail(count) = y.segment(first, count);
+    return out;
+  };
+  p.x_mm = assemble(run.x_mm);
+  p.v_mm_s = assemble(run.v_mm_s);
+  if (varying) p.current_a = assemble(run.current_series_a);
+  p.prelude = p.x_mm.size() - count;
   return p;
+}
+
+bool has_varying_current(const ConditionedRun& run) { return run.current_series_a.size() > 0; }
+
+std::vector<double> current_levels(const std::vector<ConditionedRun>& runs) {
+  std::vector<double> levels;
+  for (const auto& r : runs) {
+    if (!has_varying_current(r)) {
+      levels.push_back(r.current_a);
+      continue;
+    }
+    // 10 mA bins the current dwells in for at least 0.5 % of the record: a
+    // current switching between two settings visits two (its lag's
+    // transitions pass through the others briefly), a slow ramp many.
+    std::map<long, long> bins;
+    for (double i : r.current_series_a) ++bins[std::lround(i / 0.01)];
+    const auto n = static_cast<double>(r.current_series_a.size());
+    for (const auto& [bin, count] : bins)
+      if (static_cast<double>(count) >= 0.005 * n) levels.push_back(0.01 * static_cast<double>(bin));
+  }
+  return levels;
+}
+
+Eigen::VectorXd simulate_run_model(const FamilyModel& m, double eta, const RunPath& path, double current_a) {
+  Eigen::VectorXd f(path.force_n.size());
+  if (path.current_a.size())
+    m.family->simulate_model(m, eta, path.view(), f.data(), nullptr);
+  else
+    m.family->simulate(m.at(current_a).data(), path.view(), f.data(), nullptr);
+  return f;
 }
 
 FamilyFitOptions nested_options(const FamilyFitOptions& o) {
@@ -201,8 +242,10 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
   if (o.start.size() >= static_cast<std::size_t>(family.parameter_count())) {
     starts.push_back(user_start(family, std::vector<double>(family.parameter_count(), 0.0), o.start));
   } else {
-    // Start grids look at the span's first cycle only (with its prelude).
-    const auto cycle = static_cast<Eigen::Index>(std::ceil(run.sample_rate_hz / run.stroke_frequency_hz));
+    // Start grids look at the span's first cycle only (with its prelude);
+    // without a stroke, at its first second.
+    const auto cycle = static_cast<Eigen::Index>(
+        std::ceil(run.sample_rate_hz / (run.has_stroke ? run.stroke_frequency_hz : 1.0)));
     const SamplePath head = head_of(path.view(), std::min(n, cycle));
     if (const Family* inner = family.nested()) {
       const FamilyRunFit own = nested_fit ? FamilyRunFit{} : fit_family_run(*inner, run, nested_options(o));
@@ -309,18 +352,16 @@ FamilyModel start_model(const Family& family, const std::vector<FamilyRunFit>& r
 namespace {
 
 // Σ residual² of a model over the runs (no Jacobian): ranks joint starts.
-double model_ssr(const FamilyModel& m, const std::vector<RunPath>& paths, const std::vector<double>& currents) {
+double model_ssr(const FamilyModel& m, double eta, const std::vector<RunPath>& paths,
+                 const std::vector<double>& currents) {
   double ssr = 0.0;
-  for (std::size_t i = 0; i < paths.size(); ++i) {
-    const Eigen::VectorXd f = simulate_force(*m.family, m.at(currents[i]), paths[i].view());
-    ssr += (f - paths[i].force_n).squaredNorm();
-  }
+  for (std::size_t i = 0; i < paths.size(); ++i)
+    ssr += (simulate_run_model(m, eta, paths[i], currents[i]) - paths[i].force_n).squaredNorm();
   return std::isfinite(ssr) ? ssr : INFINITY;
 }
 
 // The nested family's joint model mapped into `family`: its parameters at
-// each run's current embedded, and polynomials of the family's degrees
-// through them.
+// each current embedded, and polynomials of the family's degrees through them.
 FamilyModel embed_model(const Family& family, const FamilyModel& nested, const std::vector<double>& currents,
                         const std::vector<int>& degrees) {
   std::vector<FamilyRunFit> points(currents.size());
@@ -330,6 +371,21 @@ FamilyModel embed_model(const Family& family, const FamilyModel& nested, const s
     points[i].std_error.assign(points[i].value.size(), 1.0);  // unweighted
   }
   return start_model(family, points, degrees);
+}
+
+// Coefficients up to `degrees` (zeros added): a start through fewer
+// currents than the joint model's degrees allow.
+FamilyModel pad_degrees(FamilyModel m, const std::vector<int>& degrees) {
+  for (std::size_t j = 0; j < m.coefficients.size(); ++j)
+    m.coefficients[j].resize(static_cast<std::size_t>(degrees[j] + 1), 0.0);
+  return m;
+}
+
+std::vector<ConditionedRun> select_runs(const std::vector<ConditionedRun>& runs, bool varying) {
+  std::vector<ConditionedRun> out;
+  for (const auto& r : runs)
+    if (has_varying_current(r) == varying) out.push_back(r);
+  return out;
 }
 
 }  // namespace
@@ -344,7 +400,8 @@ FamilyModel joint_start(const Family& family, const std::vector<ConditionedRun>&
   std::vector<RunPath> paths;
   for (const auto& r : runs) paths.push_back(make_run_path(r, o.prelude_cycles));
   FamilyModel embedded = embed_model(family, *nested_joint, I, degrees);
-  return model_ssr(embedded, paths, I) < model_ssr(start, paths, I) ? embedded : start;
+  const double inf = INFINITY;
+  return model_ssr(embedded, inf, paths, I) < model_ssr(start, inf, paths, I) ? embedded : start;
 }
 
 namespace {
@@ -394,22 +451,116 @@ class FamilyJointCost final : public ceres::CostFunction {
   mutable Eigen::MatrixXd jac_;
 };
 
+// A run with a current channel: the same coefficient blocks, then η.
+class FamilyVaryingCost final : public ceres::CostFunction {
+ public:
+  FamilyVaryingCost(const FamilyModel& layout, const RunPath& path, int threads)
+      : layout_(layout), path_(path), threads_(threads) {
+    set_num_residuals(static_cast<int>(path.force_n.size()));
+    for (const auto& c : layout.coefficients) mutable_parameter_block_sizes()->push_back(static_cast<int>(c.size()));
+    mutable_parameter_block_sizes()->push_back(1);
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    FamilyModel m = layout_;
+    const auto p = m.coefficients.size();
+    for (std::size_t j = 0; j < p; ++j)
+      std::copy_n(parameters[j], m.coefficients[j].size(), m.coefficients[j].begin());
+    const Eigen::Index n = path_.force_n.size();
+    const int columns = m.coefficient_count() + 1;
+    const bool any = jacobians != nullptr;
+    if (any) jac_.resize(n, columns);
+    SamplePath view = path_.view();
+    view.threads = threads_;
+    m.family->simulate_model(m, parameters[p][0], view, residuals, any ? jac_.data() : nullptr);
+    Eigen::Map<Eigen::VectorXd> r(residuals, n);
+    r -= path_.force_n;
+    if (!r.allFinite()) return false;
+    if (!any) return true;
+    int first = 0;
+    for (std::size_t j = 0; j <= p; ++j) {
+      const int size = j < p ? static_cast<int>(m.coefficients[j].size()) : 1;
+      if (jacobians[j])
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[j], n, size) =
+            jac_.middleCols(first, size);
+      first += size;
+    }
+    return true;
+  }
+
+ private:
+  const FamilyModel& layout_;
+  const RunPath& path_;
+  int threads_;
+  mutable Eigen::MatrixXd jac_;
+};
+
+constexpr double kMinEta = 1.0, kMaxEta = 1e6;  // 1/s: a lag from 0.16 Hz to 160 kHz
+
+// η's start: the best of a coarse scan at the start model (the lag of MR
+// current drivers is tens of Hz: Spencer et al. 1997 fitted η = 190 1/s).
+double scan_eta(const FamilyModel& m, const std::vector<RunPath>& paths, const std::vector<double>& currents) {
+  double best = 190.0, best_ssr = INFINITY;
+  for (double eta : {10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0, 10000.0}) {
+    const double ssr = model_ssr(m, eta, paths, currents);
+    if (ssr < best_ssr) best = eta, best_ssr = ssr;
+  }
+  return best;
+}
+
+// η's standard error from the joint Jacobian at the solution (HAC, as the
+// per-run fits' errors).
+double eta_std_error(ceres::Problem& problem, std::vector<double*> blocks) {
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = blocks;
+  double cost = 0.0;
+  std::vector<double> residuals;
+  ceres::CRSMatrix crs;
+  if (!problem.Evaluate(eo, &cost, &residuals, nullptr, &crs)) return NAN;
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int row = 0; row < crs.num_rows; ++row)
+    for (int k = crs.rows[static_cast<std::size_t>(row)]; k < crs.rows[static_cast<std::size_t>(row) + 1]; ++k)
+      J(row, crs.cols[static_cast<std::size_t>(k)]) = crs.values[static_cast<std::size_t>(k)];
+  const Eigen::VectorXd r = Eigen::Map<const Eigen::VectorXd>(residuals.data(), static_cast<Eigen::Index>(residuals.size()));
+  if (!J.allFinite() || !r.allFinite()) return NAN;
+  const Eigen::MatrixXd bread = normal_pseudo_inverse(J);
+  const Eigen::MatrixXd C = hac_covariance(bread, std::move(J), r);
+  return std::sqrt(std::max(0.0, C(C.rows() - 1, C.cols() - 1)));
+}
+
 }  // namespace
 
 FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
-                                const FamilyFitOptions& o) {
+                                const FamilyFitOptions& o, double start_eta) {
   const auto t0 = std::chrono::steady_clock::now();
   const Family& family = *start.family;
   std::vector<RunPath> paths;
   paths.reserve(runs.size());
   for (const auto& r : runs) paths.push_back(make_run_path(r, o.prelude_cycles));
+  const std::vector<double> I = currents_of(runs);
+  const bool varying = std::any_of(runs.begin(), runs.end(), has_varying_current);
   FamilyJointFit j;
   j.model = start;
+  j.eta_fixed = varying && o.current_lag_hz.has_value();
+  double eta = INFINITY;
+  if (j.eta_fixed)
+    eta = 2.0 * M_PI * *o.current_lag_hz;
+  else if (varying)
+    eta = std::isfinite(start_eta) ? std::clamp(start_eta, kMinEta, kMaxEta) : scan_eta(start, paths, I);
+  // Ceres evaluates the runs in parallel; cores it leaves idle go to the
+  // Jacobian columns of each long varying-current run.
+  const int threads = thread_count(o.threads, runs.size());
+  const int inner_threads = std::max(1, thread_count(o.threads, 1024) / threads);
   ceres::Problem problem;
   std::vector<double*> blocks;
   for (auto& c : j.model.coefficients) blocks.push_back(c.data());
-  for (std::size_t i = 0; i < runs.size(); ++i)
-    problem.AddResidualBlock(new FamilyJointCost(j.model, paths[i], runs[i].current_a), nullptr, blocks);
+  std::vector<double*> with_eta = blocks;
+  with_eta.push_back(&eta);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (paths[i].current_a.size())
+      problem.AddResidualBlock(new FamilyVaryingCost(j.model, paths[i], inner_threads), nullptr, with_eta);
+    else
+      problem.AddResidualBlock(new FamilyJointCost(j.model, paths[i], I[i]), nullptr, blocks);
+  }
   // Shared identity-link parameters keep their physical bounds.
   std::vector<BoundedEntry> bounded;
   for (int p = 0; p < family.parameter_count(); ++p) {
@@ -417,18 +568,55 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
     auto& c = j.model.coefficients[static_cast<std::size_t>(p)];
     if (c.size() == 1 && !spec.log_link) bound_entry(problem, c.data(), 1, 0, bounds_of(spec, o), bounded);
   }
-  BoundedSolve solved =
-      solve_holding_bounds(problem, solver_options(o.max_iterations, thread_count(o.threads, runs.size())), bounded);
+  if (varying) {
+    if (j.eta_fixed) {
+      problem.SetParameterBlockConstant(&eta);
+    } else {
+      bound_entry(problem, &eta, 1, 0, {kMinEta, kMaxEta}, bounded);
+    }
+  }
+  BoundedSolve solved = solve_holding_bounds(problem, solver_options(o.max_iterations, threads), bounded);
   const ceres::Solver::Summary& summary = solved.summary;
   j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
   j.termination = summary.message;
   j.iterations = solved.iterations;
+  j.eta_per_s = eta;
+  if (varying && !j.eta_fixed) j.eta_std_error = eta_std_error(problem, with_eta);
   std::size_t total = 0;
   for (const auto& p : paths) total += static_cast<std::size_t>(p.force_n.size());
   j.rmse_n = std::sqrt(2.0 * summary.final_cost / static_cast<double>(total));
   j.seconds = seconds_since(t0);
   return j;
 }
+
+namespace {
+
+FamilyVaryingRun describe_varying_run(const ConditionedRun& run, const FamilyJointFit& joint, int prelude_cycles) {
+  FamilyVaryingRun v;
+  v.file = run.file;
+  v.segment = run.segment;
+  v.current_min_a = run.current_series_a.minCoeff();
+  v.current_max_a = run.current_series_a.maxCoeff();
+  v.current_mean_a = run.current_series_a.mean();
+  v.has_stroke = run.has_stroke;
+  if (run.has_stroke) v.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
+  v.span_first = static_cast<long>(run.span.first);
+  v.span_count = static_cast<long>(run.span.count);
+  v.span_source = to_string(run.span_source);
+  v.sample_rate_hz = run.sample_rate_hz;
+  v.cutoff_hz = run.cutoff_hz;
+  v.x_offset_mm = run.x_offset_mm;
+  const RunPath path = make_run_path(run, prelude_cycles);
+  const Eigen::VectorXd r = simulate_run_model(joint.model, joint.eta_per_s, path, run.current_a) - path.force_n;
+  const double ssr = r.squaredNorm(), sst = (path.force_n.array() - path.force_n.mean()).square().sum();
+  v.rmse_n = std::sqrt(ssr / static_cast<double>(r.size()));
+  v.nrmse = v.rmse_n / path.force_n.cwiseAbs().maxCoeff();
+  v.r2 = 1.0 - ssr / sst;
+  v.warnings = run.warnings;
+  return v;
+}
+
+}  // namespace
 
 FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<ConditionedRun>& runs,
                                      const FamilyFitOptions& o, const FamilyFitSummary* nested) {
@@ -438,26 +626,50 @@ FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<Con
   if (family.nested() && !nested) nested = &own_nested.emplace(fit_family_campaign(*family.nested(), runs, nested_options(o)));
   FamilyFitSummary s;
   s.family = &family;
-  s.runs.resize(runs.size());
-  parallel_for(runs.size(), thread_count(o.threads, runs.size()), [&](std::size_t i) {
-    s.runs[i] = fit_family_run(family, runs[i], o, nested ? &nested->runs[i] : nullptr);
+  // Constant-current runs are fitted one by one; runs with a current channel
+  // only by the joint model (a constant fit of a switching current means
+  // nothing), which needs no per-run stage.
+  const std::vector<ConditionedRun> constant = select_runs(runs, false);
+  s.runs.resize(constant.size());
+  parallel_for(constant.size(), thread_count(o.threads, constant.size()), [&](std::size_t i) {
+    s.runs[i] = fit_family_run(family, constant[i], o, nested ? &nested->runs[i] : nullptr);
   });
-  s.joint = fit_family_joint_stage(family, runs, s.runs, o, nested ? &nested->joint.model : nullptr);
+  s.joint = fit_family_joint_stage(family, runs, s.runs, o, nested ? &nested->joint.model : nullptr,
+                                   nested ? nested->joint.eta_per_s : INFINITY);
+  for (const auto& r : runs)
+    if (has_varying_current(r)) s.varying.push_back(describe_varying_run(r, s.joint, o.prelude_cycles));
   s.seconds = seconds_since(t0);
   return s;
 }
 
 FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<ConditionedRun>& runs,
                                       const std::vector<FamilyRunFit>& fits, const FamilyFitOptions& o,
-                                      const FamilyModel* nested_joint) {
-  const FamilyModel start = joint_start(family, runs, fits, o, nested_joint);
-  if (runs.size() != 1) return fit_family_joint(runs, start, o);
-  FamilyJointFit joint;
-  joint.model = start;
-  joint.converged = fits[0].converged;
-  joint.termination = "one run: the joint model is that run's fit";
-  joint.rmse_n = fits[0].rmse_n;
-  return joint;
+                                      const FamilyModel* nested_joint, double nested_eta) {
+  const std::vector<ConditionedRun> constant = select_runs(runs, false);
+  if (constant.size() == runs.size()) {
+    const FamilyModel start = joint_start(family, runs, fits, o, nested_joint);
+    if (runs.size() != 1) return fit_family_joint(runs, start, o);
+    FamilyJointFit joint;
+    joint.model = start;
+    joint.converged = fits[0].converged;
+    joint.termination = "one run: the joint model is that run's fit";
+    joint.rmse_n = fits[0].rmse_n;
+    return joint;
+  }
+  // Runs with a current channel: the degrees follow the levels the current
+  // visits. The start is the nested family's joint model when there is one;
+  // otherwise polynomials through constant fits of every run (a varying run
+  // at its mean current: a rough start the joint fit moves from).
+  const std::vector<int> degrees = joint_degrees(family, o, current_levels(runs));
+  if (nested_joint && family.nested())
+    return fit_family_joint(runs, embed_model(family, *nested_joint, current_levels(runs), degrees), o, nested_eta);
+  std::vector<FamilyRunFit> start_fits = fits;
+  const std::vector<ConditionedRun> varying = select_runs(runs, true);
+  for (const auto& r : varying) start_fits.push_back(fit_family_run(family, r, o));
+  std::vector<ConditionedRun> ordered = constant;
+  ordered.insert(ordered.end(), varying.begin(), varying.end());
+  std::vector<int> start_degrees = joint_degrees(family, o, currents_of(ordered));
+  return fit_family_joint(runs, pad_degrees(start_model(family, start_fits, start_degrees), degrees), o);
 }
 
 FamilyModel boucwen_family_model(const CurrentModel& m) {
@@ -555,9 +767,22 @@ std::string FamilyFitSummary::BriefReport() const {
                   r.iterations, r.converged ? "yes" : "NO");
     o << cell;
   }
+  for (const auto& v : varying) {
+    std::string name = v.file.substr(v.file.find_last_of('/') + 1);
+    if (v.segment) name.append(1, '#').append(std::to_string(*v.segment));
+    char line[512];
+    std::snprintf(line, sizeof line, "%s: current %.3g … %.3g A, joint model only: rmse %.3f N, R2 %.5f\n",
+                  name.c_str(), v.current_min_a, v.current_max_a, v.rmse_n, v.r2);
+    o << line;
+  }
   std::snprintf(cell, sizeof cell, "joint model: rmse %.3f N (%s, %d iterations)\n", joint.rmse_n,
                 joint.converged ? "converged" : "NOT converged", joint.iterations);
   o << cell;
+  if (std::isfinite(joint.eta_per_s)) {
+    std::snprintf(cell, sizeof cell, "  current lag: eta %.4g 1/s (corner %.4g Hz) %s\n", joint.eta_per_s,
+                  joint.eta_per_s / (2 * M_PI), joint.eta_fixed ? "fixed" : "fitted");
+    o << cell;
+  }
   for (int j = 0; j < family->parameter_count(); ++j) {
     const auto& spec = family->parameters()[static_cast<std::size_t>(j)];
     o << "  " << (spec.log_link ? "ln " : "") << spec.name << "(I) =";

@@ -5,6 +5,7 @@
 // through the interface, the thesis model included (model choice compares them).
 #pragma once
 #include <Eigen/Core>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -25,6 +26,9 @@ struct FamilyFitOptions {
   // Start values and bounds by parameter name (the family's parameters).
   std::map<std::string, double> start, lower, upper;
   int prelude_cycles = 5;  // stroke cycles simulated before the span
+  // Runs with a current channel: the coil's lag behind the driver as a corner
+  // frequency η/2π ([model] current_lag_hz); unset = fitted.
+  std::optional<double> current_lag_hz;
 };
 
 // A run's path as the family fits see it: prelude then span (displacement
@@ -34,13 +38,17 @@ struct RunPath {
   Eigen::Index prelude = 0;
   double dt_s = 0.0;
   Eigen::VectorXd force_n;       // measured (unfiltered) force over the span
+  Eigen::VectorXd current_a;     // the driver's current, prelude + span, when it varies
   SamplePath view() const {
-    return {x_mm.data(), v_mm_s.data(), x_mm.size(), prelude, dt_s};
+    SamplePath p{x_mm.data(), v_mm_s.data(), x_mm.size(), prelude, dt_s};
+    if (current_a.size()) p.current_a = current_a.data();
+    return p;
   }
 };
 
 // The record before the span (up to `prelude_cycles` stroke periods), or the
-// span's last cycle repeated when the record has no cycle before it.
+// span's last cycle repeated when the record has no cycle before it. A
+// record without a stroke is simulated from its first sample (at rest there).
 RunPath make_run_path(const ConditionedRun& run, int prelude_cycles);
 
 struct FamilyRunFit {
@@ -63,8 +71,29 @@ struct FamilyRunFit {
   std::vector<std::string> warnings;
 };
 
+// A run with a varying current (a current channel): fitted by the joint
+// model only, as one residual block; what fit.json says about it.
+struct FamilyVaryingRun {
+  std::string file;
+  std::optional<int> segment;
+  double current_min_a = 0.0, current_max_a = 0.0, current_mean_a = 0.0;  // the driver's
+  bool has_stroke = false;
+  Stroke stroke;  // zero without a stroke
+  long span_first = 0, span_count = 0;
+  std::string span_source;
+  double sample_rate_hz = 0.0, cutoff_hz = 0.0, x_offset_mm = 0.0;
+  double rmse_n = 0.0, nrmse = 0.0, r2 = 0.0;  // under the joint model
+  std::vector<std::string> warnings;
+};
+
 struct FamilyJointFit {
   FamilyModel model;
+  // The coil current's lag u̇ = −η(u − i) behind the driver (runs with a
+  // current channel only; ∞ otherwise), its standard error, and whether the
+  // user fixed it.
+  double eta_per_s = std::numeric_limits<double>::infinity();
+  double eta_std_error = std::numeric_limits<double>::quiet_NaN();
+  bool eta_fixed = false;
   bool converged = false;
   std::string termination;
   int iterations = 0;
@@ -74,7 +103,8 @@ struct FamilyJointFit {
 
 struct FamilyFitSummary {
   const Family* family = nullptr;
-  std::vector<FamilyRunFit> runs;
+  std::vector<FamilyRunFit> runs;           // constant-current runs, fitted one by one
+  std::vector<FamilyVaryingRun> varying;    // runs with a varying current (joint model only)
   FamilyJointFit joint;
   double seconds = 0.0;
   bool all_converged() const;
@@ -87,6 +117,18 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
                             const FamilyFitOptions& options, const FamilyRunFit* nested_fit = nullptr);
 
 std::vector<double> currents_of(const std::vector<ConditionedRun>& runs);
+
+// The current levels the runs visit: each constant run's current, and the
+// levels a varying current dwells at (held for ≥ 2 % of its record, to
+// 10 mA) — what bounds the polynomial degrees.
+std::vector<double> current_levels(const std::vector<ConditionedRun>& runs);
+
+bool has_varying_current(const ConditionedRun& run);
+
+// The force of the joint model along a run's path: at its constant current,
+// or following its current channel through the lag η.
+Eigen::VectorXd simulate_run_model(const FamilyModel& model, double eta_per_s, const RunPath& path,
+                                   double current_a);
 
 // The joint model's polynomial degrees: the options' or the family's, lowered
 // to (distinct currents − 1).
@@ -108,15 +150,21 @@ FamilyModel joint_start(const Family& family, const std::vector<ConditionedRun>&
                         const std::vector<FamilyRunFit>& fits, const FamilyFitOptions& options,
                         const FamilyModel* nested_joint = nullptr);
 
-// The joint model fitted to every run's span from `start`.
+// The joint model fitted to every run's span from `start` (runs with a
+// current channel also fit η, from `start_eta` or a scan when it is not
+// finite, unless options.current_lag_hz fixes it).
 FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
-                                const FamilyFitOptions& options);
+                                const FamilyFitOptions& options,
+                                double start_eta = std::numeric_limits<double>::infinity());
 
 // The joint stage of fit_family_campaign, after the per-run fits `fits`:
 // joint_start, then fit_family_joint (one run: that run's fit).
+// Runs with a current channel take no per-run fits (`fits` covers the
+// constant-current runs, in order); the nested model's η starts theirs.
 FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<ConditionedRun>& runs,
                                       const std::vector<FamilyRunFit>& fits, const FamilyFitOptions& options,
-                                      const FamilyModel* nested_joint = nullptr);
+                                      const FamilyModel* nested_joint = nullptr,
+                                      double nested_eta = std::numeric_limits<double>::infinity());
 
 // The thesis model's current-dependent model as the boucwen family's (its
 // saturation gauge: a thesis-mode model, fitted without a gauge, is rescaled).

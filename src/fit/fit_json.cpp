@@ -88,7 +88,9 @@ json run_meta_json(const Fit& f) {
             {"sample_rate_hz", f.sample_rate_hz},
             {"cutoff_hz", f.cutoff_hz},
             {"x_offset_mm", f.x_offset_mm},
-            {"stroke", {{"frequency_hz", f.stroke.frequency_hz}, {"amplitude_mm", f.stroke.amplitude_mm}}},
+            {"stroke", f.stroke.frequency_hz > 0 ? json{{"frequency_hz", f.stroke.frequency_hz},
+                                                        {"amplitude_mm", f.stroke.amplitude_mm}}
+                                                  : json(nullptr)},  // null: the record has no stroke
             {"span", span_json(f)},
             {"identifiability", identifiability_json(f.identifiability)},
             {"warnings", f.warnings}};
@@ -174,9 +176,15 @@ json to_json(const FamilyJointFit& joint) {
     params[f.parameters()[static_cast<std::size_t>(i)].name] = {
         {"coefficients", joint.model.coefficients[static_cast<std::size_t>(i)]},
         {"link", joint.model.log_link[static_cast<std::size_t>(i)] ? "log" : "identity"}};
-  return {{"family", f.name()}, {"parameters", params}, {"converged", joint.converged},
-          {"termination", joint.termination}, {"iterations", joint.iterations},
-          {"rmse_n", number(joint.rmse_n)}, {"seconds", joint.seconds}};
+  json j = {{"family", f.name()}, {"parameters", params}, {"converged", joint.converged},
+            {"termination", joint.termination}, {"iterations", joint.iterations},
+            {"rmse_n", number(joint.rmse_n)}, {"seconds", joint.seconds}};
+  if (std::isfinite(joint.eta_per_s))
+    j["current_lag"] = {{"eta_per_s", joint.eta_per_s},
+                        {"corner_hz", joint.eta_per_s / (2.0 * M_PI)},
+                        {"std_error_per_s", number(joint.eta_std_error)},
+                        {"fixed", joint.eta_fixed}};
+  return j;
 }
 
 FamilyJointFit family_joint_from_json(const json& m, const std::string& file) {
@@ -199,6 +207,14 @@ FamilyJointFit family_joint_from_json(const json& m, const std::string& file) {
   j.iterations = m.value("iterations", 0);
   j.rmse_n = m.contains("rmse_n") ? rd.num(m, "rmse_n", "model.") : NAN;
   j.seconds = m.value("seconds", 0.0);
+  if (m.contains("current_lag")) {
+    const json& lag = m["current_lag"];
+    j.eta_per_s = rd.num(lag, "eta_per_s", "model.current_lag.");
+    if (!(j.eta_per_s > 0)) throw Error(file + ": key 'model.current_lag.eta_per_s' must be > 0");
+    j.eta_std_error = lag.contains("std_error_per_s") && lag["std_error_per_s"].is_number()
+                          ? lag["std_error_per_s"].get<double>() : NAN;
+    j.eta_fixed = lag.value("fixed", false);
+  }
   return j;
 }
 
@@ -226,9 +242,32 @@ void write_family(json& j, const FamilyFitSummary& s) {
     runs.back()["params"] = named(f, r.value);
     runs.back()["std_error"] = named(f, r.std_error);
   }
+  json varying = json::array();
+  for (const FamilyVaryingRun& v : s.varying) {
+    json e = {{"file", v.file},
+              {"current", {{"channel", true}, {"min_a", v.current_min_a}, {"max_a", v.current_max_a},
+                           {"mean_a", v.current_mean_a}}},
+              {"stroke", v.has_stroke ? json{{"frequency_hz", v.stroke.frequency_hz},
+                                             {"amplitude_mm", v.stroke.amplitude_mm}}
+                                      : json(nullptr)},
+              {"span", {{"first_sample", v.span_first}, {"count", v.span_count}, {"source", v.span_source},
+                        {"t0_s", static_cast<double>(v.span_first) / v.sample_rate_hz},
+                        {"t1_s", static_cast<double>(v.span_first + v.span_count) / v.sample_rate_hz}}},
+              {"sample_rate_hz", v.sample_rate_hz},
+              {"cutoff_hz", v.cutoff_hz},
+              {"x_offset_mm", v.x_offset_mm},
+              {"rmse_n", number(v.rmse_n)},
+              {"nrmse", number(v.nrmse)},
+              {"r2", number(v.r2)},
+              {"warnings", v.warnings}};
+    if (v.segment) e["segment"] = *v.segment;
+    varying.push_back(std::move(e));
+  }
   j["family"] = family_json(f);
   j["gauge"] = f.gauge();
   j["runs"] = runs;
+  // Runs with a current channel: fitted by the joint model only, no per-run parameters.
+  j["varying_current_runs"] = varying;
   j["model"] = to_json(s.joint);
   j["converged"] = s.all_converged();
   j["seconds"] = s.seconds;
@@ -252,6 +291,35 @@ FamilyFitSummary read_family(const Reader& rd, const json& j) {
                                 : NAN);
     }
     s.runs.push_back(std::move(r));
+  }
+  if (j.contains("varying_current_runs") && j["varying_current_runs"].is_array()) {
+    const json& vr = j["varying_current_runs"];
+    for (std::size_t i = 0; i < vr.size(); ++i) {
+      const std::string where = "varying_current_runs[" + std::to_string(i) + "].";
+      const json& e = vr[i];
+      FamilyVaryingRun v;
+      v.file = rd.at(e, "file", where).get<std::string>();
+      if (e.contains("segment")) v.segment = e["segment"].get<int>();
+      const json& c = rd.at(e, "current", where);
+      v.current_min_a = rd.num(c, "min_a", where + "current.");
+      v.current_max_a = rd.num(c, "max_a", where + "current.");
+      v.current_mean_a = rd.num(c, "mean_a", where + "current.");
+      v.has_stroke = e.contains("stroke") && e["stroke"].is_object();
+      if (v.has_stroke) v.stroke = {rd.num(e["stroke"], "frequency_hz", where + "stroke."),
+                                    rd.num(e["stroke"], "amplitude_mm", where + "stroke.")};
+      const json& span = rd.at(e, "span", where);
+      v.span_first = span.value("first_sample", 0L);
+      v.span_count = span.value("count", 0L);
+      v.span_source = span.value("source", "");
+      v.sample_rate_hz = rd.num(e, "sample_rate_hz", where);
+      v.cutoff_hz = rd.num(e, "cutoff_hz", where);
+      v.x_offset_mm = e.value("x_offset_mm", 0.0);
+      v.rmse_n = e.contains("rmse_n") && e["rmse_n"].is_number() ? e["rmse_n"].get<double>() : NAN;
+      v.nrmse = e.contains("nrmse") && e["nrmse"].is_number() ? e["nrmse"].get<double>() : NAN;
+      v.r2 = e.contains("r2") && e["r2"].is_number() ? e["r2"].get<double>() : NAN;
+      if (e.contains("warnings")) v.warnings = e["warnings"].get<std::vector<std::string>>();
+      s.varying.push_back(std::move(v));
+    }
   }
   s.seconds = j.value("seconds", 0.0);
   return s;
@@ -363,7 +431,9 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
     r.strokes = {r.stroke};  // written before campaigns could hold several strokes
   }
   if (j.contains("model_selection")) r.selection = selection_from_json(rd, j["model_selection"]);
-  if (j.value("model_family", "boucwen") != "boucwen") {
+  // The boucwen family's record (runs with a current channel or without a
+  // stroke) has its "family" block, the thesis fitter's has not.
+  if (j.value("model_family", "boucwen") != "boucwen" || j.contains("family")) {
     r.family = read_family(rd, j);
     return r;
   }

@@ -39,8 +39,10 @@ std::string stroke_text(const Stroke& s) {
 // The same current twice at one stroke is a copy-paste slip in the manifest
 // (or a rerun): which one to fit is the user's call.
 void check_repeated_currents(const std::vector<ConditionedRun>& runs) {
+  const auto constant_stroke = [](const ConditionedRun& r) { return r.has_stroke && r.current_series_a.size() == 0; };
   for (std::size_t i = 0; i < runs.size(); ++i)
     for (std::size_t j = i + 1; j < runs.size(); ++j) {
+      if (!constant_stroke(runs[i]) || !constant_stroke(runs[j])) continue;
       if (std::abs(runs[i].current_a - runs[j].current_a) > 1e-9) continue;
       if (!same_stroke(stroke_of(runs[i]), stroke_of(runs[j]))) continue;
       char current[32];
@@ -50,6 +52,11 @@ void check_repeated_currents(const std::vector<ConditionedRun>& runs) {
                   stroke_text(stroke_of(runs[i])) +
                   "); a campaign may repeat a current only at different strokes");
     }
+}
+
+void relative_names(FamilyFitSummary& s, const std::filesystem::path& source) {
+  for (FamilyRunFit& f : s.runs) f.file = campaign_relative_name(f.file, source);
+  for (FamilyVaryingRun& f : s.varying) f.file = campaign_relative_name(f.file, source);
 }
 
 }  // namespace
@@ -64,6 +71,7 @@ bool same_stroke(const Stroke& a, const Stroke& b) {
 std::vector<Stroke> distinct_strokes(const std::vector<ConditionedRun>& runs) {
   std::vector<std::vector<Stroke>> groups;
   for (const ConditionedRun& run : runs) {
+    if (!run.has_stroke) continue;
     const Stroke s = stroke_of(run);
     auto g = std::find_if(groups.begin(), groups.end(),
                           [&](const std::vector<Stroke>& m) { return same_stroke(m.front(), s); });
@@ -97,6 +105,7 @@ CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSe
   s.fit.multistart = first_set(top.fit.multistart, base.fit.multistart);
   s.fit.max_iterations = first_set(top.fit.max_iterations, base.fit.max_iterations);
   s.fit.model = first_set(top.fit.model, base.fit.model);
+  s.fit.current_lag_hz = first_set(top.fit.current_lag_hz, base.fit.current_lag_hz);
   for (const auto& [k, v] : top.fit.degrees) s.fit.degrees[k] = v;
   s.fit.start = overlay(base.fit.start, top.fit.start);
   s.fit.lower = overlay(base.fit.lower, top.fit.lower);
@@ -192,6 +201,7 @@ FamilyFitOptions family_fit_options(const CampaignSettings& s, const Family& f, 
   o.start = s.fit.start;
   o.lower = s.fit.lower;
   o.upper = s.fit.upper;
+  o.current_lag_hz = s.fit.current_lag_hz;
   return o;
 }
 
@@ -228,6 +238,27 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
     trace.displacement_mm.resize(0);
     trace.force_n.resize(0);
   }
+  // Runs with a current channel or without a stroke are fitted through the
+  // family interface (the thesis model's own fitter needs constant-current
+  // strokes): the boucwen family is the same model in mrid's gauge.
+  const bool beyond_strokes = std::any_of(runs.begin(), runs.end(), [](const ConditionedRun& run) {
+    return has_varying_current(run) || !run.has_stroke;
+  });
+  if (beyond_strokes && s.thesis)
+    throw Error(campaign.source.string() + ": the thesis mode fits constant-current sinusoidal strokes "
+                "only; this campaign has runs with a varying current or without a stroke");
+  if (beyond_strokes && automatic)
+    throw Error(campaign.source.string() + ": --model auto cross-validates strokes and cycles; this "
+                "campaign has runs with a varying current or without a stroke: fit each family "
+                "with --model NAME and compare them with mrid validate on a held-out window");
+  if (beyond_strokes && !family) {
+    if (!s.fit.degrees.empty() || s.fit.free_n.value_or(false) || s.fit.multistart)
+      throw Error(campaign.source.string() + ": runs with a varying current or without a stroke are "
+                  "fitted as the boucwen family (parameters A, r, c0, k0, alpha, f0); thesis-model "
+                  "options (free n, multistart) do not apply");
+    family = &boucwen_family();
+    family_options = family_fit_options(s, *family, campaign.source.string());
+  }
   FitRecord r;
   r.tool_version = tool_version;
   r.campaign_name = campaign.name;
@@ -238,6 +269,7 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
   r.thesis = s.thesis;
   std::vector<double> f, a;
   for (const ConditionedRun& run : runs) {
+    if (!run.has_stroke) continue;
     f.push_back(run.stroke_frequency_hz);
     a.push_back(run.stroke_amplitude_mm);
   }
@@ -257,14 +289,14 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
     for (std::size_t k = 0; k < families.size(); ++k)
       if (families[k]->name() == r.selection->chosen && families[k] != &boucwen_family()) r.family = fits[k];
     if (r.family) {
-      for (FamilyRunFit& f : r.family->runs) f.file = campaign_relative_name(f.file, campaign.source);
+      relative_names(*r.family, campaign.source);
       return r;
     }
     family = nullptr;  // the thesis model is chosen: refitted below with its own fitter
   }
   if (family) {
     r.family = fit_family_campaign(*family, runs, family_options);
-    for (FamilyRunFit& f : r.family->runs) f.file = campaign_relative_name(f.file, campaign.source);
+    relative_names(*r.family, campaign.source);
     return r;
   }
   r.summary = fit_campaign(runs, fit_options(s));

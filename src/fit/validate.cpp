@@ -47,9 +47,13 @@ Eigen::VectorXd predict_force(const CurrentModel& model, const ConditionedRun& r
                         prediction_substeps(model, run));
 }
 
-Eigen::VectorXd predict_force(const FamilyModel& model, const ConditionedRun& run) {
-  const SamplePath path{run.x_mm.data(), run.v_mm_s.data(), run.x_mm.size(), 0, 1.0 / run.sample_rate_hz};
-  return simulate_force(*model.family, model.at(run.current_a), path);
+Eigen::VectorXd predict_force(const FamilyModel& model, const ConditionedRun& run, double eta_per_s) {
+  SamplePath path{run.x_mm.data(), run.v_mm_s.data(), run.x_mm.size(), 0, 1.0 / run.sample_rate_hz};
+  if (run.current_series_a.size() == 0) return simulate_force(*model.family, model.at(run.current_a), path);
+  path.current_a = run.current_series_a.data();
+  Eigen::VectorXd f(path.outputs());
+  model.family->simulate_model(model, eta_per_s, path, f.data(), nullptr);
+  return f;
 }
 
 namespace {
@@ -78,8 +82,8 @@ RunValidation validate_run(const CurrentModel& model, const ConditionedRun& run)
   return score_run(run, predict_force(model, run), prediction_substeps(model, run));
 }
 
-RunValidation validate_run(const FamilyModel& model, const ConditionedRun& run) {
-  return score_run(run, predict_force(model, run), 1);
+RunValidation validate_run(const FamilyModel& model, const ConditionedRun& run, double eta_per_s) {
+  return score_run(run, predict_force(model, run, eta_per_s), 1);
 }
 
 namespace {
@@ -125,8 +129,8 @@ std::string ValidationSummary::BriefReport() const {
 
 namespace {
 
-template <class Model>
-ValidationSummary validate_with(const Model& model, const Campaign& campaign,
+template <class Predict>
+ValidationSummary validate_with(const Predict& predict, const Campaign& campaign,
                                 const CampaignSettings& cli, ValidationSummary s) {
   if (campaign.runs.empty()) throw Error(campaign.source.string() + ": the campaign has no runs");
   const auto start = std::chrono::steady_clock::now();
@@ -137,7 +141,7 @@ ValidationSummary validate_with(const Model& model, const Campaign& campaign,
   s.conditioned = condition_campaign(campaign, condition_options(merge_settings(cli, campaign)));
   for (const ConditionedRun& run : s.conditioned) {
     s.warnings.insert(s.warnings.end(), run.warnings.begin(), run.warnings.end());
-    s.runs.push_back(validate_run(model, run));
+    s.runs.push_back(predict(run));
     s.runs.back().file = campaign_relative_name(run.file, campaign.source);
   }
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -150,14 +154,25 @@ ValidationSummary validate_campaign(const JointFit& joint, const Campaign& campa
                                     const CampaignSettings& cli) {
   ValidationSummary s;
   s.joint = joint;
-  return validate_with(joint.model, campaign, cli, std::move(s));
+  return validate_with([&](const ConditionedRun& run) { return validate_run(joint.model, run); }, campaign,
+                       cli, std::move(s));
 }
 
 ValidationSummary validate_campaign(const FamilyJointFit& joint, const Campaign& campaign,
                                     const CampaignSettings& cli) {
   ValidationSummary s;
   s.family_joint = joint;
-  return validate_with(joint.model, campaign, cli, std::move(s));
+  std::optional<std::string> no_lag;
+  ValidationSummary out = validate_with(
+      [&](const ConditionedRun& run) {
+        if (run.current_series_a.size() && !std::isfinite(joint.eta_per_s) && !no_lag)
+          no_lag = run.file + ": the model was fitted to constant currents and has no current lag; "
+                   "the current channel is applied without one";
+        return validate_run(joint.model, run, joint.eta_per_s);
+      },
+      campaign, cli, std::move(s));
+  if (no_lag) out.warnings.push_back(*no_lag);
+  return out;
 }
 
 ValidationSummary validate(const ValidateOptions& options) {

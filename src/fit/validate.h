@@ -10,6 +10,7 @@
 #pragma once
 #include <Eigen/Core>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -59,9 +60,12 @@ struct RunValidation {
 RunValidation validate_run(const CurrentModel& model, const ConditionedRun& run);
 
 // The same for any other model family (the model from the family's rest state
-// at the record's first sample).
-Eigen::VectorXd predict_force(const FamilyModel& model, const ConditionedRun& run);
-RunValidation validate_run(const FamilyModel& model, const ConditionedRun& run);
+// at the record's first sample). A run with a current channel follows it
+// through the coil's lag η (model/family/varying.h; ∞: no lag).
+Eigen::VectorXd predict_force(const FamilyModel& model, const ConditionedRun& run,
+                              double eta_per_s = std::numeric_limits<double>::infinity());
+RunValidation validate_run(const FamilyModel& model, const ConditionedRun& run,
+                           double eta_per_s = std::numeric_limits<double>::infinity());
 
 struct ValidationSummary {
   std::string tool_version;

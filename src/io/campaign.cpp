@@ -166,16 +166,16 @@ Eigen::VectorXd rows_of(const Eigen::VectorXd& column, const Acquisition& rows) 
                         static_cast<Eigen::Index>(rows.end - rows.begin));
 }
 
-// The run's constant coil current: the manifest's current_a, or the mean of
-// its current channel (× the driver's gain, rounded to 1 mA so that runs at
-// one driver setting share a current). A channel that varies within the
-// record is refused: a constant-current model fitted to a switching current
-// misses by tens of percent (white-noise tests switch it), and a
-// time-varying fit does not exist yet. Spikes do not count: the range is
-// taken between the 1st and 99th percentiles.
+// The run's coil current: the manifest's current_a, or its current channel
+// (× the driver's gain). A channel that stays within 20 mA or 5 % (between
+// its 1st and 99th percentiles: spikes do not count) is one constant current,
+// its mean rounded to 1 mA so that runs at one driver setting share a
+// current. A channel that varies (a white-noise test switching the current)
+// is kept per sample in `series` (the run's current_a is then its mean, for
+// labels), and the fit follows it.
 double run_current(const ManifestRun& entry, const Eigen::VectorXd* volts, const Acquisition& rows,
                    double amps_per_volt, const std::string& kind, const std::string& name,
-                   std::vector<std::string>& warnings) {
+                   std::vector<std::string>& warnings, Eigen::VectorXd& series) {
   if (!volts) return *entry.current_a;
   const std::string label = kind + *entry.columns.current + "'";
   const Eigen::VectorXd amps = rows_of(*volts, rows) * amps_per_volt;
@@ -187,13 +187,18 @@ double run_current(const ManifestRun& entry, const Eigen::VectorXd* volts, const
   // A driver's command is clean; a measured coil current carries ~10 mA of
   // noise and ripple: 20 mA or 5 % of the current is "constant".
   const double tolerance = std::max(0.02, 0.05 * std::abs(mean));
-  if (high - low > tolerance)
-    throw Error(name + ": " + label + " (current) varies from " + number_text(low) + " to " +
-                number_text(high) + " A within the record (1st to 99th percentile); mrid fits one "
-                "constant current per run (time-varying currents are not supported yet)");
-  if (mean < -tolerance)
-    throw Error(name + ": " + label + " (current) reads " + number_text(mean) +
+  if (mean < -tolerance || low < -std::max(0.02, 0.05 * std::abs(high)))
+    throw Error(name + ": " + label + " (current) reads " + number_text(high - low > tolerance ? low : mean) +
                 " A; a coil current is >= 0 (check [calibration] current_a_per_volt)");
+  if (high - low > tolerance) {
+    if (entry.current_a)
+      throw Error(name + ": current_a = " + number_text(*entry.current_a) + " A is set but " + label +
+                  " (current) varies from " + number_text(low) + " to " + number_text(high) +
+                  " A within the record (1st to 99th percentile); remove current_a to fit the "
+                  "varying current, or drop the current column to fit one constant current");
+    series = amps.cwiseMax(0.0);
+    return std::round(series.mean() * 1000.0) / 1000.0;
+  }
   const double channel = std::max(0.0, std::round(mean * 1000.0) / 1000.0);
   if (!entry.current_a) return channel;
   if (std::abs(channel - *entry.current_a) > tolerance)
@@ -216,7 +221,7 @@ RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry, CsvCache& cac
   const std::string name = run_label(entry.file, entry.segment);
   const std::size_t current_column = entry.columns.time ? 3 : 2;
   run.current_a = run_current(entry, entry.columns.current ? &table.columns[current_column] : nullptr,
-                              rows, m.current_a_per_volt, "column '", name, warnings);
+                              rows, m.current_a_per_volt, "column '", name, warnings, run.current_series_a);
   if (entry.columns.time) {
     const auto where = [&](Eigen::Index row) {
       return entry.file.string() + ":" +
@@ -269,7 +274,8 @@ RunTrace manifest_mat_run(const Manifest& m, const ManifestRun& entry,
                 std::to_string(current->size()) + " samples but '" + c.displacement + "' has " +
                 std::to_string(run.displacement_mm.size()));
   run.current_a = run_current(entry, current, {0, static_cast<size_t>(run.displacement_mm.size())},
-                              m.current_a_per_volt, "variable '", entry.file.string(), warnings);
+                              m.current_a_per_volt, "variable '", entry.file.string(), warnings,
+                              run.current_series_a);
   if (c.time) {
     const Eigen::VectorXd& time = volts[2];
     check_finite(time, entry.file, "variable '" + *c.time + "'");

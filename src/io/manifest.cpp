@@ -327,8 +327,9 @@ void read_fit(const Context& ctx, const toml::table& root, Manifest& m) {
 void read_model(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "model");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "model", {"family", "degrees"});
+  warn_unknown_keys(ctx, *t, "model", {"family", "degrees", "current_lag_hz"});
   m.fit.model = text(ctx, *t, "family", "model.family");
+  m.fit.current_lag_hz = positive(ctx, *t, "current_lag_hz", "model.current_lag_hz");
   const toml::node* node = t->get("degrees");
   if (!node) return;
   if (!node->is_table()) fail(ctx, node, "model.degrees", "expected a table ([model.degrees]), got " + type_name(*node));

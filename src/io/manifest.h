@@ -50,6 +50,7 @@ struct FitSettings {
   std::optional<int> max_iterations;    // [fit] max_iterations
   std::optional<std::string> model;     // [model] family: "boucwen" (default), another family, "auto"
   std::map<std::string, int> degrees;   // [model.degrees] alpha = 3, …: polynomial degree in I
+  std::optional<double> current_lag_hz; // [model] current_lag_hz: the coil's lag η/2π, fixed
 };
 
 struct Manifest {

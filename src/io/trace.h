@@ -13,6 +13,8 @@ struct RunTrace {
   double sample_rate_hz = 0.0;        // [Hz]
   Eigen::VectorXd displacement_mm;    // LVDT channel after calibration [mm]
   Eigen::VectorXd force_n;            // load-cell channel after calibration [N]
+  Eigen::VectorXd current_series_a;   // per-sample coil current when it varies (a current
+                                      // channel in a white-noise test); empty: current_a throughout
   std::optional<int> segment;         // which acquisition of `file` (manifest `segment`), if split
   std::optional<std::array<double, 2>> window_s;  // manifest `window_s`: [t0, t1] s from sample 0
 };

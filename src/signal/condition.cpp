@@ -179,8 +179,10 @@ Span explicit_span(Eigen::Index n, const SpanOptions& options, const std::string
 // record's first sample.
 Span window_span(Eigen::Index n, double sample_rate_hz, const std::array<double, 2>& window,
                  const std::string& file) {
-  const auto first = static_cast<Eigen::Index>(std::ceil(window[0] * sample_rate_hz - 1e-9));
-  const auto end = static_cast<Eigen::Index>(std::floor(window[1] * sample_rate_hz + 1e-9));
+  // A thousandth of a sample of slack: a rate read from a time column printed
+  // to 10 digits puts t1 = 20 s at 59999.99999 samples, not 60000.
+  const auto first = static_cast<Eigen::Index>(std::ceil(window[0] * sample_rate_hz - 1e-3));
+  const auto end = static_cast<Eigen::Index>(std::floor(window[1] * sample_rate_hz + 1e-3));
   if (end > n || first >= end - 2)
     throw Error(file + ": window_s = [" + str(window[0]) + ", " + str(window[1]) +
                 "] s is outside the record or shorter than 3 samples (the record lasts " +
@@ -259,28 +261,31 @@ Eigen::VectorXd differentiate(const Eigen::VectorXd& y, double dt) {
 
 namespace {
 
-// Refuses a displacement that is not a periodic stroke (white noise, random
-// road profiles) instead of inventing a stroke from its mean crossing rate.
-void require_periodic(const std::vector<double>& crossings, double sample_rate_hz, const std::string& file) {
-  if (crossings.size() < kMinCrossingsForScatter) return;
+// Why a displacement is not a periodic stroke (white noise, random road
+// profiles), or "" when it is one: a stroke is not invented from the mean
+// crossing rate of a random signal.
+std::string aperiodic_reason(const std::vector<double>& crossings, double sample_rate_hz) {
+  if (crossings.size() < kMinCrossingsForScatter) return "";
   std::vector<double> intervals;
   for (std::size_t i = 1; i < crossings.size(); ++i) intervals.push_back(crossings[i] - crossings[i - 1]);
   const double typical = median(intervals);
   std::vector<double> deviation;
   for (double d : intervals) deviation.push_back(std::abs(d - typical));
   const double scatter = median(deviation) / typical;
-  if (scatter <= kMaxCrossingScatter) return;
-  throw Error(file + ": the displacement is not a periodic stroke: the intervals between its " +
-              str(static_cast<Eigen::Index>(crossings.size())) + " upward mean crossings scatter by " +
-              str(std::round(100.0 * scatter)) + " % (median absolute deviation; median interval " +
-              str(typical / sample_rate_hz) + " s), a sine's by a few %. mrid fits sinusoidal strokes; "
-              "random or white-noise excitation is not supported yet");
+  if (scatter <= kMaxCrossingScatter) return "";
+  return "the displacement is not a periodic stroke: the intervals between its " +
+         str(static_cast<Eigen::Index>(crossings.size())) + " upward mean crossings scatter by " +
+         str(std::round(100.0 * scatter)) + " % (median absolute deviation; median interval " +
+         str(typical / sample_rate_hz) + " s), a sine's by a few %";
 }
 
-}  // namespace
+struct StrokeAnalysis {
+  double period_s = 0.0;   // 0 when the displacement is not a periodic stroke
+  double crossing_rate_hz = 0.0;  // upward mean crossings per second
+  std::string aperiodic;   // why it is not a stroke
+};
 
-double estimate_stroke_period(const Eigen::VectorXd& x_mm, double sample_rate_hz,
-                              const std::string& file) {
+StrokeAnalysis analyse_stroke(const Eigen::VectorXd& x_mm, double sample_rate_hz, const std::string& file) {
   require_sample_rate(sample_rate_hz, file);
   const Eigen::Index n = x_mm.size();
   if (n == 0) throw Error(file + ": displacement has no samples");
@@ -301,10 +306,24 @@ double estimate_stroke_period(const Eigen::VectorXd& x_mm, double sample_rate_hz
                 " upward zero crossing(s) of the mean-removed displacement, need ≥ 2 "
                 "(one whole cycle)");
   }
-  require_periodic(crossings, sample_rate_hz, file);
+  StrokeAnalysis a;
   const double samples_per_cycle =
       (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
-  return samples_per_cycle / sample_rate_hz;
+  a.crossing_rate_hz = sample_rate_hz / samples_per_cycle;
+  a.aperiodic = aperiodic_reason(crossings, sample_rate_hz);
+  if (a.aperiodic.empty()) a.period_s = samples_per_cycle / sample_rate_hz;
+  return a;
+}
+
+}  // namespace
+
+double estimate_stroke_period(const Eigen::VectorXd& x_mm, double sample_rate_hz,
+                              const std::string& file) {
+  const StrokeAnalysis a = analyse_stroke(x_mm, sample_rate_hz, file);
+  if (!a.aperiodic.empty())
+    throw Error(file + ": " + a.aperiodic + "; such a record is fitted as a record without a stroke "
+                "(condition_run), not as a sinusoidal stroke");
+  return a.period_s;
 }
 
 Span select_span(const Eigen::VectorXd& x_mm, double sample_rate_hz, double period_s,
@@ -391,6 +410,7 @@ const char* to_string(SpanSource s) {
     case SpanSource::kExplicit: return "explicit";
     case SpanSource::kThesis: return "thesis 100:350";
     case SpanSource::kSkip: return "skip cycles";
+    case SpanSource::kRecord: return "whole record";
   }
   return "?";
 }
@@ -408,12 +428,23 @@ ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& option
   out.segment = run.segment;
   out.sample_rate_hz = run.sample_rate_hz;
   out.force_raw_n = run.force_n;
-  const double period_s = estimate_stroke_period(run.displacement_mm, run.sample_rate_hz, file);
-  out.stroke_frequency_hz = 1.0 / period_s;
+  out.current_series_a = run.current_series_a;
+  if (out.current_series_a.size() && out.current_series_a.size() != run.displacement_mm.size())
+    throw Error(file + ": the current channel has " + str(out.current_series_a.size()) +
+                " samples but the displacement has " + str(run.displacement_mm.size()));
+  const StrokeAnalysis stroke = analyse_stroke(run.displacement_mm, run.sample_rate_hz, file);
+  out.has_stroke = stroke.aperiodic.empty();
+  if (!out.has_stroke && options.thesis)
+    throw Error(file + ": " + stroke.aperiodic + "; the thesis mode fits sinusoidal strokes only");
+  const double period_s = stroke.period_s;
+  // Without a stroke the cut-off follows the mean crossing rate (for a sine
+  // the two are the same): 9 × 29 Hz = 260 Hz for white noise to 50 Hz.
+  out.stroke_frequency_hz = out.has_stroke ? 1.0 / period_s : 0.0;
+  const double excitation_hz = out.has_stroke ? out.stroke_frequency_hz : stroke.crossing_rate_hz;
 
   // Thesis mode fixes the seed's causal filter whatever zero_phase/cutoff_hz say.
   out.zero_phase = options.thesis ? false : options.zero_phase;
-  out.cutoff_hz = chosen_cutoff_hz(options, out.stroke_frequency_hz, run.sample_rate_hz, file);
+  out.cutoff_hz = chosen_cutoff_hz(options, excitation_hz, run.sample_rate_hz, file);
   const Biquad lowpass = with_file(
       file, [&] { return design_butterworth_lowpass2(out.cutoff_hz, run.sample_rate_hz); });
   const auto apply = [&](const Eigen::VectorXd& y) {
@@ -442,11 +473,18 @@ ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& option
   } else if (options.thesis) {
     out.span = thesis_span(n, run.sample_rate_hz, file);
     out.span_source = SpanSource::kThesis;
+  } else if (!out.has_stroke) {
+    const Eigen::Index margin = edge_margin(n, out.sample_rate_hz, out.cutoff_hz);
+    out.span = Span{margin, n - 2 * margin, 0};
+    out.span_source = SpanSource::kRecord;
   } else {
     automatic_span(out, options, period_s, file);
   }
   const Eigen::VectorXd x_span = out.x_mm.segment(out.span.first, out.span.count);
-  out.stroke_amplitude_mm = (x_span.maxCoeff() - x_span.minCoeff()) / 2.0;
+  // Without a stroke: the amplitude of a sine with the same RMS (what start
+  // grids scale with), not the half range of the random signal's extremes.
+  out.stroke_amplitude_mm = out.has_stroke ? (x_span.maxCoeff() - x_span.minCoeff()) / 2.0
+                                           : std::sqrt(2.0) * std::sqrt((x_span.array() - x_span.mean()).square().mean());
   if (options.centre && !options.thesis) {
     out.x_offset_mm = x_span.mean();
     out.x_mm.array() -= out.x_offset_mm;

@@ -30,7 +30,8 @@ struct Span {
 // Stroke period of a roughly sinusoidal displacement [s], from the mean-removed
 // signal's upward zero crossings (sub-sample interpolated). Throws mrid::Error
 // naming `file` when the signal has no excitation, less than one cycle, or
-// is not periodic (the crossing intervals scatter by over 20 %: white noise).
+// is not periodic (the crossing intervals scatter by over 20 %: white noise;
+// condition_run fits such records as records without a stroke).
 double estimate_stroke_period(const Eigen::VectorXd& x_mm, double sample_rate_hz,
                               const std::string& file);
 
@@ -58,6 +59,7 @@ enum class SpanSource {
   kExplicit,  // [span] first/last_sample, --first-sample/--last-sample
   kThesis,    // the seed's 100:350
   kSkip,      // whole cycles after span.skip_cycles (the user's choice, or no steady part)
+  kRecord,    // a record without a stroke: all of it but the filter-edge margins
 };
 const char* to_string(SpanSource s);
 
@@ -73,8 +75,11 @@ struct ConditionedRun {
   Eigen::VectorXd a_mm_s2;           // acceleration from v_mm_s
   Eigen::VectorXd force_n;           // filtered force
   Eigen::VectorXd force_raw_n;       // calibrated, unfiltered force
+  Eigen::VectorXd current_series_a;  // per-sample coil current when it varies (io/trace.h); else empty
+  bool has_stroke = true;            // false: the displacement is not a periodic stroke (white
+                                     // noise); the span is a window, stroke_frequency_hz is 0
   double stroke_frequency_hz = 0.0;  // estimated from the data
-  double stroke_amplitude_mm = 0.0;  // half peak-to-peak over the span
+  double stroke_amplitude_mm = 0.0;  // half peak-to-peak over the span (no stroke: √2 × RMS)
   double x_offset_mm = 0.0;          // removed from x_mm: the LVDT's mean over the span, so that
                                      // k0·x and f0 are separable
   Span span;                         // the samples the fitter uses

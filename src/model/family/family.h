@@ -43,6 +43,12 @@ struct SamplePath {
   Eigen::Index prelude = 0;
   double dt_s = 0.0;
   const double* t_s = nullptr;  // sample times when they are not k·dt_s (tables' cycles)
+  // The driver's current at every sample, for runs with a current channel
+  // (Family::simulate_model); nullptr for a constant current.
+  const double* current_a = nullptr;
+  // Threads simulate_model may split its Jacobian's columns over (a long
+  // record in a single run's fit: the cores would idle otherwise).
+  int threads = 1;
   Eigen::Index outputs() const { return size - prelude; }
   double step_s(Eigen::Index k) const { return t_s ? t_s[k] - t_s[k - 1] : dt_s; }  // into sample k
 };
@@ -50,6 +56,8 @@ struct SamplePath {
 // The first `samples` outputs of `path` (with its prelude): start grids are
 // searched on one stroke cycle, which is cheap and enough to find the basin.
 SamplePath head_of(const SamplePath& path, Eigen::Index samples);
+
+struct FamilyModel;
 
 class Family {
  public:
@@ -65,6 +73,14 @@ class Family {
   // column-major, leading dimension outputs()).
   virtual void simulate(const double* theta, const SamplePath& path, double* force,
                         double* jacobian) const = 0;
+
+  // The current-dependent model along a path whose current varies
+  // (path.current_a, lagged by η: model/family/varying.h): θ at each sample
+  // is model.at(u). With `jacobian` also ∂F/∂(coefficients in
+  // model.flat() order, then η): outputs() × (coefficient_count() + 1),
+  // column-major.
+  virtual void simulate_model(const FamilyModel& model, double eta_per_s, const SamplePath& path,
+                              double* force, double* jacobian) const = 0;
 
   // Start values for a fit to `force` (outputs() samples) along `path`: a
   // few candidates, best first. `amplitude_mm` is the stroke's half range.

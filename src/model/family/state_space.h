@@ -16,7 +16,9 @@
 #include <array>
 #include <functional>
 
+#include "core/parallel.h"
 #include "model/family/family.h"
+#include "model/family/varying.h"
 
 namespace mrid {
 
@@ -46,14 +48,51 @@ class StateSpaceFamily final : public Family {
 
   void simulate(const double* theta, const SamplePath& path, double* force,
                 double* jacobian) const override {
-    if (!jacobian) return run<double>(theta, path, [&](Eigen::Index k, const double& f) { force[k] = f; });
+    const auto fixed = [](const auto* th) { return [th](Eigen::Index, bool) { return th; }; };
+    if (!jacobian)
+      return run<double>(fixed(theta), path, [&](Eigen::Index k, const double& f) { force[k] = f; });
     using J = ceres::Jet<double, M::kParams>;
     std::array<J, M::kParams> th;
     for (int i = 0; i < M::kParams; ++i) th[i] = J(theta[i], i);
     const Eigen::Index n = path.outputs();
-    run<J>(th.data(), path, [&](Eigen::Index k, const J& f) {
+    run<J>(fixed(th.data()), path, [&](Eigen::Index k, const J& f) {
       force[k] = f.a;
       for (int i = 0; i < M::kParams; ++i) jacobian[i * n + k] = f.v[i];
+    });
+  }
+
+  // θ(u) per sample (and at each interval's midpoint for the step); the
+  // Jacobian's columns come kParams at a time, one pass each.
+  void simulate_model(const FamilyModel& model, double eta_per_s, const SamplePath& path, double* force,
+                      double* jacobian) const override {
+    const LaggedCurrent c = lag_current(path.current_a, path.size, path.dt_s, eta_per_s);
+    const VaryingTheta vt(model);
+    if (!jacobian) {
+      std::array<double, M::kParams> th;
+      return run<double>(
+          [&](Eigen::Index k, bool mid) {
+            vt.values(mid ? interval_mean(c.u, k) : c.u[k], th.data());
+            return th.data();
+          },
+          path, [&](Eigen::Index k, const double& f) { force[k] = f; });
+    }
+    using J = ceres::Jet<double, M::kParams>;
+    const Eigen::Index n = path.outputs();
+    const int passes = (vt.columns() + M::kParams - 1) / M::kParams;
+    parallel_for(static_cast<std::size_t>(passes), std::clamp(path.threads, 1, passes), [&](std::size_t pass) {
+      const int q0 = static_cast<int>(pass) * M::kParams;
+      const int lanes = std::min(M::kParams, vt.columns() - q0);
+      std::array<J, M::kParams> th;
+      run<J>(
+          [&](Eigen::Index k, bool mid) {
+            if (mid) vt.jets(interval_mean(c.u, k), interval_mean(c.du_deta, k), q0, th.data());
+            else vt.jets(c.u[k], c.du_deta[k], q0, th.data());
+            return th.data();
+          },
+          path, [&](Eigen::Index k, const J& f) {
+            if (pass == 0) force[k] = f.a;
+            for (int i = 0; i < lanes; ++i) jacobian[(q0 + i) * n + k] = f.v[i];
+          });
     });
   }
 
@@ -63,14 +102,16 @@ class StateSpaceFamily final : public Family {
   }
 
  private:
-  template <typename T, typename Sink>
-  static void run(const T* theta, const SamplePath& p, Sink&& sink) {
+  // theta(k, mid): the parameters at sample k, or over the interval into it.
+  template <typename T, typename Theta, typename Sink>
+  static void run(Theta&& theta, const SamplePath& p, Sink&& sink) {
     std::array<T, std::max(1, M::kStates)> s;
-    M::rest(theta, s.data());
+    M::rest(theta(0, false), s.data());
     for (Eigen::Index k = 0; k < p.size; ++k) {
       if (k > 0)
-        M::step(theta, s.data(), Interval{p.step_s(k), p.x_mm[k - 1], p.x_mm[k], p.v_mm_s[k - 1], p.v_mm_s[k]});
-      if (k >= p.prelude) sink(k - p.prelude, M::force(theta, s.data(), p.x_mm[k], p.v_mm_s[k]));
+        M::step(theta(k, true), s.data(),
+                Interval{p.step_s(k), p.x_mm[k - 1], p.x_mm[k], p.v_mm_s[k - 1], p.v_mm_s[k]});
+      if (k >= p.prelude) sink(k - p.prelude, M::force(theta(k, false), s.data(), p.x_mm[k], p.v_mm_s[k]));
     }
   }
 

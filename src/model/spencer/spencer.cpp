@@ -17,7 +17,9 @@
 #include <type_traits>
 
 #include "model/boucwen/family.h"
+#include "core/parallel.h"
 #include "model/family/state_space.h"
+#include "model/family/varying.h"
 #include "model/spencer/equations.h"
 
 namespace mrid {
@@ -105,19 +107,28 @@ void step_interval(const T* p, const double* pv, T* s, double dt, double v0, dou
   }
 }
 
-template <class T, class Sink>
-void run_sdirk(const T* p, const SamplePath& path, const StepRule& rule, Sink&& sink) {
+// theta(k, mid): the parameters at sample k, or over the interval into it.
+template <class T, class Theta, class Sink>
+void run_sdirk(Theta&& theta, const SamplePath& path, const StepRule& rule, Sink&& sink) {
   double pv[kParams];
-  for (int i = 0; i < kParams; ++i) pv[i] = value_of(p[i]);
   T s[2] = {T(0.0), T(0.0)};  // rest: y = x, z = 0
   for (Eigen::Index k = 0; k < path.size; ++k) {
-    if (k > 0)
+    if (k > 0) {
+      const T* p = theta(k, true);
+      for (int i = 0; i < kParams; ++i) pv[i] = value_of(p[i]);
       step_interval(p, pv, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
                     rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1]));
+    }
     if (k < path.prelude) continue;
+    const T* p = theta(k, false);
     const T w = relative_velocity(p, s[0], s[1], T(path.v_mm_s[k]));
     sink(k - path.prelude, force(p, w, path.x_mm[k], path.v_mm_s[k]));
   }
+}
+
+template <class T>
+auto fixed(const T* theta) {
+  return [theta](Eigen::Index, bool) { return theta; };
 }
 
 // The same stepping in double with the sensitivities carried explicitly:
@@ -181,6 +192,89 @@ void run_sdirk_sensitivities(const double* p, const SamplePath& path, const Step
   }
 }
 
+// The same with parameters that follow a varying current: sensitivities to
+// the joint model's coefficients and η (VaryingTheta's columns), the
+// parameters' own partials chained through ∂θ/∂q at each stage.
+constexpr int kMaxColumns = 64;  // 8 parameters × degree ≤ 6 (the manifest's limit) + η
+
+struct SensitiveQ {
+  double u = 0.0, z = 0.0;
+  std::array<double, kMaxColumns> du{}, dz{};
+};
+
+struct VaryingStep {
+  const VaryingTheta& vt;
+  VaryingTheta::Point point;  // θ over the interval, at the coil's current there
+  int lo, hi;                 // the columns carried
+};
+
+void sensitive_stage_q(const double* p, const VaryingStep& st, const SensitiveQ& base, double v, double gh,
+                       SensitiveQ& Y) {
+  double y[2] = {Y.u, Y.z};
+  const double b[2] = {base.u, base.z};
+  solve_stage(p, p, b, v, gh, y);
+  Y.u = y[0];
+  Y.z = y[1];
+  const Linearization L = linearize(p, Y.u, Y.z, v);
+  const StageMatrix M(L, gh);
+  double wq[kMaxColumns], gq[kMaxColumns];
+  st.vt.chain(st.point, L.w_p, wq);
+  st.vt.chain(st.point, L.g_p, gq);
+  for (int i = st.lo; i < st.hi; ++i) M.solve(base.du[i] + gh * wq[i], base.dz[i] + gh * gq[i], Y.du[i], Y.dz[i]);
+}
+
+void sensitive_interval_q(const double* p, const VaryingStep& st, SensitiveQ& s, double dt, double v0, double v1,
+                          int k) {
+  const double h = dt / k, c = (1 - kGamma) / kGamma;
+  for (int j = 0; j < k; ++j) {
+    const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
+    SensitiveQ Y1 = s;
+    sensitive_stage_q(p, st, s, va, kGamma * h, Y1);
+    SensitiveQ base;
+    base.u = s.u + c * (Y1.u - s.u);
+    base.z = s.z + c * (Y1.z - s.z);
+    for (int i = st.lo; i < st.hi; ++i) {
+      base.du[i] = s.du[i] + c * (Y1.du[i] - s.du[i]);
+      base.dz[i] = s.dz[i] + c * (Y1.dz[i] - s.dz[i]);
+    }
+    SensitiveQ Y2 = Y1;
+    sensitive_stage_q(p, st, base, vb, kGamma * h, Y2);
+    s = Y2;
+  }
+}
+
+// Columns lo … hi−1 of J (and F when given): column groups are independent
+// given the state, so threads can share them (each solves the state itself).
+void run_varying_sensitivities(const VaryingTheta& vt, const LaggedCurrent& coil, const SamplePath& path,
+                               const StepRule& rule, double* F, double* J, int lo, int hi) {
+  SensitiveQ s;
+  double p[kParams];
+  const Eigen::Index n = path.outputs();
+  for (Eigen::Index k = 0; k < path.size; ++k) {
+    if (k > 0) {
+      const VaryingStep st{vt, vt.at(interval_mean(coil.u, k), interval_mean(coil.du_deta, k)), lo, hi};
+      sensitive_interval_q(st.point.theta, st, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
+                           rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1]));
+    }
+    if (k < path.prelude) continue;
+    const VaryingTheta::Point at_k = vt.at(coil.u[k], coil.du_deta[k]);
+    std::copy_n(at_k.theta, kParams, p);
+    const double v = path.v_mm_s[k], x = path.x_mm[k];
+    const Linearization L = linearize(p, s.u, s.z, v);
+    const Eigen::Index o = k - path.prelude;
+    if (F) F[o] = force(p, L.w, x, v);
+    // F = c1·(v − w) + k1·x + f0: its partials at fixed state, chained.
+    double fp[kParams];
+    for (int i = 0; i < kParams; ++i) fp[i] = -p[kC1] * L.w_p[i];
+    fp[kC1] += v - L.w;
+    fp[kK1] += x;
+    fp[kF0] += 1.0;
+    double fq[kMaxColumns];
+    vt.chain(at_k, fp, fq);
+    for (int i = lo; i < hi; ++i) J[i * n + o] = fq[i] - p[kC1] * (L.w_u * s.du[i] + L.w_z * s.dz[i]);
+  }
+}
+
 std::vector<ParameterSpec> specs() {
   const double inf = INFINITY;
   auto s = saturation_shape_specs();
@@ -213,15 +307,55 @@ class SpencerFamily final : public Family {
     if (integration_.method == SpencerIntegration::Method::kCvodes)
       return simulate_spencer_cvodes(theta, path, F, jacobian, integration_.cvodes);
     const StepRule rate{integration_.substep_mm, integration_.substep_rate_hz};
-    if (!jacobian) return run_sdirk(theta, path, rate, [&](Eigen::Index k, double f) { F[k] = f; });
+    if (!jacobian) return run_sdirk<double>(fixed(theta), path, rate, [&](Eigen::Index k, double f) { F[k] = f; });
     if (integration_.explicit_sensitivities) return run_sdirk_sensitivities(theta, path, rate, F, jacobian);
     std::array<Jet, kParams> th;
     for (int i = 0; i < kParams; ++i) th[i] = Jet(theta[i], i);
     const Eigen::Index n = path.outputs();
-    run_sdirk(th.data(), path, rate, [&](Eigen::Index k, const Jet& f) {
+    run_sdirk<Jet>(fixed(th.data()), path, rate, [&](Eigen::Index k, const Jet& f) {
       F[k] = f.a;
       for (int i = 0; i < kParams; ++i) jacobian[i * n + k] = f.v[i];
     });
+  }
+
+  // As StateSpaceFamily's: θ(u) per sample and interval; the Jacobian by
+  // explicit sensitivities (or kParams Jet columns per pass).
+  void simulate_model(const FamilyModel& model, double eta_per_s, const SamplePath& path, double* F,
+                      double* jacobian) const override {
+    const StepRule rate{integration_.substep_mm, integration_.substep_rate_hz};
+    const LaggedCurrent c = lag_current(path.current_a, path.size, path.dt_s, eta_per_s);
+    const VaryingTheta vt(model);
+    if (!jacobian) {
+      double th[kParams];
+      return run_sdirk<double>(
+          [&](Eigen::Index k, bool mid) {
+            vt.values(mid ? interval_mean(c.u, k) : c.u[k], th);
+            return static_cast<const double*>(th);
+          },
+          path, rate, [&](Eigen::Index k, double f) { F[k] = f; });
+    }
+    if (integration_.explicit_sensitivities && vt.columns() <= kMaxColumns) {
+      const int q = vt.columns(), groups = std::clamp(path.threads, 1, q);
+      return parallel_for(static_cast<std::size_t>(groups), groups, [&](std::size_t g) {
+        const int lo = q * static_cast<int>(g) / groups, hi = q * (static_cast<int>(g) + 1) / groups;
+        run_varying_sensitivities(vt, c, path, rate, g == 0 ? F : nullptr, jacobian, lo, hi);
+      });
+    }
+    Jet th[kParams];
+    const Eigen::Index n = path.outputs();
+    for (int q0 = 0; q0 < vt.columns(); q0 += kParams) {
+      const int lanes = std::min<int>(kParams, vt.columns() - q0);
+      run_sdirk<Jet>(
+          [&](Eigen::Index k, bool mid) {
+            if (mid) vt.jets(interval_mean(c.u, k), interval_mean(c.du_deta, k), q0, th);
+            else vt.jets(c.u[k], c.du_deta[k], q0, th);
+            return static_cast<const Jet*>(th);
+          },
+          path, rate, [&](Eigen::Index k, const Jet& f) {
+            F[k] = f.a;
+            for (int i = 0; i < lanes; ++i) jacobian[(q0 + i) * n + k] = f.v[i];
+          });
+    }
   }
 
   std::vector<std::vector<double>> start_candidates(const SamplePath& path, const double* force,

@@ -1,0 +1,238 @@
+// Time-varying coil current (white-noise tests with a current channel): the
+// coil's lag against an independent integration, θ(u(t)) simulations against
+// constant-current ones, their Jacobian (coefficients and η) against finite
+// differences for every family, and the whole path — synthetic white-noise
+// campaign, joint fit with η, held-out prediction — against known truth.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "fit/pipeline.h"
+#include "fit/validate.h"
+#include "model/boucwen/family.h"
+#include "model/family/family.h"
+#include "model/family/varying.h"
+#include "synthetic/family_synth.h"
+#include "synthetic/white_noise.h"
+#include "test_io_support.h"
+
+using namespace mrid;
+
+namespace {
+
+// A command switching among a few levels every 0.05 s, sampled at fs.
+Eigen::VectorXd switching(Eigen::Index n, double fs) {
+  Eigen::VectorXd i(n);
+  const double levels[] = {0.0, 1.0, 0.25, 0.75, 0.5};
+  for (Eigen::Index k = 0; k < n; ++k) i[k] = levels[static_cast<int>(k / (0.05 * fs)) % 5];
+  return i;
+}
+
+struct Noise {
+  Eigen::VectorXd x, v;
+};
+
+// Two incommensurate sines: a displacement without a period in the record.
+Noise random_like(Eigen::Index n, double fs) {
+  Noise s{Eigen::VectorXd(n), Eigen::VectorXd(n)};
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / fs;
+    s.x[k] = 1.5 * std::sin(2 * M_PI * 7.3 * t) + 0.8 * std::sin(2 * M_PI * 17.9 * t + 1.0);
+    s.v[k] = 1.5 * 2 * M_PI * 7.3 * std::cos(2 * M_PI * 7.3 * t) +
+             0.8 * 2 * M_PI * 17.9 * std::cos(2 * M_PI * 17.9 * t + 1.0);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("the coil's lag matches an independent fine integration, and its eta derivative") {
+  const double fs = 1000.0, eta = 190.0;
+  const Eigen::VectorXd i = switching(400, fs);
+  const LaggedCurrent c = lag_current(i.data(), i.size(), 1.0 / fs, eta);
+  // RK4 on u' = −η(u − i(t)), i linear between samples, 200 steps per sample:
+  // error ~(ηh)⁴ = (0.001)⁴, far below the 1e-9 checked.
+  double u = i[0];
+  for (Eigen::Index k = 1; k < i.size(); ++k) {
+    const int m = 200;
+    const double h = 1.0 / fs / m;
+    for (int s = 0; s < m; ++s) {
+      const auto in = [&](double frac) { return i[k - 1] + (i[k] - i[k - 1]) * frac; };
+      const auto f = [&](double uu, double frac) { return -eta * (uu - in(frac)); };
+      const double a = static_cast<double>(s) / m, b = (s + 0.5) / m, e = (s + 1.0) / m;
+      const double k1 = f(u, a), k2 = f(u + 0.5 * h * k1, b), k3 = f(u + 0.5 * h * k2, b), k4 = f(u + h * k3, e);
+      u += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    }
+    REQUIRE(c.u[k] == Approx(u).margin(1e-9));
+  }
+  // ∂u/∂η against central differences (step 1e-4·η: error ~1e-8 of the derivative's size).
+  const double h = 1e-4 * eta;
+  const LaggedCurrent up = lag_current(i.data(), i.size(), 1.0 / fs, eta + h);
+  const LaggedCurrent dn = lag_current(i.data(), i.size(), 1.0 / fs, eta - h);
+  const Eigen::VectorXd fd = (up.u - dn.u) / (2 * h);
+  CHECK((fd - c.du_deta).cwiseAbs().maxCoeff() < 1e-7 * std::max(1e-3, fd.cwiseAbs().maxCoeff()));
+  // No lag: u is the command itself.
+  CHECK((lag_current(i.data(), i.size(), 1.0 / fs, INFINITY).u - i).cwiseAbs().maxCoeff() == 0.0);
+}
+
+TEST_CASE("at a constant current every family's varying-current simulation is its constant one") {
+  const double fs = 2000.0;
+  const Noise s = random_like(1500, fs);
+  const Eigen::VectorXd current = Eigen::VectorXd::Constant(s.x.size(), 0.6);
+  SamplePath p{s.x.data(), s.v.data(), s.x.size(), 200, 1.0 / fs};
+  for (const Family* f : model_families()) {
+    INFO(f->name());
+    const FamilyModel m = default_family_truth(*f);
+    const Eigen::VectorXd constant = simulate_force(*f, m.at(0.6), p);
+    SamplePath pc = p;
+    pc.current_a = current.data();
+    Eigen::VectorXd varying(p.outputs());
+    f->simulate_model(m, 190.0, pc, varying.data(), nullptr);
+    // The same steps with the same θ: equal to round-off.
+    CHECK((varying - constant).cwiseAbs().maxCoeff() < 1e-9 * constant.cwiseAbs().maxCoeff());
+  }
+}
+
+TEST_CASE("every family's varying-current Jacobian agrees with finite differences, eta included") {
+  const double fs = 2000.0;
+  const Noise s = random_like(1200, fs);
+  const Eigen::VectorXd current = switching(s.x.size(), fs);
+  SamplePath p{s.x.data(), s.v.data(), s.x.size(), 100, 1.0 / fs};
+  p.current_a = current.data();
+  for (int threads : {1, 2}) {
+    p.threads = threads;
+    for (const Family* f : model_families()) {
+      INFO(f->name() << ", " << threads << " thread(s)");
+      FamilyModel m = default_family_truth(*f);
+      for (auto& c : m.coefficients) c.resize(std::max<std::size_t>(c.size(), 2), 0.01);  // every slope live
+      const double eta = 190.0;
+      const int q = m.coefficient_count() + 1;
+      const Eigen::Index n = p.outputs();
+      Eigen::VectorXd F(n);
+      Eigen::MatrixXd J(n, q);
+      f->simulate_model(m, eta, p, F.data(), J.data());
+      REQUIRE(F.allFinite());
+      const auto force = [&](const FamilyModel& mm, double e) {
+        Eigen::VectorXd out(n);
+        f->simulate_model(mm, e, p, out.data(), nullptr);
+        return out;
+      };
+      const std::vector<double> flat = m.flat();
+      for (int j = 0; j < q; ++j) {
+        INFO("column " << j);
+        // Relative step 1e-6 as in test_model_family: truncation and rounding
+        // both far below the 1e-5 of the force scale checked.
+        const double x0 = j < q - 1 ? flat[static_cast<std::size_t>(j)] : eta;
+        const double h = 1e-6 * std::max(1.0, std::abs(x0));
+        Eigen::VectorXd fd;
+        if (j < q - 1) {
+          FamilyModel up = m, dn = m;
+          std::vector<double> a = flat, b = flat;
+          a[static_cast<std::size_t>(j)] += h;
+          b[static_cast<std::size_t>(j)] -= h;
+          up.set_flat(a);
+          dn.set_flat(b);
+          fd = (force(up, eta) - force(dn, eta)) / (2 * h);
+        } else {
+          fd = (force(m, eta + h) - force(m, eta - h)) / (2 * h);
+        }
+        const double scale = std::max(1.0, fd.cwiseAbs().maxCoeff());
+        CHECK((fd - J.col(j)).cwiseAbs().maxCoeff() < 1e-5 * scale);
+      }
+    }
+  }
+}
+
+namespace {
+
+struct WhiteNoiseFit {
+  FitRecord record;
+  ValidationSummary held_out;
+};
+
+WhiteNoiseFit fit_white_noise(const std::string& family, const WhiteNoiseOptions& wn,
+                              const testing::TempDir& dir) {
+  const Family* f = find_family(family);
+  REQUIRE(f);
+  write_white_noise_campaign(default_family_truth(*f), wn, SynthOptions{}, dir.path());
+  WhiteNoiseFit out;
+  CampaignSettings cli;
+  out.record = fit_campaign_record(load_campaign(dir / "campaign.toml"), cli, "test");
+  REQUIRE(out.record.family);
+  out.held_out = validate_campaign(out.record.family->joint, load_campaign(dir / "validate.toml"), cli);
+  return out;
+}
+
+// θ of the fitted and the true joint model at a current, parameter by name.
+double at(const FamilyModel& m, double current, const std::string& name) {
+  return m.at(current)[static_cast<std::size_t>(m.family->index_of(name))];
+}
+
+}  // namespace
+
+TEST_CASE("a synthetic white-noise test of the thesis model: eta, parameters and a held-out 10 s") {
+  testing::TempDir dir;
+  WhiteNoiseOptions wn;  // 3 kHz, 20 s: fit 0–10 s, predict 10–20 s
+  const WhiteNoiseFit r = fit_white_noise("boucwen", wn, dir);
+  const FamilyFitSummary& s = *r.record.family;
+  CHECK(s.runs.empty());  // no per-run stage for a varying current
+  REQUIRE(s.varying.size() == 1);
+  CHECK_FALSE(s.varying[0].has_stroke);
+  CHECK(r.record.strokes.empty());
+  CHECK(s.joint.converged);
+  // The tolerances are the 2 %; the fit's own standard errors are
+  // 0.5–1 % of η and well under 1 % of A, c0, α at this noise.
+  CHECK(s.joint.eta_per_s == Approx(wn.eta_per_s).epsilon(0.02));
+  CHECK(s.joint.eta_std_error < 0.02 * wn.eta_per_s);
+  const FamilyModel truth = default_family_truth(boucwen_family());
+  for (double I : {0.0, 0.5, 1.0}) {
+    INFO("I = " << I);
+    for (const char* name : {"A", "c0", "alpha"})
+      CHECK(at(s.joint.model, I, name) == Approx(at(truth, I, name)).epsilon(0.02));
+    CHECK(at(s.joint.model, I, "r") == Approx(at(truth, I, "r")).margin(0.02 * 1.5));
+    CHECK(at(s.joint.model, I, "f0") == Approx(at(truth, I, "f0")).margin(0.02 * 30));
+    // k0·x is ~1 N of a 250 N force (x RMS 1 mm): its error is judged by its
+    // effect, under 0.2 % of the peak force.
+    CHECK(std::abs(at(s.joint.model, I, "k0") - at(truth, I, "k0")) * 3.0 < 0.002 * 250.0);
+  }
+  REQUIRE(r.held_out.runs.size() == 1);
+  CHECK(r.held_out.runs[0].window.count == static_cast<Eigen::Index>(10 * wn.sample_rate_hz));
+  CHECK(r.held_out.runs[0].scores.nrmse < 0.005);  // the 0.5 % of peak
+}
+
+TEST_CASE("a synthetic white-noise test of the Spencer model: eta, parameters and a held-out window") {
+  testing::TempDir dir;
+  WhiteNoiseOptions wn;
+  wn.duration_s = 12.0;  // shorter than the 20 s so the sanitized suite stays quick
+  wn.fit_until_s = 6.0;
+  const WhiteNoiseFit r = fit_white_noise("spencer", wn, dir);
+  const FamilyFitSummary& s = *r.record.family;
+  CHECK(s.joint.converged);
+  CHECK(s.joint.eta_per_s == Approx(wn.eta_per_s).epsilon(0.02));
+  const FamilyModel truth = default_family_truth(*find_family("spencer"));
+  for (double I : {0.0, 0.5, 1.0}) {
+    INFO("I = " << I);
+    for (const char* name : {"A", "alpha", "c0"})
+      CHECK(at(s.joint.model, I, name) == Approx(at(truth, I, name)).epsilon(0.02));
+    // c1, k0 and k1 act through the slow drift of the internal state y and
+    // trade against each other (the family's gauge note): c1 within 5 %.
+    CHECK(at(s.joint.model, I, "c1") == Approx(at(truth, I, "c1")).epsilon(0.05));
+  }
+  REQUIRE(r.held_out.runs.size() == 1);
+  CHECK(r.held_out.runs[0].scores.nrmse < 0.005);
+}
+
+TEST_CASE("a varying current in the thesis mode or in model auto is refused, naming the campaign") {
+  testing::TempDir dir;
+  WhiteNoiseOptions wn;
+  wn.duration_s = 2.0;
+  wn.fit_until_s = 1.0;
+  write_white_noise_campaign(default_family_truth(boucwen_family()), wn, SynthOptions{}, dir.path());
+  CampaignSettings thesis;
+  thesis.thesis = true;
+  CHECK_THROWS_WITH(fit_campaign_record(load_campaign(dir / "campaign.toml"), thesis, "test"),
+                    Catch::Contains("white-noise.csv") && Catch::Contains("sinusoidal strokes"));
+  CampaignSettings automatic;
+  automatic.fit.model = "auto";
+  CHECK_THROWS_WITH(fit_campaign_record(load_campaign(dir / "campaign.toml"), automatic, "test"),
+                    Catch::Contains("campaign.toml") && Catch::Contains("mrid validate"));
+}
