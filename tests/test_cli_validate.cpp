@@ -115,3 +115,49 @@ TEST_CASE("a failing gnuplot leaves a previous validation as it was") {
   CHECK(read_file(out / "validation.json") == "previous");
   CHECK(files_below(out.path()) == std::vector<std::string>{"validation.json"});
 }
+
+TEST_CASE("a white-noise test with a current channel: synth, fit, report, tables with --stroke, validate") {
+  TempDir dir;
+  // 4 s at 3 kHz: fit 0–2 s, validate 2–4 s (the full-size check is in test_varying_current).
+  auto r = run_mrid("synth --model boucwen --white-noise --duration 4 -o " + quoted(dir.path()));
+  REQUIRE(r.exit_code == 0);
+  const auto campaign = dir / "boucwen-white-noise";
+  r = run_mrid("fit " + quoted(campaign / "campaign.toml") + " -o " + quoted(dir / "fit"));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("current lag: eta") && Catch::Contains("joint model only"));
+  const auto record = nlohmann::json::parse(read_file(dir / "fit" / "fit.json"));
+  CHECK(record["model_family"] == "boucwen");
+  CHECK(record["runs"].empty());
+  REQUIRE(record["varying_current_runs"].size() == 1);
+  CHECK(record["varying_current_runs"][0]["file"] == "white-noise.csv");
+  CHECK(record["varying_current_runs"][0]["stroke"].is_null());
+  CHECK(record["stroke"].is_null());
+  CHECK(record["model"]["current_lag"]["fixed"] == false);
+  CHECK(read_file(dir / "fit" / "report.html").find("no periodic stroke") != std::string::npos);
+
+  r = run_mrid("tables " + quoted(dir / "fit" / "fit.json") + " -o " + quoted(dir / "tables"));
+  CHECK(r.exit_code != 0);
+  CHECK_THAT(r.err, Catch::Contains("fit.json") && Catch::Contains("no periodic stroke") && Catch::Contains("--stroke"));
+  CHECK_FALSE(std::filesystem::exists(dir / "tables" / "tables.json"));
+  r = run_mrid("tables " + quoted(dir / "fit" / "fit.json") + " --stroke 4,4 -o " + quoted(dir / "tables"));
+  CHECK(r.exit_code == 0);
+  CHECK(std::filesystem::exists(dir / "tables" / "tables.json"));
+
+  r = run_mrid("validate " + quoted(dir / "fit" / "fit.json") + " " + quoted(campaign / "validate.toml") +
+               " -o " + quoted(dir / "val"));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto v = nlohmann::json::parse(read_file(dir / "val" / "validation.json"));
+  REQUIRE(v["runs"].size() == 1);
+  // A 2 s fit predicts the next 2 s within 1 % of peak (the 10 s one within 0.5 %).
+  CHECK(v["runs"][0]["nrmse"].get<double>() < 0.01);
+
+  // A fixed lag is taken as given.
+  r = run_mrid("fit " + quoted(campaign / "campaign.toml") + " --current-lag-hz 25 --no-report -o " +
+               quoted(dir / "fixed"));
+  REQUIRE(r.exit_code == 0);
+  const auto fixed = nlohmann::json::parse(read_file(dir / "fixed" / "fit.json"));
+  CHECK(fixed["model"]["current_lag"]["fixed"] == true);
+  CHECK(fixed["model"]["current_lag"]["corner_hz"].get<double>() == Approx(25.0).epsilon(1e-12));
+}

@@ -236,3 +236,38 @@ TEST_CASE("a varying current in the thesis mode or in model auto is refused, nam
   CHECK_THROWS_WITH(fit_campaign_record(load_campaign(dir / "campaign.toml"), automatic, "test"),
                     Catch::Contains("campaign.toml") && Catch::Contains("mrid validate"));
 }
+
+TEST_CASE("a campaign may mix constant-current sine runs with a white-noise run") {
+  // fixtures/bench (the thesis model at 12 currents, 800 Hz) and a white-noise
+  // record of the same damper (the boucwen family's truth is the thesis
+  // model's in mrid's gauge) in one joint fit.
+  testing::TempDir dir;
+  WhiteNoiseOptions wn;
+  wn.duration_s = 6.0;
+  wn.fit_until_s = 6.0 - 1.0 / wn.sample_rate_hz;
+  write_white_noise_campaign(default_family_truth(boucwen_family()), wn, SynthOptions{}, dir.path());
+  std::string manifest = "[columns]\ndisplacement = \"C1V\"\nforce = \"C2V\"\n[calibration]\n"
+                         "current_a_per_volt = 0.5\n";
+  const std::vector<double> currents{0.0, 0.3, 0.6, 0.9, 1.1};
+  for (double I : currents) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%gA4Hz.mat", I);
+    std::filesystem::copy_file(std::filesystem::path(MRID_SOURCE_DIR) / "fixtures/bench" / name, dir / name);
+    manifest += "[[run]]\nfile = \"" + std::string(name) + "\"\nsample_rate_hz = 800\ncurrent_a = " +
+                std::to_string(I) + "\n";
+  }
+  manifest += "[[run]]\nfile = \"white-noise.csv\"\n[run.columns]\ntime = \"time_s\"\ncurrent = \"command_v\"\n";
+  testing::write_file(dir / "mixed.toml", manifest);
+  CampaignSettings cli;
+  cli.fit.model = "boucwen";
+  const FitRecord r = fit_campaign_record(load_campaign(dir / "mixed.toml"), cli, "test");
+  REQUIRE(r.family);
+  CHECK(r.family->runs.size() == currents.size());  // the sine runs have their per-run fits
+  REQUIRE(r.family->varying.size() == 1);
+  REQUIRE(r.strokes.size() == 1);  // the white-noise record adds no stroke
+  CHECK(r.family->joint.converged);
+  CHECK(r.family->joint.eta_per_s == Approx(wn.eta_per_s).epsilon(0.02));
+  const FamilyModel truth = default_family_truth(boucwen_family());
+  for (double I : {0.0, 0.5, 1.0})
+    CHECK(at(r.family->joint.model, I, "alpha") == Approx(at(truth, I, "alpha")).epsilon(0.02));
+}

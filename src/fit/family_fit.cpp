@@ -597,7 +597,7 @@ FamilyVaryingRun describe_varying_run(const ConditionedRun& run, const FamilyJoi
   v.segment = run.segment;
   v.current_min_a = run.current_series_a.minCoeff();
   v.current_max_a = run.current_series_a.maxCoeff();
-  v.current_mean_a = run.current_series_a.mean();
+  v.current_a = run.current_series_a.mean();
   v.has_stroke = run.has_stroke;
   if (run.has_stroke) v.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
   v.span_first = static_cast<long>(run.span.first);

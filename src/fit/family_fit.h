@@ -76,7 +76,8 @@ struct FamilyRunFit {
 struct FamilyVaryingRun {
   std::string file;
   std::optional<int> segment;
-  double current_min_a = 0.0, current_max_a = 0.0, current_mean_a = 0.0;  // the driver's
+  double current_min_a = 0.0, current_max_a = 0.0;  // the driver's
+  double current_a = 0.0;                           // its mean (the run's label)
   bool has_stroke = false;
   Stroke stroke;  // zero without a stroke
   long span_first = 0, span_count = 0;

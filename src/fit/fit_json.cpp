@@ -246,7 +246,7 @@ void write_family(json& j, const FamilyFitSummary& s) {
   for (const FamilyVaryingRun& v : s.varying) {
     json e = {{"file", v.file},
               {"current", {{"channel", true}, {"min_a", v.current_min_a}, {"max_a", v.current_max_a},
-                           {"mean_a", v.current_mean_a}}},
+                           {"mean_a", v.current_a}}},
               {"stroke", v.has_stroke ? json{{"frequency_hz", v.stroke.frequency_hz},
                                              {"amplitude_mm", v.stroke.amplitude_mm}}
                                       : json(nullptr)},
@@ -303,7 +303,7 @@ FamilyFitSummary read_family(const Reader& rd, const json& j) {
       const json& c = rd.at(e, "current", where);
       v.current_min_a = rd.num(c, "min_a", where + "current.");
       v.current_max_a = rd.num(c, "max_a", where + "current.");
-      v.current_mean_a = rd.num(c, "mean_a", where + "current.");
+      v.current_a = rd.num(c, "mean_a", where + "current.");
       v.has_stroke = e.contains("stroke") && e["stroke"].is_object();
       if (v.has_stroke) v.stroke = {rd.num(e["stroke"], "frequency_hz", where + "stroke."),
                                     rd.num(e["stroke"], "amplitude_mm", where + "stroke.")};

@@ -307,8 +307,9 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
 std::string campaign_relative_name(const std::string& file,
                                    const std::filesystem::path& campaign_source) {
   namespace fs = std::filesystem;
-  const fs::path base = fs::weakly_canonical(
-      fs::is_directory(campaign_source) ? campaign_source : campaign_source.parent_path());
+  // Absolute first: the parent of a bare "campaign.toml" is "", not the current folder.
+  const fs::path source = fs::absolute(campaign_source);
+  const fs::path base = fs::weakly_canonical(fs::is_directory(source) ? source : source.parent_path());
   const fs::path rel = fs::weakly_canonical(file).lexically_relative(base);
   return rel.empty() ? file : rel.string();
 }

@@ -297,6 +297,32 @@ void current_section(std::ostream& o, const Page& p) {
 template <class Runs>
 void run_headings(std::ostream& o, const Page& p, const Runs& runs);
 
+// Runs with a current channel, after the per-run ones in p.campaign.runs:
+// the joint model along the current (no per-run fit exists).
+void varying_run_headings(std::ostream& o, const Page& p) {
+  const FamilyFitSummary& s = *p.record.family;
+  if (s.varying.empty()) return;
+  const FamilyJointFit& j = s.joint;
+  o << "<p>Runs with a current channel are fitted by the joint model only, their parameters "
+       "following the coil current u(t), which lags the driver's current i by u̇ = −η(u − i): η = "
+    << fmt("%.4g", j.eta_per_s) << " 1/s (corner " << fmt("%.4g", j.eta_per_s / (2 * M_PI)) << " Hz), "
+    << (j.eta_fixed ? "fixed by the user" : "fitted, standard error " + fmt("%.2g", j.eta_std_error) + " 1/s")
+    << ". Their loops show the joint model along the record.</p>\n";
+  for (std::size_t k = 0; k < s.varying.size(); ++k) {
+    const FamilyVaryingRun& r = s.varying[k];
+    const std::size_t i = s.runs.size() + k;
+    o << "<h3>" << html_escape(p.campaign.runs[i].file) << " — current " << fmt("%.3g", r.current_min_a)
+      << " … " << fmt("%.3g", r.current_max_a) << " A"
+      << (r.has_stroke ? "" : ", no periodic stroke") << ", RMSE " << fmt("%.3f", r.rmse_n) << " N, R² "
+      << fmt("%.5f", r.r2) << "</h3>\n"
+      << "<div class=\"grid3\">\n"
+      << figure(p, run_figure(i, "fx"), "force–displacement")
+      << figure(p, run_figure(i, "fv"), "force–velocity")
+      << figure(p, run_figure(i, "res"), "residual over time")
+      << figure(p, run_figure(i, "window"), "displacement, fitted window shaded") << "</div>\n";
+  }
+}
+
 void run_sections(std::ostream& o, const Page& p) {
   o << "<h2 id=\"runs\">Runs</h2>\n<p>Loops: conditioned (filtered) measured force and the "
        "fitted model simulated along the measured displacement, hysteretic state at its periodic "
@@ -307,7 +333,10 @@ void run_sections(std::ostream& o, const Page& p) {
        "retrace one another), time traces the smallest and largest sample per pixel column "
        "(at most "
     << p.options.max_points_per_plot << " points).</p>\n";
-  if (p.record.family) return run_headings(o, p, p.record.family->runs);
+  if (p.record.family) {
+    run_headings(o, p, p.record.family->runs);
+    return varying_run_headings(o, p);
+  }
   run_headings(o, p, p.record.summary.runs);
 }
 

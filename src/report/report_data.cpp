@@ -137,6 +137,21 @@ RunCurves curves_of(const ConditionedRun& run, const FamilyRunFit& fit, const Fa
   return c;
 }
 
+// A run with a current channel: the joint model along its current, through
+// the fitted lag.
+RunCurves curves_for(const ConditionedRun& run, const FamilyVaryingRun& fit, const FitRecord& record,
+                     const std::string& file) {
+  const RunPath path = make_run_path(run, 1);
+  RunCurves c = span_curves(run, fit.current_a, file);
+  const Eigen::Index first = run.span.first, count = run.span.count;
+  c.x_mm = run.x_mm.segment(first, count);
+  c.v_mm_s = run.v_mm_s.segment(first, count);
+  c.force_target_n = path.force_n;
+  const FamilyJointFit& joint = record.family->joint;
+  c.force_model_n = simulate_run_model(joint.model, joint.eta_per_s, path, run.current_a);
+  return c;
+}
+
 RunCurves curves_for(const ConditionedRun& run, const RunFit& fit, const FitRecord& record,
                      const std::string& file) {
   return curves_of(run, fit, record.thesis, file);
@@ -192,9 +207,10 @@ RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_js
   ConditionOptions options = conditioning_as_fitted(record, campaign, settings);
   RebuiltCampaign out;
   out.warnings = campaign.warnings;
-  if (record.family)
+  if (record.family) {
     rebuild_runs(record, record.family->runs, campaign, options, fit_json, out);
-  else
+    rebuild_runs(record, record.family->varying, campaign, options, fit_json, out);
+  } else
     rebuild_runs(record, record.summary.runs, campaign, options, fit_json, out);
   return out;
 }

@@ -31,7 +31,8 @@ struct RunCurves {
 };
 
 struct RebuiltCampaign {
-  std::vector<RunCurves> runs;        // in the order of record.summary.runs
+  std::vector<RunCurves> runs;        // in the order of record.summary.runs (or of the family's
+                                      // runs, then its varying-current runs)
   std::vector<std::string> warnings;  // e.g. reconstructed residuals differ from the fit's
 };
 

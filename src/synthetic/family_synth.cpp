@@ -67,6 +67,20 @@ Eigen::VectorXd family_truth_force(const FamilyModel& truth, double current_a, c
   return f;
 }
 
+nlohmann::ordered_json truth_polynomials_json(const FamilyModel& truth) {
+  nlohmann::ordered_json poly = nlohmann::ordered_json::object();
+  for (std::size_t j = 0; j < truth.coefficients.size(); ++j)
+    poly[truth.family->parameters()[j].name] = {{"coefficients", truth.coefficients[j]},
+                                                {"link", truth.log_link[j] ? "log" : "identity"}};
+  return poly;
+}
+
+nlohmann::ordered_json named_parameters_json(const Family& family, const std::vector<double>& theta) {
+  nlohmann::ordered_json params = nlohmann::ordered_json::object();
+  for (std::size_t j = 0; j < theta.size(); ++j) params[family.parameters()[j].name] = theta[j];
+  return params;
+}
+
 void write_family_campaign(const FamilyModel& truth, const SynthOptions& o, const fs::path& dir) {
   if (o.currents_a.empty()) throw Error("synthetic campaign: no currents given");
   if (!(o.sample_rate_hz > 0) || !(o.duration_s > 0) || !(o.stroke.frequency_hz > 0) || !(o.stroke.amplitude_mm > 0))
@@ -87,16 +101,11 @@ void write_family_campaign(const FamilyModel& truth, const SynthOptions& o, cons
     record_noisy_run(o, i, run);
     const std::string file = bench_file_name(run.current_a, o.stroke.frequency_hz);
     write_mat(dir / file, {{"C1V", run.C1V}, {"C2V", run.C2V}}, MatVersion::v5);
-    nlohmann::ordered_json params = nlohmann::ordered_json::object();
-    const std::vector<double> theta = truth.at(run.current_a);
-    for (std::size_t j = 0; j < theta.size(); ++j) params[family.parameters()[j].name] = theta[j];
+    const nlohmann::ordered_json params = named_parameters_json(family, truth.at(run.current_a));
     runs.push_back({{"file", file}, {"current_a", run.current_a}, {"params", params},
                     {"hum_phase_rad", run.hum_phase_rad}});
   }
-  nlohmann::ordered_json poly = nlohmann::ordered_json::object();
-  for (std::size_t j = 0; j < truth.coefficients.size(); ++j)
-    poly[family.parameters()[j].name] = {{"coefficients", truth.coefficients[j]},
-                                         {"link", truth.log_link[j] ? "log" : "identity"}};
+  const nlohmann::ordered_json poly = truth_polynomials_json(truth);
   const nlohmann::ordered_json doc{
       {"generator", "mrid synthetic campaign of a model family (synthetic/family_synth.h)"},
       {"model_family", family.name()},

@@ -3,6 +3,7 @@
 // noise (model/synth.h), the force from the family's current-dependent truth.
 #pragma once
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "model/family/family.h"
@@ -20,6 +21,11 @@ FamilyModel default_family_truth(const Family& family);
 // finer path and decimated (Spencer: with the CVODES reference integrator),
 // so it does not share the fitter's discretisation.
 Eigen::VectorXd family_truth_force(const FamilyModel& truth, double current_a, const SynthOptions& o);
+
+// truth.json's "truth" (each parameter's polynomial and link) and a
+// parameter vector by name.
+nlohmann::ordered_json truth_polynomials_json(const FamilyModel& truth);
+nlohmann::ordered_json named_parameters_json(const Family& family, const std::vector<double>& theta);
 
 // dir/<I>A<f>Hz.mat (C1V, C2V) for each current and dir/truth.json (family,
 // per-parameter polynomials, per-run parameter values). Atomic files.

@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "io/csv.h"
 #include "model/family/varying.h"
+#include "synthetic/family_synth.h"
 
 namespace mrid {
 
@@ -144,17 +145,12 @@ void write_white_noise_campaign(const FamilyModel& truth, const WhiteNoiseOption
   const std::string held = manifest("The held-out window", o.fit_until_s, o.duration_s);
   write_text_atomically(dir / "campaign.toml", [&](std::ostream& out) { out << fit; });
   write_text_atomically(dir / "validate.toml", [&](std::ostream& out) { out << held; });
-  nlohmann::ordered_json poly = nlohmann::ordered_json::object();
   const Family& family = *truth.family;
-  for (std::size_t j = 0; j < truth.coefficients.size(); ++j)
-    poly[family.parameters()[j].name] = {{"coefficients", truth.coefficients[j]},
-                                         {"link", truth.log_link[j] ? "log" : "identity"}};
+  const nlohmann::ordered_json poly = truth_polynomials_json(truth);
   nlohmann::ordered_json levels = nlohmann::ordered_json::array();
   for (int l = 0; l <= 4; ++l) {
-    nlohmann::ordered_json params = nlohmann::ordered_json::object();
-    const std::vector<double> theta = truth.at(0.25 * l * o.current_max_a);
-    for (std::size_t j = 0; j < theta.size(); ++j) params[family.parameters()[j].name] = theta[j];
-    levels.push_back({{"current_a", 0.25 * l * o.current_max_a}, {"params", params}});
+    const double current = 0.25 * l * o.current_max_a;
+    levels.push_back({{"current_a", current}, {"params", named_parameters_json(family, truth.at(current))}});
   }
   const nlohmann::ordered_json doc{
       {"generator", "mrid synthetic white-noise test (synthetic/white_noise.h)"},

@@ -189,6 +189,9 @@ Stroke table_stroke(const FitRecord& record, const TableOptions& options,
                   s.amplitude_mm);
     list += text;
   }
+  if (record.strokes.empty())
+    throw Error(fit_json + ": the campaign's records have no periodic stroke (white-noise tests); "
+                "the tables' loops need one: choose it with --stroke F,X (Hz, mm), e.g. --stroke 4,4");
   throw Error(fit_json + ": the campaign holds " + std::to_string(record.strokes.size()) +
               " strokes; choose one with --stroke F,X (Hz, mm), e.g. one of: " + list);
 }

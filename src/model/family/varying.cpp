@@ -37,12 +37,8 @@ VaryingTheta::VaryingTheta(const FamilyModel& model) : model_(model) {
 }
 
 void VaryingTheta::values(double u, double* theta) const {
-  for (int j = 0; j < parameters(); ++j) {
-    const auto& c = model_.coefficients[static_cast<std::size_t>(j)];
-    double y = 0.0;
-    for (auto it = c.rbegin(); it != c.rend(); ++it) y = y * u + *it;
-    theta[j] = model_.log_link[static_cast<std::size_t>(j)] ? std::exp(y) : y;
-  }
+  const Point p = at(u, 0.0);
+  std::copy_n(p.theta, parameters(), theta);
 }
 
 VaryingTheta::Point VaryingTheta::at(double u, double du_deta) const {

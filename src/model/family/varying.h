@@ -52,26 +52,20 @@ class VaryingTheta {
   // the last column are zero); `du_deta` is ∂u/∂η at this u.
   template <int N>
   void jets(double u, double du_deta, int q0, ceres::Jet<double, N>* theta) const {
+    const Point p = at(u, du_deta);
     for (int j = 0; j < parameters(); ++j) {
-      const auto& c = model_.coefficients[static_cast<std::size_t>(j)];
-      double y = 0.0, dy = 0.0;
-      for (auto it = c.rbegin(); it != c.rend(); ++it) {
-        dy = dy * u + y;
-        y = y * u + *it;
-      }
-      const bool log_link = model_.log_link[static_cast<std::size_t>(j)];
-      const double value = log_link ? std::exp(y) : y, dlink = log_link ? value : 1.0;
-      theta[j] = ceres::Jet<double, N>(value);
-      const int first = offset_[static_cast<std::size_t>(j)], count = static_cast<int>(c.size());
-      double power = dlink;
+      theta[j] = ceres::Jet<double, N>(p.theta[j]);
+      const int first = offset_[static_cast<std::size_t>(j)], count = offset_[static_cast<std::size_t>(j) + 1] - first;
+      double power = p.scale[j];
       for (int m = 0; m < count; ++m, power *= u) {
         const int lane = first + m - q0;
         if (lane >= 0 && lane < N) theta[j].v[lane] = power;
       }
       const int eta_lane = columns_ - 1 - q0;
-      if (eta_lane >= 0 && eta_lane < N) theta[j].v[eta_lane] = dlink * dy * du_deta;
+      if (eta_lane >= 0 && eta_lane < N) theta[j].v[eta_lane] = p.eta_factor[j];
     }
   }
+
 
  private:
   const FamilyModel& model_;

@@ -140,35 +140,51 @@ struct Sensitive {
   double du[kParams] = {}, dz[kParams] = {};
 };
 
-void sensitive_stage(const double* p, const Sensitive& base, double v, double gh, Sensitive& Y) {
+// The stage's state (Newton in double) and the linearisation there that
+// its sensitivities need.
+template <class S>
+Linearization solve_stage_state(const double* p, const S& base, double v, double gh, S& Y) {
   double y[2] = {Y.u, Y.z};
   const double b[2] = {base.u, base.z};
   solve_stage(p, p, b, v, gh, y);
   Y.u = y[0];
   Y.z = y[1];
-  const Linearization L = linearize(p, Y.u, Y.z, v);
+  return linearize(p, Y.u, Y.z, v);
+}
+
+void sensitive_stage(const double* p, const Sensitive& base, double v, double gh, Sensitive& Y) {
+  const Linearization L = solve_stage_state(p, base, v, gh, Y);
   const StageMatrix M(L, gh);
   for (int i = 0; i < kParams; ++i)
     M.solve(base.du[i] + gh * L.w_p[i], base.dz[i] + gh * L.g_p[i], Y.du[i], Y.dz[i]);
 }
 
-void sensitive_interval(const double* p, Sensitive& s, double dt, double v0, double v1, int k) {
+// One sample interval in k SDIRK steps carrying the sensitivity columns
+// lo … hi−1; stage(base, v, γh, Y) solves one stage with its sensitivities.
+template <class S, class Stage>
+void sensitive_steps(S& s, double dt, double v0, double v1, int k, int lo, int hi, Stage&& stage) {
   const double h = dt / k, c = (1 - kGamma) / kGamma;
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
-    Sensitive Y1 = s;
-    sensitive_stage(p, s, va, kGamma * h, Y1);
-    Sensitive base;
+    S Y1 = s;
+    stage(s, va, kGamma * h, Y1);
+    S base;
     base.u = s.u + c * (Y1.u - s.u);
     base.z = s.z + c * (Y1.z - s.z);
-    for (int i = 0; i < kParams; ++i) {
+    for (int i = lo; i < hi; ++i) {
       base.du[i] = s.du[i] + c * (Y1.du[i] - s.du[i]);
       base.dz[i] = s.dz[i] + c * (Y1.dz[i] - s.dz[i]);
     }
-    Sensitive Y2 = Y1;
-    sensitive_stage(p, base, vb, kGamma * h, Y2);
+    S Y2 = Y1;
+    stage(base, vb, kGamma * h, Y2);
     s = Y2;
   }
+}
+
+void sensitive_interval(const double* p, Sensitive& s, double dt, double v0, double v1, int k) {
+  sensitive_steps(s, dt, v0, v1, k, 0, kParams, [p](const Sensitive& base, double v, double gh, Sensitive& Y) {
+    sensitive_stage(p, base, v, gh, Y);
+  });
 }
 
 void run_sdirk_sensitivities(const double* p, const SamplePath& path, const StepRule& rule, double* F, double* J) {
@@ -210,12 +226,7 @@ struct VaryingStep {
 
 void sensitive_stage_q(const double* p, const VaryingStep& st, const SensitiveQ& base, double v, double gh,
                        SensitiveQ& Y) {
-  double y[2] = {Y.u, Y.z};
-  const double b[2] = {base.u, base.z};
-  solve_stage(p, p, b, v, gh, y);
-  Y.u = y[0];
-  Y.z = y[1];
-  const Linearization L = linearize(p, Y.u, Y.z, v);
+  const Linearization L = solve_stage_state(p, base, v, gh, Y);
   const StageMatrix M(L, gh);
   double wq[kMaxColumns], gq[kMaxColumns];
   st.vt.chain(st.point, L.w_p, wq);
@@ -225,22 +236,10 @@ void sensitive_stage_q(const double* p, const VaryingStep& st, const SensitiveQ&
 
 void sensitive_interval_q(const double* p, const VaryingStep& st, SensitiveQ& s, double dt, double v0, double v1,
                           int k) {
-  const double h = dt / k, c = (1 - kGamma) / kGamma;
-  for (int j = 0; j < k; ++j) {
-    const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
-    SensitiveQ Y1 = s;
-    sensitive_stage_q(p, st, s, va, kGamma * h, Y1);
-    SensitiveQ base;
-    base.u = s.u + c * (Y1.u - s.u);
-    base.z = s.z + c * (Y1.z - s.z);
-    for (int i = st.lo; i < st.hi; ++i) {
-      base.du[i] = s.du[i] + c * (Y1.du[i] - s.du[i]);
-      base.dz[i] = s.dz[i] + c * (Y1.dz[i] - s.dz[i]);
-    }
-    SensitiveQ Y2 = Y1;
-    sensitive_stage_q(p, st, base, vb, kGamma * h, Y2);
-    s = Y2;
-  }
+  sensitive_steps(s, dt, v0, v1, k, st.lo, st.hi,
+                  [p, &st](const SensitiveQ& base, double v, double gh, SensitiveQ& Y) {
+                    sensitive_stage_q(p, st, base, v, gh, Y);
+                  });
 }
 
 // Columns lo … hi−1 of J (and F when given): column groups are independent
