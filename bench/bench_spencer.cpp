@@ -121,11 +121,11 @@ int main(int argc, char** argv) {
   std::printf("errors: max |Δ| / max |reference| (force, worst Jacobian column); time of one force+Jacobian\n");
   for (const Path& p : {random_path(3000.0, 12.3), sine_path(1000.0, 12.3), sine_path(200.0, 12.3)}) {
     std::printf("%s, %ld samples\n", p.name.c_str(), static_cast<long>(p.x.size()));
-    SpencerIntegration ref_i{SpencerIntegration::Method::kCvodes, 0, 0, true, spencer_cvodes_reference()};
+    SpencerIntegration ref_i{SpencerIntegration::Method::kCvodes, 0, 0, 0, true, spencer_cvodes_reference()};
     const Result ref = run(*make_spencer_family(ref_i), th, p, 1);
     std::printf("  %-28s %9.4f s   max |F| %.4g N\n", "CVODES reference 1e-10", ref.seconds, ref.F.cwiseAbs().maxCoeff());
     for (double rtol : {1e-6}) {
-      SpencerIntegration c{SpencerIntegration::Method::kCvodes, 0, 0, true, {}};
+      SpencerIntegration c{SpencerIntegration::Method::kCvodes, 0, 0, 0, true, {}};
       c.cvodes.rtol = rtol;
       c.cvodes.atol = rtol * 1e-2;
       char label[64];
@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
       compare(label, run(*make_spencer_family(c), th, p, 1), ref);
     }
     for (double rate : {1.0, 4000.0, 8000.0, 16000.0, 32000.0}) {
-      SpencerIntegration s{SpencerIntegration::Method::kSdirk, rate, 0, true, {}};
+      SpencerIntegration s{SpencerIntegration::Method::kSdirk, rate, 0, 0, true, {}};
       const int k = std::max(1, static_cast<int>(std::ceil(rate * p.dt - 1e-9)));
       char label[64];
       std::snprintf(label, sizeof label, "SDIRK2 %d substep%s", k, k > 1 ? "s" : "");

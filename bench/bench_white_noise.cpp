@@ -3,8 +3,14 @@
 // switching among 5 levels, coil lag η = 190 1/s, the bench's noise) fitted on
 // its first 12.3 s (37 000 samples) and predicting the next 10 s. Prints the
 // fit's wall time, η against the truth and the held-out error.
-// Usage: bench_white_noise [--threads N] [FAMILY …]   (default: boucwen spencer)
+// `spencer1997` is the Spencer family at the published parameters (Spencer
+// et al. 1997, Table 1, in mm and mrid's gauge: a sharp z transition,
+// A = 47 /mm) with its test's on/off command (0 / 2.25 V), 4 mm RMS.
+// (MRID_BENCH_KEEP=1 keeps the campaigns.)
+// Usage: bench_white_noise [--threads N] [FAMILY | spencer1997 …]
+//        (default: boucwen spencer spencer1997)
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -27,12 +33,13 @@ int main(int argc, char** argv) {
     if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
     else families.push_back(a);
   }
-  if (families.empty()) families = {"boucwen", "spencer"};
+  if (families.empty()) families = {"boucwen", "spencer", "spencer1997"};
   const fs::path root = fs::temp_directory_path() / ("mrid_bench_white_noise_" + std::to_string(::getpid()));
   std::printf("%-14s %8s %8s %10s %8s %12s %10s\n", "family", "samples", "fit s", "eta 1/s", "eta err%",
               "held-out %pk", "iterations");
   for (const std::string& name : families) {
-    const Family* f = find_family(name);
+    const bool published = name == "spencer1997";
+    const Family* f = find_family(published ? "spencer" : name);
     if (!f) {
       std::fprintf(stderr, "bench_white_noise: no family '%s' (%s)\n", name.c_str(), family_names().c_str());
       return 2;
@@ -40,8 +47,18 @@ int main(int argc, char** argv) {
     WhiteNoiseOptions wn;
     wn.duration_s = 22.3;
     wn.fit_until_s = 12.3;
+    FamilyModel truth = default_family_truth(*f);
+    if (published) {
+      const double zsat = std::sqrt(301.0 / (2 * 363e-2));  // mm: z = z_sat·ζ
+      truth.coefficients = {{std::log(301.0 / zsat)}, {0.0}, {14.0 * zsat, 69.5 * zsat}, {2.1, 0.35},
+                            {28.3, 0.295}, {4.69}, {0.5}, {-71.5}};
+      wn.levels = 2;
+      wn.current_max_a = 2.25;
+      wn.command_a_per_volt = 1.0;
+      wn.rms_mm = 4.0;
+    }
     const fs::path dir = root / name;
-    write_white_noise_campaign(default_family_truth(*f), wn, SynthOptions{}, dir);
+    write_white_noise_campaign(truth, wn, SynthOptions{}, dir);
     CampaignSettings cli;
     cli.threads = threads;
     const Campaign campaign = load_campaign(dir / "campaign.toml");
@@ -54,6 +71,7 @@ int main(int argc, char** argv) {
                 seconds, joint.eta_per_s, 100 * (joint.eta_per_s / wn.eta_per_s - 1),
                 100 * held.runs[0].scores.nrmse, joint.iterations);
   }
-  fs::remove_all(root);
+  if (std::getenv("MRID_BENCH_KEEP")) std::printf("campaigns kept in %s\n", root.c_str());
+  else fs::remove_all(root);
   return 0;
 }

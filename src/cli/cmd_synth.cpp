@@ -34,6 +34,10 @@ void add_synth_command(CLI::App& app) {
                   "eta = 190 1/s)")
       ->check(CLI::PositiveNumber)
       ->transform([](std::string s) { return std::to_string(2.0 * M_PI * std::stod(s)); });
+  cmd->add_option("--levels", state->wn.levels,
+                  "With --white-noise: current levels 0 … max the command switches among (2: on/off)")
+      ->check(CLI::Range(2, 100))
+      ->capture_default_str();
   cmd->add_option("--max-current", state->wn.current_max_a,
                   "With --white-noise: the largest current level [A]")
       ->check(CLI::PositiveNumber)

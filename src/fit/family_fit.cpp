@@ -17,6 +17,7 @@
 #include "fit/numeric_util.h"
 #include "fit/residual.h"
 #include "model/boucwen/family.h"
+#include "model/family/varying.h"
 
 namespace mrid {
 
@@ -642,6 +643,47 @@ FamilyFitSummary fit_family_campaign(const Family& family, const std::vector<Con
   return s;
 }
 
+namespace {
+
+// The family's own start candidates for a varying current (Spencer: its
+// equation error, on the first 3 s of the longest varying run, the current
+// lagged by the nested model's η), ranked with `start` by the simulated
+// residual there: the nested model's joint fit can sit far from
+// the family's basin (a sharp z transition the thesis model cannot follow).
+FamilyModel best_varying_start(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
+                               const FamilyFitOptions& o, double eta) {
+  std::vector<RunPath> paths;
+  for (const auto& r : runs) paths.push_back(make_run_path(r, o.prelude_cycles));
+  std::size_t longest = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    if (paths[i].current_a.size() && (!paths[longest].current_a.size() ||
+                                      paths[i].force_n.size() > paths[longest].force_n.size()))
+      longest = i;
+  const RunPath& p = paths[longest];
+  const LaggedCurrent coil = lag_current(p.current_a.data(), p.current_a.size(), p.dt_s, eta);
+  SamplePath head = head_of(p.view(), static_cast<Eigen::Index>(3.0 * runs[longest].sample_rate_hz));
+  head.current_a = coil.u.data();
+  // Ranked on that head too (the simulations dominate the cost otherwise).
+  const auto head_ssr = [&](const FamilyModel& m) {
+    SamplePath view = head;
+    view.current_a = p.current_a.data();
+    Eigen::VectorXd f(view.outputs());
+    m.family->simulate_model(m, eta, view, f.data(), nullptr);
+    const double ssr = (f - p.force_n.head(view.outputs())).squaredNorm();
+    return std::isfinite(ssr) ? ssr : INFINITY;
+  };
+  FamilyModel best = start;
+  double best_ssr = head_ssr(start);
+  for (const FamilyModel& m :
+       start.family->model_start_candidates(start, head, p.force_n.data(), runs[longest].stroke_amplitude_mm)) {
+    const double ssr = head_ssr(m);
+    if (ssr < best_ssr) best = m, best_ssr = ssr;
+  }
+  return best;
+}
+
+}  // namespace
+
 FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<ConditionedRun>& runs,
                                       const std::vector<FamilyRunFit>& fits, const FamilyFitOptions& o,
                                       const FamilyModel* nested_joint, double nested_eta) {
@@ -661,8 +703,10 @@ FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<Co
   // otherwise polynomials through constant fits of every run (a varying run
   // at its mean current: a rough start the joint fit moves from).
   const std::vector<int> degrees = joint_degrees(family, o, current_levels(runs));
-  if (nested_joint && family.nested())
-    return fit_family_joint(runs, embed_model(family, *nested_joint, current_levels(runs), degrees), o, nested_eta);
+  if (nested_joint && family.nested()) {
+    const FamilyModel embedded = embed_model(family, *nested_joint, current_levels(runs), degrees);
+    return fit_family_joint(runs, best_varying_start(runs, embedded, o, nested_eta), o, nested_eta);
+  }
   std::vector<FamilyRunFit> start_fits = fits;
   const std::vector<ConditionedRun> varying = select_runs(runs, true);
   for (const auto& r : varying) start_fits.push_back(fit_family_run(family, r, o));
@@ -779,9 +823,10 @@ std::string FamilyFitSummary::BriefReport() const {
                 joint.converged ? "converged" : "NOT converged", joint.iterations);
   o << cell;
   if (std::isfinite(joint.eta_per_s)) {
-    std::snprintf(cell, sizeof cell, "  current lag: eta %.4g 1/s (corner %.4g Hz) %s\n", joint.eta_per_s,
+    char line[128];
+    std::snprintf(line, sizeof line, "  current lag: eta %.4g 1/s (corner %.4g Hz) %s\n", joint.eta_per_s,
                   joint.eta_per_s / (2 * M_PI), joint.eta_fixed ? "fixed" : "fitted");
-    o << cell;
+    o << line;
   }
   for (int j = 0; j < family->parameter_count(); ++j) {
     const auto& spec = family->parameters()[static_cast<std::size_t>(j)];

@@ -21,7 +21,7 @@ constexpr int kFine = 8;
 void check(const WhiteNoiseOptions& o) {
   if (!(o.sample_rate_hz > 0) || !(o.duration_s > 0) || !(o.band_hz > 0) || !(o.rms_mm > 0) ||
       !(o.current_max_a > 0) || !(o.eta_per_s > 0) || !(o.command_a_per_volt > 0) ||
-      !(o.dwell_min_s > 0) || !(o.dwell_max_s >= o.dwell_min_s))
+      !(o.dwell_min_s > 0) || !(o.dwell_max_s >= o.dwell_min_s) || o.levels < 2)
     throw Error("white-noise campaign: rates, durations, band, RMS, current, lag and gain must be positive");
   if (o.band_hz >= 0.4 * o.sample_rate_hz)
     throw Error("white-noise campaign: the band must stay below 0.4 × the sample rate");
@@ -65,7 +65,7 @@ void displacement(const WhiteNoiseOptions& o, std::mt19937_64& rng, Eigen::Index
 // Levels held for random dwell times, switching on the coarse sample grid.
 Eigen::VectorXd command(const WhiteNoiseOptions& o, std::mt19937_64& rng, Eigen::Index n) {
   std::uniform_real_distribution<double> dwell(o.dwell_min_s, o.dwell_max_s);
-  std::uniform_int_distribution<int> level(0, 4);
+  std::uniform_int_distribution<int> level(0, o.levels - 1);
   Eigen::VectorXd i(n);
   Eigen::Index k = 0;
   int current = 0;
@@ -74,7 +74,8 @@ Eigen::VectorXd command(const WhiteNoiseOptions& o, std::mt19937_64& rng, Eigen:
     while (next == current) next = level(rng);
     current = next;
     const auto len = static_cast<Eigen::Index>(std::ceil(dwell(rng) * o.sample_rate_hz));
-    for (Eigen::Index e = std::min(n, k + len); k < e; ++k) i[k] = 0.25 * current * o.current_max_a;
+    const double value = o.current_max_a * current / (o.levels - 1);
+    for (Eigen::Index e = std::min(n, k + len); k < e; ++k) i[k] = value;
   }
   return i;
 }
@@ -148,8 +149,8 @@ void write_white_noise_campaign(const FamilyModel& truth, const WhiteNoiseOption
   const Family& family = *truth.family;
   const nlohmann::ordered_json poly = truth_polynomials_json(truth);
   nlohmann::ordered_json levels = nlohmann::ordered_json::array();
-  for (int l = 0; l <= 4; ++l) {
-    const double current = 0.25 * l * o.current_max_a;
+  for (int l = 0; l < o.levels; ++l) {
+    const double current = o.current_max_a * l / (o.levels - 1);
     levels.push_back({{"current_a", current}, {"params", named_parameters_json(family, truth.at(current))}});
   }
   const nlohmann::ordered_json doc{
@@ -161,7 +162,7 @@ void write_white_noise_campaign(const FamilyModel& truth, const WhiteNoiseOption
       {"sample_rate_hz", o.sample_rate_hz},
       {"duration_s", o.duration_s},
       {"displacement", {{"band_hz", o.band_hz}, {"rms_mm", o.rms_mm}}},
-      {"current", {{"max_a", o.current_max_a}, {"levels", 5}, {"dwell_s", {o.dwell_min_s, o.dwell_max_s}},
+      {"current", {{"max_a", o.current_max_a}, {"levels", o.levels}, {"dwell_s", {o.dwell_min_s, o.dwell_max_s}},
                    {"command_a_per_volt", o.command_a_per_volt}}},
       {"current_lag", {{"eta_per_s", o.eta_per_s}, {"corner_hz", o.eta_per_s / (2.0 * M_PI)}}},
       {"fit_window_s", {0.0, o.fit_until_s}},

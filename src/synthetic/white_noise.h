@@ -20,7 +20,8 @@ struct WhiteNoiseOptions {
   double duration_s = 20.0;
   double band_hz = 50.0;           // displacement content 0.2 … band_hz, flat
   double rms_mm = 1.0;             // displacement RMS
-  double current_max_a = 1.0;      // the command switches among 5 levels 0 … max
+  double current_max_a = 1.0;      // the command switches among `levels` levels 0 … max
+  int levels = 5;                  // ≥ 2 (2: on/off, as Spencer et al. 1997)
   double dwell_min_s = 0.02, dwell_max_s = 0.15;  // time at a level, uniform
   double eta_per_s = 190.0;        // the coil's lag (Spencer et al. 1997: 190 1/s)
   double command_a_per_volt = 0.5; // the driver's gain: the record holds its command in volts

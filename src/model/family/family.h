@@ -88,6 +88,17 @@ class Family {
                                                             const double* force,
                                                             double amplitude_mm) const = 0;
 
+  // Start values for a joint model with a varying current: candidates of
+  // `layout`'s degrees for `path`, whose current_a is here the current the
+  // parameters follow (already lagged). Families without a method of their
+  // own return none (their start is the nested family's, or constant fits).
+  virtual std::vector<FamilyModel> model_start_candidates(const FamilyModel& /*layout*/,
+                                                          const SamplePath& /*path*/,
+                                                          const double* /*force*/,
+                                                          double /*amplitude_mm*/) const {
+    return {};
+  }
+
   // A simpler family this one contains as a limit (Spencer's c1 → ∞ is the
   // thesis model): its fit, mapped by embed(), is tried as a start point —
   // so the family fits at least as well as the one it extends.

@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
 #include <type_traits>
 
 #include "model/boucwen/family.h"
@@ -82,10 +83,17 @@ void solve_stage(const T* p, const double* pv, const T* base, double v, double g
 // by more than `mm` (the error lives where z switches, over a relative travel
 // of ~1/A, so it follows the travel per step, not the time step), and at least
 // rate·dt of them when a rate is set.
+// With a sharp transition the travel per step must shrink with it too: at
+// A = 47 /mm (Spencer et al.'s published z) 0.03 mm steps (A·Δx = 1.4) left
+// the stage Newton unconverged on fast reversals, and a fitted model
+// predicted 3 s of a record 47 % off that 0.005 mm steps predict within
+// 1.6 %; A·Δx ≤ `a_travel` (0.15: what 0.03 mm is at A = 5 /mm).
 struct StepRule {
-  double mm, rate_hz;
-  int count(double dt, double dx) const {
-    const double by_travel = mm > 0 ? std::abs(dx) / mm : 0.0;
+  double mm, rate_hz, a_travel;
+  int count(double dt, double dx, double A) const {
+    double step = mm;
+    if (a_travel > 0 && A > 0) step = step > 0 ? std::min(step, a_travel / A) : a_travel / A;
+    const double by_travel = step > 0 ? std::abs(dx) / step : 0.0;
     return std::clamp(static_cast<int>(std::ceil(std::max(by_travel, rate_hz * dt) - 1e-9)), 1, 1000);
   }
 };
@@ -117,7 +125,7 @@ void run_sdirk(Theta&& theta, const SamplePath& path, const StepRule& rule, Sink
       const T* p = theta(k, true);
       for (int i = 0; i < kParams; ++i) pv[i] = value_of(p[i]);
       step_interval(p, pv, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                    rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1]));
+                    rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], pv[kA]));
     }
     if (k < path.prelude) continue;
     const T* p = theta(k, false);
@@ -193,7 +201,7 @@ void run_sdirk_sensitivities(const double* p, const SamplePath& path, const Step
   for (Eigen::Index k = 0; k < path.size; ++k) {
     if (k > 0)
       sensitive_interval(p, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                         rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1]));
+                         rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], p[kA]));
     if (k < path.prelude) continue;
     const double v = path.v_mm_s[k], x = path.x_mm[k];
     const Linearization L = linearize(p, s.u, s.z, v);
@@ -253,7 +261,7 @@ void run_varying_sensitivities(const VaryingTheta& vt, const LaggedCurrent& coil
     if (k > 0) {
       const VaryingStep st{vt, vt.at(interval_mean(coil.u, k), interval_mean(coil.du_deta, k)), lo, hi};
       sensitive_interval_q(st.point.theta, st, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                           rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1]));
+                           rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], st.point.theta[kA]));
     }
     if (k < path.prelude) continue;
     const VaryingTheta::Point at_k = vt.at(coil.u[k], coil.du_deta[k]);
@@ -282,7 +290,12 @@ std::vector<ParameterSpec> specs() {
   // c0 + c1 > 0 keeps ẏ defined; c1 is the low-speed roll-off dashpot.
   s.push_back({"c1", "N·s/mm", 1e-3, 1e4, 1, false, true, "dashpot in series (roll-off at low speed)"});
   s.push_back({"k0", "N/mm", 0.0, inf, 0, false, true, "stiffness in parallel with the Bouc-Wen element"});
-  s.push_back({"k1", "N/mm", -inf, inf, 0, false, true, "accumulator stiffness"});
+  // k1 ≥ 0: an accumulator is a gas spring. Left free, k1 < 0 cancels a large
+  // k0 (k0 = +106, k1 = −43 N/mm on a real sine; k0 = 33, k1 = −19 on a
+  // synthetic white-noise record of k0 = 4.7, k1 = 0.5), a pair the data
+  // within the window cannot tell from the truth but whose slow drift of y
+  // predicts the next seconds 20–30 % off.
+  s.push_back({"k1", "N/mm", 0.0, inf, 0, false, true, "accumulator stiffness"});
   s.push_back({"f0", "N", -inf, inf, 0, false, false, "force offset −k1·x0"});
   return s;
 }
@@ -305,7 +318,7 @@ class SpencerFamily final : public Family {
   void simulate(const double* theta, const SamplePath& path, double* F, double* jacobian) const override {
     if (integration_.method == SpencerIntegration::Method::kCvodes)
       return simulate_spencer_cvodes(theta, path, F, jacobian, integration_.cvodes);
-    const StepRule rate{integration_.substep_mm, integration_.substep_rate_hz};
+    const StepRule rate{integration_.substep_mm, integration_.substep_rate_hz, integration_.substep_a_travel};
     if (!jacobian) return run_sdirk<double>(fixed(theta), path, rate, [&](Eigen::Index k, double f) { F[k] = f; });
     if (integration_.explicit_sensitivities) return run_sdirk_sensitivities(theta, path, rate, F, jacobian);
     std::array<Jet, kParams> th;
@@ -321,7 +334,7 @@ class SpencerFamily final : public Family {
   // explicit sensitivities (or kParams Jet columns per pass).
   void simulate_model(const FamilyModel& model, double eta_per_s, const SamplePath& path, double* F,
                       double* jacobian) const override {
-    const StepRule rate{integration_.substep_mm, integration_.substep_rate_hz};
+    const StepRule rate{integration_.substep_mm, integration_.substep_rate_hz, integration_.substep_a_travel};
     const LaggedCurrent c = lag_current(path.current_a, path.size, path.dt_s, eta_per_s);
     const VaryingTheta vt(model);
     if (!jacobian) {
@@ -359,6 +372,8 @@ class SpencerFamily final : public Family {
 
   std::vector<std::vector<double>> start_candidates(const SamplePath& path, const double* force,
                                                     double amplitude_mm) const override;
+  std::vector<FamilyModel> model_start_candidates(const FamilyModel& layout, const SamplePath& path,
+                                                  const double* force, double amplitude_mm) const override;
 
   // c1 → ∞ freezes y, so w = ẋ and F = α·z + c0·ẋ + (k0 + k1)·x + const: the
   // thesis model. Its fit with c1 = 100·c0 (ẏ carries 1 % of the force) is
@@ -436,6 +451,97 @@ std::vector<std::vector<double>> SpencerFamily::start_candidates(const SamplePat
   std::vector<std::vector<double>> grid;
   for (std::size_t i = 0; i < trials.size() && i < 8; ++i) grid.push_back(trials[i].theta);
   return linear_grid_starts(*this, path, force, {kK1, kF0}, grid, 4);
+}
+
+// The equation error with a varying current: α(u) and c0(u) are linear in
+// their coefficients, so F = Σ α_m·z·uᵐ + Σ c0_m·w·uᵐ + k0·∫w + k1·x + f0 is
+// still linear once (A, r, c1) are tried; c1 is taken constant for the trial.
+struct ModelTrial {
+  double ssr;
+  FamilyModel model;
+};
+
+ModelTrial varying_equation_error(const FamilyModel& layout, const SamplePath& path, const double* force,
+                                  double A, double r, double c1) {
+  const Eigen::Index n = path.outputs(), o = path.prelude;
+  const Eigen::Map<const Eigen::VectorXd> F(force, n);
+  const double mean = F.mean();
+  Eigen::VectorXd w(n), u(n), z(n);
+  for (Eigen::Index k = 0; k < n; ++k) w[k] = path.v_mm_s[o + k] - (force[k] - mean) / c1;
+  u[0] = 0.0;
+  for (Eigen::Index k = 1; k < n; ++k) u[k] = u[k - 1] + 0.5 * path.dt_s * (w[k - 1] + w[k]);
+  double zk = 0.0;
+  for (int pass = 0; pass < 2; ++pass)
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (k > 0) boucwen_z_step(A, r, zk, u[k] - u[k - 1]);
+      z[k] = zk;
+    }
+  const int da = static_cast<int>(layout.coefficients[kAlpha].size()), dc = static_cast<int>(layout.coefficients[kC0].size());
+  Eigen::MatrixXd X(n, da + dc + 3);
+  const Eigen::Map<const Eigen::VectorXd> current(path.current_a + o, n);
+  Eigen::ArrayXd power = Eigen::ArrayXd::Ones(n);
+  for (int m = 0; m < std::max(da, dc); ++m, power *= current.array()) {
+    if (m < da) X.col(m) = z.array() * power;
+    if (m < dc) X.col(da + m) = w.array() * power;
+  }
+  X.col(da + dc) = u;
+  X.col(da + dc + 1) = Eigen::Map<const Eigen::VectorXd>(path.x_mm + o, n);
+  X.col(da + dc + 2).setOnes();
+  const Eigen::VectorXd c = X.colPivHouseholderQr().solve(F);
+  FamilyModel m = layout;
+  for (auto& coefficients : m.coefficients) std::fill(coefficients.begin(), coefficients.end(), 0.0);
+  m.coefficients[kA][0] = std::log(A);
+  m.coefficients[kR][0] = r;
+  for (int i = 0; i < da; ++i) m.coefficients[kAlpha][static_cast<std::size_t>(i)] = c[i];
+  for (int i = 0; i < dc; ++i) m.coefficients[kC0][static_cast<std::size_t>(i)] = c[da + i];
+  m.coefficients[kC0][0] = std::max(m.coefficients[kC0][0], 0.0);
+  m.coefficients[kC1][0] = c1;
+  m.coefficients[kK0][0] = std::max(c[da + dc], 0.0);
+  m.coefficients[kK1][0] = c[da + dc + 1];
+  m.coefficients[kF0][0] = c[da + dc + 2];  // absorbs k0·u(0), unknown at the start
+  return {(X * c - F).squaredNorm(), std::move(m)};
+}
+
+// Half the mean travel between velocity reversals: a sine's amplitude, and
+// for random motion the scale z's transition is seen at (far below its RMS).
+double reversal_amplitude(const SamplePath& p) {
+  double travel = 0.0, from = p.x_mm[p.prelude];
+  int reversals = 0;
+  for (Eigen::Index k = p.prelude + 1; k < p.size; ++k)
+    if ((p.v_mm_s[k] >= 0) != (p.v_mm_s[k - 1] >= 0)) {
+      travel += std::abs(p.x_mm[k] - from);
+      from = p.x_mm[k];
+      ++reversals;
+    }
+  return reversals > 0 ? 0.5 * travel / reversals : 0.0;
+}
+
+std::vector<FamilyModel> SpencerFamily::model_start_candidates(const FamilyModel& layout, const SamplePath& path,
+                                                               const double* force, double amplitude_mm) const {
+  const Eigen::Index n = path.outputs();
+  if (n < 8 || !path.current_a) return {};
+  const Eigen::Map<const Eigen::VectorXd> F(force, n);
+  const double scale = std::max(peak(force, 0, n, F.mean()), 1e-6) /
+                       std::max(peak(path.v_mm_s, path.prelude, path.size), 1e-6);
+  const double travel = reversal_amplitude(path);
+  // The equation error explains F partly by itself (w holds F/c1), so it
+  // favours a small c1: the best shape for each trial c1 is kept, and the
+  // simulation (the caller's) chooses among them.
+  std::vector<FamilyModel> out;
+  for (double m : {0.3, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0, 16.0, 32.0}) {
+    std::optional<ModelTrial> best;
+    // A·X from 0.25 to 1024 (the thesis grid's 64 stops short of
+    // Spencer et al.'s published z transition: A = 47 /mm at X ≈ 4 mm).
+    std::vector<std::vector<double>> shapes = saturation_shape_grid(travel > 0 ? travel : amplitude_mm, 2);
+    for (const auto& extra : saturation_shape_grid((travel > 0 ? travel : amplitude_mm) / 16.0, 2))
+      if (extra[0] * (travel > 0 ? travel : amplitude_mm) > 64.0) shapes.push_back(extra);
+    for (const auto& shape : shapes) {
+      ModelTrial t = varying_equation_error(layout, path, force, shape[0], shape[1], m * scale);
+      if (!best || t.ssr < best->ssr) best = std::move(t);
+    }
+    out.push_back(std::move(best->model));
+  }
+  return out;
 }
 
 }  // namespace

@@ -17,8 +17,10 @@ struct SpencerIntegration {
   // coarse real-data sampling gets more of them). bench_spencer measured the
   // default against the CVODES reference.
   double substep_rate_hz = 0.0;
-  // … and at least |Δx| / substep_mm of them (the default rule).
+  // … and at least |Δx| / substep_mm of them (the default rule), and
+  // A·|Δx| / substep_a_travel of them (sharp z transitions; 0 = off).
   double substep_mm = 0.03;
+  double substep_a_travel = 0.3;
   // The Jacobian from sensitivities carried in double (default) or from
   // ceres::Jet through the same steps: the same numbers, the first 4× faster.
   bool explicit_sensitivities = true;
