@@ -652,14 +652,12 @@ namespace {
 // the family's basin (a sharp z transition the thesis model cannot follow).
 FamilyModel best_varying_start(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
                                const FamilyFitOptions& o, double eta) {
-  std::vector<RunPath> paths;
-  for (const auto& r : runs) paths.push_back(make_run_path(r, o.prelude_cycles));
   std::size_t longest = 0;
   for (std::size_t i = 0; i < runs.size(); ++i)
-    if (paths[i].current_a.size() && (!paths[longest].current_a.size() ||
-                                      paths[i].force_n.size() > paths[longest].force_n.size()))
+    if (has_varying_current(runs[i]) &&
+        (!has_varying_current(runs[longest]) || runs[i].span.count > runs[longest].span.count))
       longest = i;
-  const RunPath& p = paths[longest];
+  const RunPath p = make_run_path(runs[longest], o.prelude_cycles);
   const LaggedCurrent coil = lag_current(p.current_a.data(), p.current_a.size(), p.dt_s, eta);
   SamplePath head = head_of(p.view(), static_cast<Eigen::Index>(3.0 * runs[longest].sample_rate_hz));
   head.current_a = coil.u.data();

@@ -406,6 +406,28 @@ class SpencerFamily final : public Family {
 // Riccati step in u instead of x), and F = α·z + c0·w + k0·u + k1·x + f0 is
 // linear in the remaining five. The grid is (A, r) × c1 around the
 // force-to-speed ratio; the best by equation error are ranked by simulation.
+// w = ẋ − ẏ with ẏ = (F − mean F)/c1, u = ∫w and z following u (the
+// thesis model's Riccati step): the equation error's regressors.
+struct RelativeMotion {
+  Eigen::VectorXd w, u, z;
+};
+
+RelativeMotion relative_motion(const SamplePath& path, const double* force, double A, double r, double c1) {
+  const Eigen::Index n = path.outputs(), o = path.prelude;
+  const double mean = Eigen::Map<const Eigen::VectorXd>(force, n).mean();
+  RelativeMotion m{Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(n)};
+  for (Eigen::Index k = 0; k < n; ++k) m.w[k] = path.v_mm_s[o + k] - (force[k] - mean) / c1;
+  m.u[0] = 0.0;
+  for (Eigen::Index k = 1; k < n; ++k) m.u[k] = m.u[k - 1] + 0.5 * path.dt_s * (m.w[k - 1] + m.w[k]);
+  double zk = 0.0;
+  for (int pass = 0; pass < 2; ++pass)  // the second pass starts from the first's end state
+    for (Eigen::Index k = 0; k < n; ++k) {
+      if (k > 0) boucwen_z_step(A, r, zk, m.u[k] - m.u[k - 1]);
+      m.z[k] = zk;
+    }
+  return m;
+}
+
 struct Trial {
   double ssr;
   std::vector<double> theta;
@@ -414,17 +436,7 @@ struct Trial {
 Trial equation_error(const SamplePath& path, const double* force, double A, double r, double c1) {
   const Eigen::Index n = path.outputs(), o = path.prelude;
   const Eigen::Map<const Eigen::VectorXd> F(force, n);
-  const double mean = F.mean();
-  Eigen::VectorXd w(n), u(n), z(n);
-  for (Eigen::Index k = 0; k < n; ++k) w[k] = path.v_mm_s[o + k] - (force[k] - mean) / c1;
-  u[0] = 0.0;
-  for (Eigen::Index k = 1; k < n; ++k) u[k] = u[k - 1] + 0.5 * path.dt_s * (w[k - 1] + w[k]);
-  double zk = 0.0;
-  for (int pass = 0; pass < 2; ++pass)  // the second pass starts from the first's end state
-    for (Eigen::Index k = 0; k < n; ++k) {
-      if (k > 0) boucwen_z_step(A, r, zk, u[k] - u[k - 1]);
-      z[k] = zk;
-    }
+  const auto [w, u, z] = relative_motion(path, force, A, r, c1);
   Eigen::MatrixXd X(n, 5);
   X << z, w, u, Eigen::Map<const Eigen::VectorXd>(path.x_mm + o, n), Eigen::VectorXd::Ones(n);
   const Eigen::VectorXd c = X.colPivHouseholderQr().solve(F);
@@ -465,17 +477,7 @@ ModelTrial varying_equation_error(const FamilyModel& layout, const SamplePath& p
                                   double A, double r, double c1) {
   const Eigen::Index n = path.outputs(), o = path.prelude;
   const Eigen::Map<const Eigen::VectorXd> F(force, n);
-  const double mean = F.mean();
-  Eigen::VectorXd w(n), u(n), z(n);
-  for (Eigen::Index k = 0; k < n; ++k) w[k] = path.v_mm_s[o + k] - (force[k] - mean) / c1;
-  u[0] = 0.0;
-  for (Eigen::Index k = 1; k < n; ++k) u[k] = u[k - 1] + 0.5 * path.dt_s * (w[k - 1] + w[k]);
-  double zk = 0.0;
-  for (int pass = 0; pass < 2; ++pass)
-    for (Eigen::Index k = 0; k < n; ++k) {
-      if (k > 0) boucwen_z_step(A, r, zk, u[k] - u[k - 1]);
-      z[k] = zk;
-    }
+  const auto [w, u, z] = relative_motion(path, force, A, r, c1);
   const int da = static_cast<int>(layout.coefficients[kAlpha].size()), dc = static_cast<int>(layout.coefficients[kC0].size());
   Eigen::MatrixXd X(n, da + dc + 3);
   const Eigen::Map<const Eigen::VectorXd> current(path.current_a + o, n);
