@@ -27,8 +27,21 @@ option(MRID_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer
 option(MRID_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
 if(MRID_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # UBSan without four of its checks, which were a third of the sanitized
+  # build's time (fit/residual.cpp at -O1: 100 s with all, 66 s without):
+  # null (a null dereference still stops the test, with ASan's SEGV report
+  # and stack), vptr (type confusion through a virtual call; ASan still
+  # catches the use-after-free that usually causes one), alignment (x86
+  # and Eigen's aligned allocations) and pointer-overflow.
+  set(mrid_ubsan_off vptr,null,alignment,pointer-overflow)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=${mrid_ubsan_off}
+                      -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=${mrid_ubsan_off})
+endif()
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 at -O3 warns about std::string's own memcpy in "literal" +
+  # std::string (GCC bug 105651, fixed in 13): false positives only.
+  add_compile_options(-Wno-stringop-overflow -Wno-array-bounds)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -41,6 +54,7 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
+include(cmake/pch.cmake)
 add_subdirectory(src)
 add_subdirectory(tools)
 

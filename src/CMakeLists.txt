@@ -41,3 +41,16 @@ add_executable(mrid ${cli_sources})
 target_link_libraries(mrid PRIVATE mrid_all CLI11::CLI11)
 target_compile_definitions(mrid PRIVATE MRID_VERSION="${PROJECT_VERSION}")
 target_compile_options(mrid PRIVATE -Wall -Wextra)
+
+# Three flag groups among the stages (cmake/pch.cmake): without Ceres or
+# toml++ definitions, with toml++'s, with Ceres's and toml++'s.
+mrid_pch_first(mrid_core <Eigen/Dense>)
+mrid_pch_reuse(mrid_model mrid_core)
+mrid_pch_first(mrid_io <Eigen/Dense> <nlohmann/json.hpp>)
+mrid_pch_reuse(mrid_signal mrid_io)
+mrid_pch_reuse(mrid_synthetic mrid_io)
+mrid_pch_first(mrid_fit <Eigen/Dense> <ceres/ceres.h> <nlohmann/json.hpp>)
+mrid_pch_reuse(mrid_tables mrid_fit)
+mrid_pch_reuse(mrid_report mrid_fit)
+mrid_pch_reuse(mrid_batch mrid_fit)
+mrid_pch_first(mrid <CLI/CLI.hpp> <Eigen/Dense> <nlohmann/json.hpp>)

@@ -3,14 +3,32 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 
-add_library(mrid_catch_main OBJECT catch_main.cpp)
-target_link_libraries(mrid_catch_main PUBLIC Catch2::Catch2)
+# Debian's Catch2 ships its main() compiled (libCatch2WithMain.a): compiling
+# it here took 45 s of every build.
+
+# One precompiled header for every test (cmake/pch.cmake). Not Ceres: glog
+# defines CHECK too, and after Catch2's it would silently replace Catch2's
+# CHECK; test_fit_bounded_solve.cpp, which needs Ceres, #undefs glog's CHECK
+# before including Catch2, so it is built without the shared header.
+set(mrid_test_pch_from "")
+function(mrid_test_pch name)
+  if(name STREQUAL "test_fit_bounded_solve")
+    return()
+  endif()
+  if(mrid_test_pch_from STREQUAL "")
+    mrid_pch_first(${name} <catch2/catch.hpp> <Eigen/Dense> <nlohmann/json.hpp>)
+    set(mrid_test_pch_from ${name} PARENT_SCOPE)
+  else()
+    mrid_pch_reuse(${name} ${mrid_test_pch_from})
+  endif()
+endfunction()
 
 file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${test_sources})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE mrid_catch_main mrid_all)
+  target_link_libraries(${name} PRIVATE Catch2::Catch2WithMain mrid_all)
+  mrid_test_pch(${name})
   target_compile_definitions(${name} PRIVATE
     MRID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MRID_BINARY="$<TARGET_FILE:mrid>")
