@@ -41,7 +41,7 @@ endif()
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   # GCC 12 at -O3 warns about std::string's own memcpy in "literal" +
   # std::string (GCC bug 105651, fixed in 13): false positives only.
-  add_compile_options(-Wno-stringop-overflow -Wno-array-bounds)
+  add_compile_options(-Wno-stringop-overflow -Wno-stringop-overread -Wno-array-bounds)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

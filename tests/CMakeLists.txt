@@ -8,11 +8,12 @@ include(Catch)
 
 # One precompiled header for every test (cmake/pch.cmake). Not Ceres: glog
 # defines CHECK too, and after Catch2's it would silently replace Catch2's
-# CHECK; test_fit_bounded_solve.cpp, which needs Ceres, #undefs glog's CHECK
-# before including Catch2, so it is built without the shared header.
+# CHECK; the tests that need Ceres #undef glog's CHECK before including
+# Catch2, so they are built without the shared header.
+set(mrid_tests_with_ceres test_fit_bounded_solve test_fit_covariance)
 set(mrid_test_pch_from "")
 function(mrid_test_pch name)
-  if(name STREQUAL "test_fit_bounded_solve")
+  if(name IN_LIST mrid_tests_with_ceres)
     return()
   endif()
   if(mrid_test_pch_from STREQUAL "")

@@ -2,6 +2,7 @@
 // Shared by core/isolated (the .mat readers) and core/process_pool (batch
 // campaigns).
 #pragma once
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -42,6 +43,15 @@ inline void write_all_or_exit(int fd, const char* data, std::size_t size) {
     data += n;
     size -= static_cast<std::size_t>(n);
   }
+}
+
+// The child's wait status, once it has ended (waitpid, retried when a signal
+// interrupts it).
+inline int wait_for_exit(pid_t pid) {
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return status;
 }
 
 }  // namespace mrid::child_reply

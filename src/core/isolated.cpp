@@ -170,9 +170,7 @@ IsolatedOutcome run_isolated(const std::function<std::string()>& work,
       read_until_eof(fds[0], std::chrono::steady_clock::now() + time_limit, received);
   ::close(fds[0]);
   if (!finished) ::kill(pid, SIGKILL);
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
+  const int status = child_reply::wait_for_exit(pid);
   if (!finished) {
     IsolatedOutcome out;
     out.kind = IsolatedOutcome::Kind::timed_out;

@@ -88,13 +88,6 @@ bool drain(Child& c) {
   }
 }
 
-int wait_for(pid_t pid) {
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return status;
-}
-
 }  // namespace
 
 void run_process_pool(std::size_t count, const ProcessPoolOptions& options,
@@ -124,7 +117,7 @@ void run_process_pool(std::size_t count, const ProcessPoolOptions& options,
       Child done = std::move(running[k]);
       running.erase(running.begin() + static_cast<std::ptrdiff_t>(k));
       ::close(done.fd);
-      const TaskEnd end = judge(done, wait_for(done.pid));
+      const TaskEnd end = judge(done, child_reply::wait_for_exit(done.pid));
       finished(done.task, end);
     }
   }

@@ -236,6 +236,42 @@ bool JointRunCost::Evaluate(double const* const* p, double* residuals, double** 
   return true;
 }
 
+namespace {
+
+// Σ_{|l|≤L} (1 − |l|/(L+1)) Σ_k g_k g_{k−l}ᵀ, the Bartlett-weighted sum of the
+// scores' autocovariances, as SᵀS / (L+1) with S_t = Σ_{j=t−L..t} g_j over
+// t = 0 … n+L−1 (g zero outside the record): rows i and j share L+1−|i−j|
+// of those windows, which is their Bartlett weight. One n × p product
+// instead of one per lag (21 lags at 20 000 samples, 30 at 200 000). The
+// window sums slide (add the new row, drop the old) and restart from their
+// definition every kRestart rows, so rounding cannot accumulate over the
+// record; S is formed kRestart rows at a time.
+Eigen::MatrixXd bartlett_meat(const Eigen::MatrixXd& g, int lags) {
+  constexpr Eigen::Index kRestart = 2048;
+  const Eigen::Index n = g.rows(), p = g.cols(), L = lags, total = n + L;
+  Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(p, p);
+  Eigen::MatrixXd block(std::min(kRestart, total), p);
+  Eigen::RowVectorXd sum(p);
+  for (Eigen::Index t0 = 0; t0 < total; t0 += kRestart) {
+    const Eigen::Index rows = std::min(kRestart, total - t0);
+    for (Eigen::Index t = t0; t < t0 + rows; ++t) {
+      if (t == t0) {
+        const Eigen::Index lo = std::max<Eigen::Index>(0, t - L), hi = std::min(t, n - 1);
+        sum = hi >= lo ? Eigen::RowVectorXd(g.middleRows(lo, hi - lo + 1).colwise().sum())
+                       : Eigen::RowVectorXd::Zero(p);
+      } else {
+        if (t < n) sum += g.row(t);
+        if (t - L - 1 >= 0) sum -= g.row(t - L - 1);
+      }
+      block.row(t - t0) = sum;
+    }
+    meat.noalias() += block.topRows(rows).transpose() * block.topRows(rows);
+  }
+  return meat / static_cast<double>(L + 1);
+}
+
+}  // namespace
+
 Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, Eigen::MatrixXd J,
                                const Eigen::VectorXd& r) {
   const Eigen::Index n = J.rows();
@@ -244,12 +280,7 @@ Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, Eigen::MatrixXd J,
   // Newey–West automatic bandwidth 4 (n/100)^(2/9), widened to cover a
   // 2nd-order low-pass's correlation length.
   const int lags = static_cast<int>(std::ceil(4.0 * std::pow(n / 100.0, 2.0 / 9.0))) + 8;
-  Eigen::MatrixXd meat = g.transpose() * g;
-  for (int l = 1; l <= lags && l < n; ++l) {
-    const double w = 1.0 - static_cast<double>(l) / (lags + 1);
-    const Eigen::MatrixXd gamma_l = g.bottomRows(n - l).transpose() * g.topRows(n - l);
-    meat += w * (gamma_l + gamma_l.transpose());
-  }
+  const Eigen::MatrixXd meat = bartlett_meat(g, lags);
   const double dof = static_cast<double>(n) / std::max<double>(1.0, n - J.cols());
   return dof * bread * meat * bread;
 }

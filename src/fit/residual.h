@@ -132,7 +132,8 @@ Eigen::MatrixXd normal_pseudo_inverse(const Eigen::MatrixXd& J);
 // Bartlett kernel): bread = (JᵀJ)⁻¹, meat = Σ_l w_l Σ_k g_k g_{k−l}ᵀ, g_k = r_k J_kᵀ.
 // The plain σ²(JᵀJ)⁻¹ understates errors when residuals are correlated (hum,
 // filtered noise), and the issue asks for errors that are honest.
-// Takes J by value and turns it into the scores in place (one n × p buffer).
+// Takes J by value and turns it into the scores in place (one n × p buffer);
+// the lag sum costs one n × p product (moving window sums), not one per lag.
 Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, Eigen::MatrixXd J,
                                const Eigen::VectorXd& r);
 
