@@ -9,7 +9,7 @@ option(MRID_PCH "Precompile the third-party headers" ON)
 set(mrid_pch_std <algorithm> <array> <cmath> <functional> <map> <memory>
     <optional> <string> <string_view> <vector>)
 
-# stage: the first target of a group builds the header; the others reuse it.
+# The first target of a group builds the header; the others reuse it.
 function(mrid_pch_first target)
   if(MRID_PCH)
     target_precompile_headers(${target} PRIVATE ${mrid_pch_std} ${ARGN})

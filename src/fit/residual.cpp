@@ -254,15 +254,13 @@ Eigen::MatrixXd bartlett_meat(const Eigen::MatrixXd& g, int lags) {
   Eigen::RowVectorXd sum(p);
   for (Eigen::Index t0 = 0; t0 < total; t0 += kRestart) {
     const Eigen::Index rows = std::min(kRestart, total - t0);
-    for (Eigen::Index t = t0; t < t0 + rows; ++t) {
-      if (t == t0) {
-        const Eigen::Index lo = std::max<Eigen::Index>(0, t - L), hi = std::min(t, n - 1);
-        sum = hi >= lo ? Eigen::RowVectorXd(g.middleRows(lo, hi - lo + 1).colwise().sum())
-                       : Eigen::RowVectorXd::Zero(p);
-      } else {
-        if (t < n) sum += g.row(t);
-        if (t - L - 1 >= 0) sum -= g.row(t - L - 1);
-      }
+    const Eigen::Index lo = std::max<Eigen::Index>(0, t0 - L), hi = std::min(t0, n - 1);
+    sum = hi >= lo ? Eigen::RowVectorXd(g.middleRows(lo, hi - lo + 1).colwise().sum())
+                   : Eigen::RowVectorXd::Zero(p);
+    block.row(0) = sum;
+    for (Eigen::Index t = t0 + 1; t < t0 + rows; ++t) {
+      if (t < n) sum += g.row(t);
+      if (t - L - 1 >= 0) sum -= g.row(t - L - 1);
       block.row(t - t0) = sum;
     }
     meat.noalias() += block.topRows(rows).transpose() * block.topRows(rows);
