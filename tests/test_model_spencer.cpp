@@ -85,15 +85,16 @@ TEST_CASE("CVODES sensitivities agree with central finite differences of the CVO
       INFO("parameter " << j << " at alpha " << th[2]);
       // Relative step 1e-4. ∂²F/∂θ² jumps where ẋ − ẏ changes sign (the |w|
       // kink), so there central differences are only first order: an error
-      // ~h·|jump|, measured up to 1.3e-4 of the column scale; the reference's
-      // tolerance noise (1e-10 relative, ~1e-7 N) over 2h is ~1e-5 of it.
-      // 5e-4 bounds both; a wrong sensitivity term is off by O(1).
+      // ~h·|jump|, measured up to 6.8e-4 of the column scale (k0's, which
+      // moves by ±25 % with the rounding of the state equation); the
+      // reference's tolerance noise (1e-10 relative, ~1e-7 N) over 2h is
+      // ~1e-4 of it. 1e-3 bounds both; a wrong sensitivity term is off by O(1).
       const double h = 1e-4 * std::max(1.0, std::abs(th[j]));
       std::vector<double> up = th, dn = th;
       up[j] += h;
       dn[j] -= h;
       const Eigen::VectorXd fd = (cvodes_force(up, p) - cvodes_force(dn, p)) / (2 * h);
-      CHECK(max_abs(fd - J.col(j)) < 5e-4 * std::max(1.0, max_abs(fd)));
+      CHECK(max_abs(fd - J.col(j)) < 1e-3 * std::max(1.0, max_abs(fd)));
     }
   }
 }

@@ -46,6 +46,37 @@ ceres::Solver::Options solver_options(int max_iterations, int threads) {
   return s;
 }
 
+// The solver evaluates a trial point without its Jacobian and, once it
+// accepts the step, the same point again with it. For a family whose
+// Jacobian is cheap next to its force (Family::cheap_jacobian) the trial
+// computes both and the second call reuses them. The parameters are compared
+// bit for bit, so what is reused is what a fresh evaluation would give.
+class TrialCache {
+ public:
+  // Whether this evaluation must simulate (else the kept values are its).
+  bool must_simulate(double const* const* parameters, const std::vector<int32_t>& sizes, bool jacobian) {
+    if (!jacobian || !valid_) return true;
+    std::size_t k = 0;
+    for (std::size_t b = 0; b < sizes.size(); ++b)
+      for (int32_t i = 0; i < sizes[b]; ++i, ++k)
+        if (values_[k] != parameters[b][i]) return true;
+    return false;
+  }
+  // After a simulation at `parameters`, with (`kept`) or without its Jacobian.
+  void simulated(double const* const* parameters, const std::vector<int32_t>& sizes, bool kept) {
+    valid_ = kept;
+    if (!kept) return;
+    values_.clear();
+    for (std::size_t b = 0; b < sizes.size(); ++b) values_.insert(values_.end(), parameters[b], parameters[b] + sizes[b]);
+  }
+
+ private:
+  std::vector<double> values_;
+  bool valid_ = false;
+};
+
+using RowMajorMap = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+
 // Residuals model − measured over a run's span, one block θ.
 class FamilyRunCost final : public ceres::CostFunction {
  public:
@@ -57,19 +88,26 @@ class FamilyRunCost final : public ceres::CostFunction {
     const Eigen::Index n = path_.force_n.size();
     const int p = family_.parameter_count();
     const bool jac = jacobians && jacobians[0];
-    if (jac) jac_.resize(n, p);
-    family_.simulate(parameters[0], path_.view(), residuals, jac ? jac_.data() : nullptr);
-    Eigen::Map<Eigen::VectorXd> r(residuals, n);
-    r -= path_.force_n;
-    if (!r.allFinite()) return false;
-    if (jac) Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[0], n, p) = jac_;
+    if (trial_.must_simulate(parameters, parameter_block_sizes(), jac)) {
+      const bool with_jacobian = jac || family_.cheap_jacobian();
+      r_.resize(n);
+      if (with_jacobian) jac_.resize(n, p);
+      family_.simulate(parameters[0], path_.view(), r_.data(), with_jacobian ? jac_.data() : nullptr);
+      r_ -= path_.force_n;
+      trial_.simulated(parameters, parameter_block_sizes(), with_jacobian);
+    }
+    Eigen::Map<Eigen::VectorXd>(residuals, n) = r_;
+    if (!r_.allFinite()) return false;
+    if (jac) RowMajorMap(jacobians[0], n, p) = jac_;
     return true;
   }
 
  private:
   const Family& family_;
   const RunPath& path_;
+  mutable Eigen::VectorXd r_;
   mutable Eigen::MatrixXd jac_;
+  mutable TrialCache trial_;
 };
 
 struct Solved {
@@ -429,16 +467,21 @@ class FamilyJointCost final : public ceres::CostFunction {
     }
     const Eigen::Index n = path_.force_n.size();
     const bool any = jacobians != nullptr;
-    if (any) jac_.resize(n, p);
-    family.simulate(theta.data(), path_.view(), residuals, any ? jac_.data() : nullptr);
-    Eigen::Map<Eigen::VectorXd> r(residuals, n);
-    r -= path_.force_n;
-    if (!r.allFinite()) return false;
+    if (trial_.must_simulate(parameters, parameter_block_sizes(), any)) {
+      const bool with_jacobian = any || family.cheap_jacobian();
+      r_.resize(n);
+      if (with_jacobian) jac_.resize(n, p);
+      family.simulate(theta.data(), path_.view(), r_.data(), with_jacobian ? jac_.data() : nullptr);
+      r_ -= path_.force_n;
+      trial_.simulated(parameters, parameter_block_sizes(), with_jacobian);
+    }
+    Eigen::Map<Eigen::VectorXd>(residuals, n) = r_;
+    if (!r_.allFinite()) return false;
     if (!any) return true;
     for (int j = 0; j < p; ++j) {
       if (!jacobians[j]) continue;
       const int deg = static_cast<int>(layout_.coefficients[static_cast<std::size_t>(j)].size());
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> out(jacobians[j], n, deg);
+      RowMajorMap out(jacobians[j], n, deg);
       double power = dlink[static_cast<std::size_t>(j)];
       for (int k = 0; k < deg; ++k, power *= current_) out.col(k) = power * jac_.col(j);
     }
@@ -449,7 +492,9 @@ class FamilyJointCost final : public ceres::CostFunction {
   const FamilyModel& layout_;
   const RunPath& path_;
   double current_;
+  mutable Eigen::VectorXd r_;
   mutable Eigen::MatrixXd jac_;
+  mutable TrialCache trial_;
 };
 
 // A run with a current channel: the same coefficient blocks, then η.
@@ -469,20 +514,23 @@ class FamilyVaryingCost final : public ceres::CostFunction {
     const Eigen::Index n = path_.force_n.size();
     const int columns = m.coefficient_count() + 1;
     const bool any = jacobians != nullptr;
-    if (any) jac_.resize(n, columns);
-    SamplePath view = path_.view();
-    view.threads = threads_;
-    m.family->simulate_model(m, parameters[p][0], view, residuals, any ? jac_.data() : nullptr);
-    Eigen::Map<Eigen::VectorXd> r(residuals, n);
-    r -= path_.force_n;
-    if (!r.allFinite()) return false;
+    if (trial_.must_simulate(parameters, parameter_block_sizes(), any)) {
+      const bool with_jacobian = any || m.family->cheap_jacobian();
+      r_.resize(n);
+      if (with_jacobian) jac_.resize(n, columns);
+      SamplePath view = path_.view();
+      view.threads = threads_;
+      m.family->simulate_model(m, parameters[p][0], view, r_.data(), with_jacobian ? jac_.data() : nullptr);
+      r_ -= path_.force_n;
+      trial_.simulated(parameters, parameter_block_sizes(), with_jacobian);
+    }
+    Eigen::Map<Eigen::VectorXd>(residuals, n) = r_;
+    if (!r_.allFinite()) return false;
     if (!any) return true;
     int first = 0;
     for (std::size_t j = 0; j <= p; ++j) {
       const int size = j < p ? static_cast<int>(m.coefficients[j].size()) : 1;
-      if (jacobians[j])
-        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[j], n, size) =
-            jac_.middleCols(first, size);
+      if (jacobians[j]) RowMajorMap(jacobians[j], n, size) = jac_.middleCols(first, size);
       first += size;
     }
     return true;
@@ -492,7 +540,9 @@ class FamilyVaryingCost final : public ceres::CostFunction {
   const FamilyModel& layout_;
   const RunPath& path_;
   int threads_;
+  mutable Eigen::VectorXd r_;
   mutable Eigen::MatrixXd jac_;
+  mutable TrialCache trial_;
 };
 
 constexpr double kMinEta = 1.0, kMaxEta = 1e6;  // 1/s: a lag from 0.16 Hz to 160 kHz

@@ -105,6 +105,12 @@ class Family {
   virtual const Family* nested() const { return nullptr; }
   virtual std::vector<double> embed(const std::vector<double>& /*nested_theta*/) const { return {}; }
 
+  // True when the Jacobian costs little more than the force it comes with
+  // (Spencer's: the state's Newton solves are shared): the fitters then
+  // compute it with every trial point, which the solver evaluates first
+  // without it and, once accepted, again with it.
+  virtual bool cheap_jacobian() const { return false; }
+
   // How the family's gauge and identifiability are handled (README, report).
   virtual const std::string& gauge() const = 0;
 };

@@ -44,35 +44,49 @@ struct Linearization {
   double g_p[kParams];      // ∂ż/∂θ at fixed (u, z), through w included
 };
 
+// θ's combinations the state equation uses, computed once per parameter set:
+// the Newton iterations then divide only by their 2×2 determinant.
+struct Coefficients {
+  double A, gamma, beta;          // z's equation
+  double inv_d, c1_d, alpha_d, k0_d;  // 1/(c0 + c1) and c1, α, k0 over it
+  explicit Coefficients(const double* p)
+      : A(p[kA]), gamma(0.5 * p[kA] * (1 + p[kR])), beta(0.5 * p[kA] * (1 - p[kR])),
+        inv_d(1.0 / (p[kC0] + p[kC1])), c1_d(p[kC1] * inv_d), alpha_d(p[kAlpha] * inv_d), k0_d(p[kK0] * inv_d) {}
+};
+
 // Only (u̇, ż) and ∂(u̇, ż)/∂(u, z): what Newton's iterations need.
-inline Linearization linearize_state(const double* p, double u, double z, double v) {
+inline Linearization linearize_state(const Coefficients& c, double u, double z, double v) {
   Linearization L{};  // parameter partials zero: linearize() fills the non-zero ones
-  const double D = p[kC0] + p[kC1], A = p[kA], r = p[kR];
-  const double gamma = 0.5 * A * (1 + r), beta = 0.5 * A * (1 - r);
-  L.w = relative_velocity(p, u, z, v);
-  L.g = z_rate(p, z, L.w);
-  const double sw = L.w >= 0 ? 1.0 : -1.0, az = std::abs(z);
-  L.w_u = -p[kK0] / D;
-  L.w_z = -p[kAlpha] / D;
-  L.g_w = A - beta * z * z - gamma * sw * z * az;
+  L.w = c.c1_d * v - c.alpha_d * z - c.k0_d * u;
+  const double sw = L.w >= 0 ? 1.0 : -1.0, az = std::abs(z), aw = std::abs(L.w);
+  L.g = -c.gamma * aw * z * az - c.beta * L.w * z * z + c.A * L.w;
+  L.w_u = -c.k0_d;
+  L.w_z = -c.alpha_d;
+  L.g_w = c.A - c.beta * z * z - c.gamma * sw * z * az;
   L.g_u = L.g_w * L.w_u;
-  L.g_z = L.g_w * L.w_z - 2.0 * gamma * std::abs(L.w) * az - 2.0 * beta * L.w * z;
+  L.g_z = L.g_w * L.w_z - 2.0 * c.gamma * aw * az - 2.0 * c.beta * L.w * z;
+  return L;
+}
+
+inline Linearization linearize_state(const double* p, double u, double z, double v) {
+  return linearize_state(Coefficients(p), u, z, v);
+}
+
+inline Linearization linearize(const double* p, const Coefficients& c, double u, double z, double v) {
+  Linearization L = linearize_state(c, u, z, v);
+  L.w_p[kAlpha] = -z * c.inv_d;
+  L.w_p[kC0] = -L.w * c.inv_d;
+  L.w_p[kC1] = (v - L.w) * c.inv_d;
+  L.w_p[kK0] = -u * c.inv_d;
+  for (int i = 0; i < kParams; ++i) L.g_p[i] = L.g_w * L.w_p[i];
+  const double az = std::abs(z), zz = z * az, aw = std::abs(L.w);
+  L.g_p[kA] += L.g / p[kA];  // ż is proportional to A at fixed w and r
+  L.g_p[kR] += -0.5 * c.A * aw * zz + 0.5 * c.A * L.w * z * z;
   return L;
 }
 
 inline Linearization linearize(const double* p, double u, double z, double v) {
-  Linearization L = linearize_state(p, u, z, v);
-  const double D = p[kC0] + p[kC1], A = p[kA];
-  const double az = std::abs(z);
-  L.w_p[kAlpha] = -z / D;
-  L.w_p[kC0] = -L.w / D;
-  L.w_p[kC1] = (v - L.w) / D;
-  L.w_p[kK0] = -u / D;
-  for (int i = 0; i < kParams; ++i) L.g_p[i] = L.g_w * L.w_p[i];
-  const double zz = z * az, aw = std::abs(L.w);
-  L.g_p[kA] += L.g / A;  // ż is proportional to A at fixed w and r
-  L.g_p[kR] += -0.5 * A * aw * zz + 0.5 * A * L.w * z * z;
-  return L;
+  return linearize(p, Coefficients(p), u, z, v);
 }
 
 }  // namespace mrid::spencer

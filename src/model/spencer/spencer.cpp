@@ -37,14 +37,14 @@ inline double value_of(const Jet& t) { return t.a; }
 
 // d = M⁻¹·r for the stage matrix M = I − gh·∂f/∂(u, z).
 struct StageMatrix {
-  double m00, m01, m10, m11, det;
+  double m00, m01, m10, m11, inv_det;
   StageMatrix(const Linearization& L, double gh)
       : m00(1 - gh * L.w_u), m01(-gh * L.w_z), m10(-gh * L.g_u), m11(1 - gh * L.g_z),
-        det(m00 * m11 - m01 * m10) {}
+        inv_det(1.0 / (m00 * m11 - m01 * m10)) {}
   template <class T>
   void solve(const T& r0, const T& r1, T& d0, T& d1) const {
-    d0 = (m11 * r0 - m01 * r1) / det;
-    d1 = (m00 * r1 - m10 * r0) / det;
+    d0 = (m11 * r0 - m01 * r1) * inv_det;
+    d1 = (m00 * r1 - m10 * r0) * inv_det;
   }
 };
 
@@ -52,23 +52,23 @@ struct StageMatrix {
 // can make plain Newton alternate between its two sides, so steps are
 // halved once it has not converged in a few iterations.
 template <class T>
-void solve_stage(const T* p, const double* pv, const T* base, double v, double gh, T* Y) {
+void solve_stage(const T* p, const Coefficients& c, const T* base, double v, double gh, T* Y) {
   const double b0 = value_of(base[0]), b1 = value_of(base[1]);
   double y0 = value_of(Y[0]), y1 = value_of(Y[1]);
   for (int it = 0; it < 60; ++it) {
-    const Linearization L = linearize_state(pv, y0, y1, v);
+    const Linearization L = linearize_state(c, y0, y1, v);
     double d0, d1;
     StageMatrix(L, gh).solve(y0 - b0 - gh * L.w, y1 - b1 - gh * L.g, d0, d1);
     const double damping = it < 8 ? 1.0 : 0.5;
     y0 -= damping * d0;
     y1 -= damping * d1;
-    if (std::abs(d0) <= 1e-13 * (1 + std::abs(y0)) && std::abs(d1) <= 1e-13) break;
+    if (std::abs(d0) <= 1e-9 * (1 + std::abs(y0)) && std::abs(d1) <= 1e-9) break;
   }
   if constexpr (std::is_same_v<T, double>) {
     Y[0] = y0;
     Y[1] = y1;
   } else {
-    const StageMatrix M(linearize_state(pv, y0, y1, v), gh);
+    const StageMatrix M(linearize_state(c, y0, y1, v), gh);
     const T u(y0), z(y1);
     const T w = relative_velocity(p, u, z, T(v));
     T d0, d1;
@@ -101,15 +101,16 @@ struct StepRule {
 template <class T>
 void step_interval(const T* p, const double* pv, T* s, double dt, double v0, double v1, int k) {
   const double h = dt / k;
+  const Coefficients c(pv);
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
     T Y1[2] = {s[0], s[1]};
-    solve_stage(p, pv, s, va, kGamma * h, Y1);
+    solve_stage(p, c, s, va, kGamma * h, Y1);
     // f(Y1) = (Y1 − s)/(γh) exactly at the stage solution: no evaluation.
-    const double c = (1 - kGamma) / kGamma;
-    const T base[2] = {s[0] + c * (Y1[0] - s[0]), s[1] + c * (Y1[1] - s[1])};
+    const double e = (1 - kGamma) / kGamma;
+    const T base[2] = {s[0] + e * (Y1[0] - s[0]), s[1] + e * (Y1[1] - s[1])};
     T Y2[2] = {Y1[0], Y1[1]};
-    solve_stage(p, pv, base, vb, kGamma * h, Y2);
+    solve_stage(p, c, base, vb, kGamma * h, Y2);
     s[0] = Y2[0];
     s[1] = Y2[1];
   }
@@ -151,17 +152,18 @@ struct Sensitive {
 // The stage's state (Newton in double) and the linearisation there that
 // its sensitivities need.
 template <class S>
-Linearization solve_stage_state(const double* p, const S& base, double v, double gh, S& Y) {
+Linearization solve_stage_state(const double* p, const Coefficients& c, const S& base, double v, double gh, S& Y) {
   double y[2] = {Y.u, Y.z};
   const double b[2] = {base.u, base.z};
-  solve_stage(p, p, b, v, gh, y);
+  solve_stage(p, c, b, v, gh, y);
   Y.u = y[0];
   Y.z = y[1];
-  return linearize(p, Y.u, Y.z, v);
+  return linearize(p, c, Y.u, Y.z, v);
 }
 
-void sensitive_stage(const double* p, const Sensitive& base, double v, double gh, Sensitive& Y) {
-  const Linearization L = solve_stage_state(p, base, v, gh, Y);
+void sensitive_stage(const double* p, const Coefficients& c, const Sensitive& base, double v, double gh,
+                     Sensitive& Y) {
+  const Linearization L = solve_stage_state(p, c, base, v, gh, Y);
   const StageMatrix M(L, gh);
   for (int i = 0; i < kParams; ++i)
     M.solve(base.du[i] + gh * L.w_p[i], base.dz[i] + gh * L.g_p[i], Y.du[i], Y.dz[i]);
@@ -189,22 +191,24 @@ void sensitive_steps(S& s, double dt, double v0, double v1, int k, int lo, int h
   }
 }
 
-void sensitive_interval(const double* p, Sensitive& s, double dt, double v0, double v1, int k) {
-  sensitive_steps(s, dt, v0, v1, k, 0, kParams, [p](const Sensitive& base, double v, double gh, Sensitive& Y) {
-    sensitive_stage(p, base, v, gh, Y);
+void sensitive_interval(const double* p, const Coefficients& c, Sensitive& s, double dt, double v0, double v1,
+                        int k) {
+  sensitive_steps(s, dt, v0, v1, k, 0, kParams, [p, &c](const Sensitive& base, double v, double gh, Sensitive& Y) {
+    sensitive_stage(p, c, base, v, gh, Y);
   });
 }
 
 void run_sdirk_sensitivities(const double* p, const SamplePath& path, const StepRule& rule, double* F, double* J) {
   Sensitive s;
+  const Coefficients c(p);
   const Eigen::Index n = path.outputs();
   for (Eigen::Index k = 0; k < path.size; ++k) {
     if (k > 0)
-      sensitive_interval(p, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
+      sensitive_interval(p, c, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
                          rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], p[kA]));
     if (k < path.prelude) continue;
     const double v = path.v_mm_s[k], x = path.x_mm[k];
-    const Linearization L = linearize(p, s.u, s.z, v);
+    const Linearization L = linearize(p, c, s.u, s.z, v);
     const Eigen::Index o = k - path.prelude;
     F[o] = force(p, L.w, x, v);
     // F = c1·(v − w) + k1·x + f0 with w(u, z; θ).
@@ -232,9 +236,9 @@ struct VaryingStep {
   int lo, hi;                 // the columns carried
 };
 
-void sensitive_stage_q(const double* p, const VaryingStep& st, const SensitiveQ& base, double v, double gh,
-                       SensitiveQ& Y) {
-  const Linearization L = solve_stage_state(p, base, v, gh, Y);
+void sensitive_stage_q(const double* p, const Coefficients& c, const VaryingStep& st, const SensitiveQ& base,
+                       double v, double gh, SensitiveQ& Y) {
+  const Linearization L = solve_stage_state(p, c, base, v, gh, Y);
   const StageMatrix M(L, gh);
   double wq[kMaxColumns], gq[kMaxColumns];
   st.vt.chain(st.point, L.w_p, wq);
@@ -244,9 +248,10 @@ void sensitive_stage_q(const double* p, const VaryingStep& st, const SensitiveQ&
 
 void sensitive_interval_q(const double* p, const VaryingStep& st, SensitiveQ& s, double dt, double v0, double v1,
                           int k) {
+  const Coefficients c(p);
   sensitive_steps(s, dt, v0, v1, k, st.lo, st.hi,
-                  [p, &st](const SensitiveQ& base, double v, double gh, SensitiveQ& Y) {
-                    sensitive_stage_q(p, st, base, v, gh, Y);
+                  [p, &c, &st](const SensitiveQ& base, double v, double gh, SensitiveQ& Y) {
+                    sensitive_stage_q(p, c, st, base, v, gh, Y);
                   });
 }
 
@@ -379,6 +384,9 @@ class SpencerFamily final : public Family {
   // thesis model. Its fit with c1 = 100·c0 (ẏ carries 1 % of the force) is
   // the start closest to that limit the solver can move away from.
   const Family* nested() const override { return &boucwen_family(); }
+  bool cheap_jacobian() const override {
+    return integration_.method == SpencerIntegration::Method::kSdirk && integration_.explicit_sensitivities;
+  }
   std::vector<double> embed(const std::vector<double>& bw) const override {
     // boucwen: A, r, c0, k0, alpha, f0
     return {bw[0], bw[1], bw[4], bw[2], 100.0 * std::max(bw[2], 0.01), std::max(bw[3], 0.0),
