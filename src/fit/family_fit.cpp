@@ -29,7 +29,7 @@ namespace {
 // explains over 99 % of the force variance.
 constexpr double kGoodFitR2 = 0.99;
 
-ceres::Solver::Options solver_options(int max_iterations, int threads) {
+ceres::Solver::Options solver_options(int max_iterations, int threads, double function_tolerance) {
   ceres::Solver::Options s;
   s.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // ≤ 30 parameters
   s.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -37,7 +37,7 @@ ceres::Solver::Options solver_options(int max_iterations, int threads) {
   // A relative cost change of 1e-10 moves the RMSE by 5e-11 of itself and the
   // parameters far inside their standard errors; the last iterations to
   // 1e-12 cost Spencer's stiff integration seconds and change nothing.
-  s.function_tolerance = 1e-10;
+  s.function_tolerance = function_tolerance;
   s.gradient_tolerance = 1e-14;
   s.parameter_tolerance = 1e-8;
   s.num_threads = std::max(1, threads);
@@ -144,7 +144,7 @@ Solved solve_run(const Family& family, const RunPath& path, std::vector<double> 
   std::vector<BoundedEntry> bounded;
   for (std::size_t i = 0; i < specs.size(); ++i)
     bound_entry(problem, s.theta.data(), family.parameter_count(), static_cast<int>(i), bounds_of(specs[i], o), bounded);
-  BoundedSolve solved = solve_holding_bounds(problem, solver_options(o.max_iterations, 1), bounded);
+  BoundedSolve solved = solve_holding_bounds(problem, solver_options(o.max_iterations, 1, o.function_tolerance), bounded);
   s.summary = std::move(solved.summary);
   s.iterations = solved.iterations;
   return s;
@@ -626,7 +626,7 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
       bound_entry(problem, &eta, 1, 0, {kMinEta, kMaxEta}, bounded);
     }
   }
-  BoundedSolve solved = solve_holding_bounds(problem, solver_options(o.max_iterations, threads), bounded);
+  BoundedSolve solved = solve_holding_bounds(problem, solver_options(o.max_iterations, threads, o.function_tolerance), bounded);
   const ceres::Solver::Summary& summary = solved.summary;
   j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
   j.termination = summary.message;

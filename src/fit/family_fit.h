@@ -26,6 +26,9 @@ struct FamilyFitOptions {
   // Start values and bounds by parameter name (the family's parameters).
   std::map<std::string, double> start, lower, upper;
   int prelude_cycles = 5;  // stroke cycles simulated before the span
+  // The solver stops when an iteration lowers the cost by less than this
+  // fraction (see solver_options in family_fit.cpp).
+  double function_tolerance = 1e-10;
   // Runs with a current channel: the coil's lag behind the driver as a corner
   // frequency η/2π ([model] current_lag_hz); unset = fitted.
   std::optional<double> current_lag_hz;

@@ -54,6 +54,12 @@ Fold cycle_fold(const std::vector<ConditionedRun>& runs) {
   return f;
 }
 
+// A fold's fit only scores the family: it stops at Ceres's default relative
+// cost change, 1e-6 (the campaign's own fits go on to 1e-10). On the real
+// campaign, the last 14 of a Spencer joint fit's 26 iterations lowered its
+// cost by 3.5e-5 in all, sliding along the directions the data barely see.
+constexpr double kFoldFunctionTolerance = 1e-6;
+
 struct FoldResult {
   FamilyModel model;  // the fold's joint model
   std::vector<double> nrmse;
@@ -68,6 +74,7 @@ FoldResult run_fold(const Family& family, const Fold& fold, const std::vector<Fa
                     const FamilyFitOptions& o, const FamilyModel* nested_joint) {
   FamilyFitOptions single = o;
   single.threads = 1;
+  single.function_tolerance = kFoldFunctionTolerance;
   std::vector<FamilyRunFit> train_fits;
   bool converged = true;
   if (!fold.train_index.empty()) {
@@ -85,6 +92,16 @@ FoldResult run_fold(const Family& family, const Fold& fold, const std::vector<Fa
   r.model = joint.model;
   for (const ConditionedRun& t : fold.test) r.nrmse.push_back(validate_run(joint.model, t).scores.nrmse);
   return r;
+}
+
+// Job indices 0 … count−1 by decreasing estimated cost.
+template <class Cost>
+std::vector<std::size_t> longest_first(std::size_t count, Cost&& cost) {
+  std::vector<std::size_t> order(count);
+  std::vector<double> c(count);
+  for (std::size_t q = 0; q < count; ++q) order[q] = q, c[q] = cost(q);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return c[a] > c[b]; });
+  return order;
 }
 
 double mean(const std::vector<double>& v) {
@@ -136,8 +153,12 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
       fits[k].runs.resize(n);
     }
     std::vector<std::string> run_errors(phase.size() * n);
-    parallel_for(run_errors.size(), thread_count(o.threads, run_errors.size()), [&](std::size_t q) {
-      const std::size_t k = phase[q / n], i = q % n;
+    // Longest first, so that no long fit starts last while a core idles.
+    const auto by_length = longest_first(run_errors.size(), [&](std::size_t q) {
+      return static_cast<double>(runs[q % n].span.count);
+    });
+    parallel_for(run_errors.size(), thread_count(o.threads, run_errors.size()), [&](std::size_t job) {
+      const std::size_t q = by_length[job], k = phase[q / n], i = q % n;
       const auto inner = nested_index(k);
       try {
         fits[k].runs[i] = fit_family_run(*families[k], runs[i], single, inner ? &fits[*inner].runs[i] : nullptr);
@@ -150,8 +171,19 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
     // The campaign's joint fit (job 0 of a family) and each fold's.
     const std::size_t per_family = 1 + n_folds;
     std::vector<std::string> joint_errors(phase.size());
-    parallel_for(phase.size() * per_family, thread_count(o.threads, phase.size() * per_family), [&](std::size_t q) {
-      const std::size_t p = q / per_family, k = phase[p], f = q % per_family;
+    // A joint fit's cost follows its family's per-run fits of the same runs.
+    const auto by_cost = longest_first(phase.size() * per_family, [&](std::size_t q) {
+      const std::size_t k = phase[q / per_family], f = q % per_family;
+      double cost = 0.0;
+      for (std::size_t i = 0; i < n; ++i)
+        if (f == 0 || folds[f - 1].train_index.empty() ||
+            std::find(folds[f - 1].train_index.begin(), folds[f - 1].train_index.end(), i) !=
+                folds[f - 1].train_index.end())
+          cost += fits[k].runs[i].seconds;
+      return cost;
+    });
+    parallel_for(phase.size() * per_family, thread_count(o.threads, phase.size() * per_family), [&](std::size_t job) {
+      const std::size_t q = by_cost[job], p = q / per_family, k = phase[p], f = q % per_family;
       if (!sel.scores[k].error.empty()) return;
       const auto inner = nested_index(k);
       if (f == 0) {
