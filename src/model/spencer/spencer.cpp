@@ -88,13 +88,21 @@ void solve_stage(const T* p, const Coefficients& c, const T* base, double v, dou
 // the stage Newton unconverged on fast reversals, and a fitted model
 // predicted 3 s of a record 47 % off that 0.005 mm steps predict within
 // 1.6 %; A·Δx ≤ `a_travel` (0.15: what 0.03 mm is at A = 5 /mm).
+// At most 200 steps per sample: a model whose z switches within 1/60 of a
+// sample's travel (A·Δx > 60) is stepped more coarsely there. No record
+// resolves such a transition; it is where a solver's trial steps wander
+// (A = 3·10⁵ /mm on a synthetic tanh campaign, 1000 steps per sample, one
+// run's fit 33 s), not where fits end (real and white-noise fits need ≤ 30,
+// Spencer et al.'s z at 4 mm RMS up to ~100 at the fastest samples).
+constexpr int kMaxSubsteps = 200;
+
 struct StepRule {
   double mm, rate_hz, a_travel;
   int count(double dt, double dx, double A) const {
     double step = mm;
     if (a_travel > 0 && A > 0) step = step > 0 ? std::min(step, a_travel / A) : a_travel / A;
     const double by_travel = step > 0 ? std::abs(dx) / step : 0.0;
-    return std::clamp(static_cast<int>(std::ceil(std::max(by_travel, rate_hz * dt) - 1e-9)), 1, 1000);
+    return std::clamp(static_cast<int>(std::ceil(std::max(by_travel, rate_hz * dt) - 1e-9)), 1, kMaxSubsteps);
   }
 };
 
