@@ -62,7 +62,10 @@ void solve_stage(const T* p, const Coefficients& c, const T* base, double v, dou
     const double damping = it < 8 ? 1.0 : 0.5;
     y0 -= damping * d0;
     y1 -= damping * d1;
-    if (std::abs(d0) <= 1e-9 * (1 + std::abs(y0)) && std::abs(d1) <= 1e-9) break;
+    // Not looser: stopping at 1e-9 saved 5 % of the iterations and left the
+    // fits alone, but a sharp model's 10 s held-out prediction (Spencer et
+    // al.'s parameters, white noise) went from 2.4 % to 8.6 % of peak.
+    if (std::abs(d0) <= 1e-13 * (1 + std::abs(y0)) && std::abs(d1) <= 1e-13) break;
   }
   if constexpr (std::is_same_v<T, double>) {
     Y[0] = y0;
@@ -92,8 +95,8 @@ void solve_stage(const T* p, const Coefficients& c, const T* base, double v, dou
 // sample's travel (A·Δx > 60) is stepped more coarsely there. No record
 // resolves such a transition; it is where a solver's trial steps wander
 // (A = 3·10⁵ /mm on a synthetic tanh campaign, 1000 steps per sample, one
-// run's fit 33 s), not where fits end (real and white-noise fits need ≤ 30,
-// Spencer et al.'s z at 4 mm RMS up to ~100 at the fastest samples).
+// run's fit 33 s), not where fits end (on the real sine campaign 99.98 % of
+// the intervals need fewer than 28).
 constexpr int kMaxSubsteps = 200;
 
 struct StepRule {
