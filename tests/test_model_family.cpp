@@ -10,6 +10,7 @@
 #include "model/boucwen/cvode.h"
 #include "model/boucwen/family.h"
 #include "model/family/family.h"
+#include "model/spencer/spencer.h"
 
 using namespace mrid;
 
@@ -145,5 +146,30 @@ TEST_CASE("per-run fits of every family recover the parameters they were made wi
       CHECK(std::abs(fit.value[j] - truth[j]) <
             std::max(4 * fit.std_error[j], 0.02 * std::abs(truth[j])));
     }
+  }
+}
+
+TEST_CASE("a Spencer fit that reuses its trial points' Jacobians ends where one without them does") {
+  // spencer_family() computes the Jacobian with each trial point and reuses
+  // it once the step is accepted (Family::cheap_jacobian); the Jet variant
+  // evaluates trial points without it, as Ceres asks. Their Jacobians agree
+  // to rounding (test_model_spencer), so both fits must reach the same
+  // optimum. Both stop at a relative cost change of 1e-10: on a cost of
+  // n·σ²/2 (2500 samples, 3 N) that allows parameter offsets of ~5e-4
+  // standard errors; 1e-2 leaves a margin of 20.
+  const Family& cached = spencer_family();
+  SpencerIntegration jets;
+  jets.explicit_sensitivities = false;
+  const auto plain = make_spencer_family(jets);
+  REQUIRE(cached.cheap_jacobian());
+  REQUIRE_FALSE(plain->cheap_jacobian());
+  const ConditionedRun run = family_run(cached, typical(cached), 3.0, 11);
+  const FamilyRunFit a = fit_family_run(cached, run, {});
+  const FamilyRunFit b = fit_family_run(*plain, run, {});
+  REQUIRE(a.converged);
+  REQUIRE(b.converged);
+  for (int j = 0; j < cached.parameter_count(); ++j) {
+    INFO(cached.parameters()[j].name << ": " << a.value[j] << " and " << b.value[j] << " ± " << a.std_error[j]);
+    CHECK(std::abs(a.value[j] - b.value[j]) <= 1e-2 * a.std_error[j]);
   }
 }
