@@ -85,10 +85,11 @@ TEST_CASE("CVODES sensitivities agree with central finite differences of the CVO
       INFO("parameter " << j << " at alpha " << th[2]);
       // Relative step 1e-4. ∂²F/∂θ² jumps where ẋ − ẏ changes sign (the |w|
       // kink), so there central differences are only first order: an error
-      // ~h·|jump|, measured up to 6.8e-4 of the column scale (k0's, which
-      // moves by ±25 % with the rounding of the state equation); the
-      // reference's tolerance noise (1e-10 relative, ~1e-7 N) over 2h is
-      // ~1e-4 of it. 1e-3 bounds both; a wrong sensitivity term is off by O(1).
+      // ~h·|jump|, plus the reference's tolerance noise (1e-10 relative,
+      // ~1e-7 N) over 2h. Measured against the scale below: up to 5.2e-4 for
+      // k0 (whose column is < 1 N per N/mm, so the scale is 1; the value moves
+      // by ±25 % with the rounding of the state equation), ≤ 1.6e-4 for the
+      // others. 1e-3 bounds both; a wrong sensitivity term is off by O(1).
       const double h = 1e-4 * std::max(1.0, std::abs(th[j]));
       std::vector<double> up = th, dn = th;
       up[j] += h;

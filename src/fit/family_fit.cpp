@@ -53,24 +53,39 @@ ceres::Solver::Options solver_options(int max_iterations, int threads, double fu
 // bit for bit, so what is reused is what a fresh evaluation would give.
 class TrialCache {
  public:
-  // Whether this evaluation must simulate (else the kept values are its).
-  bool must_simulate(double const* const* parameters, const std::vector<int32_t>& sizes, bool jacobian) {
-    if (!jacobian || !valid_) return true;
+  // The residuals (simulated − measured) at `parameters`, and the Jacobian
+  // (jacobian()) when `with_jacobian`; simulate(force, jacobian or nullptr)
+  // runs the model only when the kept values are not these.
+  template <class Simulate>
+  const Eigen::VectorXd& residuals(double const* const* parameters, const std::vector<int32_t>& sizes,
+                                   bool with_jacobian, bool cheap_jacobian, const Eigen::VectorXd& measured,
+                                   Eigen::Index columns, Simulate&& simulate) {
+    if (with_jacobian && kept(parameters, sizes)) return r_;
+    const bool keep = with_jacobian || cheap_jacobian;
+    r_.resize(measured.size());
+    if (keep) jac_.resize(measured.size(), columns);
+    simulate(r_.data(), keep ? jac_.data() : nullptr);
+    r_ -= measured;
+    valid_ = keep;
+    values_.clear();
+    if (keep)
+      for (std::size_t b = 0; b < sizes.size(); ++b) values_.insert(values_.end(), parameters[b], parameters[b] + sizes[b]);
+    return r_;
+  }
+  const Eigen::MatrixXd& jacobian() const { return jac_; }
+
+ private:
+  bool kept(double const* const* parameters, const std::vector<int32_t>& sizes) const {
+    if (!valid_) return false;
     std::size_t k = 0;
     for (std::size_t b = 0; b < sizes.size(); ++b)
       for (int32_t i = 0; i < sizes[b]; ++i, ++k)
-        if (values_[k] != parameters[b][i]) return true;
-    return false;
-  }
-  // After a simulation at `parameters`, with (`kept`) or without its Jacobian.
-  void simulated(double const* const* parameters, const std::vector<int32_t>& sizes, bool kept) {
-    valid_ = kept;
-    if (!kept) return;
-    values_.clear();
-    for (std::size_t b = 0; b < sizes.size(); ++b) values_.insert(values_.end(), parameters[b], parameters[b] + sizes[b]);
+        if (values_[k] != parameters[b][i]) return false;
+    return true;
   }
 
- private:
+  Eigen::VectorXd r_;
+  Eigen::MatrixXd jac_;
   std::vector<double> values_;
   bool valid_ = false;
 };
@@ -88,25 +103,18 @@ class FamilyRunCost final : public ceres::CostFunction {
     const Eigen::Index n = path_.force_n.size();
     const int p = family_.parameter_count();
     const bool jac = jacobians && jacobians[0];
-    if (trial_.must_simulate(parameters, parameter_block_sizes(), jac)) {
-      const bool with_jacobian = jac || family_.cheap_jacobian();
-      r_.resize(n);
-      if (with_jacobian) jac_.resize(n, p);
-      family_.simulate(parameters[0], path_.view(), r_.data(), with_jacobian ? jac_.data() : nullptr);
-      r_ -= path_.force_n;
-      trial_.simulated(parameters, parameter_block_sizes(), with_jacobian);
-    }
-    Eigen::Map<Eigen::VectorXd>(residuals, n) = r_;
-    if (!r_.allFinite()) return false;
-    if (jac) RowMajorMap(jacobians[0], n, p) = jac_;
+    const Eigen::VectorXd& r =
+        trial_.residuals(parameters, parameter_block_sizes(), jac, family_.cheap_jacobian(), path_.force_n, p,
+                         [&](double* force, double* J) { family_.simulate(parameters[0], path_.view(), force, J); });
+    Eigen::Map<Eigen::VectorXd>(residuals, n) = r;
+    if (!r.allFinite()) return false;
+    if (jac) RowMajorMap(jacobians[0], n, p) = trial_.jacobian();
     return true;
   }
 
  private:
   const Family& family_;
   const RunPath& path_;
-  mutable Eigen::VectorXd r_;
-  mutable Eigen::MatrixXd jac_;
   mutable TrialCache trial_;
 };
 
@@ -467,23 +475,19 @@ class FamilyJointCost final : public ceres::CostFunction {
     }
     const Eigen::Index n = path_.force_n.size();
     const bool any = jacobians != nullptr;
-    if (trial_.must_simulate(parameters, parameter_block_sizes(), any)) {
-      const bool with_jacobian = any || family.cheap_jacobian();
-      r_.resize(n);
-      if (with_jacobian) jac_.resize(n, p);
-      family.simulate(theta.data(), path_.view(), r_.data(), with_jacobian ? jac_.data() : nullptr);
-      r_ -= path_.force_n;
-      trial_.simulated(parameters, parameter_block_sizes(), with_jacobian);
-    }
-    Eigen::Map<Eigen::VectorXd>(residuals, n) = r_;
-    if (!r_.allFinite()) return false;
+    const Eigen::VectorXd& r =
+        trial_.residuals(parameters, parameter_block_sizes(), any, family.cheap_jacobian(), path_.force_n, p,
+                         [&](double* force, double* J) { family.simulate(theta.data(), path_.view(), force, J); });
+    Eigen::Map<Eigen::VectorXd>(residuals, n) = r;
+    if (!r.allFinite()) return false;
     if (!any) return true;
+    const Eigen::MatrixXd& jac = trial_.jacobian();
     for (int j = 0; j < p; ++j) {
       if (!jacobians[j]) continue;
       const int deg = static_cast<int>(layout_.coefficients[static_cast<std::size_t>(j)].size());
       RowMajorMap out(jacobians[j], n, deg);
       double power = dlink[static_cast<std::size_t>(j)];
-      for (int k = 0; k < deg; ++k, power *= current_) out.col(k) = power * jac_.col(j);
+      for (int k = 0; k < deg; ++k, power *= current_) out.col(k) = power * jac.col(j);
     }
     return true;
   }
@@ -492,8 +496,6 @@ class FamilyJointCost final : public ceres::CostFunction {
   const FamilyModel& layout_;
   const RunPath& path_;
   double current_;
-  mutable Eigen::VectorXd r_;
-  mutable Eigen::MatrixXd jac_;
   mutable TrialCache trial_;
 };
 
@@ -514,23 +516,18 @@ class FamilyVaryingCost final : public ceres::CostFunction {
     const Eigen::Index n = path_.force_n.size();
     const int columns = m.coefficient_count() + 1;
     const bool any = jacobians != nullptr;
-    if (trial_.must_simulate(parameters, parameter_block_sizes(), any)) {
-      const bool with_jacobian = any || m.family->cheap_jacobian();
-      r_.resize(n);
-      if (with_jacobian) jac_.resize(n, columns);
-      SamplePath view = path_.view();
-      view.threads = threads_;
-      m.family->simulate_model(m, parameters[p][0], view, r_.data(), with_jacobian ? jac_.data() : nullptr);
-      r_ -= path_.force_n;
-      trial_.simulated(parameters, parameter_block_sizes(), with_jacobian);
-    }
-    Eigen::Map<Eigen::VectorXd>(residuals, n) = r_;
-    if (!r_.allFinite()) return false;
+    SamplePath view = path_.view();
+    view.threads = threads_;
+    const Eigen::VectorXd& r = trial_.residuals(
+        parameters, parameter_block_sizes(), any, m.family->cheap_jacobian(), path_.force_n, columns,
+        [&](double* force, double* J) { m.family->simulate_model(m, parameters[p][0], view, force, J); });
+    Eigen::Map<Eigen::VectorXd>(residuals, n) = r;
+    if (!r.allFinite()) return false;
     if (!any) return true;
     int first = 0;
     for (std::size_t j = 0; j <= p; ++j) {
       const int size = j < p ? static_cast<int>(m.coefficients[j].size()) : 1;
-      if (jacobians[j]) RowMajorMap(jacobians[j], n, size) = jac_.middleCols(first, size);
+      if (jacobians[j]) RowMajorMap(jacobians[j], n, size) = trial_.jacobian().middleCols(first, size);
       first += size;
     }
     return true;
@@ -540,8 +537,6 @@ class FamilyVaryingCost final : public ceres::CostFunction {
   const FamilyModel& layout_;
   const RunPath& path_;
   int threads_;
-  mutable Eigen::VectorXd r_;
-  mutable Eigen::MatrixXd jac_;
   mutable TrialCache trial_;
 };
 

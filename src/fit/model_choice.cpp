@@ -174,12 +174,12 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
     // A joint fit's cost follows its family's per-run fits of the same runs.
     const auto by_cost = longest_first(phase.size() * per_family, [&](std::size_t q) {
       const std::size_t k = phase[q / per_family], f = q % per_family;
+      const bool all_runs = f == 0 || folds[f - 1].train_index.empty();  // the campaign, or held-out cycles
       double cost = 0.0;
-      for (std::size_t i = 0; i < n; ++i)
-        if (f == 0 || folds[f - 1].train_index.empty() ||
-            std::find(folds[f - 1].train_index.begin(), folds[f - 1].train_index.end(), i) !=
-                folds[f - 1].train_index.end())
-          cost += fits[k].runs[i].seconds;
+      if (all_runs)
+        for (const FamilyRunFit& r : fits[k].runs) cost += r.seconds;
+      else
+        for (std::size_t i : folds[f - 1].train_index) cost += fits[k].runs[i].seconds;
       return cost;
     });
     parallel_for(phase.size() * per_family, thread_count(o.threads, phase.size() * per_family), [&](std::size_t job) {

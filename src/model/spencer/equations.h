@@ -68,10 +68,6 @@ inline Linearization linearize_state(const Coefficients& c, double u, double z, 
   return L;
 }
 
-inline Linearization linearize_state(const double* p, double u, double z, double v) {
-  return linearize_state(Coefficients(p), u, z, v);
-}
-
 inline Linearization linearize(const double* p, const Coefficients& c, double u, double z, double v) {
   Linearization L = linearize_state(c, u, z, v);
   L.w_p[kAlpha] = -z * c.inv_d;
