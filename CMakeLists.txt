@@ -53,6 +53,16 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+# mrid loads matio with dlopen on first use (src/io/matio_api.h): its name
+# for dlopen is the shared library's SONAME, read off the library found here.
+find_library(MRID_MATIO_LIBRARY NAMES matio HINTS ${MATIO_LIBRARY_DIRS} REQUIRED)
+execute_process(COMMAND ${CMAKE_OBJDUMP} -p ${MRID_MATIO_LIBRARY} OUTPUT_VARIABLE mrid_matio_dynamic
+                RESULT_VARIABLE mrid_objdump_status)
+string(REGEX MATCH "SONAME +([^ \n]+)" mrid_matio_soname_line "${mrid_matio_dynamic}")
+set(MRID_MATIO_SONAME "${CMAKE_MATCH_1}")
+if(NOT mrid_objdump_status EQUAL 0 OR NOT MRID_MATIO_SONAME)
+  message(FATAL_ERROR "cannot read the SONAME of ${MRID_MATIO_LIBRARY} with ${CMAKE_OBJDUMP} -p")
+endif()
 
 include(cmake/pch.cmake)
 add_subdirectory(src)

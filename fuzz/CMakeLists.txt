@@ -13,7 +13,10 @@ file(GLOB mrid_fuzz_sources CONFIGURE_DEPENDS
 add_library(mrid_io_fuzz STATIC ${mrid_fuzz_sources})
 target_include_directories(mrid_io_fuzz PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/../src)
 target_compile_options(mrid_io_fuzz PRIVATE ${mrid_fuzz_flags})
-target_link_libraries(mrid_io_fuzz PUBLIC Eigen3::Eigen Threads::Threads PkgConfig::MATIO
+target_include_directories(mrid_io_fuzz SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS})
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/../src/io/matio_api.cpp PROPERTIES
+                            COMPILE_DEFINITIONS MRID_MATIO_SONAME="${MRID_MATIO_SONAME}")
+target_link_libraries(mrid_io_fuzz PUBLIC Eigen3::Eigen Threads::Threads ${CMAKE_DL_LIBS}
                       tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 
 function(mrid_fuzz_target target source)

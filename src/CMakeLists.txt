@@ -22,7 +22,11 @@ function(mrid_stage name)
 endfunction()
 
 mrid_stage(core DEPS Eigen3::Eigen Threads::Threads)
-mrid_stage(io DEPS mrid_core PkgConfig::MATIO tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+mrid_stage(io DEPS mrid_core ${CMAKE_DL_LIBS} tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+# matio's and HDF5's headers only: io/matio_api.cpp loads the library itself.
+target_include_directories(mrid_io SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS})
+set_source_files_properties(io/matio_api.cpp PROPERTIES
+                            COMPILE_DEFINITIONS MRID_MATIO_SONAME="${MRID_MATIO_SONAME}")
 mrid_stage(signal DEPS mrid_io)
 mrid_stage(model DEPS mrid_core SUNDIALS::cvodes SUNDIALS::nvecserial)
 mrid_stage(fit DEPS mrid_signal mrid_model Ceres::ceres nlohmann_json::nlohmann_json)

@@ -39,6 +39,9 @@ foreach(src ${test_sources})
   catch_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests)
 endforeach()
 
+# test_io_mat also writes and reads with matio directly, as the reference.
+target_link_libraries(test_io_mat PRIVATE PkgConfig::MATIO)
+
 # Scale tests (tests/scale/): the distributed re-fit recipes run for real —
 # scripts/slurm-refit.sbatch on a throw-away one-node Slurm cluster
 # (scripts/slurm-local) and scripts/parallel-refit with GNU parallel — each

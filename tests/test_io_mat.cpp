@@ -7,6 +7,8 @@
 #include <array>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <limits>
 
 #include "core/atomic_file.h"
 #include "io/mat.h"
@@ -87,6 +89,47 @@ TEST_CASE("write_mat and read_mat_matrix round-trip exactly in v5 and v7.3", "[i
   CHECK(vector == row);
   CHECK(mrid::read_mat_matrix(file, "empty").size() == 0);
   CHECK(mrid::testing::files_in(dir.path()) == std::vector<std::string>{"tables.mat"});
+}
+
+// mrid writes v5 itself (so that writing tables does not load matio): the
+// bytes must be what matio's own writer produces, which MATLAB, scipy and
+// matio read. Names around the 4-character packed-tag limit and the 8-byte
+// padding, empty, scalar, row, column and non-finite values.
+TEST_CASE("mrid's MAT v5 writer writes what matio writes, byte for byte", "[io][mat]") {
+  TempDir dir;
+  Eigen::MatrixXd special(2, 3);
+  special << 0.0, -0.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN(),
+      -1e-310, 1.7976931348623157e308;
+  const std::vector<mrid::MatVariable> vars = {
+      {"a", sample_matrix()},        {"Fqa", Eigen::MatrixXd::Constant(1, 1, 3.5)},
+      {"abcd", Eigen::RowVectorXd::LinSpaced(7, -1, 1)}, {"abcde", Eigen::VectorXd::LinSpaced(9, 0, 8)},
+      {"abcdefgh", special},         {"abcdefghi", {}},
+      {std::string(63, 'x'), sample_matrix().transpose()}};
+  mrid::write_mat(dir / "mrid.mat", vars, mrid::MatVersion::v5);
+
+  const auto reference = dir / "matio.mat";
+  mat_t* mat = Mat_CreateVer(reference.c_str(), "MATLAB 5.0 MAT-file, written by mrid", MAT_FT_MAT5);
+  REQUIRE(mat);
+  for (const auto& v : vars) {
+    std::array<size_t, 2> dims{static_cast<size_t>(v.value.rows()), static_cast<size_t>(v.value.cols())};
+    matvar_t* var = Mat_VarCreate(v.name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims.data(),
+                                  const_cast<double*>(v.value.data()), MAT_F_DONT_COPY_DATA);
+    REQUIRE(var);
+    REQUIRE(Mat_VarWrite(mat, var, MAT_COMPRESSION_NONE) == 0);
+    Mat_VarFree(var);
+  }
+  REQUIRE(Mat_Close(mat) == 0);
+  const std::string ours = mrid::testing::read_file(dir / "mrid.mat");
+  CHECK(ours.size() == mrid::testing::read_file(reference).size());
+  CHECK(ours == mrid::testing::read_file(reference));
+  for (const auto& v : vars) {
+    INFO(v.name);
+    const Eigen::MatrixXd back = mrid::read_mat_matrix(dir / "mrid.mat", v.name);
+    REQUIRE(back.rows() == v.value.rows());
+    REQUIRE(back.cols() == v.value.cols());
+    if (v.value.size() > 0)  // bit for bit: NaN and -0 included
+      CHECK(std::memcmp(back.data(), v.value.data(), sizeof(double) * static_cast<size_t>(v.value.size())) == 0);
+  }
 }
 
 TEST_CASE("read_mat_vector accepts a column vector and rejects a matrix", "[io][mat]") {

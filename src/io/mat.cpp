@@ -1,8 +1,5 @@
 #include "io/mat.h"
 
-#include <hdf5.h>
-#include <matio.h>
-
 #include <array>
 #include <cctype>
 #include <chrono>
@@ -18,6 +15,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/isolated.h"
+#include "io/matio_api.h"
 
 namespace mrid {
 namespace {
@@ -31,20 +29,20 @@ void ignore_matio_message(int /*level*/, char* /*message*/) {}
 
 void silence_library_loggers() {
   static const bool silenced = [] {
-    Mat_LogInitFunc("mrid", ignore_matio_message);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    matio().LogInitFunc("mrid", ignore_matio_message);
+    matio().h5_set_error_printing(H5E_DEFAULT, nullptr, nullptr);
     return true;
   }();
   (void)silenced;
 }
 
 struct MatCloser {
-  void operator()(mat_t* mat) const { Mat_Close(mat); }
+  void operator()(mat_t* mat) const { matio().Close(mat); }
 };
 using MatFile = std::unique_ptr<mat_t, MatCloser>;
 
 struct VarFreer {
-  void operator()(matvar_t* var) const { Mat_VarFree(var); }
+  void operator()(matvar_t* var) const { matio().VarFree(var); }
 };
 using MatVar = std::unique_ptr<matvar_t, VarFreer>;
 
@@ -115,10 +113,13 @@ void check_v5_not_truncated(const std::filesystem::path& file, bool swap) {
 // matio "opens" a truncated v7.3 file (its MAT header is intact) and then
 // finds no variables, so the HDF5 layer is asked directly.
 void check_v73_opens(const std::filesystem::path& file) {
-  const hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  // H5F_ACC_RDONLY is a macro that calls H5open() (a link-time symbol) then
+  // yields 0; here it is spelt out through the loaded library.
+  if (matio().h5_open() < 0) throw Error(file.string() + ": the HDF5 library failed to initialise");
+  const hid_t id = matio().h5_file_open(file.c_str(), 0x0000u, H5P_DEFAULT);
   if (id < 0)
     throw Error(file.string() + ": truncated or corrupt MAT v7.3 (HDF5) file");
-  H5Fclose(id);
+  matio().h5_file_close(id);
 }
 
 // MAT v5 and v7.3 files both open with a 128-byte header whose last two
@@ -172,7 +173,7 @@ MatVersion check_before_matio(const std::filesystem::path& file) {
 }
 
 MatFile open_with_matio(const std::filesystem::path& file, MatVersion version) {
-  MatFile mat(Mat_Open(file.c_str(), MAT_ACC_RDONLY));
+  MatFile mat(matio().Open(file.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw Error(file.string() + ": not a MAT file (or unreadable)");
   if (version == MatVersion::v73) check_v73_opens(file);
   return mat;
@@ -262,8 +263,8 @@ std::string read_with_matio(const std::filesystem::path& file,
 
 std::vector<std::string> variable_names(mat_t* mat) {
   std::vector<std::string> names;
-  Mat_Rewind(mat);
-  while (MatVar var{Mat_VarReadNextInfo(mat)}) {
+  matio().Rewind(mat);
+  while (MatVar var{matio().VarReadNextInfo(mat)}) {
     if (var->name) names.emplace_back(var->name);
   }
   return names;
@@ -341,7 +342,7 @@ void check_real_matrix(const std::filesystem::path& file, const std::string& nam
 void check_size_plausible(const std::filesystem::path& file, const std::string& name,
                           const matvar_t& info) {
   constexpr long double kDeflateMaxRatio = 1032.0L;
-  long double bytes = static_cast<long double>(Mat_SizeOfClass(info.class_type));
+  long double bytes = static_cast<long double>(matio().SizeOfClass(info.class_type));
   for (int d = 0; d < info.rank; ++d) bytes *= static_cast<long double>(info.dims[d]);
   std::error_code ec;
   const auto file_bytes = static_cast<long double>(std::filesystem::file_size(file, ec));
@@ -354,7 +355,7 @@ void check_size_plausible(const std::filesystem::path& file, const std::string& 
 
 Eigen::MatrixXd read_matrix_with_matio(mat_t* mat, const std::filesystem::path& file,
                                        const std::string& name) {
-  const MatVar info{Mat_VarReadInfo(mat, name.c_str())};
+  const MatVar info{matio().VarReadInfo(mat, name.c_str())};
   if (!info) {
     const auto present = variable_names(mat);
     throw Error(file.string() + ": no variable '" + name + "'; " +
@@ -363,7 +364,7 @@ Eigen::MatrixXd read_matrix_with_matio(mat_t* mat, const std::filesystem::path& 
   }
   check_real_matrix(file, name, *info);
   check_size_plausible(file, name, *info);
-  const MatVar var{Mat_VarRead(mat, name.c_str())};
+  const MatVar var{matio().VarRead(mat, name.c_str())};
   const size_t rows = info->rank >= 1 ? info->dims[0] : 0;
   const size_t cols = info->rank >= 2 ? info->dims[1] : 1;
   Eigen::MatrixXd out(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
@@ -440,12 +441,90 @@ void write_variable(mat_t* mat, const std::filesystem::path& file, const MatVari
                              static_cast<size_t>(var.value.cols())};
   // MAT_F_DONT_COPY_DATA: matio only borrows the Eigen buffer (column-major,
   // like MATLAB) and does not free it in Mat_VarFree.
-  MatVar out{Mat_VarCreate(var.name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims.data(),
+  MatVar out{matio().VarCreate(var.name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims.data(),
                            const_cast<double*>(var.value.data()), MAT_F_DONT_COPY_DATA)};
   if (!out) throw Error(variable_label(file, var.name) + ": matio could not create it");
-  if (Mat_VarWrite(mat, out.get(), MAT_COMPRESSION_NONE) != 0)
+  if (matio().VarWrite(mat, out.get(), MAT_COMPRESSION_NONE) != 0)
     throw Error(variable_label(file, var.name) + ": write failed (disk full?)");
 }
+
+// MAT v5 (level 5) uncompressed, byte for byte as matio writes it (tested),
+// written here rather than through matio so that writing tables does not load
+// matio and HDF5 (io/matio_api.h). Each variable: a miMATRIX element holding
+// the array flags (class double), the dimensions, the name (packed into its
+// tag when it has at most 4 characters) and the column-major data.
+namespace v5 {
+
+constexpr std::uint32_t miINT8 = 1, miINT32 = 5, miUINT32 = 6, miDOUBLE = 9, miMATRIX = 14;
+constexpr std::uint32_t mxDOUBLE_CLASS = 6;
+
+void put32(std::string& out, std::uint32_t v) { out.append(reinterpret_cast<const char*>(&v), sizeof v); }
+
+std::string file_header() {
+  std::string h = "MATLAB 5.0 MAT-file, written by mrid";
+  h += '\0';
+  h.resize(124, ' ');  // text to byte 116, then the (unused) subsystem offset
+  const std::uint16_t words[2] = {0x0100, ('M' << 8) | 'I'};  // version; "IM" in this byte order
+  h.append(reinterpret_cast<const char*>(words), sizeof words);
+  return h;
+}
+
+// The matrix element up to its data, whose tag ends it.
+std::string variable_head(const std::filesystem::path& file, const MatVariable& var) {
+  const auto too_large = [&] {
+    return Error(variable_label(file, var.name) + ": too large for a MAT v5 file (4 GiB per variable)");
+  };
+  constexpr std::uint64_t kMax = 0xFFFFFFFFull;
+  const std::uint64_t data_bytes = 8ull * static_cast<std::uint64_t>(var.value.size());
+  if (static_cast<std::uint64_t>(var.value.rows()) > 0x7FFFFFFF ||
+      static_cast<std::uint64_t>(var.value.cols()) > 0x7FFFFFFF || data_bytes > kMax - 256)
+    throw too_large();
+  std::string name;
+  const auto length = static_cast<std::uint32_t>(var.name.size());
+  if (length <= 4) {
+    put32(name, (length << 16) | miINT8);
+    name += var.name;
+    name.resize(8, '\0');
+  } else {
+    put32(name, miINT8);
+    put32(name, length);
+    name += var.name;
+    name.resize(8 + (length + 7) / 8 * 8, '\0');
+  }
+  std::string h;
+  put32(h, miMATRIX);
+  put32(h, static_cast<std::uint32_t>(16 + 16 + name.size() + 8 + data_bytes));
+  put32(h, miUINT32);
+  put32(h, 8);
+  put32(h, mxDOUBLE_CLASS);
+  put32(h, 0);
+  put32(h, miINT32);
+  put32(h, 8);
+  put32(h, static_cast<std::uint32_t>(var.value.rows()));
+  put32(h, static_cast<std::uint32_t>(var.value.cols()));
+  h += name;
+  put32(h, miDOUBLE);
+  put32(h, static_cast<std::uint32_t>(data_bytes));
+  return h;
+}
+
+void write_file(const std::filesystem::path& file, const std::filesystem::path& tmp,
+                const std::vector<MatVariable>& vars) {
+  std::ofstream out(tmp, std::ios::binary);
+  if (!out) throw Error(file.string() + ": cannot create MAT file (folder missing or not writable?)");
+  const std::string header = file_header();
+  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  for (const auto& var : vars) {
+    const std::string head = variable_head(file, var);
+    out.write(head.data(), static_cast<std::streamsize>(head.size()));
+    out.write(reinterpret_cast<const char*>(var.value.data()),
+              static_cast<std::streamsize>(sizeof(double) * static_cast<std::size_t>(var.value.size())));
+  }
+  out.close();
+  if (!out) throw Error(file.string() + ": write failed (disk full?)");
+}
+
+}  // namespace v5
 
 }  // namespace
 
@@ -512,18 +591,21 @@ std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
 
 void write_mat(const std::filesystem::path& file, const std::vector<MatVariable>& vars,
                MatVersion version) {
-  silence_library_loggers();
   check_variables_writable(file, vars);
+  if (version == MatVersion::v5) {
+    write_atomically(file, [&](const std::filesystem::path& tmp) { v5::write_file(file, tmp, vars); });
+    return;
+  }
+  silence_library_loggers();
   write_atomically(file, [&](const std::filesystem::path& tmp) {
-    const mat_ft format = version == MatVersion::v73 ? MAT_FT_MAT73 : MAT_FT_MAT5;
     // A fixed header text: matio's default embeds the creation time, which
     // would make regenerated fixtures and tables differ byte for byte.
-    mat_t* raw = Mat_CreateVer(tmp.c_str(), "MATLAB 5.0 MAT-file, written by mrid", format);
+    mat_t* raw = matio().CreateVer(tmp.c_str(), "MATLAB 5.0 MAT-file, written by mrid", MAT_FT_MAT73);
     if (!raw) throw Error(file.string() + ": cannot create MAT file (folder missing or not writable?)");
     MatFile mat(raw);
     for (const auto& var : vars) write_variable(mat.get(), file, var);
     // Mat_Close flushes (and, for v7.3, finalises the HDF5 file): check it.
-    if (Mat_Close(mat.release()) != 0) throw Error(file.string() + ": write failed on close (disk full?)");
+    if (matio().Close(mat.release()) != 0) throw Error(file.string() + ": write failed on close (disk full?)");
   });
 }
 

@@ -1,5 +1,7 @@
-// MATLAB .mat files through matio: the bench's traces (C1V, C2V) and the
-// lookup tables controllers `load` (DataLookup.mat, CurrentLookup.mat).
+// MATLAB .mat files: the bench's traces (C1V, C2V) and the lookup tables
+// controllers `load` (DataLookup.mat, CurrentLookup.mat). Reading (v5, v7,
+// v7.3) and writing v7.3 go through matio, loaded on first use
+// (io/matio_api.h); v5 files are written by mrid, as matio writes them.
 #pragma once
 #include <Eigen/Core>
 #include <filesystem>
