@@ -135,3 +135,32 @@ TEST_CASE("append_json_number reads back exactly, in nlohmann's notation") {
   // Grisu2 misses the shortest in well under 1 % of doubles.
   CHECK(differently_written < values.size() / 100);
 }
+
+TEST_CASE("the write_ functions write what the append_ functions append, within kMaxNumberChars") {
+  std::vector<double> values = sample_values();
+  values.push_back(std::numeric_limits<double>::infinity());
+  values.push_back(-std::numeric_limits<double>::quiet_NaN());
+  std::size_t mismatches = 0, overruns = 0;
+  for (double v : values) {
+    const mrid::DecimalDigits d = mrid::decimal_digits(v);
+    // Past the room the functions may use, a guard the writes must not touch.
+    char buf[mrid::kMaxNumberChars + 8];
+    std::memset(buf, '#', sizeof buf);
+    const auto written = [&](char* end) {
+      overruns += end - buf > mrid::kMaxNumberChars || std::string(buf + mrid::kMaxNumberChars, 8) != "########";
+      return std::string(buf, end);
+    };
+    std::string json;
+    mrid::append_json_number(json, d);
+    mismatches += written(mrid::write_json_number(buf, d)) != json;
+    for (int p : {1, 9, 10, 17}) {
+      std::string g, k;
+      mrid::append_general(g, d, p);
+      mrid::append_general_keep_point(k, d, p);
+      mismatches += written(mrid::write_general(buf, d, p)) != g;
+      mismatches += written(mrid::write_general_keep_point(buf, d, p)) != k;
+    }
+  }
+  CHECK(mismatches == 0);
+  CHECK(overruns == 0);
+}

@@ -19,6 +19,7 @@
 #include "core/error.h"
 #include "io/campaign.h"
 #include "io/manifest.h"
+#include "io/mat.h"
 #include "report/report.h"
 
 namespace mrid {
@@ -671,6 +672,12 @@ BatchResult run_batch(const BatchOptions& options) {
   // Each campaign in a process of its own (see core/process_pool.h); its
   // outcome comes back as JSON. A stop (SIGINT/SIGTERM) is passed on to the
   // running campaigns, which finish their current step and clean up.
+  // Loaded once here, not in every campaign's process. Without matio a
+  // campaign that reads a .mat file reports it, naming its file.
+  try {
+    load_mat_reader();
+  } catch (const Error&) {
+  }
   ProcessPoolOptions pool;
   pool.jobs = jobs;
   pool.stop = [&options] { return stop_requested(options); };

@@ -23,16 +23,10 @@ constexpr int kBuffer = 400;
 // exact value's further digits round away).
 constexpr int kFastDigits = 14;
 
-void append_chars(std::string& out, char* first, std::to_chars_result r) {
-  if (r.ec != std::errc()) throw std::runtime_error("number_text: to_chars buffer too small");
-  out.append(first, static_cast<std::size_t>(r.ptr - first));
-}
-
-// A small text composed on the stack and appended once: many small
-// std::string appends cost more than the digits.
+// Composes a number's text at `p`, which the caller sized (kMaxNumberChars
+// for what the write_* functions produce).
 struct Text {
-  char buf[400];
-  char* p = buf;
+  char* p;
   void put(char c) { *p++ = c; }
   void put(const char* s, int n) {
     if (n > 0) std::memcpy(p, s, static_cast<std::size_t>(n));
@@ -49,25 +43,33 @@ struct Text {
     put(static_cast<char>('0' + a / 10 % 10));
     put(static_cast<char>('0' + a % 10));
   }
-  void append_to(std::string& out) const { out.append(buf, static_cast<std::size_t>(p - buf)); }
 };
 
-// printf("%#.*g") straight from std::to_chars: exact, used for ties.
-void exact_keep_point(std::string& out, double v, int p) {
+char* chars_or_throw(std::to_chars_result r) {
+  if (r.ec != std::errc()) throw std::runtime_error("number_text: to_chars buffer too small");
+  return r.ptr;
+}
+
+// printf("%#.*g") straight from std::to_chars: exact, used for ties. Writes
+// at `out`, which has room for `room` characters.
+char* exact_keep_point(char* out, int room, double v, int p) {
   char buf[kBuffer];
   const auto sci = std::to_chars(buf, buf + kBuffer, v, std::chars_format::scientific, p - 1);
   if (sci.ec != std::errc()) throw std::runtime_error("number_text: to_chars buffer too small");
   const char* e = std::find(static_cast<const char*>(buf), static_cast<const char*>(sci.ptr), 'e');
   int x = 0;
   if (e != sci.ptr) std::from_chars(e + 1 + (e[1] == '+'), static_cast<const char*>(sci.ptr), x);
+  Text t{out};
   if (e == sci.ptr || x < -4 || x >= p) {
-    out.append(buf, static_cast<std::size_t>(e - buf));
-    if (p == 1 && e != sci.ptr) out += '.';
-    out.append(e, static_cast<std::size_t>(sci.ptr - e));
-    return;
+    if (sci.ptr - buf + 1 > room) throw std::runtime_error("number_text: buffer too small");
+    t.put(buf, static_cast<int>(e - buf));
+    if (p == 1 && e != sci.ptr) t.put('.');
+    t.put(e, static_cast<int>(sci.ptr - e));
+    return t.p;
   }
-  append_chars(out, buf, std::to_chars(buf, buf + kBuffer, v, std::chars_format::fixed, p - 1 - x));
-  if (p - 1 - x == 0) out += '.';
+  t.p = chars_or_throw(std::to_chars(t.p, out + room - 1, v, std::chars_format::fixed, p - 1 - x));
+  if (p - 1 - x == 0) t.put('.');
+  return t.p;
 }
 
 // d rounded to p significant digits, as printf rounds the exact value.
@@ -97,8 +99,8 @@ bool round_to(DecimalDigits& d, int p) {
   return true;
 }
 
-void append_g(std::string& out, const DecimalDigits& d, int p, bool keep_point) {
-  Text t;
+char* write_g(char* out, const DecimalDigits& d, int p, bool keep_point) {
+  Text t{out};
   if (d.negative) t.put('-');
   const int c = d.count, x = d.exponent;
   if (x < -4 || x >= p) {
@@ -121,7 +123,7 @@ void append_g(std::string& out, const DecimalDigits& d, int p, bool keep_point) 
     t.put(d.digits, c);
     if (keep_point) t.zeros(p - c);
   }
-  t.append_to(out);
+  return t.p;
 }
 
 }  // namespace
@@ -138,22 +140,45 @@ DecimalDigits decimal_digits(double v) {
   }
   const char* e = std::find(s, static_cast<const char*>(r.ptr), 'e');
   if (e == r.ptr) return d;  // inf, nan: count 0
-  for (const char* q = s; q < e; ++q)
-    if (*q != '.') d.digits[d.count++] = *q;
-  std::from_chars(e + 1 + (e[1] == '+'), static_cast<const char*>(r.ptr), d.exponent);
+  // "d.ddde±xx" or "de±xx": the digits around the point, then the exponent.
+  d.digits[0] = *s;
+  d.count = 1;
+  if (s + 1 < e) {
+    d.count += static_cast<int>(e - s - 2);
+    std::memcpy(d.digits + 1, s + 2, static_cast<std::size_t>(d.count - 1));
+  }
+  const char* q = e + 1;
+  const bool negative_exponent = *q == '-';
+  if (*q == '-' || *q == '+') ++q;
+  int x = 0;
+  for (; q < r.ptr; ++q) x = 10 * x + (*q - '0');
+  d.exponent = negative_exponent ? -x : x;
   return d;
 }
 
-void append_general(std::string& out, const DecimalDigits& digits, int precision) {
+// The %g texts at `out` (room: `room` characters, ≥ kMaxNumberChars when
+// precision ≤ 17, or kBuffer for any precision).
+static char* general_at(char* out, int room, const DecimalDigits& digits, int precision, bool keep_point) {
   const int p = std::max(precision, 1);
   DecimalDigits d = digits;
   if (d.count == 0 || !round_to(d, p)) {
-    char buf[kBuffer];
-    append_chars(out, buf,
-                 std::to_chars(buf, buf + kBuffer, d.value, std::chars_format::general, p));
-    return;
+    if (keep_point) return exact_keep_point(out, room, d.value, p);
+    return chars_or_throw(std::to_chars(out, out + room, d.value, std::chars_format::general, p));
   }
-  append_g(out, d, p, false);
+  return write_g(out, d, p, keep_point);
+}
+
+char* write_general(char* out, const DecimalDigits& d, int precision) {
+  return general_at(out, kMaxNumberChars, d, std::min(precision, kMaxWritePrecision), false);
+}
+
+char* write_general_keep_point(char* out, const DecimalDigits& d, int precision) {
+  return general_at(out, kMaxNumberChars, d, std::min(precision, kMaxWritePrecision), true);
+}
+
+void append_general(std::string& out, const DecimalDigits& digits, int precision) {
+  char buf[kBuffer];
+  out.append(buf, static_cast<std::size_t>(general_at(buf, kBuffer, digits, precision, false) - buf));
 }
 
 void append_general(std::string& out, double v, int precision) {
@@ -161,25 +186,20 @@ void append_general(std::string& out, double v, int precision) {
 }
 
 void append_general_keep_point(std::string& out, const DecimalDigits& digits, int precision) {
-  const int p = std::max(precision, 1);
-  DecimalDigits d = digits;
-  if (d.count == 0 || !round_to(d, p)) {
-    exact_keep_point(out, d.value, p);
-    return;
-  }
-  append_g(out, d, p, true);
+  char buf[kBuffer];
+  out.append(buf, static_cast<std::size_t>(general_at(buf, kBuffer, digits, precision, true) - buf));
 }
 
 void append_general_keep_point(std::string& out, double v, int precision) {
   append_general_keep_point(out, decimal_digits(v), precision);
 }
 
-void append_json_number(std::string& out, const DecimalDigits& d) {
+char* write_json_number(char* out, const DecimalDigits& d) {
+  Text t{out};
   if (d.count == 0) {  // JSON has no inf or nan; nlohmann writes null
-    out += "null";
-    return;
+    t.put("null", 4);
+    return t.p;
   }
-  Text t;
   if (d.negative) t.put('-');
   const int k = d.count, n = d.exponent + 1;  // n: position of the decimal point
   if (d.count == 1 && d.digits[0] == '0') {
@@ -206,7 +226,12 @@ void append_json_number(std::string& out, const DecimalDigits& d) {
     const int e = n - 1;  // nlohmann: at least two digits, like printf
     t.exponent(e);
   }
-  t.append_to(out);
+  return t.p;
+}
+
+void append_json_number(std::string& out, const DecimalDigits& d) {
+  char buf[kMaxNumberChars];
+  out.append(buf, static_cast<std::size_t>(write_json_number(buf, d) - buf));
 }
 
 void append_json_number(std::string& out, double v) { append_json_number(out, decimal_digits(v)); }

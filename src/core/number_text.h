@@ -23,6 +23,15 @@ struct DecimalDigits {
 };
 DecimalDigits decimal_digits(double v);
 
+// The write_* functions write the same texts at `out`, which must have room
+// for kMaxNumberChars characters, and return the end; they are for callers
+// composing large texts in a buffer of their own (precision at most 17,
+// larger is taken as 17: a double has no more digits to show).
+constexpr int kMaxNumberChars = 32, kMaxWritePrecision = 17;
+char* write_general(char* out, const DecimalDigits& d, int precision);
+char* write_general_keep_point(char* out, const DecimalDigits& d, int precision);
+char* write_json_number(char* out, const DecimalDigits& d);
+
 // printf("%.*g", precision, v).
 void append_general(std::string& out, const DecimalDigits& d, int precision);
 void append_general(std::string& out, double v, int precision);

@@ -528,6 +528,8 @@ void write_file(const std::filesystem::path& file, const std::filesystem::path& 
 
 }  // namespace
 
+void load_mat_reader() { silence_library_loggers(); }
+
 std::vector<std::string> list_mat_variables(const std::filesystem::path& file) {
   const std::string bytes = read_with_matio(file, [](mat_t* mat) {
     std::string out;

@@ -43,6 +43,12 @@ struct MatVectorRequest {
 std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
     const std::vector<MatVectorRequest>& requests);
 
+// Loads and initialises matio now, if it is not yet (io/matio_api.h). A
+// process that forks workers which read MAT files calls it first, so that
+// the workers inherit the loaded library instead of each loading it (~7 ms).
+// Throws mrid::Error when matio cannot be loaded.
+void load_mat_reader();
+
 // Writes all variables atomically (temporary file + rename).
 void write_mat(const std::filesystem::path& file, const std::vector<MatVariable>& vars,
                MatVersion version = MatVersion::v5);

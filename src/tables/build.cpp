@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "tables/tables.h"
 
 namespace mrid {
@@ -156,8 +157,8 @@ void fill_varying_shape(const CurrentModel& m, const Stroke& stroke, const Table
   for (double I : t.current_a) shapes.push_back(m.shape_at(I));
   const std::vector<BranchStates> states =
       steady_branch_states(shapes, stroke, t.velocity_mm_s, options.steps_per_cycle);
-  fill_varying_branch(m, t, states, true);
-  fill_varying_branch(m, t, states, false);
+  // The two branches fill disjoint grids: in parallel where cores allow.
+  parallel_for(2, thread_count(0, 2), [&](std::size_t k) { fill_varying_branch(m, t, states, k == 0); });
 }
 
 }  // namespace
@@ -224,10 +225,14 @@ TableSet build_tables(const CurrentModel& model, const Stroke& stroke,
   // z depends on the shape only, so one steady loop serves every current.
   const BranchStates s =
       steady_branch_states(model.shape, stroke, t.velocity_mm_s, options.steps_per_cycle);
-  fill_model_branch(model, t, {s.x_accel_mm, s.z_accel}, s.clamped, t.force_accel_n,
-                    t.force_accel_flags, t.current_accel_a, t.current_accel_saturation);
-  fill_model_branch(model, t, {s.x_decel_mm, s.z_decel}, s.clamped, t.force_decel_n,
-                    t.force_decel_flags, t.current_decel_a, t.current_decel_saturation);
+  parallel_for(2, thread_count(0, 2), [&](std::size_t k) {
+    if (k == 0)
+      fill_model_branch(model, t, {s.x_accel_mm, s.z_accel}, s.clamped, t.force_accel_n,
+                        t.force_accel_flags, t.current_accel_a, t.current_accel_saturation);
+    else
+      fill_model_branch(model, t, {s.x_decel_mm, s.z_decel}, s.clamped, t.force_decel_n,
+                        t.force_decel_flags, t.current_decel_a, t.current_decel_saturation);
+  });
   return t;
 }
 

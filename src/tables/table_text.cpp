@@ -1,7 +1,9 @@
 #include "tables/table_text.h"
 
 #include <algorithm>
+#include <cstring>
 #include <functional>
+#include <string_view>
 
 #include "core/parallel.h"
 
@@ -11,13 +13,43 @@ using nlohmann::json;
 
 namespace {
 
-GridDigits grid_digits(const Grid& g) {
-  GridDigits d;
-  d.rows = g.rows;
-  d.cols = g.cols;
-  d.values.resize(g.values.size());
-  for (std::size_t k = 0; k < g.values.size(); ++k) d.values[k] = decimal_digits(g.values[k]);
-  return d;
+// A text grown in place: each number is written straight into it (one
+// small append per number cost more than its digits), room made in large steps.
+class TextBuffer {
+ public:
+  explicit TextBuffer(std::size_t expected) { text_.resize(std::max<std::size_t>(expected, 4096)); }
+  // Room for `n` more characters at the end; end_at() then says where they end.
+  char* room(std::size_t n) {
+    if (used_ + n > text_.size()) text_.resize(std::max(2 * text_.size(), used_ + n));
+    return text_.data() + used_;
+  }
+  void end_at(const char* end) { used_ = static_cast<std::size_t>(end - text_.data()); }
+  void put(std::string_view s) {
+    std::memcpy(room(s.size()), s.data(), s.size());
+    used_ += s.size();
+  }
+  std::string_view view() const { return {text_.data(), used_}; }
+  std::string take() && {
+    text_.resize(used_);
+    return std::move(text_);
+  }
+
+ private:
+  std::string text_;
+  std::size_t used_ = 0;
+};
+
+char* put_chars(char* p, std::string_view s) {
+  std::memcpy(p, s.data(), s.size());
+  return p + s.size();
+}
+
+// A small non-negative code (flags, saturation) as digits.
+char* put_code(char* p, unsigned v) {
+  if (v >= 100) *p++ = static_cast<char>('0' + v / 100);
+  if (v >= 10) *p++ = static_cast<char>('0' + v / 10 % 10);
+  *p++ = static_cast<char>('0' + v % 10);
+  return p;
 }
 
 std::vector<DecimalDigits> axis_digits(const std::vector<double>& a) {
@@ -39,20 +71,22 @@ std::vector<std::string> csv_axis(const std::vector<DecimalDigits>& axis) {
 
 std::string long_csv(const std::string& head, const GridDigits& g, const std::vector<std::string>& row_axis,
                      const std::vector<std::string>& col_axis, const std::vector<std::uint8_t>& codes) {
-  std::string os = head;
-  os.reserve(head.size() + g.values.size() * 32);
+  TextBuffer os(head.size() + g.values.size() * 40);
+  os.put(head);
   for (std::size_t r = 0; r < g.rows; ++r)
     for (std::size_t c = 0; c < g.cols; ++c) {
-      os += row_axis[r];
-      os += ',';
-      os += col_axis[c];
-      os += ',';
-      append_general(os, g(r, c), kCsvDigits);
-      os += ',';
-      append_int(os, codes[r * g.cols + c]);
-      os += '\n';
+      char* p = os.room(row_axis[r].size() + col_axis[c].size() + kMaxNumberChars + 8);
+      p = put_chars(p, row_axis[r]);
+      *p++ = ',';
+      p = put_chars(p, col_axis[c]);
+      *p++ = ',';
+      p = write_general(p, g(r, c), kCsvDigits);
+      *p++ = ',';
+      p = put_code(p, codes[r * g.cols + c]);
+      *p++ = '\n';
+      os.end_at(p);
     }
-  return os;
+  return std::move(os).take();
 }
 
 const char* branch_text(bool acc) { return acc ? "accelerating (a > 0)" : "decelerating (a <= 0)"; }
@@ -70,26 +104,33 @@ std::string c_float(double v) {
   return s;
 }
 
-void c_array(std::string& os, const std::string& decl, const std::vector<DecimalDigits>& values) {
-  os += decl + " = {";
-  std::size_t k = 0;
-  for (const DecimalDigits& v : values) {
-    os += k++ % 8 == 0 ? "\n  " : " ";
-    c_float(os, v);
-    os += ',';
+// Eight values per line: "\n  v, v, …".
+template <typename Write>
+void c_array(std::string& out, const std::string& decl, std::size_t count, Write&& write) {
+  TextBuffer os(decl.size() + count * (kMaxNumberChars / 2) + 64);
+  os.put(decl);
+  os.put(" = {");
+  for (std::size_t k = 0; k < count; ++k) {
+    char* p = os.room(kMaxNumberChars + 8);
+    p = put_chars(p, k % 8 == 0 ? std::string_view("\n  ") : std::string_view(" "));
+    p = write(p, k);
+    *p++ = ',';
+    os.end_at(p);
   }
-  os += "\n};\n\n";
+  os.put("\n};\n\n");
+  out += os.view();
+}
+
+void c_array(std::string& os, const std::string& decl, const std::vector<DecimalDigits>& values) {
+  c_array(os, decl, values.size(), [&](char* p, std::size_t k) {
+    p = write_general_keep_point(p, values[k], 9);  // see c_float
+    *p++ = 'f';
+    return p;
+  });
 }
 
 void c_array(std::string& os, const std::string& decl, const std::vector<std::uint8_t>& values) {
-  os += decl + " = {";
-  std::size_t k = 0;
-  for (std::uint8_t v : values) {
-    os += k++ % 8 == 0 ? "\n  " : " ";
-    append_int(os, v);
-    os += ',';
-  }
-  os += "\n};\n\n";
+  c_array(os, decl, values.size(), [&](char* p, std::size_t k) { return put_code(p, values[k]); });
 }
 
 void c_axis_macros(std::string& os, const std::string& name, const std::vector<double>& a) {
@@ -111,29 +152,35 @@ bool all_numbers(const json& a) {
 
 std::string indent(int depth) { return std::string(static_cast<std::size_t>(depth), ' '); }
 
-// A grid as an array of rows, each row one line, at nesting `depth`.
+// A grid as an array of rows, each row one line, at nesting `depth`;
+// `cell(p, r, c)` writes a cell at p and returns its end.
 template <typename Cell>
 void json_rows(std::string& out, std::size_t rows, std::size_t cols, int depth, Cell&& cell) {
-  out += "[\n";
   const std::string pad = indent(depth + 1);
+  TextBuffer b(rows * (pad.size() + 4) + rows * cols * 24);
+  b.put("[\n");
   for (std::size_t r = 0; r < rows; ++r) {
-    out += pad;
-    out += '[';
+    b.put(pad);
+    b.put("[");
     for (std::size_t c = 0; c < cols; ++c) {
-      if (c) out += ", ";
-      cell(r, c);
+      char* p = b.room(kMaxNumberChars + 2);
+      if (c) p = put_chars(p, ", ");
+      b.end_at(cell(p, r, c));
     }
-    out += r + 1 < rows ? "],\n" : "]\n";
+    b.put(r + 1 < rows ? "],\n" : "]\n");
   }
-  out += indent(depth) + "]";
+  b.put(indent(depth));
+  b.put("]");
+  out += b.view();
 }
 
 void json_grid(std::string& out, const GridDigits& g, int depth) {
-  json_rows(out, g.rows, g.cols, depth, [&](std::size_t r, std::size_t c) { append_json_number(out, g(r, c)); });
+  json_rows(out, g.rows, g.cols, depth,
+            [&](char* p, std::size_t r, std::size_t c) { return write_json_number(p, g(r, c)); });
 }
 
 void json_codes(std::string& out, const FlagGrid<std::uint8_t>& g, int depth) {
-  json_rows(out, g.rows, g.cols, depth, [&](std::size_t r, std::size_t c) { append_int(out, g(r, c)); });
+  json_rows(out, g.rows, g.cols, depth, [&](char* p, std::size_t r, std::size_t c) { return put_code(p, g(r, c)); });
 }
 
 void json_axis(std::string& out, const std::vector<DecimalDigits>& a) {
@@ -168,15 +215,37 @@ void json_branches(std::string& out, int depth, const std::string& values_name,
 
 }  // namespace
 
-TableDigits table_digits(const TableSet& t) {
+GridDigits grid_digits(const Grid& g) {
+  GridDigits d;
+  d.rows = g.rows;
+  d.cols = g.cols;
+  d.values.resize(g.values.size());
+  // Saturated inverse cells repeat the same current (most of an inverse
+  // grid): a value equal bit for bit to its predecessor reuses its digits.
+  for (std::size_t k = 0; k < g.values.size(); ++k)
+    d.values[k] = k > 0 && std::memcmp(&g.values[k], &g.values[k - 1], sizeof(double)) == 0
+                      ? d.values[k - 1]
+                      : decimal_digits(g.values[k]);
+  return d;
+}
+
+TableDigits axis_digits(const TableSet& t) {
   TableDigits d;
+  d.velocity = axis_digits(t.velocity_mm_s);
+  d.current = axis_digits(t.current_a);
+  d.force = axis_digits(t.force_n);
+  return d;
+}
+
+TableDigits table_digits(const TableSet& t) {
+  TableDigits a = axis_digits(t), d;
   // Four independent grids: one conversion each, in parallel where cores allow.
   const Grid* grids[4] = {&t.force_accel_n, &t.force_decel_n, &t.current_accel_a, &t.current_decel_a};
   GridDigits* out[4] = {&d.force_accel, &d.force_decel, &d.current_accel, &d.current_decel};
   parallel_for(4, thread_count(0, 4), [&](std::size_t k) { *out[k] = grid_digits(*grids[k]); });
-  d.velocity = axis_digits(t.velocity_mm_s);
-  d.current = axis_digits(t.current_a);
-  d.force = axis_digits(t.force_n);
+  d.velocity = std::move(a.velocity);
+  d.current = std::move(a.current);
+  d.force = std::move(a.force);
   return d;
 }
 

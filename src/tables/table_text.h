@@ -24,6 +24,9 @@ struct TableDigits {
   std::vector<DecimalDigits> velocity, current, force;  // the axes
 };
 TableDigits table_digits(const TableSet& t);
+// The parts of table_digits, for callers that schedule them with other work.
+GridDigits grid_digits(const Grid& g);
+TableDigits axis_digits(const TableSet& t);  // the axes only
 
 std::string forward_csv(const TableSet& t, const TableDigits& d, bool accelerating);
 std::string inverse_csv(const TableSet& t, const TableDigits& d, bool accelerating);

@@ -138,12 +138,19 @@ void write_tables(const std::filesystem::path& dir, const TableSet& t, const Tab
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir.string() + ": cannot create the output folder: " + ec.message());
-  const table_text::TableDigits digits = table_text::table_digits(t);
   const StagingDir staging(dir);
   const auto& s = staging.path();
-  write_mat(s / "DataLookup.mat", data_lookup(t));
-  write_mat(s / "CurrentLookup.mat", current_lookup(t));
-  // Six independent texts: composed (and written) in parallel where cores allow.
+  // The grids' digits (which the texts share) and the two MAT files, in
+  // parallel where cores allow; then the six texts.
+  table_text::TableDigits digits = table_text::axis_digits(t);
+  const std::vector<std::function<void()>> first = {
+      [&] { digits.force_accel = table_text::grid_digits(t.force_accel_n); },
+      [&] { digits.force_decel = table_text::grid_digits(t.force_decel_n); },
+      [&] { digits.current_accel = table_text::grid_digits(t.current_accel_a); },
+      [&] { digits.current_decel = table_text::grid_digits(t.current_decel_a); },
+      [&] { write_mat(s / "DataLookup.mat", data_lookup(t)); },
+      [&] { write_mat(s / "CurrentLookup.mat", current_lookup(t)); }};
+  parallel_for(first.size(), thread_count(0, first.size()), [&](std::size_t k) { first[k](); });
   const std::vector<std::pair<std::string, std::function<std::string()>>> texts = {
       {"tables.json", [&] { return table_text::tables_json(t, digits, tables_json_meta(t, p)); }},
       {"mrid_tables.h", [&] { return table_text::c_header(t, digits); }},
