@@ -45,8 +45,15 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_L
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# gflags from its static archive (cmake/static_deps.cmake); read by gflags's
+# package config, which Ceres's loads.
+option(MRID_STATIC_DEPS "Link Ceres's dependencies and SUNDIALS from static archives (faster start)" ON)
+if(MRID_STATIC_DEPS)
+  set(GFLAGS_SHARED FALSE)
+endif()
 find_package(Ceres REQUIRED)
 find_package(SUNDIALS REQUIRED COMPONENTS cvodes nvecserial)
+include(cmake/static_deps.cmake)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -28,7 +28,7 @@ target_include_directories(mrid_io SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS})
 set_source_files_properties(io/matio_api.cpp PROPERTIES
                             COMPILE_DEFINITIONS MRID_MATIO_SONAME="${MRID_MATIO_SONAME}")
 mrid_stage(signal DEPS mrid_io)
-mrid_stage(model DEPS mrid_core SUNDIALS::cvodes SUNDIALS::nvecserial)
+mrid_stage(model DEPS mrid_core ${MRID_SUNDIALS_LIBRARIES})
 mrid_stage(fit DEPS mrid_signal mrid_model Ceres::ceres nlohmann_json::nlohmann_json)
 mrid_stage(tables DEPS mrid_fit mrid_io)
 mrid_stage(report DEPS mrid_tables)
