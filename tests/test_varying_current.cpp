@@ -6,6 +6,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "fit/fit_json.h"
 #include "fit/pipeline.h"
 #include "fit/validate.h"
 #include "model/boucwen/family.h"
@@ -167,6 +168,33 @@ double at(const FamilyModel& m, double current, const std::string& name) {
   return m.at(current)[static_cast<std::size_t>(m.family->index_of(name))];
 }
 
+// The joint model's own uncertainty (a varying-current fit has no per-run
+// fits to give one): its exact identities, and η's error against its
+// standard error. The parameters' errors are not tested against theirs: the
+// measured x and v carry the sensors' noise, which biases a least-squares
+// fit (errors in variables) by more than its standard errors (Spencer's c0
+// is 0.4 % off at 5 standard errors of 0.08 %).
+void check_joint_uncertainty(const FamilyJointFit& j, double true_eta) {
+  const Family& f = *j.model.family;
+  REQUIRE(j.std_errors.size() == j.model.coefficients.size());
+  REQUIRE(j.levels.size() == 5);  // the synthetic current's five levels, 0 … 1 A
+  for (std::size_t k = 0; k < j.levels.size(); ++k) CHECK(j.levels[k].current_a == Approx(0.25 * k).margin(1e-9));
+  for (std::size_t p = 0; p < j.std_errors.size(); ++p) {
+    INFO(f.parameters()[p].name);
+    for (double se : j.std_errors[p]) CHECK((std::isfinite(se) && se > 0));
+    // At 0 A an identity-link θ is its constant coefficient, with its error (delta method, gradient 1).
+    if (!j.model.log_link[p]) CHECK(j.levels[0].std_error[p] == Approx(j.std_errors[p][0]).epsilon(1e-12));
+    // A log-link θ = exp(c0) at 0 A: its error is θ times c0's.
+    else CHECK(j.levels[0].std_error[p] == Approx(j.levels[0].value[p] * j.std_errors[p][0]).epsilon(1e-12));
+  }
+  const Eigen::MatrixXd& R = j.identifiability.correlation;
+  REQUIRE(R.rows() == j.model.coefficient_count());
+  CHECK((R - R.transpose()).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK((R.diagonal().array() - 1.0).abs().maxCoeff() < 1e-12);
+  // η's error is noise (0.1–0.5 standard errors measured): within 4.
+  CHECK(std::abs(j.eta_per_s - true_eta) < 4.0 * j.eta_std_error);
+}
+
 }  // namespace
 
 TEST_CASE("a synthetic white-noise test of the thesis model: eta, parameters and a held-out 10 s") {
@@ -183,6 +211,7 @@ TEST_CASE("a synthetic white-noise test of the thesis model: eta, parameters and
   // 0.5–1 % of η and well under 1 % of A, c0, α at this noise.
   CHECK(s.joint.eta_per_s == Approx(wn.eta_per_s).epsilon(0.02));
   CHECK(s.joint.eta_std_error < 0.02 * wn.eta_per_s);
+  check_joint_uncertainty(s.joint, wn.eta_per_s);
   const FamilyModel truth = default_family_truth(boucwen_family());
   for (double I : {0.0, 0.5, 1.0}) {
     INFO("I = " << I);
@@ -217,8 +246,20 @@ TEST_CASE("a synthetic white-noise test of the Spencer model: eta, parameters an
     // trade against each other (the family's gauge note): c1 within 5 %.
     CHECK(at(s.joint.model, I, "c1") == Approx(at(truth, I, "c1")).epsilon(0.05));
   }
+  check_joint_uncertainty(s.joint, wn.eta_per_s);
   REQUIRE(r.held_out.runs.size() == 1);
   CHECK(r.held_out.runs[0].scores.nrmse < 0.005);
+  // fit.json keeps the joint model's uncertainty, value for value.
+  write_fit_json(dir / "fit.json", r.record);
+  const FamilyJointFit back = read_fit_json(dir / "fit.json").family->joint;
+  CHECK(back.std_errors == s.joint.std_errors);
+  CHECK(back.identifiability.names == s.joint.identifiability.names);
+  CHECK(back.identifiability.correlation == s.joint.identifiability.correlation);
+  REQUIRE(back.levels.size() == s.joint.levels.size());
+  for (std::size_t k = 0; k < back.levels.size(); ++k) {
+    CHECK(back.levels[k].value == s.joint.levels[k].value);
+    CHECK(back.levels[k].std_error == s.joint.levels[k].std_error);
+  }
 }
 
 TEST_CASE("a varying current in the thesis mode or in model auto is refused, naming the campaign") {

@@ -63,12 +63,20 @@ void warn_runs(const Runs& runs) {
   }
 }
 
+// The joint model of runs with a current channel has standard errors of its own.
+void warn_joint(const FamilyJointFit& joint) {
+  for (const std::string& why : joint.identifiability.problems)
+    std::cerr << "mrid: warning: joint model: poorly identified: " << why << "\n";
+}
+void warn_joint(const JointFit&) {}
+
 // Everything is computed before anything is written: a failed fit leaves
 // OUT as it was.
 template <class Runs, class Joint>
 void finish_fit(const FitArgs& a, const FitRecord& record, const Runs& runs, const Joint& joint,
                 const std::string& header, const std::string& brief) {
   warn_runs(runs);
+  warn_joint(joint);
   const std::filesystem::path out(a.out);
   std::filesystem::create_directories(out);
   write_fit_json(out / "fit.json", record);

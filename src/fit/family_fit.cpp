@@ -553,24 +553,79 @@ double scan_eta(const FamilyModel& m, const std::vector<RunPath>& paths, const s
   return best;
 }
 
-// η's standard error from the joint Jacobian at the solution (HAC, as the
-// per-run fits' errors).
-double eta_std_error(ceres::Problem& problem, std::vector<double*> blocks) {
+// The HAC covariance (as the per-run fits') of the parameter blocks at the
+// solution, in their order; empty when the Jacobian is not finite there.
+Eigen::MatrixXd joint_covariance(ceres::Problem& problem, std::vector<double*> blocks) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = blocks;
   double cost = 0.0;
   std::vector<double> residuals;
   ceres::CRSMatrix crs;
-  if (!problem.Evaluate(eo, &cost, &residuals, nullptr, &crs)) return NAN;
+  if (!problem.Evaluate(eo, &cost, &residuals, nullptr, &crs)) return {};
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
   for (int row = 0; row < crs.num_rows; ++row)
     for (int k = crs.rows[static_cast<std::size_t>(row)]; k < crs.rows[static_cast<std::size_t>(row) + 1]; ++k)
       J(row, crs.cols[static_cast<std::size_t>(k)]) = crs.values[static_cast<std::size_t>(k)];
   const Eigen::VectorXd r = Eigen::Map<const Eigen::VectorXd>(residuals.data(), static_cast<Eigen::Index>(residuals.size()));
-  if (!J.allFinite() || !r.allFinite()) return NAN;
+  if (!J.allFinite() || !r.allFinite()) return {};
   const Eigen::MatrixXd bread = normal_pseudo_inverse(J);
-  const Eigen::MatrixXd C = hac_covariance(bread, std::move(J), r);
-  return std::sqrt(std::max(0.0, C(C.rows() - 1, C.cols() - 1)));
+  return hac_covariance(bread, std::move(J), r);
+}
+
+std::string coefficient_name(const std::string& parameter, std::size_t power) {
+  return parameter + "·I^" + std::to_string(power);
+}
+
+// Standard errors, correlations and the parameters at `levels` from C, the
+// covariance of the coefficients (model.flat() order) then η. Correlations
+// within one parameter's polynomial are those of the powers of I over the
+// levels visited (1, I, I², I³ are nearly collinear on 0…1 A), not a lack of
+// information, so only those between different parameters are problems.
+void describe_joint_uncertainty(FamilyJointFit& j, const Eigen::MatrixXd& C, const std::vector<double>& levels) {
+  const Family& f = *j.model.family;
+  const Eigen::Index n = j.model.coefficient_count();
+  if (C.rows() != n + 1) return;
+  j.eta_std_error = std::sqrt(std::max(0.0, C(n, n)));
+  const Eigen::VectorXd sd = C.diagonal().head(n).cwiseMax(0.0).cwiseSqrt();
+  std::vector<int> owner;  // the parameter of each flat coefficient
+  Eigen::Index k = 0;
+  for (std::size_t p = 0; p < j.model.coefficients.size(); ++p) {
+    j.std_errors.emplace_back();
+    for (std::size_t c = 0; c < j.model.coefficients[p].size(); ++c, ++k) {
+      j.std_errors.back().push_back(sd[k]);
+      j.identifiability.names.push_back(coefficient_name(f.parameters()[p].name, c));
+      owner.push_back(static_cast<int>(p));
+    }
+  }
+  j.identifiability.correlation = C.topLeftCorner(n, n).array() / (sd * sd.transpose()).array();
+  for (Eigen::Index a = 0; a < n; ++a)
+    for (Eigen::Index b = a + 1; b < n; ++b)
+      if (owner[static_cast<std::size_t>(a)] != owner[static_cast<std::size_t>(b)] &&
+          std::abs(j.identifiability.correlation(a, b)) > kMaxAbsCorrelation) {
+        char text[160];
+        std::snprintf(text, sizeof text, "%s and %s: correlation %+.4f",
+                      j.identifiability.names[static_cast<std::size_t>(a)].c_str(),
+                      j.identifiability.names[static_cast<std::size_t>(b)].c_str(), j.identifiability.correlation(a, b));
+        j.identifiability.problems.emplace_back(text);
+      }
+  // θ_p(I) = poly(I) or exp(poly(I)): its gradient in the coefficients is
+  // I^c, times θ_p for a log link (the delta method).
+  for (double I : levels) {
+    FamilyJointFit::Level level;
+    level.current_a = I;
+    level.value = j.model.at(I);
+    Eigen::Index first = 0;
+    for (std::size_t p = 0; p < j.model.coefficients.size(); ++p) {
+      const auto m = static_cast<Eigen::Index>(j.model.coefficients[p].size());
+      Eigen::VectorXd g(m);
+      for (Eigen::Index c = 0; c < m; ++c)
+        g[c] = std::pow(I, static_cast<double>(c)) * (j.model.log_link[p] ? level.value[p] : 1.0);
+      const double var = g.dot(C.block(first, first, m, m) * g);
+      level.std_error.push_back(std::sqrt(std::max(0.0, var)));
+      first += m;
+    }
+    j.levels.push_back(std::move(level));
+  }
 }
 
 }  // namespace
@@ -627,7 +682,13 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
   j.termination = summary.message;
   j.iterations = solved.iterations;
   j.eta_per_s = eta;
-  if (varying && !j.eta_fixed) j.eta_std_error = eta_std_error(problem, with_eta);
+  if (varying) {
+    // η held fixed has no variance: its column is dropped from the covariance.
+    Eigen::MatrixXd C = joint_covariance(problem, j.eta_fixed ? blocks : with_eta);
+    if (j.eta_fixed && C.size()) C.conservativeResizeLike(Eigen::MatrixXd::Zero(C.rows() + 1, C.cols() + 1));
+    describe_joint_uncertainty(j, C, current_levels(runs));
+    if (j.eta_fixed) j.eta_std_error = NAN;
+  }
   std::size_t total = 0;
   for (const auto& p : paths) total += static_cast<std::size_t>(p.force_n.size());
   j.rmse_n = std::sqrt(2.0 * summary.final_cost / static_cast<double>(total));

@@ -98,6 +98,19 @@ struct FamilyJointFit {
   double eta_per_s = std::numeric_limits<double>::infinity();
   double eta_std_error = std::numeric_limits<double>::quiet_NaN();
   bool eta_fixed = false;
+  // With runs that have a current channel (no per-run fit gives standard
+  // errors there), from the joint fit's HAC covariance: each coefficient's
+  // standard error (shaped as model.coefficients), the coefficients'
+  // correlations with problems between different parameters' coefficients,
+  // and each parameter at the current levels the runs visit, with its
+  // standard error. Empty otherwise.
+  std::vector<std::vector<double>> std_errors;
+  Identifiability identifiability;
+  struct Level {
+    double current_a = 0.0;
+    std::vector<double> value, std_error;  // in the family's parameter order
+  };
+  std::vector<Level> levels;
   bool converged = false;
   std::string termination;
   int iterations = 0;

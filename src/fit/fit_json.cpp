@@ -172,10 +172,15 @@ json to_json(const JointFit& joint) {
 json to_json(const FamilyJointFit& joint) {
   const Family& f = *joint.model.family;
   json params = json::object();
-  for (int i = 0; i < f.parameter_count(); ++i)
-    params[f.parameters()[static_cast<std::size_t>(i)].name] = {
-        {"coefficients", joint.model.coefficients[static_cast<std::size_t>(i)]},
-        {"link", joint.model.log_link[static_cast<std::size_t>(i)] ? "log" : "identity"}};
+  for (int i = 0; i < f.parameter_count(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    json& p = params[f.parameters()[k].name] = {{"coefficients", joint.model.coefficients[k]},
+                                                {"link", joint.model.log_link[k] ? "log" : "identity"}};
+    if (k < joint.std_errors.size()) {
+      p["std_errors"] = json::array();
+      for (double se : joint.std_errors[k]) p["std_errors"].push_back(number(se));
+    }
+  }
   json j = {{"family", f.name()}, {"parameters", params}, {"converged", joint.converged},
             {"termination", joint.termination}, {"iterations", joint.iterations},
             {"rmse_n", number(joint.rmse_n)}, {"seconds", joint.seconds}};
@@ -184,6 +189,19 @@ json to_json(const FamilyJointFit& joint) {
                         {"corner_hz", joint.eta_per_s / (2.0 * M_PI)},
                         {"std_error_per_s", number(joint.eta_std_error)},
                         {"fixed", joint.eta_fixed}};
+  if (!joint.identifiability.names.empty()) j["identifiability"] = identifiability_json(joint.identifiability);
+  if (!joint.levels.empty()) {
+    json levels = json::array();
+    for (const FamilyJointFit::Level& l : joint.levels) {
+      json values = json::object(), errors = json::object();
+      for (std::size_t k = 0; k < f.parameters().size() && k < l.value.size(); ++k) {
+        values[f.parameters()[k].name] = number(l.value[k]);
+        errors[f.parameters()[k].name] = number(l.std_error[k]);
+      }
+      levels.push_back({{"current_a", l.current_a}, {"values", values}, {"std_errors", errors}});
+    }
+    j["levels"] = levels;
+  }
   return j;
 }
 
@@ -201,7 +219,27 @@ FamilyJointFit family_joint_from_json(const json& m, const std::string& file) {
     j.model.coefficients.push_back(rd.nums(p, "coefficients", where));
     if (j.model.coefficients.back().empty()) throw Error(file + ": key '" + where + "coefficients' is empty");
     j.model.log_link.push_back(p.value("link", "identity") == "log");
+    if (p.contains("std_errors")) {
+      j.std_errors.emplace_back();
+      for (const json& se : p["std_errors"]) j.std_errors.back().push_back(se.is_number() ? se.get<double>() : NAN);
+    }
   }
+  if (j.std_errors.size() != j.model.coefficients.size()) j.std_errors.clear();
+  if (m.contains("identifiability")) j.identifiability = identifiability_from_json(m["identifiability"]);
+  if (m.contains("levels") && m["levels"].is_array())
+    for (const json& l : m["levels"]) {
+      FamilyJointFit::Level level;
+      level.current_a = rd.num(l, "current_a", "model.levels[].");
+      for (const ParameterSpec& spec : f->parameters()) {
+        const auto value_of = [&](const char* key) {
+          return l.contains(key) && l[key].contains(spec.name) && l[key][spec.name].is_number()
+                     ? l[key][spec.name].get<double>() : NAN;
+        };
+        level.value.push_back(value_of("values"));
+        level.std_error.push_back(value_of("std_errors"));
+      }
+      j.levels.push_back(std::move(level));
+    }
   j.converged = m.value("converged", true);
   j.termination = m.value("termination", "");
   j.iterations = m.value("iterations", 0);

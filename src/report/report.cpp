@@ -120,6 +120,8 @@ void banners_for(std::ostream& o, const Page& p, const Runs& runs, const Joint& 
     if (runs[i].identifiability.poor())
       poorly.push_back(p.campaign.runs[i].file + " (" + fmt("%.3g", runs[i].current_a) +
                        " A): " + join(runs[i].identifiability.problems, "; "));
+  if (p.record.family && p.record.family->joint.identifiability.poor())
+    poorly.push_back("joint model: " + join(p.record.family->joint.identifiability.problems, "; "));
   if (!poorly.empty()) {
     o << "<div class=\"warn\"><h2>⚠ Poorly identified parameters</h2><ul>\n";
     for (const std::string& line : poorly) o << "<li>" << html_escape(line) << "</li>\n";
@@ -246,7 +248,15 @@ void family_joint_model(std::ostream& o, const Page& p) {
     const bool log = j.model.log_link[static_cast<std::size_t>(k)];
     const std::string poly = polynomial_text(Polynomial{j.model.coefficients[static_cast<std::size_t>(k)]});
     o << "<tr><td>" << html_escape(spec.name) << "(I) [" << html_escape(spec.unit) << "]</td><td>"
-      << (log ? "exp(" + poly + ")" : poly) << "</td></tr>\n";
+      << (log ? "exp(" + poly + ")" : poly);
+    // With a current channel: the parameter at each level visited, ± 1 standard error.
+    std::string at_levels;
+    for (const FamilyJointFit::Level& l : j.levels)
+      at_levels += (at_levels.empty() ? "" : "; ") + fmt("%.3g", l.current_a) + " A: " +
+                   fmt("%.5g", l.value[static_cast<std::size_t>(k)]) + " ± " +
+                   fmt("%.2g", l.std_error[static_cast<std::size_t>(k)]);
+    if (!at_levels.empty()) o << "<br><span class=\"se\">" << html_escape(at_levels) << "</span>";
+    o << "</td></tr>\n";
   }
   o << "<tr><td>fit</td><td>RMSE " << fmt("%.3f", j.rmse_n) << " N over all runs, " << j.iterations
     << " iterations, "
