@@ -10,10 +10,13 @@ include(Catch)
 # defines CHECK too, and after Catch2's it would silently replace Catch2's
 # CHECK; the tests that need Ceres #undef glog's CHECK before including
 # Catch2, so they are built without the shared header.
-set(mrid_tests_with_ceres test_fit_bounded_solve test_fit_covariance)
 set(mrid_test_pch_from "")
-function(mrid_test_pch name)
-  if(name IN_LIST mrid_tests_with_ceres)
+function(mrid_test_pch name src)
+  # A test that includes Ceres says so by undefining glog's CHECK (read when
+  # CMake configures: a new test file is found then; adding the line to an
+  # existing one needs a re-configure, or its Catch2 CHECK fails to compile).
+  file(STRINGS ${src} undefines_check REGEX "^#undef CHECK$")
+  if(undefines_check)
     return()
   endif()
   if(mrid_test_pch_from STREQUAL "")
@@ -29,7 +32,7 @@ foreach(src ${test_sources})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE Catch2::Catch2WithMain mrid_all)
-  mrid_test_pch(${name})
+  mrid_test_pch(${name} ${src})
   target_compile_definitions(${name} PRIVATE
     MRID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MRID_BINARY="$<TARGET_FILE:mrid>")
