@@ -27,8 +27,9 @@ install(EXPORT mridLookupTargets NAMESPACE mrid:: DESTINATION ${MRID_INSTALL_CMA
 set(MRID_EXPORTED_STAGES core io signal model fit tables)
 foreach(stage IN LISTS MRID_EXPORTED_STAGES)
   set_target_properties(mrid_${stage} PROPERTIES EXPORT_NAME ${stage})
+  # io/matio_api.h is mrid's own loader of matio, which needs matio's headers.
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/src/${stage}/ DESTINATION ${MRID_INSTALL_INCLUDEDIR}/${stage}
-          FILES_MATCHING PATTERN "*.h")
+          FILES_MATCHING PATTERN "*.h" PATTERN "matio_api.h" EXCLUDE)
   list(APPEND MRID_EXPORTED_TARGETS mrid_${stage})
 endforeach()
 install(TARGETS ${MRID_EXPORTED_TARGETS} EXPORT mridTargets

@@ -55,8 +55,10 @@ endforeach()
 # (libmetis5 has no libmetis.so without libmetis-dev: found by its SONAME).
 find_library(MRID_METIS_LIBRARY NAMES metis libmetis.so.5 REQUIRED)
 set_property(TARGET SuiteSparse::CHOLMOD APPEND PROPERTY INTERFACE_LINK_LIBRARIES ${MRID_METIS_LIBRARY})
-# glog's archive needs what its shared library brought: libunwind.
-set_property(TARGET glog::glog APPEND PROPERTY INTERFACE_LINK_LIBRARIES unwind)
+# glog's archive needs what its shared library brought: libunwind. It also
+# defines the _Unwind_* functions C++ exceptions go through; libgcc_s goes
+# first, so that exceptions keep gcc's unwinder, as with the shared glog.
+set_property(TARGET glog::glog APPEND PROPERTY INTERFACE_LINK_LIBRARIES gcc_s unwind)
 
 # LAPACK's archive is Fortran (libgfortran); SuiteSparse's use OpenMP (libgomp).
 set_property(TARGET Ceres::ceres APPEND PROPERTY INTERFACE_LINK_LIBRARIES gfortran gomp)

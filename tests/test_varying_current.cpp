@@ -260,6 +260,11 @@ TEST_CASE("a synthetic white-noise test of the Spencer model: eta, parameters an
     CHECK(back.levels[k].value == s.joint.levels[k].value);
     CHECK(back.levels[k].std_error == s.joint.levels[k].std_error);
   }
+  // A value of the wrong type there is an error naming the file.
+  nlohmann::json j = nlohmann::json::parse(testing::read_file(dir / "fit.json"));
+  j["model"]["identifiability"]["parameters"] = "not a list";
+  testing::write_file(dir / "bad.json", j.dump());
+  CHECK_THROWS_WITH(read_fit_json(dir / "bad.json"), Catch::Contains((dir / "bad.json").string()));
 }
 
 TEST_CASE("a varying current in the thesis mode or in model auto is refused, naming the campaign") {

@@ -25,8 +25,9 @@ DecimalDigits decimal_digits(double v);
 
 // The write_* functions write the same texts at `out`, which must have room
 // for kMaxNumberChars characters, and return the end; they are for callers
-// composing large texts in a buffer of their own (precision at most 17,
-// larger is taken as 17: a double has no more digits to show).
+// composing large texts in a buffer of their own. Their precision is at
+// most 17 (what tells doubles apart); a larger one is taken as 17, so unlike
+// printf they do not print the binary value's further decimal digits.
 constexpr int kMaxNumberChars = 32, kMaxWritePrecision = 17;
 char* write_general(char* out, const DecimalDigits& d, int precision);
 char* write_general_keep_point(char* out, const DecimalDigits& d, int precision);

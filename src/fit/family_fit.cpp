@@ -686,7 +686,12 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
     // η held fixed has no variance: its column is dropped from the covariance.
     Eigen::MatrixXd C = joint_covariance(problem, j.eta_fixed ? blocks : with_eta);
     if (j.eta_fixed && C.size()) C.conservativeResizeLike(Eigen::MatrixXd::Zero(C.rows() + 1, C.cols() + 1));
-    describe_joint_uncertainty(j, C, current_levels(runs));
+    // Each level once, ascending, however many runs visit it.
+    std::vector<double> levels = current_levels(runs);
+    std::sort(levels.begin(), levels.end());
+    levels.erase(std::unique(levels.begin(), levels.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+                 levels.end());
+    describe_joint_uncertainty(j, C, levels);
     if (j.eta_fixed) j.eta_std_error = NAN;
   }
   std::size_t total = 0;

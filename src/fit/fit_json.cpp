@@ -528,7 +528,12 @@ FitRecord read_fit_json(const std::filesystem::path& file) {
   } catch (const json::parse_error& e) {
     throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
   }
-  return fit_record_from_json(j, file.string());
+  try {
+    return fit_record_from_json(j, file.string());
+  } catch (const json::exception& e) {
+    // A value of the wrong type where the reader did not check it itself.
+    throw Error(file.string() + ": not a fit record mrid can read (" + e.what() + ")");
+  }
 }
 
 }  // namespace mrid

@@ -36,6 +36,16 @@ void silence_library_loggers() {
   (void)silenced;
 }
 
+// The same, for a file about to be read or written: when matio cannot be
+// loaded, the error names that file too.
+void load_matio_for(const std::filesystem::path& file) {
+  try {
+    silence_library_loggers();
+  } catch (const Error& e) {
+    throw Error(file.string() + ": " + e.what());
+  }
+}
+
 struct MatCloser {
   void operator()(mat_t* mat) const { matio().Close(mat); }
 };
@@ -250,8 +260,8 @@ std::string read_with_matio(const std::filesystem::path& file,
                             const std::function<std::string(mat_t*)>& read) {
   // In the parent: the children then inherit an initialised HDF5 library
   // instead of each spending milliseconds initialising it again.
-  silence_library_loggers();
   const MatVersion version = check_before_matio(file);
+  load_matio_for(file);
   return read_isolated(
       file,
       [&] {
@@ -556,13 +566,13 @@ Eigen::VectorXd read_mat_vector(const std::filesystem::path& file, const std::st
 std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
     const std::vector<MatVectorRequest>& requests) {
   if (requests.empty()) return {};
-  silence_library_loggers();
   std::vector<MatVersion> versions;
   std::uintmax_t total_bytes = 0;
   for (const auto& r : requests) {
     versions.push_back(check_before_matio(r.file));
     total_bytes += file_size_or_zero(r.file);
   }
+  load_matio_for(requests.front().file);
   std::string bytes;
   try {
     // Named after the first file; a crash or hang is re-read file by file
@@ -598,7 +608,7 @@ void write_mat(const std::filesystem::path& file, const std::vector<MatVariable>
     write_atomically(file, [&](const std::filesystem::path& tmp) { v5::write_file(file, tmp, vars); });
     return;
   }
-  silence_library_loggers();
+  load_matio_for(file);
   write_atomically(file, [&](const std::filesystem::path& tmp) {
     // A fixed header text: matio's default embeds the creation time, which
     // would make regenerated fixtures and tables differ byte for byte.
