@@ -669,15 +669,15 @@ BatchResult run_batch(const BatchOptions& options) {
   // top would only contend.
   if (jobs > 1 && per_campaign.settings.threads == 0) per_campaign.settings.threads = 1;
 
-  // Each campaign in a process of its own (see core/process_pool.h); its
-  // outcome comes back as JSON. A stop (SIGINT/SIGTERM) is passed on to the
-  // running campaigns, which finish their current step and clean up.
-  // Loaded once here, not in every campaign's process. Without matio a
-  // campaign that reads a .mat file reports it, naming its file.
+  // matio loaded once here, not in every campaign's process. Without it a
+  // campaign that reads a .mat file reports that, naming its file.
   try {
     load_mat_reader();
   } catch (const Error&) {
   }
+  // Each campaign in a process of its own (see core/process_pool.h); its
+  // outcome comes back as JSON. A stop (SIGINT/SIGTERM) is passed on to the
+  // running campaigns, which finish their current step and clean up.
   ProcessPoolOptions pool;
   pool.jobs = jobs;
   pool.stop = [&options] { return stop_requested(options); };

@@ -47,13 +47,18 @@ void append_general_keep_point(std::string& out, double v, int precision);
 void append_json_number(std::string& out, const DecimalDigits& d);
 void append_json_number(std::string& out, double v);
 
-inline void append_int(std::string& out, long long v) {
+// An integer at `out` (room: 20 characters), returning the end.
+inline char* write_int(char* out, long long v) {
   if (v >= 0 && v < 10) {  // flags and codes: the common case, without a conversion
-    out += static_cast<char>('0' + v);
-    return;
+    *out = static_cast<char>('0' + v);
+    return out + 1;
   }
-  char buf[24];
-  out.append(buf, static_cast<std::size_t>(std::to_chars(buf, buf + sizeof buf, v).ptr - buf));
+  return std::to_chars(out, out + 20, v).ptr;
+}
+
+inline void append_int(std::string& out, long long v) {
+  char buf[20];
+  out.append(buf, static_cast<std::size_t>(write_int(buf, v) - buf));
 }
 
 }  // namespace mrid

@@ -158,12 +158,6 @@ Solved solve_run(const Family& family, const RunPath& path, std::vector<double> 
   return s;
 }
 
-std::string percent(double fraction) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.0f %%", 100.0 * fraction);
-  return text;
-}
-
 // Correlations and standard errors from the HAC covariance, with the warnings
 // the report and stderr show (thresholds as the thesis model's: fit.h).
 Identifiability family_identifiability(const Family& family, const std::vector<double>& value,
@@ -181,14 +175,10 @@ Identifiability family_identifiability(const Family& family, const std::vector<d
     // not poorly identified.
     const bool at_bound = v == spec.lower || v == spec.upper;
     if (spec.size_matters && !at_bound && sd[i] > kMaxRelativeStdError * std::abs(v))
-      id.problems.push_back(spec.name + ": standard error " + percent(sd[i] / std::abs(v)) + " of the value");
+      id.problems.push_back(std_error_problem(spec.name, sd[i] / std::abs(v)));
     for (Eigen::Index j = i + 1; j < p; ++j)
-      if (std::abs(id.correlation(i, j)) > kMaxAbsCorrelation) {
-        char text[128];
-        std::snprintf(text, sizeof text, "%s and %s: correlation %+.4f", spec.name.c_str(),
-                      specs[static_cast<std::size_t>(j)].name.c_str(), id.correlation(i, j));
-        id.problems.emplace_back(text);
-      }
+      if (std::abs(id.correlation(i, j)) > kMaxAbsCorrelation)
+        id.problems.push_back(correlation_problem(spec.name, specs[static_cast<std::size_t>(j)].name, id.correlation(i, j)));
   }
   return id;
 }
@@ -577,15 +567,16 @@ std::string coefficient_name(const std::string& parameter, std::size_t power) {
 }
 
 // Standard errors, correlations and the parameters at `levels` from C, the
-// covariance of the coefficients (model.flat() order) then η. Correlations
+// covariance of the coefficients (model.flat() order), then of η when it was
+// fitted (one more row and column). Correlations
 // within one parameter's polynomial are those of the powers of I over the
 // levels visited (1, I, I², I³ are nearly collinear on 0…1 A), not a lack of
 // information, so only those between different parameters are problems.
 void describe_joint_uncertainty(FamilyJointFit& j, const Eigen::MatrixXd& C, const std::vector<double>& levels) {
   const Family& f = *j.model.family;
   const Eigen::Index n = j.model.coefficient_count();
-  if (C.rows() != n + 1) return;
-  j.eta_std_error = std::sqrt(std::max(0.0, C(n, n)));
+  if (C.rows() != n && C.rows() != n + 1) return;
+  if (C.rows() == n + 1) j.eta_std_error = std::sqrt(std::max(0.0, C(n, n)));
   const Eigen::VectorXd sd = C.diagonal().head(n).cwiseMax(0.0).cwiseSqrt();
   std::vector<int> owner;  // the parameter of each flat coefficient
   Eigen::Index k = 0;
@@ -601,13 +592,10 @@ void describe_joint_uncertainty(FamilyJointFit& j, const Eigen::MatrixXd& C, con
   for (Eigen::Index a = 0; a < n; ++a)
     for (Eigen::Index b = a + 1; b < n; ++b)
       if (owner[static_cast<std::size_t>(a)] != owner[static_cast<std::size_t>(b)] &&
-          std::abs(j.identifiability.correlation(a, b)) > kMaxAbsCorrelation) {
-        char text[160];
-        std::snprintf(text, sizeof text, "%s and %s: correlation %+.4f",
-                      j.identifiability.names[static_cast<std::size_t>(a)].c_str(),
-                      j.identifiability.names[static_cast<std::size_t>(b)].c_str(), j.identifiability.correlation(a, b));
-        j.identifiability.problems.emplace_back(text);
-      }
+          std::abs(j.identifiability.correlation(a, b)) > kMaxAbsCorrelation)
+        j.identifiability.problems.push_back(correlation_problem(j.identifiability.names[static_cast<std::size_t>(a)],
+                                                                 j.identifiability.names[static_cast<std::size_t>(b)],
+                                                                 j.identifiability.correlation(a, b)));
   // θ_p(I) = poly(I) or exp(poly(I)): its gradient in the coefficients is
   // I^c, times θ_p for a log link (the delta method).
   for (double I : levels) {
@@ -683,16 +671,10 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
   j.iterations = solved.iterations;
   j.eta_per_s = eta;
   if (varying) {
-    // η held fixed has no variance: its column is dropped from the covariance.
-    Eigen::MatrixXd C = joint_covariance(problem, j.eta_fixed ? blocks : with_eta);
-    if (j.eta_fixed && C.size()) C.conservativeResizeLike(Eigen::MatrixXd::Zero(C.rows() + 1, C.cols() + 1));
+    // η held fixed has no variance: its column is left out of the covariance.
     // Each level once, ascending, however many runs visit it.
-    std::vector<double> levels = current_levels(runs);
-    std::sort(levels.begin(), levels.end());
-    levels.erase(std::unique(levels.begin(), levels.end(), [](double a, double b) { return std::abs(a - b) < 1e-9; }),
-                 levels.end());
-    describe_joint_uncertainty(j, C, levels);
-    if (j.eta_fixed) j.eta_std_error = NAN;
+    describe_joint_uncertainty(j, joint_covariance(problem, j.eta_fixed ? blocks : with_eta),
+                               distinct_currents(current_levels(runs)));
   }
   std::size_t total = 0;
   for (const auto& p : paths) total += static_cast<std::size_t>(p.force_n.size());

@@ -57,6 +57,11 @@ struct Identifiability {
 inline constexpr double kMaxRelativeStdError = 1.0;  // standard error > 100 % of |value|
 inline constexpr double kMaxAbsCorrelation = 0.99;
 
+// Identifiability::problems' wording: "k0: standard error 140 % of the value"
+// (`relative` = standard error / |value|), "k0 and k1: correlation -0.9997".
+std::string std_error_problem(const std::string& name, double relative);
+std::string correlation_problem(const std::string& a, const std::string& b, double correlation);
+
 struct RunFit {
   double current_a = 0.0;
   std::string file;
@@ -95,7 +100,8 @@ struct PolynomialFit {
 };
 
 // Currents that differ by more than 1e-9 A (several strokes at one current
-// add runs, not currents): what bounds a polynomial's degree.
+// add runs, not currents), ascending; their count bounds a polynomial's degree.
+std::vector<double> distinct_currents(std::vector<double> currents);
 std::size_t distinct_current_count(std::vector<double> currents);
 
 // Weighted least squares (weights 1/σ²) of degree `degree`, lowered to

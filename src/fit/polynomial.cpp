@@ -2,6 +2,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.h"
 #include "fit/fit.h"
@@ -14,12 +15,28 @@ double Polynomial::operator()(double current_a) const {
   return y;
 }
 
-std::size_t distinct_current_count(std::vector<double> currents) {
+std::string std_error_problem(const std::string& name, double relative) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.0f %%", 100.0 * relative);
+  return name + ": standard error " + text + " of the value";
+}
+
+std::string correlation_problem(const std::string& a, const std::string& b, double correlation) {
+  char r[32];
+  std::snprintf(r, sizeof r, "%+.4f", correlation);
+  return a + " and " + b + ": correlation " + r;
+}
+
+std::vector<double> distinct_currents(std::vector<double> currents) {
   std::sort(currents.begin(), currents.end());
-  return static_cast<std::size_t>(
-      std::unique(currents.begin(), currents.end(),
-                  [](double a, double b) { return std::abs(a - b) < 1e-9; }) -
-      currents.begin());
+  currents.erase(std::unique(currents.begin(), currents.end(),
+                             [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+                 currents.end());
+  return currents;
+}
+
+std::size_t distinct_current_count(std::vector<double> currents) {
+  return distinct_currents(std::move(currents)).size();
 }
 
 PolynomialFit fit_polynomial(const std::vector<double>& currents, const std::vector<double>& values,

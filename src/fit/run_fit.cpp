@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 
 #include "core/error.h"
 #include "fit/fit.h"
@@ -150,12 +149,6 @@ std::vector<std::string> coded_names(const ShapeCoding& coding) {
   return names;
 }
 
-std::string percent(double fraction) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.0f %%", 100.0 * fraction);
-  return text;
-}
-
 // Standard errors above |value| (for the parameters whose size matters: an
 // offset f0 or an asymmetry r may well be zero) and correlations beyond ±0.99.
 Identifiability identifiability(const ShapeCoding& coding, const Solve& s, const Eigen::MatrixXd& C) {
@@ -170,15 +163,10 @@ Identifiability identifiability(const ShapeCoding& coding, const Solve& s, const
   for (Eigen::Index i = 0; i < p; ++i) {
     const std::string& name = id.names[static_cast<std::size_t>(i)];
     if (name != "r" && name != "f0" && sd[i] > kMaxRelativeStdError * std::abs(value[i]))
-      id.problems.push_back(name + ": standard error " + percent(sd[i] / std::abs(value[i])) +
-                            " of the value");
+      id.problems.push_back(std_error_problem(name, sd[i] / std::abs(value[i])));
     for (Eigen::Index j = i + 1; j < p; ++j)
-      if (std::abs(id.correlation(i, j)) > kMaxAbsCorrelation) {
-        char text[96];
-        std::snprintf(text, sizeof text, "%s and %s: correlation %+.4f", name.c_str(),
-                      id.names[static_cast<std::size_t>(j)].c_str(), id.correlation(i, j));
-        id.problems.emplace_back(text);
-      }
+      if (std::abs(id.correlation(i, j)) > kMaxAbsCorrelation)
+        id.problems.push_back(correlation_problem(name, id.names[static_cast<std::size_t>(j)], id.correlation(i, j)));
   }
   return id;
 }

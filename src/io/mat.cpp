@@ -518,10 +518,7 @@ std::string variable_head(const std::filesystem::path& file, const MatVariable& 
   return h;
 }
 
-void write_file(const std::filesystem::path& file, const std::filesystem::path& tmp,
-                const std::vector<MatVariable>& vars) {
-  std::ofstream out(tmp, std::ios::binary);
-  if (!out) throw Error(file.string() + ": cannot create MAT file (folder missing or not writable?)");
+void write_file(std::ostream& out, const std::filesystem::path& file, const std::vector<MatVariable>& vars) {
   const std::string header = file_header();
   out.write(header.data(), static_cast<std::streamsize>(header.size()));
   for (const auto& var : vars) {
@@ -530,8 +527,6 @@ void write_file(const std::filesystem::path& file, const std::filesystem::path& 
     out.write(reinterpret_cast<const char*>(var.value.data()),
               static_cast<std::streamsize>(sizeof(double) * static_cast<std::size_t>(var.value.size())));
   }
-  out.close();
-  if (!out) throw Error(file.string() + ": write failed (disk full?)");
 }
 
 }  // namespace v5
@@ -605,7 +600,7 @@ void write_mat(const std::filesystem::path& file, const std::vector<MatVariable>
                MatVersion version) {
   check_variables_writable(file, vars);
   if (version == MatVersion::v5) {
-    write_atomically(file, [&](const std::filesystem::path& tmp) { v5::write_file(file, tmp, vars); });
+    write_text_atomically(file, [&](std::ostream& out) { v5::write_file(out, file, vars); });
     return;
   }
   load_matio_for(file);

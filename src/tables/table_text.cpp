@@ -5,7 +5,6 @@
 #include <functional>
 #include <string_view>
 
-#include "core/parallel.h"
 
 namespace mrid::table_text {
 
@@ -44,14 +43,6 @@ char* put_chars(char* p, std::string_view s) {
   return p + s.size();
 }
 
-// A small non-negative code (flags, saturation) as digits.
-char* put_code(char* p, unsigned v) {
-  if (v >= 100) *p++ = static_cast<char>('0' + v / 100);
-  if (v >= 10) *p++ = static_cast<char>('0' + v / 10 % 10);
-  *p++ = static_cast<char>('0' + v % 10);
-  return p;
-}
-
 std::vector<DecimalDigits> axis_digits(const std::vector<double>& a) {
   std::vector<DecimalDigits> d(a.size());
   std::transform(a.begin(), a.end(), d.begin(), [](double v) { return decimal_digits(v); });
@@ -82,7 +73,7 @@ std::string long_csv(const std::string& head, const GridDigits& g, const std::ve
       *p++ = ',';
       p = write_general(p, g(r, c), kCsvDigits);
       *p++ = ',';
-      p = put_code(p, codes[r * g.cols + c]);
+      p = write_int(p, codes[r * g.cols + c]);
       *p++ = '\n';
       os.end_at(p);
     }
@@ -93,15 +84,15 @@ const char* branch_text(bool acc) { return acc ? "accelerating (a > 0)" : "decel
 
 // A float literal valid in C99 and C++: printf's "%#.9gf" (9 digits hold a
 // float exactly; "#" keeps the decimal point).
-void c_float(std::string& out, const DecimalDigits& d) {
-  append_general_keep_point(out, d, 9);
-  out += 'f';
+char* c_float(char* out, const DecimalDigits& d) {
+  out = write_general_keep_point(out, d, 9);
+  *out = 'f';
+  return out + 1;
 }
 
 std::string c_float(double v) {
-  std::string s;
-  c_float(s, decimal_digits(v));
-  return s;
+  char buf[kMaxNumberChars + 1];
+  return std::string(buf, c_float(buf, decimal_digits(v)));
 }
 
 // Eight values per line: "\n  v, v, …".
@@ -122,15 +113,11 @@ void c_array(std::string& out, const std::string& decl, std::size_t count, Write
 }
 
 void c_array(std::string& os, const std::string& decl, const std::vector<DecimalDigits>& values) {
-  c_array(os, decl, values.size(), [&](char* p, std::size_t k) {
-    p = write_general_keep_point(p, values[k], 9);  // see c_float
-    *p++ = 'f';
-    return p;
-  });
+  c_array(os, decl, values.size(), [&](char* p, std::size_t k) { return c_float(p, values[k]); });
 }
 
 void c_array(std::string& os, const std::string& decl, const std::vector<std::uint8_t>& values) {
-  c_array(os, decl, values.size(), [&](char* p, std::size_t k) { return put_code(p, values[k]); });
+  c_array(os, decl, values.size(), [&](char* p, std::size_t k) { return write_int(p, values[k]); });
 }
 
 void c_axis_macros(std::string& os, const std::string& name, const std::vector<double>& a) {
@@ -180,7 +167,7 @@ void json_grid(std::string& out, const GridDigits& g, int depth) {
 }
 
 void json_codes(std::string& out, const FlagGrid<std::uint8_t>& g, int depth) {
-  json_rows(out, g.rows, g.cols, depth, [&](char* p, std::size_t r, std::size_t c) { return put_code(p, g(r, c)); });
+  json_rows(out, g.rows, g.cols, depth, [&](char* p, std::size_t r, std::size_t c) { return write_int(p, g(r, c)); });
 }
 
 void json_axis(std::string& out, const std::vector<DecimalDigits>& a) {
@@ -234,18 +221,6 @@ TableDigits axis_digits(const TableSet& t) {
   d.velocity = axis_digits(t.velocity_mm_s);
   d.current = axis_digits(t.current_a);
   d.force = axis_digits(t.force_n);
-  return d;
-}
-
-TableDigits table_digits(const TableSet& t) {
-  TableDigits a = axis_digits(t), d;
-  // Four independent grids: one conversion each, in parallel where cores allow.
-  const Grid* grids[4] = {&t.force_accel_n, &t.force_decel_n, &t.current_accel_a, &t.current_decel_a};
-  GridDigits* out[4] = {&d.force_accel, &d.force_decel, &d.current_accel, &d.current_decel};
-  parallel_for(4, thread_count(0, 4), [&](std::size_t k) { *out[k] = grid_digits(*grids[k]); });
-  d.velocity = std::move(a.velocity);
-  d.current = std::move(a.current);
-  d.force = std::move(a.force);
   return d;
 }
 

@@ -23,10 +23,10 @@ struct TableDigits {
   GridDigits force_accel, force_decel, current_accel, current_decel;
   std::vector<DecimalDigits> velocity, current, force;  // the axes
 };
-TableDigits table_digits(const TableSet& t);
-// The parts of table_digits, for callers that schedule them with other work.
+// One grid's digits, and a TableDigits holding the axes' (its grids are the
+// caller's to fill: write_tables converts them in parallel with other work).
 GridDigits grid_digits(const Grid& g);
-TableDigits axis_digits(const TableSet& t);  // the axes only
+TableDigits axis_digits(const TableSet& t);
 
 std::string forward_csv(const TableSet& t, const TableDigits& d, bool accelerating);
 std::string inverse_csv(const TableSet& t, const TableDigits& d, bool accelerating);
