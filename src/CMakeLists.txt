@@ -22,6 +22,10 @@ function(mrid_stage name)
 endfunction()
 
 mrid_stage(core DEPS Eigen3::Eigen Threads::Threads)
+# fmt's headers only (number_text.cpp defines FMT_HEADER_ONLY): nothing to
+# link, and nothing for projects using the installed mrid to find.
+target_include_directories(mrid_core SYSTEM PRIVATE
+                           $<TARGET_PROPERTY:fmt::fmt-header-only,INTERFACE_INCLUDE_DIRECTORIES>)
 mrid_stage(io DEPS mrid_core ${CMAKE_DL_LIBS} tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 # matio's and HDF5's headers only: io/matio_api.cpp loads the library itself.
 target_include_directories(mrid_io SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS})

@@ -3,12 +3,14 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "core/number_text.h"
@@ -163,4 +165,38 @@ TEST_CASE("the write_ functions write what the append_ functions append, within 
   }
   CHECK(mismatches == 0);
   CHECK(overruns == 0);
+}
+
+// decimal_digits comes from fmt's Dragonbox (an entry point in fmt's detail
+// namespace); std::to_chars (libstdc++'s Ryu) is the independent reference
+// for the shortest round-trip digits. Both are exact algorithms, so any
+// difference is a bug: one in a million is one too many.
+TEST_CASE("decimal_digits gives the shortest round-trip digits, as std::to_chars does") {
+  std::vector<double> values = sample_values();
+  std::mt19937_64 rng(20261217);
+  for (int k = 0; k < 1000000; ++k) {
+    double d;
+    const std::uint64_t bits = rng();
+    std::memcpy(&d, &bits, sizeof d);
+    if (std::isfinite(d)) values.push_back(d);
+  }
+  std::size_t mismatches = 0;
+  std::string first;
+  for (double v : values) {
+    char ref[64];
+    const auto r = std::to_chars(ref, ref + sizeof ref, v, std::chars_format::scientific);
+    const mrid::DecimalDigits d = mrid::decimal_digits(v);
+    // Recompose d as to_chars writes it: [-]d[.ddd]e±XX.
+    std::string mine = d.negative ? "-" : "";
+    mine += d.digits[0];
+    if (d.count > 1) mine += '.' + std::string(d.digits + 1, static_cast<std::size_t>(d.count - 1));
+    char exponent[8];
+    std::snprintf(exponent, sizeof exponent, "e%c%02d", d.exponent < 0 ? '-' : '+', std::abs(d.exponent));
+    mine += exponent;
+    if (mine != std::string(ref, r.ptr) && mismatches++ == 0) first = mine + " vs " + std::string(ref, r.ptr);
+  }
+  INFO("first mismatch: " << first);
+  CHECK(mismatches == 0);
+  CHECK(mrid::decimal_digits(std::numeric_limits<double>::infinity()).count == 0);
+  CHECK(mrid::decimal_digits(std::nan("")).count == 0);
 }

@@ -11,6 +11,7 @@
 #include <limits>
 
 #include "core/atomic_file.h"
+#include "core/text_sink.h"
 #include "io/mat.h"
 #include "test_io_support.h"
 
@@ -312,6 +313,20 @@ TEST_CASE("a failed atomic write keeps the previous file and leaves no temporary
                                                 }),
                     std::runtime_error);
   }
+  SECTION("a streamed text fails after several chunks have reached the temporary") {
+    CHECK_THROWS_AS(mrid::write_streamed_atomically(file,
+                                                    [](mrid::TextSink& out) {
+                                                      for (int k = 0; k < 4; ++k)
+                                                        out.put(std::string(mrid::TextSink::kChunk, 'x'));
+                                                      throw std::runtime_error("boom");
+                                                    }),
+                    std::runtime_error);
+  }
+  SECTION("a streamed text into a folder that does not exist") {
+    const auto elsewhere = dir / "missing" / "x.csv";
+    CHECK_THAT(error_of([&] { mrid::write_streamed_atomically(elsewhere, [](mrid::TextSink& out) { out += "x"; }); }),
+               Contains(elsewhere.string()) && Contains("cannot open"));
+  }
   SECTION("write_mat into a folder that does not exist") {
     const auto elsewhere = dir / "missing" / "x.mat";
     CHECK_THAT(error_of([&] { mrid::write_mat(elsewhere, {{"a", sample_matrix()}}); }),
@@ -319,6 +334,40 @@ TEST_CASE("a failed atomic write keeps the previous file and leaves no temporary
   }
   CHECK(mrid::testing::read_file(file) == before);
   CHECK(mrid::testing::files_in(dir.path()) == std::vector<std::string>{"DataLookup.mat"});
+}
+
+// The sink hands its chunk on whenever room() cannot be met: pieces of every
+// size, straddling chunk boundaries, must arrive whole and in order.
+TEST_CASE("a streamed text arrives whole across chunk boundaries, in a file and in a string", "[io][atomic]") {
+  std::string expected;
+  const auto compose = [&](mrid::TextSink& out, bool record) {
+    for (std::size_t k = 0; k < 40000; ++k) {
+      const std::size_t n = 1 + (k * 7919) % 29;  // 1..29 characters
+      char* p = out.room(n);
+      for (std::size_t i = 0; i < n; ++i) p[i] = static_cast<char>('a' + (k + i) % 26);
+      out.end_at(p + n);
+      if (record) expected.append(p, n);
+      if (k % 997 == 0) {  // now and then a piece larger than a chunk
+        const std::string big(mrid::TextSink::kChunk + 123, static_cast<char>('A' + k % 26));
+        out.put(big);
+        if (record) expected += big;
+      }
+      out += '\n';
+      if (record) expected += '\n';
+    }
+  };
+  TempDir dir;
+  const auto file = dir / "long.txt";
+  mrid::write_streamed_atomically(file, [&](mrid::TextSink& out) { compose(out, true); });
+  REQUIRE(expected.size() > 10 * mrid::TextSink::kChunk);
+  CHECK(mrid::testing::read_file(file) == expected);
+  std::string in_memory;
+  {
+    mrid::StringSink sink(in_memory);
+    compose(sink, false);
+  }
+  CHECK(in_memory == expected);
+  CHECK(mrid::testing::files_in(dir.path()) == std::vector<std::string>{"long.txt"});
 }
 
 TEST_CASE("an atomic write that cannot be renamed into place names the target", "[io][atomic]") {

@@ -45,10 +45,4 @@ void write_text_atomically(const std::filesystem::path& target,
   });
 }
 
-void write_bytes_atomically(const std::filesystem::path& target, std::string_view bytes) {
-  write_text_atomically(target, [&](std::ostream& out) {
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  });
-}
-
 }  // namespace mrid

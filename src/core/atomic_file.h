@@ -22,7 +22,4 @@ void write_atomically(const std::filesystem::path& target,
 void write_text_atomically(const std::filesystem::path& target,
                            const std::function<void(std::ostream&)>& write);
 
-// Writes `bytes` (a file composed in memory) in one piece.
-void write_bytes_atomically(const std::filesystem::path& target, std::string_view bytes);
-
 }  // namespace mrid

@@ -1,7 +1,16 @@
 #include "core/number_text.h"
 
+// fmt's Dragonbox, compiled into this file alone: shortest digits in ~20 ns
+// against ~50 for std::to_chars (the tables' largest single cost). Its
+// entry point is in fmt's detail namespace; a test holds its digits equal to
+// std::to_chars's on 10^6 values, so a change of fmt would show.
+#define FMT_HEADER_ONLY 1
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <bit>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -29,11 +38,13 @@ struct Text {
   char* p;
   void put(char c) { *p++ = c; }
   void put(const char* s, int n) {
-    if (n > 0) std::memcpy(p, s, static_cast<std::size_t>(n));
+    if (n > 0) copy_short(p, s, static_cast<std::size_t>(n));
     p += std::max(n, 0);
   }
   void zeros(int n) {
-    if (n > 0) std::memset(p, '0', static_cast<std::size_t>(n));
+    static constexpr char kZeros[] = "00000000000000000000000000000000";
+    if (n > 32) std::memset(p, '0', static_cast<std::size_t>(n));
+    else if (n > 0) copy_short(p, kZeros, static_cast<std::size_t>(n));
     p += std::max(n, 0);
   }
   void exponent(int x) {  // printf's: sign and at least two digits
@@ -126,33 +137,77 @@ char* write_g(char* out, const DecimalDigits& d, int p, bool keep_point) {
   return t.p;
 }
 
+// Decimal digits of 0 < s < 10^17 (what Dragonbox gives a double): from its
+// bit length (log10(2) ≈ 1233/4096), corrected by one comparison.
+int digit_count(std::uint64_t s) {
+  static constexpr std::uint64_t kPowers[] = {1ull, 10ull, 100ull, 1000ull, 10000ull, 100000ull,
+                                              1000000ull, 10000000ull, 100000000ull, 1000000000ull,
+                                              10000000000ull, 100000000000ull, 1000000000000ull,
+                                              10000000000000ull, 100000000000000ull,
+                                              1000000000000000ull, 10000000000000000ull,
+                                              100000000000000000ull};
+  const int t = std::bit_width(s) * 1233 >> 12;
+  return t + 1 - (s < kPowers[t] ? 1 : 0);
+}
+
+constexpr char kPairs[] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+void put_pair(char* p, std::uint32_t v) {  // v < 100
+  p[0] = kPairs[2 * v];
+  p[1] = kPairs[2 * v + 1];
+}
+
+// s's n digits at out. The low eight digits in 32-bit arithmetic, as four
+// independent pairs (a 64-bit division per pair was this function's cost).
+void write_digits(char* out, std::uint64_t s, int n) {
+  char buf[24];
+  char* const end = buf + sizeof buf;
+  char* p = end;
+  if (s >= 100000000) {
+    const auto low = static_cast<std::uint32_t>(s % 100000000);
+    s /= 100000000;
+    const std::uint32_t a = low / 10000, b = low % 10000;
+    p -= 8;
+    put_pair(p, a / 100);
+    put_pair(p + 2, a % 100);
+    put_pair(p + 4, b / 100);
+    put_pair(p + 6, b % 100);
+  }
+  auto rest = static_cast<std::uint32_t>(s);  // < 10^9 for s < 10^17
+  while (rest >= 100) {
+    p -= 2;
+    put_pair(p, rest % 100);
+    rest /= 100;
+  }
+  if (rest >= 10) {
+    p -= 2;
+    put_pair(p, rest);
+  } else {
+    *--p = static_cast<char>('0' + rest);
+  }
+  copy_short(out, end - n, static_cast<std::size_t>(n));
+}
+
 }  // namespace
 
 DecimalDigits decimal_digits(double v) {
   DecimalDigits d;
   d.value = v;
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::scientific);
-  const char* s = buf;
-  if (*s == '-') {
-    d.negative = true;
-    ++s;
+  d.negative = std::signbit(v);
+  if (!std::isfinite(v)) return d;  // inf, nan: count 0
+  if (v == 0.0) {
+    d.digits[0] = '0';
+    d.count = 1;
+    return d;
   }
-  const char* e = std::find(s, static_cast<const char*>(r.ptr), 'e');
-  if (e == r.ptr) return d;  // inf, nan: count 0
-  // "d.ddde±xx" or "de±xx": the digits around the point, then the exponent.
-  d.digits[0] = *s;
-  d.count = 1;
-  if (s + 1 < e) {
-    d.count += static_cast<int>(e - s - 2);
-    std::memcpy(d.digits + 1, s + 2, static_cast<std::size_t>(d.count - 1));
-  }
-  const char* q = e + 1;
-  const bool negative_exponent = *q == '-';
-  if (*q == '-' || *q == '+') ++q;
-  int x = 0;
-  for (; q < r.ptr; ++q) x = 10 * x + (*q - '0');
-  d.exponent = negative_exponent ? -x : x;
+  const auto dec = fmt::detail::dragonbox::to_decimal(std::abs(v));
+  const int n = digit_count(dec.significand);
+  write_digits(d.digits, dec.significand, n);
+  d.count = n;
+  d.exponent = dec.exponent + n - 1;
   return d;
 }
 

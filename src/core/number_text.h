@@ -8,19 +8,24 @@
 // the C locale.
 #pragma once
 #include <charconv>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <string>
 
 namespace mrid {
 
 // The shortest decimal that reads back as v: ±0.d1d2…dk · 10^(exponent+1),
 // i.e. d1.d2…dk · 10^exponent, no trailing zeros (0 is "0", exponent 0).
+// 32 bytes: a table set holds ~4·10^4 of them.
 struct DecimalDigits {
   double value = 0.0;
   char digits[17] = {};
-  int count = 0;  // 0 for inf and nan
-  int exponent = 0;
   bool negative = false;
+  std::int8_t count = 0;  // 0 for inf and nan
+  std::int16_t exponent = 0;  // |exponent| ≤ 324
 };
+static_assert(sizeof(DecimalDigits) == 32);
 DecimalDigits decimal_digits(double v);
 
 // The write_* functions write the same texts at `out`, which must have room
@@ -46,6 +51,28 @@ void append_general_keep_point(std::string& out, double v, int precision);
 // it: "0.07", "1e-05", "12.0" (an integral value keeps ".0").
 void append_json_number(std::string& out, const DecimalDigits& d);
 void append_json_number(std::string& out, double v);
+
+// memcpy of the few characters of a number (any n; meant for n ≤ 32) as
+// fixed-size, overlapping moves that compile inline: a library call per
+// piece of a number was a fifth of its cost.
+inline void copy_short(char* dst, const char* src, std::size_t n) {
+  if (n > 32) {
+    std::memcpy(dst, src, n);
+  } else if (n >= 16) {
+    std::memcpy(dst, src, 16);
+    std::memcpy(dst + n - 16, src + n - 16, 16);
+  } else if (n >= 8) {
+    std::memcpy(dst, src, 8);
+    std::memcpy(dst + n - 8, src + n - 8, 8);
+  } else if (n >= 4) {
+    std::memcpy(dst, src, 4);
+    std::memcpy(dst + n - 4, src + n - 4, 4);
+  } else if (n > 0) {
+    dst[0] = src[0];
+    dst[n / 2] = src[n / 2];
+    dst[n - 1] = src[n - 1];
+  }
+}
 
 // An integer at `out` (room: 20 characters), returning the end.
 inline char* write_int(char* out, long long v) {

@@ -12,40 +12,44 @@ using nlohmann::json;
 
 namespace {
 
-// A text grown in place: each number is written straight into it (one
-// small append per number cost more than its digits), room made in large steps.
-class TextBuffer {
- public:
-  explicit TextBuffer(std::size_t expected) { text_.resize(std::max<std::size_t>(expected, 4096)); }
-  // Room for `n` more characters at the end; end_at() then says where they end.
-  char* room(std::size_t n) {
-    if (used_ + n > text_.size()) text_.resize(std::max(2 * text_.size(), used_ + n));
-    return text_.data() + used_;
-  }
-  void end_at(const char* end) { used_ = static_cast<std::size_t>(end - text_.data()); }
-  void put(std::string_view s) {
-    std::memcpy(room(s.size()), s.data(), s.size());
-    used_ += s.size();
-  }
-  std::string_view view() const { return {text_.data(), used_}; }
-  std::string take() && {
-    text_.resize(used_);
-    return std::move(text_);
-  }
-
- private:
-  std::string text_;
-  std::size_t used_ = 0;
-};
-
 char* put_chars(char* p, std::string_view s) {
-  std::memcpy(p, s.data(), s.size());
+  copy_short(p, s.data(), s.size());
   return p + s.size();
 }
 
+// A grid cell's text, written by `format` (at most kMaxNumberChars) from the
+// value's digits: from a forward grid's, converted once for the three files,
+// or from an inverse grid's value, converted here unless it repeats its
+// predecessor bit for bit; then its text is copied. Most cells of an inverse
+// grid are saturated and repeat one current, and holding their digits
+// (~40 bytes a cell) cost more than converting the few distinct ones.
+template <typename Format>
+class CellText {
+ public:
+  explicit CellText(Format format) : format_(format) {}
+  char* write(char* out, const DecimalDigits& d) { return format_(out, d); }
+  char* write(char* out, double v) {
+    if (!have_ || std::memcmp(&v, &last_, sizeof last_) != 0) {
+      size_ = static_cast<std::size_t>(format_(text_, decimal_digits(v)) - text_);
+      last_ = v;
+      have_ = true;
+    }
+    copy_short(out, text_, size_);
+    return out + size_;
+  }
+
+ private:
+  Format format_;
+  char text_[kMaxNumberChars];
+  std::size_t size_ = 0;
+  double last_ = 0.0;
+  bool have_ = false;
+};
+
 std::vector<DecimalDigits> axis_digits(const std::vector<double>& a) {
-  std::vector<DecimalDigits> d(a.size());
-  std::transform(a.begin(), a.end(), d.begin(), [](double v) { return decimal_digits(v); });
+  std::vector<DecimalDigits> d;
+  d.reserve(a.size());
+  for (double v : a) d.push_back(decimal_digits(v));
   return d;
 }
 
@@ -60,24 +64,26 @@ std::vector<std::string> csv_axis(const std::vector<DecimalDigits>& axis) {
   return text;
 }
 
-std::string long_csv(const std::string& head, const GridDigits& g, const std::vector<std::string>& row_axis,
-                     const std::vector<std::string>& col_axis, const std::vector<std::uint8_t>& codes) {
-  TextBuffer os(head.size() + g.values.size() * 40);
+// `values`: a grid's, row-major, as doubles or as their digits.
+template <typename Values>
+void long_csv(TextSink& os, const std::string& head, std::size_t rows, std::size_t cols, const Values& values,
+              const std::vector<std::string>& row_axis, const std::vector<std::string>& col_axis,
+              const std::vector<std::uint8_t>& codes) {
   os.put(head);
-  for (std::size_t r = 0; r < g.rows; ++r)
-    for (std::size_t c = 0; c < g.cols; ++c) {
+  CellText cell([](char* p, const DecimalDigits& d) { return write_general(p, d, kCsvDigits); });
+  for (std::size_t r = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < cols; ++c) {
       char* p = os.room(row_axis[r].size() + col_axis[c].size() + kMaxNumberChars + 8);
       p = put_chars(p, row_axis[r]);
       *p++ = ',';
       p = put_chars(p, col_axis[c]);
       *p++ = ',';
-      p = write_general(p, g(r, c), kCsvDigits);
+      p = cell.write(p, values[r * cols + c]);
       *p++ = ',';
-      p = write_int(p, codes[r * g.cols + c]);
+      p = write_int(p, codes[r * cols + c]);
       *p++ = '\n';
       os.end_at(p);
     }
-  return std::move(os).take();
 }
 
 const char* branch_text(bool acc) { return acc ? "accelerating (a > 0)" : "decelerating (a <= 0)"; }
@@ -97,8 +103,7 @@ std::string c_float(double v) {
 
 // Eight values per line: "\n  v, v, …".
 template <typename Write>
-void c_array(std::string& out, const std::string& decl, std::size_t count, Write&& write) {
-  TextBuffer os(decl.size() + count * (kMaxNumberChars / 2) + 64);
+void c_array(TextSink& os, const std::string& decl, std::size_t count, Write&& write) {
   os.put(decl);
   os.put(" = {");
   for (std::size_t k = 0; k < count; ++k) {
@@ -109,18 +114,22 @@ void c_array(std::string& out, const std::string& decl, std::size_t count, Write
     os.end_at(p);
   }
   os.put("\n};\n\n");
-  out += os.view();
 }
 
-void c_array(std::string& os, const std::string& decl, const std::vector<DecimalDigits>& values) {
+void c_array(TextSink& os, const std::string& decl, const std::vector<DecimalDigits>& values) {
   c_array(os, decl, values.size(), [&](char* p, std::size_t k) { return c_float(p, values[k]); });
 }
 
-void c_array(std::string& os, const std::string& decl, const std::vector<std::uint8_t>& values) {
+void c_array(TextSink& os, const std::string& decl, const std::vector<double>& values) {
+  CellText cell([](char* p, const DecimalDigits& d) { return c_float(p, d); });
+  c_array(os, decl, values.size(), [&](char* p, std::size_t k) { return cell.write(p, values[k]); });
+}
+
+void c_array(TextSink& os, const std::string& decl, const std::vector<std::uint8_t>& values) {
   c_array(os, decl, values.size(), [&](char* p, std::size_t k) { return write_int(p, values[k]); });
 }
 
-void c_axis_macros(std::string& os, const std::string& name, const std::vector<double>& a) {
+void c_axis_macros(TextSink& os, const std::string& name, const std::vector<double>& a) {
   os += "#define MRID_TABLES_N_" + name + ' ' + std::to_string(a.size()) + '\n';
   os += "#define MRID_TABLES_" + name + "_MIN " + c_float(a.front()) + '\n';
   os += "#define MRID_TABLES_" + name + "_MAX " + c_float(a.back()) + '\n';
@@ -128,8 +137,12 @@ void c_axis_macros(std::string& os, const std::string& name, const std::vector<d
         c_float((a.back() - a.front()) / static_cast<double>(a.size() - 1)) + "\n\n";
 }
 
-void json_number(std::string& out, const json& v) {
-  if (v.is_number_float()) append_json_number(out, v.get<double>());
+void json_number(TextSink& out, const DecimalDigits& d) {
+  out.end_at(write_json_number(out.room(kMaxNumberChars), d));
+}
+
+void json_number(TextSink& out, const json& v) {
+  if (v.is_number_float()) json_number(out, decimal_digits(v.get<double>()));
   else out += v.dump();
 }
 
@@ -142,9 +155,8 @@ std::string indent(int depth) { return std::string(static_cast<std::size_t>(dept
 // A grid as an array of rows, each row one line, at nesting `depth`;
 // `cell(p, r, c)` writes a cell at p and returns its end.
 template <typename Cell>
-void json_rows(std::string& out, std::size_t rows, std::size_t cols, int depth, Cell&& cell) {
+void json_rows(TextSink& b, std::size_t rows, std::size_t cols, int depth, Cell&& cell) {
   const std::string pad = indent(depth + 1);
-  TextBuffer b(rows * (pad.size() + 4) + rows * cols * 24);
   b.put("[\n");
   for (std::size_t r = 0; r < rows; ++r) {
     b.put(pad);
@@ -158,30 +170,31 @@ void json_rows(std::string& out, std::size_t rows, std::size_t cols, int depth, 
   }
   b.put(indent(depth));
   b.put("]");
-  out += b.view();
 }
 
-void json_grid(std::string& out, const GridDigits& g, int depth) {
-  json_rows(out, g.rows, g.cols, depth,
-            [&](char* p, std::size_t r, std::size_t c) { return write_json_number(p, g(r, c)); });
+template <typename Values>
+void json_grid(TextSink& out, std::size_t rows, std::size_t cols, const Values& values, int depth) {
+  CellText cell([](char* p, const DecimalDigits& d) { return write_json_number(p, d); });
+  json_rows(out, rows, cols, depth,
+            [&](char* p, std::size_t r, std::size_t c) { return cell.write(p, values[r * cols + c]); });
 }
 
-void json_codes(std::string& out, const FlagGrid<std::uint8_t>& g, int depth) {
+void json_codes(TextSink& out, const FlagGrid<std::uint8_t>& g, int depth) {
   json_rows(out, g.rows, g.cols, depth, [&](char* p, std::size_t r, std::size_t c) { return write_int(p, g(r, c)); });
 }
 
-void json_axis(std::string& out, const std::vector<DecimalDigits>& a) {
+void json_axis(TextSink& out, const std::vector<DecimalDigits>& a) {
   out += '[';
   for (std::size_t k = 0; k < a.size(); ++k) {
     if (k) out += ", ";
-    append_json_number(out, a[k]);
+    json_number(out, a[k]);
   }
   out += ']';
 }
 
 // {"accelerating": {a_name: grid, b_name: codes}, "decelerating": {…}} in
 // key order (nlohmann's objects are sorted, and the file always was).
-void json_branches(std::string& out, int depth, const std::string& values_name,
+void json_branches(TextSink& out, int depth, const std::string& values_name,
                    const std::function<void(bool, int)>& values, const std::string& codes_name,
                    const std::function<void(bool, int)>& codes) {
   const std::string pad1 = indent(depth + 1), pad2 = indent(depth + 2);
@@ -202,19 +215,7 @@ void json_branches(std::string& out, int depth, const std::string& values_name,
 
 }  // namespace
 
-GridDigits grid_digits(const Grid& g) {
-  GridDigits d;
-  d.rows = g.rows;
-  d.cols = g.cols;
-  d.values.resize(g.values.size());
-  // Saturated inverse cells repeat the same current (most of an inverse
-  // grid): a value equal bit for bit to its predecessor reuses its digits.
-  for (std::size_t k = 0; k < g.values.size(); ++k)
-    d.values[k] = k > 0 && std::memcmp(&g.values[k], &g.values[k - 1], sizeof(double)) == 0
-                      ? d.values[k - 1]
-                      : decimal_digits(g.values[k]);
-  return d;
-}
+std::vector<DecimalDigits> grid_digits(const Grid& g) { return axis_digits(g.values); }
 
 TableDigits axis_digits(const TableSet& t) {
   TableDigits d;
@@ -224,29 +225,29 @@ TableDigits axis_digits(const TableSet& t) {
   return d;
 }
 
-std::string forward_csv(const TableSet& t, const TableDigits& d, bool acc) {
+void forward_csv(TextSink& os, const TableSet& t, const TableDigits& d, bool acc) {
   const std::string head = std::string("# mrid forward table, ") + branch_text(acc) +
                            " branch. Long format: one row per cell, current-major then velocity.\n"
                            "# flags: bit 1 = |v| beyond the stroke's peak velocity (value at peak held), "
                            "bit 2 = current outside the runs' range.\n"
                            "current_A,velocity_mm_s,force_N,flags\n";
-  return long_csv(head, acc ? d.force_accel : d.force_decel, csv_axis(d.current), csv_axis(d.velocity),
+  const Grid& g = acc ? t.force_accel_n : t.force_decel_n;
+  long_csv(os, head, g.rows, g.cols, acc ? d.force_accel : d.force_decel, csv_axis(d.current), csv_axis(d.velocity),
                   (acc ? t.force_accel_flags : t.force_decel_flags).values);
 }
 
-std::string inverse_csv(const TableSet& t, const TableDigits& d, bool acc) {
+void inverse_csv(TextSink& os, const TableSet& t, const TableDigits& d, bool acc) {
   const std::string head = std::string("# mrid inverse table, ") + branch_text(acc) +
                            " branch. Long format: one row per cell, velocity-major then force demand.\n"
                            "# saturation: 0 = achieved, 1 = demand below every achievable force, "
                            "2 = demand above every achievable force (closest achievable used).\n"
                            "velocity_mm_s,force_N,current_A,saturation\n";
-  return long_csv(head, acc ? d.current_accel : d.current_decel, csv_axis(d.velocity), csv_axis(d.force),
+  const Grid& g = acc ? t.current_accel_a : t.current_decel_a;
+  long_csv(os, head, g.rows, g.cols, g.values, csv_axis(d.velocity), csv_axis(d.force),
                   (acc ? t.current_accel_saturation : t.current_decel_saturation).values);
 }
 
-std::string c_header(const TableSet& t, const TableDigits& d) {
-  std::string os;
-  os.reserve(16 * 2 * (d.force_accel.values.size() + d.current_accel.values.size()) + 4096);
+void c_header(TextSink& os, const TableSet& t, const TableDigits& d) {
   os += "/* mrid lookup tables, generated by `mrid tables` (source: " + t.source + ").\n"
         " * Units: velocity mm/s, current A, force N. Branch ACCEL: a > 0, DECEL: a <= 0.\n"
         " * Forward FORCE_*[current][velocity]; inverse CURRENT_*[velocity][force].\n"
@@ -267,17 +268,16 @@ std::string c_header(const TableSet& t, const TableDigits& d) {
   const std::string fwd = "[MRID_TABLES_N_CURRENT * MRID_TABLES_N_VELOCITY]";
   const std::string inv = "[MRID_TABLES_N_VELOCITY * MRID_TABLES_N_FORCE]";
   os += "/* Row-major flat arrays: FORCE_x[i * N_VELOCITY + j], CURRENT_x[j * N_FORCE + k]. */\n";
-  c_array(os, f + "mrid_force_accel_n" + fwd, d.force_accel.values);
-  c_array(os, f + "mrid_force_decel_n" + fwd, d.force_decel.values);
-  c_array(os, f + "mrid_current_accel_a" + inv, d.current_accel.values);
-  c_array(os, f + "mrid_current_decel_a" + inv, d.current_decel.values);
+  c_array(os, f + "mrid_force_accel_n" + fwd, d.force_accel);
+  c_array(os, f + "mrid_force_decel_n" + fwd, d.force_decel);
+  c_array(os, f + "mrid_current_accel_a" + inv, t.current_accel_a.values);
+  c_array(os, f + "mrid_current_decel_a" + inv, t.current_decel_a.values);
   c_array(os, u + "mrid_current_accel_saturation" + inv, t.current_accel_saturation.values);
   c_array(os, u + "mrid_current_decel_saturation" + inv, t.current_decel_saturation.values);
   os += "#endif /* MRID_TABLES_H */\n";
-  return os;
 }
 
-void json_text(std::string& out, const json& v, int depth) {
+void json_text(TextSink& out, const json& v, int depth) {
   const std::string pad = indent(depth + 1);
   if (v.is_object() && !v.empty()) {
     out += "{\n";
@@ -310,11 +310,9 @@ void json_text(std::string& out, const json& v, int depth) {
   }
 }
 
-std::string tables_json(const TableSet& t, const TableDigits& d, const json& meta) {
+void tables_json(TextSink& out, const TableSet& t, const TableDigits& d, const json& meta) {
   json keys = meta;
   for (const char* k : {"axes", "forward", "inverse"}) keys[k] = nullptr;  // written below
-  std::string out;
-  out.reserve(48 * (d.force_accel.values.size() + d.current_accel.values.size()) + (1 << 16));
   out += "{\n";
   std::size_t n = 0;
   for (auto it = keys.begin(); it != keys.end(); ++it) {
@@ -331,12 +329,15 @@ std::string tables_json(const TableSet& t, const TableDigits& d, const json& met
       out += "\n }";
     } else if (it.key() == "forward") {
       json_branches(
-          out, 1, "force_n", [&](bool acc, int depth) { json_grid(out, acc ? d.force_accel : d.force_decel, depth); },
+          out, 1, "force_n", [&](bool acc, int depth) { json_grid(out, t.force_accel_n.rows, t.force_accel_n.cols, acc ? d.force_accel : d.force_decel, depth); },
           "flags", [&](bool acc, int depth) { json_codes(out, acc ? t.force_accel_flags : t.force_decel_flags, depth); });
     } else if (it.key() == "inverse") {
       json_branches(
           out, 1, "current_a",
-          [&](bool acc, int depth) { json_grid(out, acc ? d.current_accel : d.current_decel, depth); },
+          [&](bool acc, int depth) {
+            const Grid& g = acc ? t.current_accel_a : t.current_decel_a;
+            json_grid(out, g.rows, g.cols, g.values, depth);
+          },
           "saturation",
           [&](bool acc, int depth) {
             json_codes(out, acc ? t.current_accel_saturation : t.current_decel_saturation, depth);
@@ -347,7 +348,6 @@ std::string tables_json(const TableSet& t, const TableDigits& d, const json& met
     out += ++n < keys.size() ? ",\n" : "\n";
   }
   out += "}\n";
-  return out;
 }
 
 }  // namespace mrid::table_text

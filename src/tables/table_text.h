@@ -1,43 +1,41 @@
 // The text outputs of `mrid tables` (long CSVs, the C header, tables.json),
-// composed in memory. Each grid value is converted to its shortest digits
-// once (core/number_text.h) and every format is derived from them, so a
-// table set of ~8·10^4 values costs one conversion per value, not one
-// printf per value and file.
+// written into a TextSink as they are composed. Each value's text is derived
+// from its shortest digits (core/number_text.h: one conversion, ~20 ns),
+// not from a printf per value and file; a cell that repeats its
+// predecessor bit for bit reuses its text.
 #pragma once
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "core/number_text.h"
+#include "core/text_sink.h"
 #include "tables/tables.h"
 
 namespace mrid::table_text {
 
-struct GridDigits {
-  std::size_t rows = 0, cols = 0;
-  std::vector<DecimalDigits> values;  // row-major like Grid
-  const DecimalDigits& operator()(std::size_t r, std::size_t c) const { return values[r * cols + c]; }
-};
-
+// The digits every file writes: the axes', and the forward grids' (row-major
+// like Grid), which the three texts share; the inverse grids, mostly
+// repeats, are converted as they are written.
 struct TableDigits {
-  GridDigits force_accel, force_decel, current_accel, current_decel;
-  std::vector<DecimalDigits> velocity, current, force;  // the axes
+  std::vector<DecimalDigits> velocity, current, force;
+  std::vector<DecimalDigits> force_accel, force_decel;
 };
-// One grid's digits, and a TableDigits holding the axes' (its grids are the
-// caller's to fill: write_tables converts them in parallel with other work).
-GridDigits grid_digits(const Grid& g);
+// The axes' digits (the forward grids' are the caller's to fill:
+// write_tables converts them in parallel).
 TableDigits axis_digits(const TableSet& t);
+std::vector<DecimalDigits> grid_digits(const Grid& g);
 
-std::string forward_csv(const TableSet& t, const TableDigits& d, bool accelerating);
-std::string inverse_csv(const TableSet& t, const TableDigits& d, bool accelerating);
-std::string c_header(const TableSet& t, const TableDigits& d);
+void forward_csv(TextSink& out, const TableSet& t, const TableDigits& d, bool accelerating);
+void inverse_csv(TextSink& out, const TableSet& t, const TableDigits& d, bool accelerating);
+void c_header(TextSink& out, const TableSet& t, const TableDigits& d);
 
 // tables.json: `meta` holds every key but "axes", "forward" and "inverse",
 // which are written from the set. Layout as nlohmann's dump(1), except that
 // an array of numbers (a grid row, an axis, a polynomial) is one line.
-std::string tables_json(const TableSet& t, const TableDigits& d, const nlohmann::json& meta);
+void tables_json(TextSink& out, const TableSet& t, const TableDigits& d, const nlohmann::json& meta);
 
 // The same layout for any JSON value (used for the meta part).
-void json_text(std::string& out, const nlohmann::json& v, int depth);
+void json_text(TextSink& out, const nlohmann::json& v, int depth);
 
 }  // namespace mrid::table_text

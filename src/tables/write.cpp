@@ -7,6 +7,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/text_sink.h"
 #include "io/mat.h"
 #include "tables/table_text.h"
 #include "tables/tables.h"
@@ -140,26 +141,30 @@ void write_tables(const std::filesystem::path& dir, const TableSet& t, const Tab
   if (ec) throw Error(dir.string() + ": cannot create the output folder: " + ec.message());
   const StagingDir staging(dir);
   const auto& s = staging.path();
-  // The grids' digits (which the texts share) and the two MAT files, in
-  // parallel where cores allow; then the six texts.
+  // The forward grids' digits, which three files share; then every file in
+  // one parallel step, the longest first so that the short ones fill in
+  // around them.
   table_text::TableDigits digits = table_text::axis_digits(t);
-  const std::vector<std::function<void()>> first = {
-      [&] { digits.force_accel = table_text::grid_digits(t.force_accel_n); },
-      [&] { digits.force_decel = table_text::grid_digits(t.force_decel_n); },
-      [&] { digits.current_accel = table_text::grid_digits(t.current_accel_a); },
-      [&] { digits.current_decel = table_text::grid_digits(t.current_decel_a); },
-      [&] { write_mat(s / "DataLookup.mat", data_lookup(t)); },
-      [&] { write_mat(s / "CurrentLookup.mat", current_lookup(t)); }};
-  parallel_for(first.size(), thread_count(0, first.size()), [&](std::size_t k) { first[k](); });
-  const std::vector<std::pair<std::string, std::function<std::string()>>> texts = {
-      {"tables.json", [&] { return table_text::tables_json(t, digits, tables_json_meta(t, p)); }},
-      {"mrid_tables.h", [&] { return table_text::c_header(t, digits); }},
-      {"force_accel.csv", [&] { return table_text::forward_csv(t, digits, true); }},
-      {"force_decel.csv", [&] { return table_text::forward_csv(t, digits, false); }},
-      {"current_accel.csv", [&] { return table_text::inverse_csv(t, digits, true); }},
-      {"current_decel.csv", [&] { return table_text::inverse_csv(t, digits, false); }}};
-  parallel_for(texts.size(), thread_count(0, texts.size()),
-               [&](std::size_t k) { write_bytes_atomically(s / texts[k].first, texts[k].second()); });
+  parallel_for(2, thread_count(0, 2), [&](std::size_t k) {
+    const bool acc = k == 0;
+    (acc ? digits.force_accel : digits.force_decel) = table_text::grid_digits(acc ? t.force_accel_n : t.force_decel_n);
+  });
+  const auto text = [&](std::function<void(TextSink&)> compose) {
+    return [compose = std::move(compose)](const std::filesystem::path& file) {
+      write_streamed_atomically(file, compose);
+    };
+  };
+  const std::vector<std::pair<std::string, std::function<void(const std::filesystem::path&)>>> files = {
+      {"mrid_tables.h", text([&](TextSink& o) { table_text::c_header(o, t, digits); })},
+      {"tables.json", text([&](TextSink& o) { table_text::tables_json(o, t, digits, tables_json_meta(t, p)); })},
+      {"DataLookup.mat", [&](const std::filesystem::path& file) { write_mat(file, data_lookup(t)); }},
+      {"force_accel.csv", text([&](TextSink& o) { table_text::forward_csv(o, t, digits, true); })},
+      {"force_decel.csv", text([&](TextSink& o) { table_text::forward_csv(o, t, digits, false); })},
+      {"CurrentLookup.mat", [&](const std::filesystem::path& file) { write_mat(file, current_lookup(t)); }},
+      {"current_accel.csv", text([&](TextSink& o) { table_text::inverse_csv(o, t, digits, true); })},
+      {"current_decel.csv", text([&](TextSink& o) { table_text::inverse_csv(o, t, digits, false); })}};
+  parallel_for(files.size(), thread_count(0, files.size()),
+               [&](std::size_t k) { files[k].second(s / files[k].first); });
   // Everything is complete: each rename is atomic, so every file is either the
   // previous version or the new one, never partial.
   for (const std::string& name : table_file_names()) {
