@@ -6,9 +6,15 @@
 // `spencer1997` is the Spencer family at the published parameters (Spencer
 // et al. 1997, Table 1, in mm and mrid's gauge: a sharp z transition,
 // A = 47 /mm) with its test's on/off command (0 / 2.25 V), 4 mm RMS.
+// --seeds N repeats each family's record with seeds 1 … N (displacement,
+// current and noise drawn anew) and prints every parameter's error at the
+// record's highest current level, then their mean and spread over the
+// seeds: one record's error is one draw of the noise, and only the spread
+// says whether it is a bias.
 // (MRID_BENCH_KEEP=1 keeps the campaigns.)
-// Usage: bench_white_noise [--threads N] [FAMILY | spencer1997 …]
+// Usage: bench_white_noise [--threads N] [--seeds N] [FAMILY | spencer1997 …]
 //        (default: boucwen spencer spencer1997)
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,12 +31,39 @@
 using namespace mrid;
 namespace fs = std::filesystem;
 
+// Each parameter's error at the highest level over the seeds: each seed's,
+// then mean and standard deviation (a parameter whose truth is 0: the
+// absolute error instead of %).
+static void print_spread(const Family& f, const std::vector<std::vector<double>>& errors) {
+  const auto& specs = f.parameters();
+  std::printf("  errors at the highest level, %% of the truth (abs. where the truth is 0):\n  %-6s", "seed");
+  for (const auto& p : specs) std::printf(" %9s", p.name.c_str());
+  std::printf("\n");
+  for (std::size_t s = 0; s < errors.size(); ++s) {
+    std::printf("  %-6zu", s + 1);
+    for (double e : errors[s]) std::printf(" %+9.2f", e);
+    std::printf("\n");
+  }
+  for (const char* row : {"mean", "sd"}) {
+    std::printf("  %-6s", row);
+    for (std::size_t k = 0; k < specs.size(); ++k) {
+      double mean = 0, sq = 0;
+      for (const auto& e : errors) mean += e[k] / static_cast<double>(errors.size());
+      for (const auto& e : errors) sq += (e[k] - mean) * (e[k] - mean);
+      const double sd = errors.size() > 1 ? std::sqrt(sq / static_cast<double>(errors.size() - 1)) : 0.0;
+      std::printf(" %9.2f", row[0] == 'm' ? mean : sd);
+    }
+    std::printf("\n");
+  }
+}
+
 int main(int argc, char** argv) {
-  int threads = 0;
+  int threads = 0, seeds = 1;
   std::vector<std::string> families;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (a == "--seeds" && i + 1 < argc) seeds = std::max(1, std::atoi(argv[++i]));
     else families.push_back(a);
   }
   if (families.empty()) families = {"boucwen", "spencer", "spencer1997"};
@@ -57,19 +90,35 @@ int main(int argc, char** argv) {
       wn.command_a_per_volt = 1.0;
       wn.rms_mm = 4.0;
     }
-    const fs::path dir = root / name;
-    write_white_noise_campaign(truth, wn, SynthOptions{}, dir);
-    CampaignSettings cli;
-    cli.threads = threads;
-    const Campaign campaign = load_campaign(dir / "campaign.toml");
-    const auto t0 = std::chrono::steady_clock::now();
-    const FitRecord record = fit_campaign_record(campaign, cli, "bench");
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const FamilyJointFit& joint = record.family->joint;
-    const ValidationSummary held = validate_campaign(joint, load_campaign(dir / "validate.toml"), cli);
-    std::printf("%-14s %8ld %8.2f %10.2f %8.2f %12.3f %10d\n", name.c_str(), record.family->varying[0].span_count,
-                seconds, joint.eta_per_s, 100 * (joint.eta_per_s / wn.eta_per_s - 1),
-                100 * held.runs[0].scores.nrmse, joint.iterations);
+    std::vector<std::vector<double>> errors;  // per seed, per parameter: % of the truth
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const fs::path dir = root / (name + "-" + std::to_string(seed));
+      SynthOptions synth;
+      synth.seed = static_cast<std::uint64_t>(seed);
+      write_white_noise_campaign(truth, wn, synth, dir);
+      CampaignSettings cli;
+      cli.threads = threads;
+      const Campaign campaign = load_campaign(dir / "campaign.toml");
+      const auto t0 = std::chrono::steady_clock::now();
+      const FitRecord record = fit_campaign_record(campaign, cli, "bench");
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const FamilyJointFit& joint = record.family->joint;
+      const ValidationSummary held = validate_campaign(joint, load_campaign(dir / "validate.toml"), cli);
+      std::printf("%-14s %8ld %8.2f %10.2f %8.2f %12.3f %10d\n",
+                  (seeds > 1 ? name + " #" + std::to_string(seed) : name).c_str(),
+                  record.family->varying[0].span_count, seconds, joint.eta_per_s,
+                  100 * (joint.eta_per_s / wn.eta_per_s - 1), 100 * held.runs[0].scores.nrmse, joint.iterations);
+      if (seeds > 1 && !joint.levels.empty()) {
+        const auto& top = *std::max_element(joint.levels.begin(), joint.levels.end(),
+                                            [](const auto& a, const auto& b) { return a.current_a < b.current_a; });
+        const std::vector<double> exact = truth.at(top.current_a);
+        std::vector<double> e;
+        for (std::size_t k = 0; k < exact.size(); ++k)
+          e.push_back(exact[k] != 0.0 ? 100 * (top.value[k] / exact[k] - 1) : top.value[k] - exact[k]);
+        errors.push_back(e);
+      }
+    }
+    if (!errors.empty()) print_spread(*f, errors);
   }
   if (std::getenv("MRID_BENCH_KEEP")) std::printf("campaigns kept in %s\n", root.c_str());
   else fs::remove_all(root);
