@@ -180,6 +180,12 @@ TEST_CASE("decimal_digits gives the shortest round-trip digits, as std::to_chars
     std::memcpy(&d, &bits, sizeof d);
     if (std::isfinite(d)) values.push_back(d);
   }
+  // Every power of two and its neighbours: a zero mantissa takes Dragonbox's
+  // shorter-interval path, which random bit patterns almost never reach.
+  for (int e = -1074; e <= 1023; ++e) {
+    const double p = std::ldexp(1.0, e);
+    for (double v : {p, std::nextafter(p, 0.0), std::nextafter(p, 2 * p), -p}) values.push_back(v);
+  }
   std::size_t mismatches = 0;
   std::string first;
   for (double v : values) {

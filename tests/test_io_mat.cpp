@@ -368,6 +368,9 @@ TEST_CASE("a streamed text arrives whole across chunk boundaries, in a file and 
   }
   CHECK(in_memory == expected);
   CHECK(mrid::testing::files_in(dir.path()) == std::vector<std::string>{"long.txt"});
+  std::string unused;
+  mrid::StringSink sink(unused);
+  CHECK_THROWS_AS(sink.room(mrid::TextSink::kChunk + 1), std::logic_error);  // never room it cannot give
 }
 
 TEST_CASE("an atomic write that cannot be renamed into place names the target", "[io][atomic]") {

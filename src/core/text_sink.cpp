@@ -2,6 +2,8 @@
 
 #include <cerrno>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -22,6 +24,11 @@ void TextSink::put(std::string_view s) {
     used_ += n;
     s.remove_prefix(n);
   }
+}
+
+void TextSink::make_room(std::size_t n) {
+  if (n > kChunk) throw std::logic_error("TextSink::room: " + std::to_string(n) + " characters asked, more than a chunk");
+  flush();
 }
 
 void TextSink::flush() {
@@ -60,7 +67,8 @@ class FileSink final : public TextSink {
     }
   }
   [[noreturn]] void fail(const char* what) const {
-    throw Error(target_.string() + ": " + what + ": " + std::strerror(errno));
+    const int error = errno;  // before the strings below allocate
+    throw Error(target_.string() + ": " + what + ": " + std::strerror(error));
   }
 
   std::filesystem::path target_;

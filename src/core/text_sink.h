@@ -26,7 +26,7 @@ class TextSink {
   // Room for n ≤ kChunk characters at the end of the text; the caller writes
   // there and says with end_at() where it stopped.
   char* room(std::size_t n) {
-    if (used_ + n > kChunk) flush();
+    if (used_ + n > kChunk) make_room(n);
     return chunk_.get() + used_;
   }
   void end_at(const char* end) { used_ = static_cast<std::size_t>(end - chunk_.get()); }
@@ -49,6 +49,7 @@ class TextSink {
   virtual void consume(std::string_view bytes) = 0;
 
  private:
+  void make_room(std::size_t n);  // flush(); n > kChunk is a caller's bug: throws
   std::unique_ptr<char[]> chunk_;
   std::size_t used_ = 0;
 };

@@ -17,12 +17,13 @@ char* put_chars(char* p, std::string_view s) {
   return p + s.size();
 }
 
-// A grid cell's text, written by `format` (at most kMaxNumberChars) from the
+// A grid cell's text, written by `format` (at most kMaxNumberChars + 1: a C
+// float's "f") from the
 // value's digits: from a forward grid's, converted once for the three files,
 // or from an inverse grid's value, converted here unless it repeats its
 // predecessor bit for bit; then its text is copied. Most cells of an inverse
 // grid are saturated and repeat one current, and holding their digits
-// (~40 bytes a cell) cost more than converting the few distinct ones.
+// (32 bytes a cell) cost more than converting the few distinct ones.
 template <typename Format>
 class CellText {
  public:
@@ -40,7 +41,7 @@ class CellText {
 
  private:
   Format format_;
-  char text_[kMaxNumberChars];
+  char text_[kMaxNumberChars + 1];
   std::size_t size_ = 0;
   double last_ = 0.0;
   bool have_ = false;
@@ -329,7 +330,11 @@ void tables_json(TextSink& out, const TableSet& t, const TableDigits& d, const j
       out += "\n }";
     } else if (it.key() == "forward") {
       json_branches(
-          out, 1, "force_n", [&](bool acc, int depth) { json_grid(out, t.force_accel_n.rows, t.force_accel_n.cols, acc ? d.force_accel : d.force_decel, depth); },
+          out, 1, "force_n",
+          [&](bool acc, int depth) {
+            const Grid& g = acc ? t.force_accel_n : t.force_decel_n;
+            json_grid(out, g.rows, g.cols, acc ? d.force_accel : d.force_decel, depth);
+          },
           "flags", [&](bool acc, int depth) { json_codes(out, acc ? t.force_accel_flags : t.force_decel_flags, depth); });
     } else if (it.key() == "inverse") {
       json_branches(
