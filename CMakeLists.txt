@@ -54,6 +54,14 @@ endif()
 find_package(Ceres REQUIRED)
 find_package(SUNDIALS REQUIRED COMPONENTS cvodes nvecserial)
 include(cmake/static_deps.cmake)
+if(MRID_STATIC_DEPS AND NOT MRID_SANITIZE)
+  # libstdc++ and libgcc's unwinder from their archives too: the dynamic
+  # loader bound ~1 800 of libstdc++'s symbols at every start (1.2 ms of
+  # `mrid --version`'s 6.6). No other C++ shared library is linked (toml++ is
+  # compiled in, below), so there is one libstdc++. The sanitizers need theirs
+  # shared.
+  add_link_options($<$<LINK_LANGUAGE:CXX>:-static-libstdc++> $<$<LINK_LANGUAGE:CXX>:-static-libgcc>)
+endif()
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -26,7 +26,12 @@ mrid_stage(core DEPS Eigen3::Eigen Threads::Threads)
 # link, and nothing for projects using the installed mrid to find.
 target_include_directories(mrid_core SYSTEM PRIVATE
                            $<TARGET_PROPERTY:fmt::fmt-header-only,INTERFACE_INCLUDE_DIRECTORIES>)
-mrid_stage(io DEPS mrid_core ${CMAKE_DL_LIBS} tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+mrid_stage(io DEPS mrid_core ${CMAKE_DL_LIBS} nlohmann_json::nlohmann_json)
+# toml++ header-only (its default), in the two files that parse TOML, rather
+# than its shared library: one C++ shared library fewer to load at every
+# start, and with none left libstdc++ can be linked statically.
+set(mrid_toml_include $<TARGET_PROPERTY:tomlplusplus::tomlplusplus,INTERFACE_INCLUDE_DIRECTORIES>)
+target_include_directories(mrid_io SYSTEM PRIVATE ${mrid_toml_include})
 # matio's and HDF5's headers only: io/matio_api.cpp loads the library itself.
 target_include_directories(mrid_io SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS})
 set_source_files_properties(io/matio_api.cpp PROPERTIES
@@ -37,6 +42,7 @@ mrid_stage(fit DEPS mrid_signal mrid_model Ceres::ceres nlohmann_json::nlohmann_
 mrid_stage(tables DEPS mrid_fit mrid_io)
 mrid_stage(report DEPS mrid_tables)
 mrid_stage(batch DEPS mrid_report)
+target_include_directories(mrid_batch SYSTEM PRIVATE ${mrid_toml_include})
 # Synthetic campaigns with known truth (`mrid synth`, the fixtures): a side
 # branch that writes what io/ reads.
 mrid_stage(synthetic DEPS mrid_io mrid_model)
@@ -50,8 +56,8 @@ target_link_libraries(mrid PRIVATE mrid_all CLI11::CLI11)
 target_compile_definitions(mrid PRIVATE MRID_VERSION="${PROJECT_VERSION}")
 target_compile_options(mrid PRIVATE -Wall -Wextra)
 
-# Three flag groups among the stages (cmake/pch.cmake): without Ceres or
-# toml++ definitions, with toml++'s, with Ceres's and toml++'s.
+# Flag groups among the stages (cmake/pch.cmake): without Ceres's
+# definitions, and with them.
 mrid_pch_first(mrid_core <Eigen/Dense>)
 mrid_pch_reuse(mrid_model mrid_core)
 mrid_pch_first(mrid_io <Eigen/Dense> <nlohmann/json.hpp>)
