@@ -1,19 +1,14 @@
 // mrid command line.
 #include <CLI/CLI.hpp>
 
-#include <malloc.h>
-
 #include <iostream>
 
 #include "cli/commands.h"
 #include "core/error.h"
+#include "core/heap.h"
 
 int main(int argc, char** argv) {
-  // The fitter allocates and frees n-sized buffers on every Ceres evaluation;
-  // glibc would mmap and unmap each one (page faults were ~20 % of a fit's
-  // CPU). Keep freed memory in the heap instead.
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
-  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  mrid::prepare_heap();
   CLI::App app{"mrid — MR damper identification: bench traces to Bouc-Wen models and lookup tables"};
   app.set_version_flag("--version", std::string("mrid ") + MRID_VERSION);
   app.require_subcommand(1);

@@ -1,0 +1,47 @@
+#include "core/heap.h"
+
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+#include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdlib>
+#endif
+
+namespace mrid {
+
+void prepare_heap() {
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+  // The fitter allocates and frees n-sized buffers on every Ceres evaluation;
+  // glibc would mmap and unmap each one (page faults were ~20 % of a fit's
+  // CPU). Keep freed memory in the heap instead.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  // What is left are first touches: a campaign's fit and tables touch ~10 MB
+  // of fresh heap, ~2 600 page faults of 4 KiB at ~6 µs each on the
+  // paravirtualised machines mrid is measured on (~15 % of a batch
+  // campaign's CPU; every batch worker is a fresh fork and faults them all
+  // again). So the heap grows 32 MiB at a time and the region is offered to
+  // transparent huge pages (one fault per 2 MiB where the kernel's THP mode
+  // is `madvise` or `always`; nothing changes where it is `never`) — what
+  // glibc's own glibc.malloc.hugetlb=1 tunable does, which only the
+  // environment can set.
+  constexpr std::size_t kPad = std::size_t{32} << 20, kHuge = std::size_t{2} << 20;
+  mallopt(M_TOP_PAD, static_cast<int>(kPad));
+  // Threads allocate from this heap too, not from arenas of their own (each
+  // a fresh 64 MiB mapping faulted 4 KiB at a time).
+  mallopt(M_ARENA_MAX, 1);
+  // A block larger than whatever the start-up left free in the heap makes
+  // glibc extend the heap now; the block's whole 2 MiB pages are advised
+  // and, freed, stay the heap's top, from which later allocations are cut.
+  void* block = std::malloc(kPad);
+  if (!block) return;
+  const auto from = (reinterpret_cast<std::uintptr_t>(block) + kHuge - 1) & ~(kHuge - 1);
+  const auto top = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  if (top > from) madvise(reinterpret_cast<void*>(from), top - from, MADV_HUGEPAGE);  // advice only
+  std::free(block);
+#endif
+}
+
+}  // namespace mrid
