@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -443,10 +444,11 @@ void check_stop(const BatchOptions& o) {
 
 void draw_report(const BatchCampaign& bc, const fs::path& out_dir, const CampaignSettings& effective,
                  const BatchOptions& o, const FitRecord* record = nullptr,
-                 const TableSet* tables = nullptr) {
+                 const TableSet* tables = nullptr, const Campaign* campaign = nullptr) {
   ReportOptions ro;
   ro.record = record;
   ro.tables = tables;
+  ro.campaign_data = campaign;
   ro.fit_json = out_dir / "fit.json";
   ro.campaign = bc.source;
   ro.settings = effective;
@@ -469,6 +471,10 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
   Campaign campaign = load_campaign(bc.source);
   check_stop(o);
   const CampaignSettings effective = merge_settings(o.settings, campaign);
+  // The fit consumes its traces; a report draws them (reading them again cost
+  // a report ~15 ms: the .mat readers' processes).
+  std::optional<Campaign> for_report;
+  if (o.report != ReportPolicy::none) for_report = campaign;
   const FitRecord record = fit_campaign_record(std::move(campaign), o.settings, o.tool_version);
   const auto tally = [&c](const auto& runs) {
     c.runs = static_cast<int>(runs.size());
@@ -510,7 +516,8 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
   fs::remove(out_dir / "report.html", ec);
   if (wants_report(o.report, !f.unacceptable.empty())) {
     check_stop(o);
-    draw_report(bc, out_dir, effective, o, &record, tables ? &*tables : nullptr);
+    draw_report(bc, out_dir, effective, o, &record, tables ? &*tables : nullptr,
+                for_report ? &*for_report : nullptr);
     c.report_drawn = c.has_report = true;
   }
   return f;

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 
 #include "cli/commands.h"
@@ -73,8 +74,8 @@ void warn_joint(const JointFit&) {}
 // Everything is computed before anything is written: a failed fit leaves
 // OUT as it was.
 template <class Runs, class Joint>
-void finish_fit(const FitArgs& a, const FitRecord& record, const Runs& runs, const Joint& joint,
-                const std::string& header, const std::string& brief) {
+void finish_fit(const FitArgs& a, const FitRecord& record, const Campaign* traces, const Runs& runs,
+                const Joint& joint, const std::string& header, const std::string& brief) {
   warn_runs(runs);
   warn_joint(joint);
   const std::filesystem::path out(a.out);
@@ -85,6 +86,7 @@ void finish_fit(const FitArgs& a, const FitRecord& record, const Runs& runs, con
     ro.settings = a.settings;
     ro.tool_version = MRID_VERSION;
     ro.record = &record;
+    ro.campaign_data = traces;
     write_report(out, ro);
   }
   if (!a.quiet) std::cout << header << brief << "wrote " << (out / "fit.json").string() << "\n";
@@ -111,14 +113,20 @@ void run_fit(FitArgs& a) {
   for (const std::string& w : campaign.warnings) std::cerr << "mrid: warning: " << w << "\n";
   const std::string name = campaign.name;
   const std::size_t run_count = campaign.runs.size();
+  // The fit consumes its traces; the report draws them.
+  std::optional<Campaign> for_report;
+  if (!a.no_report) for_report = campaign;
   const FitRecord record = fit_campaign_record(std::move(campaign), a.settings, MRID_VERSION);
+  const Campaign* traces = for_report ? &*for_report : nullptr;
   if (record.selection && !a.quiet) std::cout << record.selection->BriefReport();
   const std::string header = "campaign " + name + " (" + std::to_string(run_count) + " runs" +
                              (record.family ? "" : record.thesis ? ", thesis mode" : ", mrid method") + ")\n";
   if (record.family)
-    finish_fit(a, record, record.family->runs, record.family->joint, header, record.family->BriefReport());
+    finish_fit(a, record, traces, record.family->runs, record.family->joint, header,
+               record.family->BriefReport());
   else
-    finish_fit(a, record, record.summary.runs, record.summary.joint, header, record.summary.BriefReport());
+    finish_fit(a, record, traces, record.summary.runs, record.summary.joint, header,
+               record.summary.BriefReport());
 }
 
 }  // namespace

@@ -469,7 +469,7 @@ void write_report(const fs::path& out_dir, const ReportOptions& options) {
   std::optional<FitRecord> loaded;
   const FitRecord& record = options.record ? *options.record : loaded.emplace(load_record(fit_json));
   const RebuiltCampaign campaign =
-      rebuild_campaign(record, fit_json, options.campaign, options.settings);
+      rebuild_campaign(record, fit_json, options.campaign, options.settings, options.campaign_data);
   std::string tables_error;
   const std::optional<TableSet> tables =
       options.tables ? std::optional<TableSet>(*options.tables) : load_tables(out_dir, tables_error);

@@ -47,10 +47,12 @@ struct ReportOptions {
   // Samples drawn per time trace at most (each pixel column's smallest and
   // largest); loops are reduced to the pixels they pass through.
   int max_points_per_plot = 2000;
-  // Already in memory (mrid batch has just made them): used instead of
-  // reading fit_json and OUT/tables.json again. Not owned.
+  // Already in memory (mrid fit and mrid batch have just made or read them):
+  // used instead of reading fit_json, OUT/tables.json and the campaign's
+  // traces again. Not owned.
   const FitRecord* record = nullptr;
   const TableSet* tables = nullptr;
+  const Campaign* campaign_data = nullptr;
 };
 
 // Writes out_dir/report.html atomically. gnuplot runs on data files and a

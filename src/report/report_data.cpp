@@ -202,8 +202,10 @@ void rebuild_runs(const FitRecord& record, const std::vector<Fit>& fits, const C
 
 RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_json,
                                  const std::optional<fs::path>& campaign_override,
-                                 const std::optional<CampaignSettings>& settings) {
-  const Campaign campaign = load_campaign(campaign_path(record, fit_json, campaign_override));
+                                 const std::optional<CampaignSettings>& settings, const Campaign* loaded) {
+  std::optional<Campaign> read;
+  const Campaign& campaign =
+      loaded ? *loaded : read.emplace(load_campaign(campaign_path(record, fit_json, campaign_override)));
   ConditionOptions options = conditioning_as_fitted(record, campaign, settings);
   RebuiltCampaign out;
   out.warnings = campaign.warnings;

@@ -43,9 +43,11 @@ struct RebuiltCampaign {
 // (fit_internal::make_fit_data: prelude cycles, then the span), so
 // residual_n() is the fit's residual vector. Throws mrid::Error naming
 // `fit_json` when the campaign or one of its runs cannot be found.
+// `loaded`: the campaign as its fit read it, used instead of reading it again.
 RebuiltCampaign rebuild_campaign(const FitRecord& record, const std::filesystem::path& fit_json,
                                  const std::optional<std::filesystem::path>& campaign_override,
-                                 const std::optional<CampaignSettings>& settings);
+                                 const std::optional<CampaignSettings>& settings,
+                                 const Campaign* loaded = nullptr);
 
 // Indices 0, s, 2s, … with s = ceil(n / max_points): at most max_points of n.
 std::vector<Eigen::Index> thinned_indices(Eigen::Index n, int max_points);
