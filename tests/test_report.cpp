@@ -235,6 +235,25 @@ TEST_CASE("the plotted residuals are the fit's residuals") {
   }
 }
 
+TEST_CASE("a report drawn from the traces in memory is the report drawn from the files") {
+  PrivateTmp tmp;
+  TempDir out;
+  write_fit(out.path);
+  write_report(out.path);
+  const std::string from_files = read_text(out.path / "report.html");
+  const Campaign traces = load_campaign(kBench);
+  ReportOptions o;
+  o.record = &bench_record();
+  o.campaign_data = &traces;
+  write_report(out.path, o);
+  const std::string from_memory = read_text(out.path / "report.html");
+  // Only the scratch folder gnuplot read its data from differs.
+  const std::regex scratch("mrid-report-[0-9A-Za-z-]+");
+  REQUIRE(from_files.size() > 100000);
+  CHECK(std::regex_replace(from_files, scratch, "S") == std::regex_replace(from_memory, scratch, "S"));
+  CHECK(tmp.no_scratch_left());
+}
+
 TEST_CASE("a manifest campaign's runs are found and rebuilt as fitted") {
   const fs::path manifest = fs::path(MRID_SOURCE_DIR) / "fixtures" / "csv" / "campaign.toml";
   const FitRecord record = fit_campaign_record(load_campaign(manifest), {}, "test");
