@@ -134,6 +134,40 @@ TEST_CASE("the SDIRK family agrees with tight-tolerance CVODES at bench and real
   }
 }
 
+TEST_CASE("a step that overshoots z's invariant interval is projected back (r < 0, fast reversals)") {
+  // A white-noise fit at 1.1 A (bench_white_noise spencer1997): β > γ, so
+  // beyond |z| = 1 with the wrong sign ż grows like z² and a state that
+  // leaves [−1, 1] runs away. The exact dynamics never leave it (at z = ±1,
+  // ż points inside while γ ≥ 0); a coarse step near a 2 m/s reversal did.
+  const std::vector<double> th{51.9, -0.795, 640.0, 2.73, 14.4, 6.8, 0.0, -71.0};
+  for (double f1 : {63.0, 71.0, 79.0}) {
+    INFO("main component " << f1 << " Hz");
+    const double fs = 3000.0;
+    const Eigen::Index n = 3001;
+    Sine s{Eigen::VectorXd(n), Eigen::VectorXd(n), 1.0 / fs};
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double t = k / fs, w1 = 2 * M_PI * f1, w2 = 2 * M_PI * 23.0;
+      s.x[k] = 4.5 * std::sin(w1 * t) + 3.0 * std::sin(w2 * t + 1.0);
+      s.v[k] = 4.5 * w1 * std::cos(w1 * t) + 3.0 * w2 * std::cos(w2 * t + 1.0);
+    }
+    const SamplePath p = s.path();
+    Eigen::VectorXd F(p.outputs()), J(p.outputs() * 8);
+    spencer_family().simulate(th.data(), p, F.data(), nullptr);
+    const Eigen::VectorXd Fr = cvodes_force(th, p);
+    // Unprojected, these paths ran away: 5e4–3e5 N off against peaks of
+    // 5 700–6 700 N. Projected, what is left is SDIRK's error at reversals of
+    // 2 m/s, where the 200-step cap per sample binds (A·Δx ≈ 0.2 per step):
+    // measured 3.4–4.4 % of peak at worst and 0.2–0.3 % RMS; 8 % and 1 %
+    // leave margin and still fail any runaway by two orders of magnitude.
+    const auto rms = [](const Eigen::VectorXd& e) { return std::sqrt(e.squaredNorm() / e.size()); };
+    CHECK(max_abs(F - Fr) < 0.08 * max_abs(Fr));
+    CHECK(rms(F - Fr) < 0.01 * max_abs(Fr));
+    spencer_family().simulate(th.data(), p, F.data(), J.data());  // the sensitivity path steps alike
+    CHECK(max_abs(F - Fr) < 0.08 * max_abs(Fr));
+    CHECK(rms(F - Fr) < 0.01 * max_abs(Fr));
+  }
+}
+
 TEST_CASE("explicit SDIRK sensitivities equal the automatic-differentiation ones") {
   // Both differentiate the same discrete steps (implicit function theorem at
   // each converged stage), so they agree to rounding: 1e-9 of each column.

@@ -763,14 +763,17 @@ FamilyModel best_varying_start(const std::vector<ConditionedRun>& runs, const Fa
     const double ssr = (f - p.force_n.head(view.outputs())).squaredNorm();
     return std::isfinite(ssr) ? ssr : INFINITY;
   };
-  FamilyModel best = start;
-  double best_ssr = head_ssr(start);
-  for (const FamilyModel& m :
-       start.family->model_start_candidates(start, head, p.force_n.data(), runs[longest].stroke_amplitude_mm)) {
-    const double ssr = head_ssr(m);
-    if (ssr < best_ssr) best = m, best_ssr = ssr;
-  }
-  return best;
+  head.threads = o.threads;
+  std::vector<FamilyModel> candidates = {start};
+  for (FamilyModel& m :
+       start.family->model_start_candidates(start, head, p.force_n.data(), runs[longest].stroke_amplitude_mm))
+    candidates.push_back(std::move(m));
+  std::vector<double> ssr(candidates.size());
+  parallel_for(candidates.size(), thread_count(o.threads, candidates.size()),
+               [&](std::size_t i) { ssr[i] = head_ssr(candidates[i]); });
+  // The first of the smallest: the start unless a candidate does better.
+  const std::size_t best = static_cast<std::size_t>(std::min_element(ssr.begin(), ssr.end()) - ssr.begin());
+  return candidates[best];
 }
 
 }  // namespace

@@ -109,6 +109,23 @@ struct StepRule {
   }
 };
 
+// z ∈ [−1, 1] is invariant while γ ≥ 0 (r ≥ −1): at z = ±1, ż is zero or
+// points back inside. A step that overshoots it where β > γ (r < 0) lands
+// where ż grows like z² and the state runs away: one such step, on a 2 m/s
+// stretch of a white-noise record, took a fitted model's prediction of the
+// next 10 s from 2 % to 10.5 % of peak (20 000 N off for 20 ms; steps 10×
+// finer, or CVODES, stay within the interval there). So a step's z is
+// projected back onto the interval, which leaves every step that stays in it
+// untouched; a projected z does not depend on θ.
+inline bool z_bounded(const double* p) { return p[kR] >= -1.0; }
+
+template <class T>
+bool project_z(T& z) {
+  if (std::abs(value_of(z)) <= 1.0) return false;
+  z = T(value_of(z) > 0 ? 1.0 : -1.0);
+  return true;
+}
+
 template <class T>
 void step_interval(const T* p, const double* pv, T* s, double dt, double v0, double v1, int k) {
   const double h = dt / k;
@@ -124,6 +141,7 @@ void step_interval(const T* p, const double* pv, T* s, double dt, double v0, dou
     solve_stage(p, c, base, vb, kGamma * h, Y2);
     s[0] = Y2[0];
     s[1] = Y2[1];
+    if (z_bounded(pv)) project_z(s[1]);
   }
 }
 
@@ -181,9 +199,10 @@ void sensitive_stage(const double* p, const Coefficients& c, const Sensitive& ba
 }
 
 // One sample interval in k SDIRK steps carrying the sensitivity columns
-// lo … hi−1; stage(base, v, γh, Y) solves one stage with its sensitivities.
+// lo … hi−1; stage(base, v, γh, Y) solves one stage with its sensitivities;
+// `bounded`: z is projected onto [−1, 1] (z_bounded).
 template <class S, class Stage>
-void sensitive_steps(S& s, double dt, double v0, double v1, int k, int lo, int hi, Stage&& stage) {
+void sensitive_steps(S& s, double dt, double v0, double v1, int k, int lo, int hi, bool bounded, Stage&& stage) {
   const double h = dt / k, c = (1 - kGamma) / kGamma;
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
@@ -199,12 +218,15 @@ void sensitive_steps(S& s, double dt, double v0, double v1, int k, int lo, int h
     S Y2 = Y1;
     stage(base, vb, kGamma * h, Y2);
     s = Y2;
+    if (bounded && project_z(s.z))
+      for (int i = lo; i < hi; ++i) s.dz[i] = 0.0;
   }
 }
 
 void sensitive_interval(const double* p, const Coefficients& c, Sensitive& s, double dt, double v0, double v1,
                         int k) {
-  sensitive_steps(s, dt, v0, v1, k, 0, kParams, [p, &c](const Sensitive& base, double v, double gh, Sensitive& Y) {
+  sensitive_steps(s, dt, v0, v1, k, 0, kParams, z_bounded(p),
+                  [p, &c](const Sensitive& base, double v, double gh, Sensitive& Y) {
     sensitive_stage(p, c, base, v, gh, Y);
   });
 }
@@ -260,7 +282,7 @@ void sensitive_stage_q(const double* p, const Coefficients& c, const VaryingStep
 void sensitive_interval_q(const double* p, const VaryingStep& st, SensitiveQ& s, double dt, double v0, double v1,
                           int k) {
   const Coefficients c(p);
-  sensitive_steps(s, dt, v0, v1, k, st.lo, st.hi,
+  sensitive_steps(s, dt, v0, v1, k, st.lo, st.hi, z_bounded(p),
                   [p, &c, &st](const SensitiveQ& base, double v, double gh, SensitiveQ& Y) {
                     sensitive_stage_q(p, c, st, base, v, gh, Y);
                   });
@@ -425,26 +447,32 @@ class SpencerFamily final : public Family {
 // Riccati step in u instead of x), and F = α·z + c0·w + k0·u + k1·x + f0 is
 // linear in the remaining five. The grid is (A, r) × c1 around the
 // force-to-speed ratio; the best by equation error are ranked by simulation.
-// w = ẋ − ẏ with ẏ = (F − mean F)/c1, u = ∫w and z following u (the
-// thesis model's Riccati step): the equation error's regressors.
+// w = ẋ − ẏ with ẏ = (F − mean F)/c1 and u = ∫w, which depend on c1 alone,
+// and z following u (the thesis model's Riccati step), which depends on the
+// shape too: the equation error's regressors.
 struct RelativeMotion {
-  Eigen::VectorXd w, u, z;
+  Eigen::VectorXd w, u;
 };
 
-RelativeMotion relative_motion(const SamplePath& path, const double* force, double A, double r, double c1) {
+RelativeMotion relative_motion(const SamplePath& path, const double* force, double c1) {
   const Eigen::Index n = path.outputs(), o = path.prelude;
   const double mean = Eigen::Map<const Eigen::VectorXd>(force, n).mean();
-  RelativeMotion m{Eigen::VectorXd(n), Eigen::VectorXd(n), Eigen::VectorXd(n)};
+  RelativeMotion m{Eigen::VectorXd(n), Eigen::VectorXd(n)};
   for (Eigen::Index k = 0; k < n; ++k) m.w[k] = path.v_mm_s[o + k] - (force[k] - mean) / c1;
   m.u[0] = 0.0;
   for (Eigen::Index k = 1; k < n; ++k) m.u[k] = m.u[k - 1] + 0.5 * path.dt_s * (m.w[k - 1] + m.w[k]);
+  return m;
+}
+
+Eigen::VectorXd z_along(const Eigen::VectorXd& u, double A, double r) {
+  Eigen::VectorXd z(u.size());
   double zk = 0.0;
   for (int pass = 0; pass < 2; ++pass)  // the second pass starts from the first's end state
-    for (Eigen::Index k = 0; k < n; ++k) {
-      if (k > 0) boucwen_z_step(A, r, zk, m.u[k] - m.u[k - 1]);
-      m.z[k] = zk;
+    for (Eigen::Index k = 0; k < u.size(); ++k) {
+      if (k > 0) boucwen_z_step(A, r, zk, u[k] - u[k - 1]);
+      z[k] = zk;
     }
-  return m;
+  return z;
 }
 
 struct Trial {
@@ -455,7 +483,8 @@ struct Trial {
 Trial equation_error(const SamplePath& path, const double* force, double A, double r, double c1) {
   const Eigen::Index n = path.outputs(), o = path.prelude;
   const Eigen::Map<const Eigen::VectorXd> F(force, n);
-  const auto [w, u, z] = relative_motion(path, force, A, r, c1);
+  const auto [w, u] = relative_motion(path, force, c1);
+  const Eigen::VectorXd z = z_along(u, A, r);
   Eigen::MatrixXd X(n, 5);
   X << z, w, u, Eigen::Map<const Eigen::VectorXd>(path.x_mm + o, n), Eigen::VectorXd::Ones(n);
   const Eigen::VectorXd c = X.colPivHouseholderQr().solve(F);
@@ -493,10 +522,12 @@ struct ModelTrial {
 };
 
 ModelTrial varying_equation_error(const FamilyModel& layout, const SamplePath& path, const double* force,
-                                  double A, double r, double c1) {
+                                  const RelativeMotion& motion, double A, double r, double c1) {
   const Eigen::Index n = path.outputs(), o = path.prelude;
   const Eigen::Map<const Eigen::VectorXd> F(force, n);
-  const auto [w, u, z] = relative_motion(path, force, A, r, c1);
+  const Eigen::VectorXd& w = motion.w;
+  const Eigen::VectorXd& u = motion.u;
+  const Eigen::VectorXd z = z_along(u, A, r);
   const int da = static_cast<int>(layout.coefficients[kAlpha].size()), dc = static_cast<int>(layout.coefficients[kC0].size());
   Eigen::MatrixXd X(n, da + dc + 3);
   const Eigen::Map<const Eigen::VectorXd> current(path.current_a + o, n);
@@ -548,20 +579,26 @@ std::vector<FamilyModel> SpencerFamily::model_start_candidates(const FamilyModel
   // The equation error explains F partly by itself (w holds F/c1), so it
   // favours a small c1: the best shape for each trial c1 is kept, and the
   // simulation (the caller's) chooses among them.
-  std::vector<FamilyModel> out;
-  for (double m : {0.3, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0, 16.0, 32.0}) {
+  // A·X from 0.25 to 1024 (the thesis grid's 64 stops short of
+  // Spencer et al.'s published z transition: A = 47 /mm at X ≈ 4 mm).
+  const double X = travel > 0 ? travel : amplitude_mm;
+  std::vector<std::vector<double>> shapes = saturation_shape_grid(X, 2);
+  for (const auto& extra : saturation_shape_grid(X / 16.0, 2))
+    if (extra[0] * X > 64.0) shapes.push_back(extra);
+  // Each trial c1 on a thread of its own: on a 37 000-sample record the
+  // search was a quarter of a Spencer fit.
+  const std::vector<double> multipliers = {0.3, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0, 16.0, 32.0};
+  std::vector<FamilyModel> out(multipliers.size());
+  parallel_for(multipliers.size(), thread_count(path.threads, multipliers.size()), [&](std::size_t i) {
+    const double c1 = multipliers[i] * scale;
+    const RelativeMotion motion = relative_motion(path, force, c1);
     std::optional<ModelTrial> best;
-    // A·X from 0.25 to 1024 (the thesis grid's 64 stops short of
-    // Spencer et al.'s published z transition: A = 47 /mm at X ≈ 4 mm).
-    std::vector<std::vector<double>> shapes = saturation_shape_grid(travel > 0 ? travel : amplitude_mm, 2);
-    for (const auto& extra : saturation_shape_grid((travel > 0 ? travel : amplitude_mm) / 16.0, 2))
-      if (extra[0] * (travel > 0 ? travel : amplitude_mm) > 64.0) shapes.push_back(extra);
     for (const auto& shape : shapes) {
-      ModelTrial t = varying_equation_error(layout, path, force, shape[0], shape[1], m * scale);
+      ModelTrial t = varying_equation_error(layout, path, force, motion, shape[0], shape[1], c1);
       if (!best || t.ssr < best->ssr) best = std::move(t);
     }
-    out.push_back(std::move(best->model));
-  }
+    out[i] = std::move(best->model);
+  });
   return out;
 }
 
