@@ -54,10 +54,19 @@ std::string thp_mode() {
 }  // namespace
 
 TEST_CASE("prepare_heap: large blocks from the heap, reused after free, advised for huge pages", "[core][heap]") {
-#if defined(__SANITIZE_ADDRESS__) || !defined(__GLIBC__)
-  WARN("the allocator is not glibc's (or is AddressSanitizer's): prepare_heap does nothing");
+#if !defined(__GLIBC__)
+  WARN("the allocator is not glibc's: prepare_heap does nothing");
 #else
   mrid::prepare_heap();
+  // A sanitizer's or a preloaded allocator does not cut small blocks from
+  // glibc's [heap] (and prepare_heap leaves it alone).
+  void* small = std::malloc(64);
+  const bool glibc_heap = mapping_of(small).name == "[heap]";
+  std::free(small);
+  if (!glibc_heap) {
+    WARN("the allocator is not glibc's main heap here: prepare_heap does nothing");
+    return;
+  }
   // 8 MiB: above glibc's default mmap threshold (128 KiB, at most 32 MiB
   // when it adapts), below the 32 MiB the heap was grown by.
   constexpr std::size_t kBlock = std::size_t{8} << 20;
@@ -70,8 +79,8 @@ TEST_CASE("prepare_heap: large blocks from the heap, reused after free, advised 
   if (mode.find("[never]") == std::string::npos && !mode.empty()) CHECK(m.flags.find(" hg") != std::string::npos);
   else WARN("transparent huge pages are off here (" << mode << "): no advice to check");
   std::free(first);
-  void* again = std::malloc(kBlock);
-  CHECK(again == first);  // the freed block was kept, not unmapped
-  std::free(again);
+  // Kept for reuse: glibc's default would have unmapped an mmapped block, or
+  // trimmed the heap's top (128 KiB threshold) past a heap block.
+  CHECK(mapping_of(static_cast<char*>(first) + kBlock - 1).name == "[heap]");
 #endif
 }

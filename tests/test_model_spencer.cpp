@@ -36,6 +36,23 @@ const std::vector<double> kTypical{1.2, 0.3, 150.0, 0.8, 2.0, 3.0, 0.5, -20.0};
 // eigenvalues up to ~5e3 1/s on this stroke, stiff at every sample rate here.
 const std::vector<double> k1997{46.75, 0.0, 537.7, 2.45, 28.595, 4.69, 0.5, -71.5};
 
+// A white-noise fit at 1.1 A (bench_white_noise spencer1997): r < 0, β > γ.
+const std::vector<double> kNegativeR{51.9, -0.795, 640.0, 2.73, 14.4, 6.8, 0.0, -71.0};
+
+// 1 s at 3 kHz of two sines, f1 Hz at 4.5 mm and 23 Hz at 3 mm: velocities
+// up to ~2.4 m/s, as in the 4 mm RMS white-noise records.
+Sine fast_reversals(double f1) {
+  const double fs = 3000.0;
+  const Eigen::Index n = 3001;
+  Sine s{Eigen::VectorXd(n), Eigen::VectorXd(n), 1.0 / fs};
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double t = k / fs, w1 = 2 * M_PI * f1, w2 = 2 * M_PI * 23.0;
+    s.x[k] = 4.5 * std::sin(w1 * t) + 3.0 * std::sin(w2 * t + 1.0);
+    s.v[k] = 4.5 * w1 * std::cos(w1 * t) + 3.0 * w2 * std::cos(w2 * t + 1.0);
+  }
+  return s;
+}
+
 Eigen::VectorXd cvodes_force(const std::vector<double>& th, const SamplePath& p,
                              const SpencerCvodesOptions& o = spencer_cvodes_reference()) {
   Eigen::VectorXd F(p.outputs());
@@ -139,17 +156,10 @@ TEST_CASE("a step that overshoots z's invariant interval is projected back (r < 
   // beyond |z| = 1 with the wrong sign ż grows like z² and a state that
   // leaves [−1, 1] runs away. The exact dynamics never leave it (at z = ±1,
   // ż points inside while γ ≥ 0); a coarse step near a 2 m/s reversal did.
-  const std::vector<double> th{51.9, -0.795, 640.0, 2.73, 14.4, 6.8, 0.0, -71.0};
+  const std::vector<double>& th = kNegativeR;
   for (double f1 : {63.0, 71.0, 79.0}) {
     INFO("main component " << f1 << " Hz");
-    const double fs = 3000.0;
-    const Eigen::Index n = 3001;
-    Sine s{Eigen::VectorXd(n), Eigen::VectorXd(n), 1.0 / fs};
-    for (Eigen::Index k = 0; k < n; ++k) {
-      const double t = k / fs, w1 = 2 * M_PI * f1, w2 = 2 * M_PI * 23.0;
-      s.x[k] = 4.5 * std::sin(w1 * t) + 3.0 * std::sin(w2 * t + 1.0);
-      s.v[k] = 4.5 * w1 * std::cos(w1 * t) + 3.0 * w2 * std::cos(w2 * t + 1.0);
-    }
+    const Sine s = fast_reversals(f1);
     const SamplePath p = s.path();
     Eigen::VectorXd F(p.outputs()), J(p.outputs() * 8);
     spencer_family().simulate(th.data(), p, F.data(), nullptr);
@@ -165,6 +175,26 @@ TEST_CASE("a step that overshoots z's invariant interval is projected back (r < 
     spencer_family().simulate(th.data(), p, F.data(), J.data());  // the sensitivity path steps alike
     CHECK(max_abs(F - Fr) < 0.08 * max_abs(Fr));
     CHECK(rms(F - Fr) < 0.01 * max_abs(Fr));
+  }
+}
+
+TEST_CASE("with projected steps the explicit sensitivities still equal the automatic-differentiation ones") {
+  // The projection is part of the discrete model, so both Jacobians are its
+  // exact derivative: a projected z has none, on both paths alike.
+  SpencerIntegration jets;
+  jets.explicit_sensitivities = false;
+  const auto by_jets = make_spencer_family(jets);
+  const Sine s = fast_reversals(71.0);
+  const SamplePath p = s.path();
+  const Eigen::Index n = p.outputs();
+  Eigen::VectorXd F1(n), F2(n);
+  Eigen::MatrixXd J1(n, 8), J2(n, 8);
+  spencer_family().simulate(kNegativeR.data(), p, F1.data(), J1.data());
+  by_jets->simulate(kNegativeR.data(), p, F2.data(), J2.data());
+  CHECK(max_abs(F1 - F2) <= 1e-9 * max_abs(F2));
+  for (int j = 0; j < 8; ++j) {
+    INFO("parameter " << j);
+    CHECK(max_abs(J1.col(j) - J2.col(j)) <= 1e-9 * std::max(1.0, max_abs(J2.col(j))));
   }
 }
 

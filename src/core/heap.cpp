@@ -1,6 +1,15 @@
 #include "core/heap.h"
 
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+// The sanitizers bring allocators of their own.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define MRID_HEAP_REPLACED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define MRID_HEAP_REPLACED 1
+#endif
+#endif
+
+#if defined(__GLIBC__) && !defined(MRID_HEAP_REPLACED)
 #include <malloc.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -12,30 +21,35 @@
 namespace mrid {
 
 void prepare_heap() {
-#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+#if defined(__GLIBC__) && !defined(MRID_HEAP_REPLACED)
   // The fitter allocates and frees n-sized buffers on every Ceres evaluation;
   // glibc would mmap and unmap each one (page faults were ~20 % of a fit's
   // CPU). Keep freed memory in the heap instead.
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  // glibc before 2.35 refuses thresholds above 32 MiB (HEAP_MAX_SIZE / 2).
+  const bool wide = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;
+  if (!wide) mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
   // What is left are first touches: a campaign's fit and tables touch ~10 MB
   // of fresh heap, ~2 600 page faults of 4 KiB at ~6 µs each on the
   // paravirtualised machines mrid is measured on (~15 % of a batch
   // campaign's CPU; every batch worker is a fresh fork and faults them all
-  // again). So the heap grows 32 MiB at a time and the region is offered to
-  // transparent huge pages (one fault per 2 MiB where the kernel's THP mode
-  // is `madvise` or `always`; nothing changes where it is `never`) — what
-  // glibc's own glibc.malloc.hugetlb=1 tunable does, which only the
-  // environment can set.
+  // again). So the heap's first 32 MiB are offered to transparent huge
+  // pages (one fault per 2 MiB where the kernel's THP mode is `madvise` or
+  // `always`; nothing changes where it is `never`) — what glibc's own
+  // glibc.malloc.hugetlb=1 tunable does for all of the heap, which only the
+  // environment can set. The heap grows 32 MiB at a time beyond that, in 4 KiB
+  // pages (a campaign of the bench fixture's size touches ~10 MB).
   constexpr std::size_t kPad = std::size_t{32} << 20, kHuge = std::size_t{2} << 20;
   mallopt(M_TOP_PAD, static_cast<int>(kPad));
   // Threads allocate from this heap too, not from arenas of their own (each
-  // a fresh 64 MiB mapping faulted 4 KiB at a time).
+  // a fresh 64 MiB mapping faulted 4 KiB at a time). They then share one
+  // lock: --model auto on fixtures/real, 2 threads allocating in every
+  // evaluation, took the same time with it (5.9 s).
   mallopt(M_ARENA_MAX, 1);
   // A block larger than whatever the start-up left free in the heap makes
   // glibc extend the heap now; the block's whole 2 MiB pages are advised
   // and, freed, stay the heap's top, from which later allocations are cut.
-  void* block = std::malloc(kPad);
+  void* block = std::malloc(wide ? kPad : kPad - (std::size_t{1} << 20));  // below the threshold
   if (!block) return;
   const auto from = (reinterpret_cast<std::uintptr_t>(block) + kHuge - 1) & ~(kHuge - 1);
   const auto top = reinterpret_cast<std::uintptr_t>(sbrk(0));

@@ -52,7 +52,7 @@ struct ReportOptions {
   // traces again. Not owned.
   const FitRecord* record = nullptr;
   const TableSet* tables = nullptr;
-  const Campaign* campaign_data = nullptr;
+  const Campaign* campaign_data = nullptr;  // when set, `campaign` is not read
 };
 
 // Writes out_dir/report.html atomically. gnuplot runs on data files and a

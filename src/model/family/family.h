@@ -47,7 +47,8 @@ struct SamplePath {
   // (Family::simulate_model); nullptr for a constant current.
   const double* current_a = nullptr;
   // Threads simulate_model may split its Jacobian's columns over (a long
-  // record in a single run's fit: the cores would idle otherwise).
+  // record in a single run's fit: the cores would idle otherwise), and
+  // model_start_candidates its trials.
   int threads = 1;
   Eigen::Index outputs() const { return size - prelude; }
   double step_s(Eigen::Index k) const { return t_s ? t_s[k] - t_s[k - 1] : dt_s; }  // into sample k

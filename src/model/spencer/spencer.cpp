@@ -116,12 +116,15 @@ struct StepRule {
 // next 10 s from 2 % to 10.5 % of peak (20 000 N off for 20 ms; steps 10×
 // finer, or CVODES, stay within the interval there). So a step's z is
 // projected back onto the interval, which leaves every step that stays in it
-// untouched; a projected z does not depend on θ.
+// untouched; a projected z does not depend on θ. Below r = −1 (γ < 0) the
+// interval is not invariant and nothing is projected: the force may jump
+// where a trial step takes r across −1 on a step that overshoots (no fit
+// ends there: z then grows without bound on every loading reversal).
 inline bool z_bounded(const double* p) { return p[kR] >= -1.0; }
 
 template <class T>
 bool project_z(T& z) {
-  if (std::abs(value_of(z)) <= 1.0) return false;
+  if (!(std::abs(value_of(z)) > 1.0)) return false;  // NaN stays NaN
   z = T(value_of(z) > 0 ? 1.0 : -1.0);
   return true;
 }
