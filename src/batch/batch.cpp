@@ -526,8 +526,9 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
 // An up-to-date campaign under --report all: its report redrawn from its fit.json.
 void redraw_report(const BatchCampaign& bc, const fs::path& out_dir, const std::string& inputs,
                    const nlohmann::json& config, CampaignOutcome& c, const BatchOptions& o) {
-  const CampaignSettings effective = merge_settings(o.settings, load_campaign(bc.source));
-  draw_report(bc, out_dir, effective, o);
+  const Campaign campaign = load_campaign(bc.source);
+  const CampaignSettings effective = merge_settings(o.settings, campaign);
+  draw_report(bc, out_dir, effective, o, nullptr, nullptr, &campaign);
   c.report_drawn = c.has_report = true;
   const auto stamp = read_stamp(out_dir / kBatchStampName);
   write_stamp(out_dir, inputs, config, c, stamp ? (*stamp)["result"].value("tables", true) : true, o);
