@@ -7,6 +7,8 @@
 #include "cli_support.h"
 #include "fit/fit_json.h"
 #include "report/truth_compare.h"
+#include "synthetic/family_synth.h"
+#include <cmath>
 
 using namespace mrid;
 using namespace mrid::testing;
@@ -104,4 +106,57 @@ TEST_CASE("mrid compare scores a fit against truth and can gate on it") {
   CHECK(ok.exit_code == 0);
   CHECK_THAT(ok.out, Catch::Contains("worst"));
   CHECK(run_mrid(cmp + " --max-loop-error 0.000001").exit_code == 5);
+}
+
+TEST_CASE("mrid compare scores a family's fit against its synthetic truth") {
+  TempDir dir;
+  REQUIRE(run_mrid("synth --model tanh --currents 0 0.5 1 -o " + quoted(dir.path())).exit_code == 0);
+  const auto fit = run_mrid("fit " + quoted(dir / "tanh") + " --model tanh -o " + quoted(dir / "fit") +
+                            " --no-report -q");
+  INFO(fit.err);
+  REQUIRE(fit.exit_code == 0);
+  const std::string cmp = "compare " + quoted(dir / "fit" / "fit.json") + " " + quoted(dir / "tanh" / "truth.json");
+  // Bench noise (3 N white, 2 N hum) on a ~300 N loop: a few hundredths of a
+  // percent of peak (measured 0.02–0.07 %); 0.5 % is the bar.
+  const auto ok = run_mrid(cmp + " --max-loop-error 0.5");
+  INFO(ok.out << ok.err);
+  CHECK(ok.exit_code == 0);
+  CHECK_THAT(ok.out, Catch::Contains("  0.500 "));
+  CHECK(run_mrid(cmp + " --max-loop-error 0.000001").exit_code == 5);
+  // Before, a family fit.json compared no runs and printed a worst of 0.
+  const Fidelity f = compare_with_truth(read_fit_json(dir / "fit" / "fit.json"), read_truth_json(dir / "tanh" / "truth.json"));
+  CHECK(f.runs.size() == 3);
+  CHECK(f.worst_joint_loop_error > 0.0);
+  CHECK(f.worst_joint_loop_error < 0.005);
+}
+
+TEST_CASE("compare's loop error of a family model is exact for a force offset") {
+  // A model that differs from the truth by a constant force ΔF has a loop
+  // error of exactly ΔF / peak |F_truth| (RMS of a constant).
+  const Family& family = *find_family("tanh");
+  const FamilyModel truth = default_family_truth(family);
+  FitRecord fit;
+  fit.stroke = {4.0, 4.0};
+  fit.family = FamilyFitSummary{};
+  fit.family->family = &family;
+  fit.family->joint.model = truth;
+  const int f0 = family.index_of("f0");
+  REQUIRE(f0 >= 0);
+  fit.family->joint.model.coefficients[static_cast<std::size_t>(f0)][0] += 10.0;
+  std::vector<TruthRun> runs;
+  for (double I : {0.0, 1.0}) {
+    FamilyRunFit r;
+    r.current_a = I;
+    r.value = truth.at(I);
+    fit.family->runs.push_back(r);
+    runs.push_back({I, {}, &family, truth.at(I)});
+  }
+  const Fidelity f = compare_with_truth(fit, runs);
+  REQUIRE(f.runs.size() == 2);
+  for (const RunFidelity& r : f.runs) {
+    const double peak = family_steady_loop(family, truth.at(r.current_a), fit.stroke, 4000).cwiseAbs().maxCoeff();
+    CHECK(r.run_loop_error == Approx(0.0).margin(1e-12));
+    CHECK(r.joint_loop_error == Approx(10.0 / peak).epsilon(1e-9));
+    CHECK(std::isnan(r.k0_error));
+  }
 }

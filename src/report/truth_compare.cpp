@@ -21,27 +21,55 @@ CurrentModel truth_current_model(const SynthTruth& truth) {
   return m;
 }
 
-std::vector<TruthRun> read_truth_json(const std::filesystem::path& file) {
+namespace {
+
+nlohmann::json parse_json_file(const std::filesystem::path& file) {
   std::ifstream in(file);
   if (!in) throw Error(file.string() + ": cannot open truth file");
-  nlohmann::json j;
   try {
-    j = nlohmann::json::parse(in);
+    return nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& e) {
     throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
   }
+}
+
+TruthRun thesis_truth_run(const nlohmann::json& r) {
+  return {r.at("current_a").get<double>(),
+          {r.at("gamma").get<double>(), r.at("beta").get<double>(), r.at("A").get<double>(),
+           r.at("c0").get<double>(), r.at("k0").get<double>(), r.at("alpha").get<double>(),
+           r.at("f0").get<double>(), r.at("n").get<double>()},
+          nullptr,
+          {}};
+}
+
+TruthRun family_truth_run(const Family& family, const nlohmann::json& r) {
+  TruthRun t;
+  t.current_a = r.at("current_a").get<double>();
+  t.family = &family;
+  for (const ParameterSpec& p : family.parameters()) t.theta.push_back(r.at("params").at(p.name).get<double>());
+  return t;
+}
+
+constexpr int kLoopSamples = 4000;  // per cycle, both loops at the same phases
+
+}  // namespace
+
+std::vector<TruthRun> read_truth_json(const std::filesystem::path& file) {
+  const nlohmann::json j = parse_json_file(file);
   if (!j.contains("runs") || !j["runs"].is_array())
     throw Error(file.string() + ": missing array 'runs'");
+  const Family* family = nullptr;
+  if (j.contains("model_family")) {
+    const std::string name = j["model_family"].is_string() ? j["model_family"].get<std::string>() : "";
+    family = find_family(name);
+    if (!family) throw Error(file.string() + ": model_family '" + name + "' is not one of " + family_names());
+  }
   std::vector<TruthRun> out;
-  for (const auto& r : j["runs"]) {
+  for (std::size_t i = 0; i < j["runs"].size(); ++i) {
     try {
-      out.push_back({r.at("current_a").get<double>(),
-                     {r.at("gamma").get<double>(), r.at("beta").get<double>(),
-                      r.at("A").get<double>(), r.at("c0").get<double>(), r.at("k0").get<double>(),
-                      r.at("alpha").get<double>(), r.at("f0").get<double>(),
-                      r.at("n").get<double>()}});
+      out.push_back(family ? family_truth_run(*family, j["runs"][i]) : thesis_truth_run(j["runs"][i]));
     } catch (const nlohmann::json::exception& e) {
-      throw Error(file.string() + ": run entry incomplete (" + e.what() + ")");
+      throw Error(file.string() + ": runs[" + std::to_string(i) + "] incomplete (" + e.what() + ")");
     }
   }
   return out;
@@ -49,34 +77,98 @@ std::vector<TruthRun> read_truth_json(const std::filesystem::path& file) {
 
 double loop_error_fraction(const BoucWenParams& truth, const BoucWenParams& model,
                            const Stroke& stroke) {
-  const SteadyLoop a = steady_state_loop(truth, stroke, 4000);
-  const SteadyLoop b = steady_state_loop(model, stroke, 4000);
+  const SteadyLoop a = steady_state_loop(truth, stroke, kLoopSamples);
+  const SteadyLoop b = steady_state_loop(model, stroke, kLoopSamples);
   const double rms = std::sqrt((a.force_n - b.force_n).squaredNorm() / a.force_n.size());
   return rms / a.force_n.cwiseAbs().maxCoeff();
 }
 
+Eigen::VectorXd family_steady_loop(const Family& family, const std::vector<double>& theta, const Stroke& stroke,
+                                   int samples_per_cycle) {
+  constexpr int kCycles = 10;  // from rest: the Bouc-Wen state saturates within one
+  const Eigen::Index n = static_cast<Eigen::Index>(kCycles + 1) * samples_per_cycle;
+  const double w = 2 * M_PI * stroke.frequency_hz;
+  Eigen::VectorXd x(n), v(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double phase = 2 * M_PI * static_cast<double>(k % samples_per_cycle) / samples_per_cycle;
+    x[k] = stroke.amplitude_mm * std::sin(phase);
+    v[k] = stroke.amplitude_mm * w * std::cos(phase);
+  }
+  const double dt = 1.0 / (stroke.frequency_hz * samples_per_cycle);
+  return simulate_force(family, theta, {x.data(), v.data(), n, n - samples_per_cycle, dt});
+}
+
+namespace {
+
+// Loops of one current: truth, per-run model, joint model.
+struct Loops {
+  Eigen::VectorXd truth, run, joint;
+};
+
+double rms_fraction(const Eigen::VectorXd& truth, const Eigen::VectorXd& model) {
+  return std::sqrt((truth - model).squaredNorm() / static_cast<double>(truth.size())) / truth.cwiseAbs().maxCoeff();
+}
+
+Eigen::VectorXd truth_loop(const TruthRun& t, const Stroke& stroke) {
+  return t.family ? family_steady_loop(*t.family, t.theta, stroke, kLoopSamples)
+                  : steady_state_loop(t.params, stroke, kLoopSamples).force_n;
+}
+
+const TruthRun& truth_at(const std::vector<TruthRun>& truth, double current_a) {
+  const TruthRun* t = nullptr;
+  for (const TruthRun& c : truth)
+    if (std::abs(c.current_a - current_a) < 1e-6) t = &c;
+  if (!t) throw Error("no truth for current " + std::to_string(current_a) + " A");
+  return *t;
+}
+
+void add(Fidelity& f, RunFidelity rf) {
+  f.worst_run_loop_error = std::max(f.worst_run_loop_error, rf.run_loop_error);
+  f.worst_joint_loop_error = std::max(f.worst_joint_loop_error, rf.joint_loop_error);
+  if (std::isfinite(rf.k0_error)) f.worst_abs_k0_error = std::max(f.worst_abs_k0_error, std::abs(rf.k0_error));
+  if (std::isfinite(rf.amplitude_error))
+    f.worst_abs_amplitude_error = std::max(f.worst_abs_amplitude_error, std::abs(rf.amplitude_error));
+  f.runs.push_back(rf);
+}
+
+Fidelity compare_family_fit(const FamilyFitSummary& fit, const Stroke& campaign_stroke,
+                            const std::vector<TruthRun>& truth) {
+  Fidelity f;
+  const Family& family = *fit.family;
+  for (const FamilyRunFit& r : fit.runs) {
+    const TruthRun& t = truth_at(truth, r.current_a);
+    const Stroke stroke = r.stroke.frequency_hz > 0 ? r.stroke : campaign_stroke;
+    const Eigen::VectorXd loop = truth_loop(t, stroke);
+    RunFidelity rf{r.current_a, rms_fraction(loop, family_steady_loop(family, r.value, stroke, kLoopSamples)),
+                   rms_fraction(loop, family_steady_loop(family, fit.joint.model.at(r.current_a), stroke,
+                                                         kLoopSamples)),
+                   NAN, NAN};
+    add(f, rf);
+  }
+  return f;
+}
+
+}  // namespace
+
 Fidelity compare_with_truth(const FitRecord& fit, const std::vector<TruthRun>& truth) {
+  if (fit.family) return compare_family_fit(*fit.family, fit.stroke, truth);
   Fidelity f;
   const CurrentModel& m = fit.summary.joint.model;
   for (const RunFit& r : fit.summary.runs) {
-    const TruthRun* t = nullptr;
-    for (const TruthRun& c : truth)
-      if (std::abs(c.current_a - r.current_a) < 1e-6) t = &c;
-    if (!t) throw Error("no truth for current " + std::to_string(r.current_a) + " A");
-    RunFidelity rf;
-    rf.current_a = r.current_a;
-    rf.run_loop_error = loop_error_fraction(t->params, r.params.value, fit.stroke);
+    const TruthRun& t = truth_at(truth, r.current_a);
     const BoucWenParams joint = m.at(r.current_a);
-    rf.joint_loop_error = loop_error_fraction(t->params, joint, fit.stroke);
-    rf.k0_error = joint.k0 - t->params.k0;
-    rf.amplitude_error =
-        hysteretic_force_amplitude(joint) / hysteretic_force_amplitude(t->params) - 1.0;
-    f.worst_run_loop_error = std::max(f.worst_run_loop_error, rf.run_loop_error);
-    f.worst_joint_loop_error = std::max(f.worst_joint_loop_error, rf.joint_loop_error);
-    f.worst_abs_k0_error = std::max(f.worst_abs_k0_error, std::abs(rf.k0_error));
-    f.worst_abs_amplitude_error =
-        std::max(f.worst_abs_amplitude_error, std::abs(rf.amplitude_error));
-    f.runs.push_back(rf);
+    RunFidelity rf{r.current_a, NAN, NAN, NAN, NAN};
+    if (!t.family) {
+      rf.run_loop_error = loop_error_fraction(t.params, r.params.value, fit.stroke);
+      rf.joint_loop_error = loop_error_fraction(t.params, joint, fit.stroke);
+      rf.k0_error = joint.k0 - t.params.k0;
+      rf.amplitude_error = hysteretic_force_amplitude(joint) / hysteretic_force_amplitude(t.params) - 1.0;
+    } else {
+      const Eigen::VectorXd loop = truth_loop(t, fit.stroke);
+      rf.run_loop_error = rms_fraction(loop, steady_state_loop(r.params.value, fit.stroke, kLoopSamples).force_n);
+      rf.joint_loop_error = rms_fraction(loop, steady_state_loop(joint, fit.stroke, kLoopSamples).force_n);
+    }
+    add(f, rf);
   }
   return f;
 }
@@ -87,16 +179,25 @@ std::string Fidelity::Report() const {
   std::snprintf(line, sizeof line, "%7s %14s %14s %14s %14s\n", "I [A]", "run loop err%",
                 "joint loop %", "k0 err N/mm", "ampl. err %");
   o << line;
+  const bool thesis = !runs.empty() && std::isfinite(runs.front().k0_error);
+  auto cell = [](double v) {
+    char c[32];
+    if (std::isfinite(v))
+      std::snprintf(c, sizeof c, "%14.4f", v);
+    else
+      std::snprintf(c, sizeof c, "%14s", "-");
+    return std::string(c);
+  };
   for (const RunFidelity& r : runs) {
-    std::snprintf(line, sizeof line, "%7.3f %14.4f %14.4f %14.4f %14.4f\n", r.current_a,
-                  100 * r.run_loop_error, 100 * r.joint_loop_error, r.k0_error,
-                  100 * r.amplitude_error);
-    o << line;
+    std::snprintf(line, sizeof line, "%7.3f %14.4f %14.4f", r.current_a, 100 * r.run_loop_error,
+                  100 * r.joint_loop_error);
+    o << line << " " << cell(r.k0_error) << " " << cell(100 * r.amplitude_error) << "\n";
   }
-  std::snprintf(line, sizeof line, "%7s %14.4f %14.4f %14.4f %14.4f\n", "worst",
-                100 * worst_run_loop_error, 100 * worst_joint_loop_error, worst_abs_k0_error,
-                100 * worst_abs_amplitude_error);
-  o << line;
+  std::snprintf(line, sizeof line, "%7s %14.4f %14.4f", "worst", 100 * worst_run_loop_error,
+                100 * worst_joint_loop_error);
+  o << line << " " << cell(thesis ? worst_abs_k0_error : NAN) << " "
+    << cell(thesis ? 100 * worst_abs_amplitude_error : NAN) << "\n";
+  if (runs.empty()) o << "(no runs to compare)\n";
   return o.str();
 }
 

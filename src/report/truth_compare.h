@@ -8,13 +8,19 @@
 #include <vector>
 
 #include "fit/fit_json.h"
+#include "model/family/family.h"
 #include "model/synth.h"
 
 namespace mrid {
 
+// One run's truth: the thesis model's parameters (truth.json of the bench
+// fixtures), or a family's (`mrid synth --model NAME`: `family` set, θ in
+// its parameter order).
 struct TruthRun {
   double current_a = 0.0;
   BoucWenParams params;
+  const Family* family = nullptr;
+  std::vector<double> theta;
 };
 
 // `truth` as a current-dependent model: what a perfect joint fit of a
@@ -28,10 +34,17 @@ std::vector<TruthRun> read_truth_json(const std::filesystem::path& file);
 double loop_error_fraction(const BoucWenParams& truth, const BoucWenParams& model,
                            const Stroke& stroke);
 
+// The steady loop of a family's model under `stroke`, at the phases of
+// steady_state_loop (k/samples of a cycle, from x = 0 rising): the force
+// after 10 cycles from rest.
+Eigen::VectorXd family_steady_loop(const Family& family, const std::vector<double>& theta, const Stroke& stroke,
+                                   int samples_per_cycle);
+
 struct RunFidelity {
   double current_a = 0.0;
   double run_loop_error = 0.0;    // per-run model vs truth (fraction of peak)
   double joint_loop_error = 0.0;  // joint model at this current vs truth
+  // Thesis-model fits against a thesis truth only (NaN otherwise):
   double k0_error = 0.0;          // joint k0(I) − truth [N/mm]
   double amplitude_error = 0.0;   // joint α·z_sat relative to truth's (fraction)
 };
@@ -44,7 +57,8 @@ struct Fidelity {
 };
 
 // Matches runs by current (within 1e-6 A); throws mrid::Error if a fitted
-// current has no truth.
+// current has no truth. Any fit (the thesis model's or a family's) against
+// any truth: each loop under its own model, at the run's stroke.
 Fidelity compare_with_truth(const FitRecord& fit, const std::vector<TruthRun>& truth);
 
 }  // namespace mrid
