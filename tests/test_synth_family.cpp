@@ -89,5 +89,20 @@ TEST_CASE("model auto picks the family a synthetic campaign was made with") {
     REQUIRE(r.family);
     CHECK(r.family->family == f);
     CHECK(r.selection->scores.size() == model_families().size());
+    // The degree search (fit/degree_search.h) lowers degrees the data do not
+    // need, never below what the truth's loops need: α varies by 30 % over
+    // the currents, and the joint model of the chosen degrees still meets
+    // the 0.5 %-of-peak target against the truth's steady loops.
+    REQUIRE(r.selection->degrees);
+    const DegreeSearch& d = *r.selection->degrees;
+    CHECK(d.chosen.at("alpha") >= 1);
+    CHECK(d.cv_nrmse <= 1.01 * d.start_cv_nrmse);
+    const FamilyModel truth = default_family_truth(*f);
+    for (const FamilyRunFit& run : r.family->runs) {
+      const Eigen::VectorXd loop_truth = steady_loop(*f, truth.at(run.current_a));
+      const Eigen::VectorXd loop_joint = steady_loop(*f, r.family->joint.model.at(run.current_a));
+      INFO("I = " << run.current_a);
+      CHECK((loop_joint - loop_truth).cwiseAbs().maxCoeff() < 0.005 * loop_truth.cwiseAbs().maxCoeff());
+    }
   }
 }

@@ -363,6 +363,66 @@ FamilyFitSummary read_family(const Reader& rd, const json& j) {
   return s;
 }
 
+json degree_search_json(const DegreeSearch& d) {
+  json trials = json::array();
+  for (const DegreeTrial& t : d.trials) {
+    json e = {{"round", t.round}, {"parameter", t.parameter}, {"degree", t.degree},
+              {"joint_coefficients", t.coefficients}, {"cv_nrmse_mean", number(t.cv_nrmse)},
+              {"cv_nrmse_worst", number(t.cv_nrmse_worst)}, {"accepted", t.accepted}};
+    if (!t.error.empty()) e["error"] = t.error;
+    trials.push_back(e);
+  }
+  return {{"rule", "greedy: each round lowers one parameter's degree by one or to 0; the lowest mean "
+                   "held-out NRMSE is kept when within 1 % of the best layout so far"},
+          {"start", d.start}, {"chosen", d.chosen}, {"fixed_by_user", d.fixed},
+          {"start_joint_coefficients", d.start_coefficients}, {"joint_coefficients", d.coefficients},
+          {"start_cv_nrmse_mean", number(d.start_cv_nrmse)}, {"start_cv_nrmse_worst", number(d.start_cv_nrmse_worst)},
+          {"cv_nrmse_mean", number(d.cv_nrmse)}, {"cv_nrmse_worst", number(d.cv_nrmse_worst)},
+          {"trials", trials}, {"seconds", d.seconds}};
+}
+
+std::map<std::string, int> degree_map(const Reader& rd, const json& j, const std::string& key, const std::string& where) {
+  const json& m = rd.at(j, key, where);
+  if (!m.is_object()) throw Error(rd.file + ": key '" + where + key + "' is not an object");
+  std::map<std::string, int> out;
+  for (const auto& [name, v] : m.items()) {
+    if (!v.is_number_integer()) throw Error(rd.file + ": key '" + where + key + "." + name + "' is not an integer");
+    out[name] = v.get<int>();
+  }
+  return out;
+}
+
+DegreeSearch degree_search_from_json(const Reader& rd, const json& j) {
+  const std::string where = "model_selection.degrees.";
+  DegreeSearch d;
+  d.start = degree_map(rd, j, "start", where);
+  d.chosen = degree_map(rd, j, "chosen", where);
+  if (j.contains("fixed_by_user")) d.fixed = j["fixed_by_user"].get<std::vector<std::string>>();
+  d.start_coefficients = j.value("start_joint_coefficients", 0);
+  d.coefficients = j.value("joint_coefficients", 0);
+  d.start_cv_nrmse = rd.num(j, "start_cv_nrmse_mean", where);
+  d.start_cv_nrmse_worst = rd.num(j, "start_cv_nrmse_worst", where);
+  d.cv_nrmse = rd.num(j, "cv_nrmse_mean", where);
+  d.cv_nrmse_worst = rd.num(j, "cv_nrmse_worst", where);
+  d.seconds = j.value("seconds", 0.0);
+  if (j.contains("trials") && j["trials"].is_array())
+    for (std::size_t i = 0; i < j["trials"].size(); ++i) {
+      const json& e = j["trials"][i];
+      const std::string w = where + "trials[" + std::to_string(i) + "].";
+      DegreeTrial t;
+      t.round = e.value("round", 0);
+      t.parameter = rd.at(e, "parameter", w).get<std::string>();
+      t.degree = e.value("degree", 0);
+      t.coefficients = e.value("joint_coefficients", 0);
+      t.cv_nrmse = rd.num(e, "cv_nrmse_mean", w);
+      t.cv_nrmse_worst = rd.num(e, "cv_nrmse_worst", w);
+      t.accepted = e.value("accepted", false);
+      t.error = e.value("error", "");
+      d.trials.push_back(std::move(t));
+    }
+  return d;
+}
+
 json selection_json(const ModelSelection& m) {
   json scores = json::array();
   for (const FamilyScore& s : m.scores) {
@@ -373,8 +433,10 @@ json selection_json(const ModelSelection& m) {
     if (!s.error.empty()) j["error"] = s.error;
     scores.push_back(j);
   }
-  return {{"method", m.method}, {"folds", m.folds}, {"families", scores}, {"chosen", m.chosen},
-          {"rule", "lowest mean held-out NRMSE; within 1 % of it, the fewest joint coefficients"}};
+  json j = {{"method", m.method}, {"folds", m.folds}, {"families", scores}, {"chosen", m.chosen},
+            {"rule", "lowest mean held-out NRMSE; within 1 % of it, the fewest joint coefficients"}};
+  if (m.degrees) j["degrees"] = degree_search_json(*m.degrees);
+  return j;
 }
 
 ModelSelection selection_from_json(const Reader& rd, const json& j) {
@@ -399,6 +461,7 @@ ModelSelection selection_from_json(const Reader& rd, const json& j) {
       s.error = f.value("error", "");
       m.scores.push_back(std::move(s));
     }
+  if (j.contains("degrees")) m.degrees = degree_search_from_json(rd, j["degrees"]);  // absent in older fit.json files
   return m;
 }
 

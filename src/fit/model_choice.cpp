@@ -8,6 +8,7 @@
 
 #include "core/parallel.h"
 #include "core/error.h"
+#include "fit/folds.h"
 #include "fit/pipeline.h"
 #include "fit/validate.h"
 
@@ -15,82 +16,14 @@ namespace mrid {
 
 namespace {
 
-struct Fold {
-  std::vector<ConditionedRun> train;  // fitted
-  std::vector<ConditionedRun> test;   // predicted, scored over their span
-  std::vector<std::size_t> train_index;  // into the campaign's runs (stroke folds)
-};
-
-// Leave one stroke out: a fold per distinct stroke.
-std::vector<Fold> stroke_folds(const std::vector<ConditionedRun>& runs) {
-  std::vector<Fold> folds;
-  for (const Stroke& s : distinct_strokes(runs)) {
-    Fold f;
-    for (std::size_t i = 0; i < runs.size(); ++i) {
-      const bool held = same_stroke({runs[i].stroke_frequency_hz, runs[i].stroke_amplitude_mm}, s);
-      (held ? f.test : f.train).push_back(runs[i]);
-      if (!held) f.train_index.push_back(i);
-    }
-    folds.push_back(std::move(f));
-  }
-  return folds;
-}
-
-// Held-out cycles: every run's span split into a first half (fitted) and the
-// rest (predicted).
-Fold cycle_fold(const std::vector<ConditionedRun>& runs) {
-  Fold f;
-  for (const ConditionedRun& r : runs) {
-    ConditionedRun train = r, test = r;
-    const Eigen::Index cycles = std::max(1, r.span.cycles);
-    const Eigen::Index per = r.span.count / cycles;
-    const Eigen::Index keep = r.span.cycles >= 2 ? (cycles / 2) * per : r.span.count / 2;
-    train.span = {r.span.first, keep, r.span.cycles >= 2 ? static_cast<int>(cycles / 2) : 0};
-    test.span = {r.span.first + keep, r.span.count - keep,
-                 r.span.cycles >= 2 ? static_cast<int>(cycles - cycles / 2) : 0};
-    f.train.push_back(std::move(train));
-    f.test.push_back(std::move(test));
-  }
-  return f;
-}
-
-// A fold's fit only scores the family: it stops at Ceres's default relative
-// cost change, 1e-6 (the campaign's own fits go on to 1e-10). On the real
-// campaign, the last 14 of a Spencer joint fit's 26 iterations lowered its
-// cost by 3.5e-5 in all, sliding along the directions the data barely see.
-constexpr double kFoldFunctionTolerance = 1e-6;
-
-struct FoldResult {
-  FamilyModel model;  // the fold's joint model
-  std::vector<double> nrmse;
-  bool converged = false;
-  double seconds = 0.0;
-};
-
-// The joint model fitted to the fold's training runs (started from their
-// per-run fits, or the nested family's joint model of the same fold)
-// predicting its test runs.
+// The fold's per-run fits (fitted here for held-out cycles) and its joint
+// model, scored on the held-out runs.
 FoldResult run_fold(const Family& family, const Fold& fold, const std::vector<FamilyRunFit>& run_fits,
                     const FamilyFitOptions& o, const FamilyModel* nested_joint) {
-  FamilyFitOptions single = o;
-  single.threads = 1;
-  single.function_tolerance = kFoldFunctionTolerance;
-  std::vector<FamilyRunFit> train_fits;
-  bool converged = true;
-  if (!fold.train_index.empty()) {
-    for (std::size_t i : fold.train_index) train_fits.push_back(run_fits[i]);
-  } else {
-    for (const ConditionedRun& r : fold.train) {
-      train_fits.push_back(fit_family_run(family, r, single));
-      converged = converged && train_fits.back().converged;
-    }
-  }
-  const FamilyJointFit joint = fit_family_joint_stage(family, fold.train, train_fits, single, nested_joint);
-  FoldResult r;
-  r.seconds = joint.seconds;
-  r.converged = converged && joint.converged;
-  r.model = joint.model;
-  for (const ConditionedRun& t : fold.test) r.nrmse.push_back(validate_run(joint.model, t).scores.nrmse);
+  bool runs_converged = true;
+  std::vector<FamilyRunFit> train = fold_train_fits(family, fold, run_fits, o, runs_converged);
+  FoldResult r = fit_fold(family, fold, std::move(train), o, nested_joint);
+  r.converged = r.converged && runs_converged;
   return r;
 }
 
@@ -104,10 +37,35 @@ std::vector<std::size_t> longest_first(std::size_t count, Cost&& cost) {
   return order;
 }
 
-double mean(const std::vector<double>& v) {
-  double s = 0.0;
-  for (double x : v) s += x;
-  return v.empty() ? NAN : s / static_cast<double>(v.size());
+std::string layout_text(const std::map<std::string, int>& layout, const Family& family) {
+  std::string t;
+  for (const ParameterSpec& p : family.parameters())
+    if (layout.count(p.name) && layout.at(p.name) > 0) t += (t.empty() ? "" : " ") + p.name + "=" + std::to_string(layout.at(p.name));
+  return t.empty() ? "none" : t;
+}
+
+std::string degree_report(const DegreeSearch& d, const std::string& chosen) {
+  const Family* family = find_family(chosen);
+  std::ostringstream o;
+  char line[256];
+  std::snprintf(line, sizeof line, "degrees in I of %s by the same cross-validation (%zu trials, %.2f s):\n",
+                chosen.c_str(), d.trials.size(), d.seconds);
+  o << line;
+  std::snprintf(line, sizeof line, "  start   %-40s %3d coeffs  cv %.3f %%, worst %.3f %%\n",
+                layout_text(d.start, *family).c_str(), d.start_coefficients, 100 * d.start_cv_nrmse,
+                100 * d.start_cv_nrmse_worst);
+  o << line;
+  for (const DegreeTrial& t : d.trials)
+    if (t.accepted) {
+      std::snprintf(line, sizeof line, "  round %d: %s -> %d%*s cv %.3f %%, worst %.3f %%\n", t.round,
+                    t.parameter.c_str(), t.degree, static_cast<int>(std::max<std::size_t>(1, 30 - t.parameter.size())),
+                    "", 100 * t.cv_nrmse, 100 * t.cv_nrmse_worst);
+      o << line;
+    }
+  std::snprintf(line, sizeof line, "  chosen  %-40s %3d coeffs  cv %.3f %%, worst %.3f %%\n",
+                layout_text(d.chosen, *family).c_str(), d.coefficients, 100 * d.cv_nrmse, 100 * d.cv_nrmse_worst);
+  o << line;
+  return o.str();
 }
 
 }  // namespace
@@ -228,8 +186,8 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
     s.fit_rmse_n = fits[k].joint.rmse_n;
     std::vector<double> per_run;
     for (const auto& r : fits[k].runs) per_run.push_back(r.nrmse);
-    s.fit_nrmse = mean(per_run);
-    s.cv_nrmse = mean(held);
+    s.fit_nrmse = mean_of(per_run);
+    s.cv_nrmse = mean_of(held);
     s.cv_nrmse_worst = held.empty() ? NAN : *std::max_element(held.begin(), held.end());
     s.converged = converged;
     if (!std::isfinite(s.cv_nrmse) && s.error.empty()) s.error = "cross-validation gave no finite score";
@@ -243,6 +201,14 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
     if (s.error.empty() && s.cv_nrmse <= 1.01 * best->cv_nrmse && s.coefficients < chosen->coefficients)
       chosen = &s;
   sel.chosen = chosen->family;
+  const std::size_t c = static_cast<std::size_t>(chosen - sel.scores.data());
+  std::vector<FoldResult> chosen_folds(results.begin() + static_cast<std::ptrdiff_t>(c * n_folds),
+                                       results.begin() + static_cast<std::ptrdiff_t>((c + 1) * n_folds));
+  const auto inner = nested_index(c);
+  sel.degrees = search_degrees(*families[c], folds, chosen_folds, currents_of(runs), o);
+  if (sel.degrees->changed())
+    fits[c].joint = fit_family_joint_stage(*families[c], runs, fits[c].runs, with_degrees(o, sel.degrees->chosen),
+                                           inner ? &fits[*inner].joint.model : nullptr);
   return sel;
 }
 
@@ -264,6 +230,7 @@ std::string ModelSelection::BriefReport() const {
                   s.family == chosen ? "  <- chosen" : "");
     o << line;
   }
+  if (degrees) o << degree_report(*degrees, chosen);
   return o.str();
 }
 

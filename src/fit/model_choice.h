@@ -10,9 +10,11 @@
 // start from the model's rest state at the record's first sample (as
 // `mrid validate`) and are scored as NRMSE over the held-out window.
 #pragma once
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "fit/degree_search.h"
 #include "fit/family_fit.h"
 
 namespace mrid {
@@ -35,6 +37,10 @@ struct ModelSelection {
   int folds = 0;
   std::vector<FamilyScore> scores;  // in registry order
   std::string chosen;
+  // The chosen family's polynomial degrees in I, searched by the same
+  // cross-validation (fit/degree_search.h); the family's fit in `fits` is
+  // then the joint model of the chosen degrees.
+  std::optional<DegreeSearch> degrees;
   std::string BriefReport() const;
 };
 
@@ -42,7 +48,9 @@ struct ModelSelection {
 // family's full fit in registry order (the thesis model's through the generic
 // fitter; callers refit it with its own when it is chosen). The choice: the
 // lowest cv_nrmse; a family within 1 % (relative) of it with fewer joint
-// coefficients is preferred — the data cannot tell them apart.
+// coefficients is preferred — the data cannot tell them apart. Then the
+// chosen family's degrees are searched (fit/degree_search.h) and its joint
+// model refitted with them.
 ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const FamilyFitOptions& options,
                             std::vector<FamilyFitSummary>& fits);
 

@@ -287,7 +287,11 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
     r.selection = choose_model(runs, family_options, fits);
     const auto& families = model_families();
     for (std::size_t k = 0; k < families.size(); ++k)
-      if (families[k]->name() == r.selection->chosen && families[k] != &boucwen_family()) r.family = fits[k];
+      // The thesis model's own fitter has its fixed degrees: with others
+      // chosen, the boucwen family's fit is kept.
+      if (families[k]->name() == r.selection->chosen &&
+          (families[k] != &boucwen_family() || r.selection->degrees->changed()))
+        r.family = fits[k];
     if (r.family) {
       relative_names(*r.family, campaign.source);
       return r;

@@ -399,6 +399,40 @@ void table_section(std::ostream& o, const Page& p) {
     << figure(p, kTableFigures[3], "inverse table I(v, F), decelerating (a ≤ 0)") << "</div>\n";
 }
 
+std::string comma_list(const std::vector<std::string>& names) {
+  std::string t;
+  for (const std::string& n : names) t += (t.empty() ? "" : ", ") + n;
+  return t;
+}
+
+std::string layout_cell(const std::map<std::string, int>& layout) {
+  std::string t;
+  for (const auto& [name, degree] : layout)
+    if (degree > 0) t += (t.empty() ? "" : ", ") + name + " " + std::to_string(degree);
+  return t.empty() ? "all constant" : html_escape(t);
+}
+
+void degree_section(std::ostream& o, const DegreeSearch& d, const std::string& family) {
+  o << "<p>Degrees in I of " << html_escape(family)
+    << "'s polynomials, by the same cross-validation: each round lowers one parameter's degree by one "
+       "or to 0 and keeps the lowest mean held-out NRMSE when it is within 1 % of the best so far ("
+    << d.trials.size() << " trials, " << fmt("%.2f", d.seconds) << " s"
+    << (d.fixed.empty() ? std::string() : "; set by the user, not searched: " + html_escape(comma_list(d.fixed)))
+    << ").</p>\n<div class=\"scroll\"><table>\n<tr><th class=\"l\">step</th><th class=\"l\">degrees (others 0)</th>"
+       "<th>joint coefficients</th><th>held-out NRMSE [%] (mean)</th><th>held-out NRMSE [%] (worst)</th></tr>\n";
+  auto row = [&](const std::string& step, const std::string& layout, int coefficients, double mean, double worst) {
+    o << "<tr><td class=\"l\">" << step << "</td><td class=\"l\">" << layout << "</td><td>" << coefficients
+      << "</td><td>" << fmt("%.3f", 100 * mean) << "</td><td>" << fmt("%.3f", 100 * worst) << "</td></tr>\n";
+  };
+  row("start (the family's)", layout_cell(d.start), d.start_coefficients, d.start_cv_nrmse, d.start_cv_nrmse_worst);
+  for (const DegreeTrial& t : d.trials)
+    if (t.accepted)
+      row("round " + std::to_string(t.round), html_escape(t.parameter) + " → " + std::to_string(t.degree),
+          t.coefficients, t.cv_nrmse, t.cv_nrmse_worst);
+  row("<b>chosen</b>", layout_cell(d.chosen), d.coefficients, d.cv_nrmse, d.cv_nrmse_worst);
+  o << "</table></div>\n";
+}
+
 void selection_section(std::ostream& o, const Page& p) {
   if (!p.record.selection) return;
   const ModelSelection& m = *p.record.selection;
@@ -422,6 +456,7 @@ void selection_section(std::ostream& o, const Page& p) {
       << "</td></tr>\n";
   }
   o << "</table></div>\n";
+  if (m.degrees) degree_section(o, *m.degrees, m.chosen);
 }
 
 std::string render(const Page& p) {
