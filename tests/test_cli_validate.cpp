@@ -3,7 +3,15 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <random>
+
 #include "cli_support.h"
+#include "model/boucwen/family.h"
+#include "model/family/family.h"
+#include "synthetic/family_synth.h"
 
 using namespace mrid::testing;
 
@@ -160,4 +168,77 @@ TEST_CASE("a white-noise test with a current channel: synth, fit, report, tables
   const auto fixed = nlohmann::json::parse(read_file(dir / "fixed" / "fit.json"));
   CHECK(fixed["model"]["current_lag"]["fixed"] == true);
   CHECK(fixed["model"]["current_lag"]["corner_hz"].get<double>() == Approx(25.0).epsilon(1e-12));
+}
+
+namespace {
+
+// A chirp record as a rig's sweep test writes it: x = 2 mm·sin φ(t), the
+// frequency rising linearly 0 → 15 Hz over 10 s and falling back, 1 kHz,
+// the force of `theta` (the boucwen family) plus 3 N white load-cell noise.
+void write_chirp_csv(const std::filesystem::path& file, const std::vector<double>& theta, unsigned seed) {
+  const double fs = 1000.0, half = 10.0, f_max = 15.0, amplitude = 2.0;
+  const Eigen::Index n = static_cast<Eigen::Index>(2 * half * fs);
+  Eigen::VectorXd x(n), v(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double t = k / fs, u = t - half;
+    const double f = t <= half ? f_max * t / half : f_max * (1 - u / half);
+    const double phase = 2 * M_PI * (t <= half ? f_max * t * t / (2 * half)
+                                               : f_max * half / 2 + f_max * u - f_max * u * u / (2 * half));
+    x[k] = amplitude * std::sin(phase);
+    v[k] = amplitude * 2 * M_PI * f * std::cos(phase);
+  }
+  // Simulated 10× finer than it is sampled, so that the record does not
+  // share the predictor's discretisation.
+  const int fine = 10;
+  Eigen::VectorXd xf((n - 1) * fine + 1), vf(xf.size());
+  for (Eigen::Index k = 0; k < xf.size(); ++k) {
+    const Eigen::Index a = std::min<Eigen::Index>(k / fine, n - 2);
+    const double w = static_cast<double>(k - a * fine) / fine;
+    xf[k] = (1 - w) * x[a] + w * x[a + 1];
+    vf[k] = (1 - w) * v[a] + w * v[a + 1];
+  }
+  const mrid::Family& family = mrid::boucwen_family();
+  const Eigen::VectorXd force = mrid::simulate_force(family, theta, {xf.data(), vf.data(), xf.size(), 0, 1e-3 / fine});
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 3.0);
+  std::ofstream out(file);
+  out << "time_s,x_mm,force_n\n" << std::setprecision(10);
+  for (Eigen::Index k = 0; k < n; ++k) out << k / fs << "," << x[k] << "," << force[k * fine] + noise(rng) << "\n";
+}
+
+}  // namespace
+
+TEST_CASE("mrid validate predicts a chirp record (no stroke) over the whole record") {
+  TempDir fit, data, out;
+  fit_bench(fit);
+  const mrid::FamilyModel truth = mrid::default_family_truth(mrid::boucwen_family());  // fixtures/bench's
+  std::ofstream toml(data / "campaign.toml");
+  toml << "name = \"chirp\"\nsample_rate_hz = 1000.0\n"
+          "[calibration]\ndisplacement_mm_per_volt = 1.0\nforce_n_per_volt = 1.0\n"
+          "[columns]\ntime = \"time_s\"\ndisplacement = \"x_mm\"\nforce = \"force_n\"\n";
+  for (double I : {0.0, 0.5, 1.0}) {
+    const std::string name = "chirp_" + std::to_string(static_cast<int>(I * 1000)) + "mA.csv";
+    write_chirp_csv(data / name, truth.at(I), static_cast<unsigned>(1 + 10 * I));
+    toml << "[[run]]\nfile = \"" << name << "\"\ncurrent_a = " << I << "\n";
+  }
+  toml.close();
+  const auto r = run_mrid("validate " + quoted(fit / "fit.json") + " " + quoted(data.path()) + " -o " +
+                          quoted(out / "val") + " -q");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto j = nlohmann::json::parse(read_file(out / "val" / "validation.json"));
+  REQUIRE(j["runs"].size() == 3);
+  for (const auto& run : j["runs"]) {
+    INFO(run.dump());
+    // Not a stroke: no frequency invented, the whole record scored (minus
+    // the filter-edge margins, a few tens of samples of 20 000).
+    CHECK(run["stroke"]["frequency_hz"] == 0.0);
+    CHECK(run["window"]["source"] == "whole record");
+    CHECK(run["window"]["count"].get<int>() > 19800);
+    // 3 N of noise on a 400–800 N peak is 0.4–0.8 %; the bench fit's joint
+    // model is within 0.05 % of the truth's loops. At 15 Hz (188 mm/s, far
+    // beyond the 4 Hz bench stroke's 100 mm/s) the model extrapolates in
+    // velocity exactly, so 1.5 % bounds it with room for that noise.
+    CHECK(run["nrmse"].get<double>() < 0.015);
+  }
 }
