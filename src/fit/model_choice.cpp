@@ -48,8 +48,10 @@ std::string degree_report(const DegreeSearch& d, const std::string& chosen) {
   const Family* family = find_family(chosen);
   std::ostringstream o;
   char line[256];
-  std::snprintf(line, sizeof line, "degrees in I of %s by the same cross-validation (%zu trials, %.2f s):\n",
-                chosen.c_str(), d.trials.size(), d.seconds);
+  std::string fixed;
+  for (const std::string& name : d.fixed) fixed += (fixed.empty() ? "; kept as set: " : ", ") + name;
+  std::snprintf(line, sizeof line, "degrees in I of %s by the same cross-validation (%zu trials, %.2f s%s):\n",
+                chosen.c_str(), d.trials.size(), d.seconds, fixed.c_str());
   o << line;
   std::snprintf(line, sizeof line, "  start   %-40s %3d coeffs  cv %.3f %%, worst %.3f %%\n",
                 layout_text(d.start, *family).c_str(), d.start_coefficients, 100 * d.start_cv_nrmse,
