@@ -173,3 +173,36 @@ TEST_CASE("a Spencer fit that reuses its trial points' Jacobians ends where one 
     CHECK(std::abs(a.value[j] - b.value[j]) <= 1e-2 * a.std_error[j]);
   }
 }
+
+TEST_CASE("at 13 samples per cycle the thesis model as a family follows every reversal") {
+  // 2 mm at 15 Hz sampled at 200 Hz (a sweep's top on a 200 Hz DAQ): the
+  // reversals fall inside sample intervals, where a straight line from
+  // sample to sample misses the extreme by up to X(1 − cos(πf/fs)) =
+  // 0.055 mm. The reference is CVODE's time integration of z along the
+  // exact velocity; the family's step turns at the velocity's zero.
+  const double fs = 200.0, f = 15.0, X = 2.0, w = 2 * M_PI * f;
+  const Sine s = sine(fs, 6.0, f, X);
+  const std::vector<double> th = {30.0, 0.3, 2.3, 1.5, 400.0, 0.0};  // α·A = 12 000 N/mm near reversal
+  const double A = th[0], r = th[1];
+  const HysteresisShape shape{0.5 * A * (1 + r), 0.5 * A * (1 - r), A, 2.0};
+  const Eigen::VectorXd z_ref =
+      integrate_z_cvode(shape, [&](double t) { return X * w * std::cos(w * t); }, s.t, 0.0);
+  const Eigen::VectorXd ref = (th[2] * s.v.array() + th[3] * s.x.array() + th[4] * z_ref.array()).matrix();
+  const Eigen::VectorXd F = simulate_force(boucwen_family(), th, path_of(s));
+  // The straight-line path, for scale: z stepped exactly from sample to sample.
+  Eigen::VectorXd straight(s.x.size());
+  double z = 0.0;
+  for (Eigen::Index k = 0; k < s.x.size(); ++k) {
+    if (k > 0) boucwen_z_step(A, r, z, s.x[k] - s.x[k - 1]);
+    straight[k] = th[2] * s.v[k] + th[3] * s.x[k] + th[4] * z;
+  }
+  const Eigen::Index skip = s.x.size() / 3;  // after the start-up cycles
+  auto rms = [&](const Eigen::VectorXd& e) { return std::sqrt(e.tail(e.size() - skip).squaredNorm() / (e.size() - skip)); };
+  const double peak = ref.cwiseAbs().maxCoeff();
+  const double turned = rms(F - ref), linear = rms(straight - ref);
+  INFO("RMS error / peak: turning point " << 100 * turned / peak << " %, straight line " << 100 * linear / peak << " %");
+  // Measured: 0.41 % against 9.4 % of peak; what is left is the velocity
+  // taken linear in time around the turn (its error is third order in 1/fs).
+  CHECK(turned < 0.1 * linear);
+  CHECK(turned < 0.01 * peak);
+}
