@@ -21,6 +21,13 @@ constexpr double kTie = 0.01;
 // round), and each trial costs a joint fit per fold.
 constexpr double kHopeless = 0.10;
 
+// A trial's fold fits start next to their optimum (warm) and only rank
+// layouts: they stop at a relative cost change of 1e-4 (the family choice's
+// folds: 1e-6). On fixtures/real the search chose the same degrees at 1e-6,
+// 1e-5 and 1e-4, its held-out scores within 0.005 of a point, in 4.3, 3.3
+// and 2.1 s.
+constexpr double kTrialFunctionTolerance = 1e-4;
+
 using Layout = std::map<std::string, int>;
 using Move = std::pair<std::string, int>;
 
@@ -64,7 +71,9 @@ std::vector<Score> score_layouts(const Family& family, const std::vector<Layout>
   parallel_for(jobs, thread_count(o.threads, jobs), [&](std::size_t q) {
     const std::size_t l = q / n_folds, f = q % n_folds;
     try {
-      results[q] = fit_fold(family, folds[f], start[f].train_fits, with_degrees(o, layouts[l]), nullptr, &warm[f]);
+      FamilyFitOptions trial = with_degrees(o, layouts[l]);
+      trial.function_tolerance = kTrialFunctionTolerance;
+      results[q] = fit_fold(family, folds[f], start[f].train_fits, trial, nullptr, &warm[f]);
     } catch (const std::exception& e) {
       errors[q] = e.what();
     }

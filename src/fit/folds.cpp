@@ -48,7 +48,7 @@ constexpr double kFoldFunctionTolerance = 1e-6;
 
 FamilyFitOptions fold_options(FamilyFitOptions o) {
   o.threads = 1;  // folds are jobs of one thread each
-  o.function_tolerance = kFoldFunctionTolerance;
+  o.function_tolerance = std::max(o.function_tolerance, kFoldFunctionTolerance);
   return o;
 }
 

@@ -38,7 +38,8 @@ std::vector<FamilyRunFit> fold_train_fits(const Family& family, const Fold& fold
 
 // The joint model fitted to the fold's training runs (started from their
 // per-run fits, or the nested family's joint model of the same fold)
-// predicting its test runs. The options' degrees set the joint model's.
+// predicting its test runs. The options' degrees set the joint model's; the
+// fit stops at the options' relative cost change or 1e-6, the larger.
 // With `warm` (the fold's joint model of higher degrees), the fit starts
 // from it instead, each polynomial refitted to the options' degrees through
 // its values at the fold's currents: a few iterations from the optimum.
