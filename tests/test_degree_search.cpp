@@ -38,7 +38,7 @@ TEST_CASE("real sine recordings: degrees chosen by leave-one-stroke-out predict 
   const DegreeSearch d = search_degrees(family, folds, start, currents_of(runs), o);
   INFO("start " << 100 * d.start_cv_nrmse << " %, worst " << 100 * d.start_cv_nrmse_worst << " %; chosen "
                 << 100 * d.cv_nrmse << " %, worst " << 100 * d.cv_nrmse_worst << " %");
-  // Measured: mean 9.31 → 8.94 %, worst 21.1 → 16.7 % (c0 and k0 constant,
+  // Measured: mean 9.20 → 8.80 %, worst 21.0 → 16.3 % (c0 and k0 constant,
   // A and c2 linear, α cubic). The bounds leave room for other machines'
   // rounding in ~30 greedy fits without letting the c0 extrapolation back.
   CHECK(d.changed());
