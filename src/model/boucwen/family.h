@@ -5,6 +5,7 @@
 
 #include "model/boucwen/boucwen.h"
 #include "model/family/family.h"
+#include "model/family/interval.h"
 
 namespace mrid {
 
@@ -15,6 +16,19 @@ void boucwen_z_step(const T& A, const T& r, T& z, double dx) {
   if (dx == 0.0) return;
   const T gamma = T(0.5) * A * (T(1.0) + r), beta = T(0.5) * A * (T(1.0) - r);
   z = detail::riccati_step(z, dx, dx > 0 ? 1.0 : -1.0, gamma, beta, A);
+}
+
+// z over a sample interval: turned where the velocity changes sign inside
+// it (turning_point), otherwise one step over its displacement.
+template <class T>
+void boucwen_z_interval(const T& A, const T& r, T& z, const Interval& iv) {
+  double x_turn;
+  if (turning_point(iv, x_turn)) {
+    boucwen_z_step(A, r, z, x_turn - iv.x0_mm);
+    boucwen_z_step(A, r, z, iv.x1_mm - x_turn);
+  } else {
+    boucwen_z_step(A, r, z, iv.x1_mm - iv.x0_mm);
+  }
 }
 
 // Specs of A (log link, cubic in I) and r (shared), the first two parameters

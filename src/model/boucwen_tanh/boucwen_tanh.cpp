@@ -19,13 +19,7 @@ struct BoucWenTanhModel {
   static void rest(const T*, T* s) { s[0] = T(0.0); }
   template <class T>
   static void step(const T* p, T* s, const Interval& iv) {
-    double x_turn;
-    if (turning_point(iv, x_turn)) {
-      boucwen_z_step(p[0], p[1], s[0], x_turn - iv.x0_mm);
-      boucwen_z_step(p[0], p[1], s[0], iv.x1_mm - x_turn);
-    } else {
-      boucwen_z_step(p[0], p[1], s[0], iv.x1_mm - iv.x0_mm);
-    }
+    boucwen_z_interval(p[0], p[1], s[0], iv);
   }
   template <class T>
   static T force(const T* p, const T* s, double x, double v) {

@@ -1,0 +1,26 @@
+// A sample interval of a path, as a state-space family's step sees it.
+#pragma once
+#include <algorithm>
+
+namespace mrid {
+
+// One sample interval: the displacement and velocity at its ends, linear between.
+struct Interval {
+  double dt_s, x0_mm, x1_mm, v0_mm_s, v1_mm_s;
+};
+
+// Where the displacement turns inside an interval whose velocity changes
+// sign (false otherwise): the velocity taken linear in time, the turn at
+// its zero, and never short of either end. A straight line from x0 to x1
+// misses the extreme (at 13 samples per cycle, a 2 mm stroke by 0.055 mm),
+// and a rate-independent hysteresis (Bouc-Wen's z) reverses from the wrong
+// point: near reversal its stiffness is α·A, over 10⁴ N/mm at 1 A.
+inline bool turning_point(const Interval& iv, double& x_turn) {
+  if (!(iv.v0_mm_s * iv.v1_mm_s < 0.0)) return false;
+  const double tau = iv.v0_mm_s / (iv.v0_mm_s - iv.v1_mm_s) * iv.dt_s;
+  x_turn = iv.x0_mm + 0.5 * iv.v0_mm_s * tau;
+  x_turn = iv.v0_mm_s > 0 ? std::max({x_turn, iv.x0_mm, iv.x1_mm}) : std::min({x_turn, iv.x0_mm, iv.x1_mm});
+  return true;
+}
+
+}  // namespace mrid
