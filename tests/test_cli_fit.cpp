@@ -160,3 +160,33 @@ TEST_CASE("compare's loop error of a family model is exact for a force offset") 
     CHECK(std::isnan(r.k0_error));
   }
 }
+
+TEST_CASE("model auto keeps the thesis model's family fit when it lowers its degrees") {
+  TempDir out;
+  const std::string bench = quoted(source_path("fixtures/bench"));
+  const auto r = run_mrid("fit " + bench + " --model auto -o " + quoted(out / "auto") + " --no-report -q");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const FitRecord rec = read_fit_json(out / "auto" / "fit.json");
+  REQUIRE(rec.selection);
+  REQUIRE(rec.selection->degrees);
+  CHECK(rec.selection->chosen == "boucwen");
+  CHECK(rec.selection->degrees->changed());  // measured: k0 1, α 2 (9 coefficients for 18)
+  REQUIRE(rec.family);
+  CHECK(rec.family->joint.model.coefficient_count() == rec.selection->degrees->coefficients);
+  // The lowered model against the fixture's truth (cubic α, k0): the 1 %
+  // bar of the thesis fit's own test, measured 0.025 %.
+  const Fidelity f = compare_with_truth(rec, read_truth_json(source_path("fixtures/bench/truth.json")));
+  CHECK(f.runs.size() == 12);
+  CHECK(f.worst_joint_loop_error < 0.01);
+
+  // Multistart is the thesis fitter's: its own degrees stand, and fit.json says why.
+  const auto m = run_mrid("fit " + bench + " --model auto --multistart 2 -o " + quoted(out / "ms") + " --no-report -q");
+  INFO(m.err);
+  REQUIRE(m.exit_code == 0);
+  const FitRecord ms = read_fit_json(out / "ms" / "fit.json");
+  REQUIRE(ms.selection);
+  CHECK_FALSE(ms.family);
+  CHECK_FALSE(ms.selection->degrees->changed());
+  CHECK_THAT(ms.selection->degrees->note, Catch::Contains("multistart"));
+}

@@ -177,33 +177,29 @@ namespace {
 // the force of `theta` (the boucwen family) plus 3 N white load-cell noise.
 void write_chirp_csv(const std::filesystem::path& file, const std::vector<double>& theta, unsigned seed) {
   const double fs = 1000.0, half = 10.0, f_max = 15.0, amplitude = 2.0;
-  const Eigen::Index n = static_cast<Eigen::Index>(2 * half * fs);
-  Eigen::VectorXd x(n), v(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const double t = k / fs, u = t - half;
+  // The sweep at time t, evaluated wherever it is needed (no interpolation).
+  auto at = [&](double t, double& x, double& v) {
+    const double u = t - half;
     const double f = t <= half ? f_max * t / half : f_max * (1 - u / half);
     const double phase = 2 * M_PI * (t <= half ? f_max * t * t / (2 * half)
                                                : f_max * half / 2 + f_max * u - f_max * u * u / (2 * half));
-    x[k] = amplitude * std::sin(phase);
-    v[k] = amplitude * 2 * M_PI * f * std::cos(phase);
-  }
-  // Simulated 10× finer than it is sampled, so that the record does not
-  // share the predictor's discretisation.
-  const int fine = 10;
-  Eigen::VectorXd xf((n - 1) * fine + 1), vf(xf.size());
-  for (Eigen::Index k = 0; k < xf.size(); ++k) {
-    const Eigen::Index a = std::min<Eigen::Index>(k / fine, n - 2);
-    const double w = static_cast<double>(k - a * fine) / fine;
-    xf[k] = (1 - w) * x[a] + w * x[a + 1];
-    vf[k] = (1 - w) * v[a] + w * v[a + 1];
-  }
+    x = amplitude * std::sin(phase);
+    v = amplitude * 2 * M_PI * f * std::cos(phase);
+  };
+  // Simulated 20× finer than it is sampled (the sweep itself at every fine
+  // time): the record does not share the predictor's 1 kHz path.
+  const int fine = 20;
+  const Eigen::Index n = static_cast<Eigen::Index>(2 * half * fs), nf = (n - 1) * fine + 1;
+  Eigen::VectorXd xf(nf), vf(nf);
+  for (Eigen::Index k = 0; k < nf; ++k) at(static_cast<double>(k) / (fine * fs), xf[k], vf[k]);
   const mrid::Family& family = mrid::boucwen_family();
-  const Eigen::VectorXd force = mrid::simulate_force(family, theta, {xf.data(), vf.data(), xf.size(), 0, 1e-3 / fine});
+  const Eigen::VectorXd force = mrid::simulate_force(family, theta, {xf.data(), vf.data(), nf, 0, 1.0 / (fine * fs)});
   std::mt19937 rng(seed);
   std::normal_distribution<double> noise(0.0, 3.0);
   std::ofstream out(file);
   out << "time_s,x_mm,force_n\n" << std::setprecision(10);
-  for (Eigen::Index k = 0; k < n; ++k) out << k / fs << "," << x[k] << "," << force[k * fine] + noise(rng) << "\n";
+  for (Eigen::Index k = 0; k < n; ++k)
+    out << k / fs << "," << xf[k * fine] << "," << force[k * fine] + noise(rng) << "\n";
 }
 
 }  // namespace

@@ -51,8 +51,9 @@ TEST_CASE("real sine recordings: degrees chosen by leave-one-stroke-out predict 
 
   // A user reproduces the score with `mrid fit --degree …` on two strokes and
   // `mrid validate` on the third: cold starts, the campaign's tolerance. The
-  // search's warm-started folds stop at a relative cost change of 1e-6; the
-  // held-out NRMSE of the two minima agree to ~1e-4 of a point (measured 0).
+  // search's warm-started trial folds stop at a relative cost change of 1e-4;
+  // the held-out NRMSE of the two agree to 0.001 of a point (measured); the
+  // margins, 0.05 and 0.2 of a point, leave room for other machines' rounding.
   const FamilyFitOptions chosen = with_degrees(o, d.chosen);
   std::vector<double> held;
   for (const Fold& f : folds) {

@@ -201,8 +201,8 @@ TEST_CASE("at 13 samples per cycle the thesis model as a family follows every re
   const double peak = ref.cwiseAbs().maxCoeff();
   const double turned = rms(F - ref), linear = rms(straight - ref);
   INFO("RMS error / peak: turning point " << 100 * turned / peak << " %, straight line " << 100 * linear / peak << " %");
-  // Measured: 0.41 % against 9.4 % of peak; what is left is the velocity
-  // taken linear in time around the turn (its error is third order in 1/fs).
+  // Measured: 0.18 % against 9.4 % of peak; what is left is the velocity
+  // taken linear in time around the turn.
   CHECK(turned < 0.1 * linear);
   CHECK(turned < 0.01 * peak);
 }

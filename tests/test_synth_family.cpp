@@ -96,7 +96,7 @@ TEST_CASE("model auto picks the family a synthetic campaign was made with") {
     REQUIRE(r.selection->degrees);
     const DegreeSearch& d = *r.selection->degrees;
     CHECK(d.chosen.at("alpha") >= 1);
-    CHECK(d.cv_nrmse <= 1.01 * d.start_cv_nrmse);
+    CHECK(d.coefficients < d.start_coefficients);  // measured 15 → 10: the truth's c, k, α are of degree 1, 2, 2
     const FamilyModel truth = default_family_truth(*f);
     for (const FamilyRunFit& run : r.family->runs) {
       const Eigen::VectorXd loop_truth = steady_loop(*f, truth.at(run.current_a));

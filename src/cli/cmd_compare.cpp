@@ -1,5 +1,7 @@
 // mrid compare fit.json truth.json: how close a fit is to a known truth.
+#include <cmath>
 #include <iostream>
+#include <string>
 
 #include "cli/commands.h"
 #include "report/truth_compare.h"
@@ -24,9 +26,14 @@ void add_compare_command(CLI::App& app) {
     const Fidelity f = compare_with_truth(read_fit_json(a->fit), read_truth_json(a->truth));
     std::cout << f.Report();
     const double worst = 100 * std::max(f.worst_run_loop_error, f.worst_joint_loop_error);
-    if (a->max_loop_error_percent > 0 && worst > a->max_loop_error_percent) {
-      std::cerr << "mrid: loop error " << worst << " % exceeds " << a->max_loop_error_percent
-                << " %\n";
+    if (a->max_loop_error_percent > 0 && f.runs.empty()) {
+      std::cerr << "mrid: " << a->fit << " has no runs to compare with the truth\n";
+      throw ExitCode{5};
+    }
+    const bool undefined = std::isnan(f.worst_run_loop_error) || std::isnan(f.worst_joint_loop_error);
+    if (a->max_loop_error_percent > 0 && (undefined || worst > a->max_loop_error_percent)) {
+      std::cerr << "mrid: loop error " << (undefined ? std::string("undefined (NaN)") : std::to_string(worst) + " %")
+                << " exceeds " << a->max_loop_error_percent << " %\n";
       throw ExitCode{5};
     }
   });

@@ -9,8 +9,9 @@
 // Greedy backward search: each round tries, for every parameter, its degree
 // lowered by one and lowered to 0 (one parameter at a time), refits the
 // folds' joint models, and keeps the trial with the lowest mean held-out
-// NRMSE when it is within 1 % of the best layout scored so far (the same
-// rule as the family choice: the data cannot tell the two apart, and the
+// NRMSE when it is within 1 % of the best layout scored so far (as in the
+// family choice, a simpler model the data cannot tell from the best is
+// preferred: every trial is simpler than the layout it lowers, and the
 // simpler one extrapolates less wildly). It stops when no trial qualifies.
 // A trial more than 10 % above the best is not tried again in later rounds.
 // Parameters whose degree the user set are not searched.
@@ -41,7 +42,18 @@ struct DegreeSearch {
   double cv_nrmse = 0.0, cv_nrmse_worst = 0.0;  // of the chosen layout
   std::vector<DegreeTrial> trials;
   double seconds = 0.0;  // wall
+  // Why the search's degrees were not applied (the campaign's refit failed,
+  // or thesis-model options need the thesis fitter); `chosen` is `start` then.
+  std::string note;
   bool changed() const { return chosen != start; }
+  // Back to the family's degrees, saying why.
+  void revert(const std::string& why) {
+    note = why;
+    chosen = start;
+    coefficients = start_coefficients;
+    cv_nrmse = start_cv_nrmse;
+    cv_nrmse_worst = start_cv_nrmse_worst;
+  }
 };
 
 // `start`: the family's folds as the family choice scored them (per fold:

@@ -378,7 +378,7 @@ json degree_search_json(const DegreeSearch& d) {
           {"start_joint_coefficients", d.start_coefficients}, {"joint_coefficients", d.coefficients},
           {"start_cv_nrmse_mean", number(d.start_cv_nrmse)}, {"start_cv_nrmse_worst", number(d.start_cv_nrmse_worst)},
           {"cv_nrmse_mean", number(d.cv_nrmse)}, {"cv_nrmse_worst", number(d.cv_nrmse_worst)},
-          {"trials", trials}, {"seconds", d.seconds}};
+          {"trials", trials}, {"seconds", d.seconds}, {"note", d.note}};
 }
 
 std::map<std::string, int> degree_map(const Reader& rd, const json& j, const std::string& key, const std::string& where) {
@@ -397,7 +397,14 @@ DegreeSearch degree_search_from_json(const Reader& rd, const json& j) {
   DegreeSearch d;
   d.start = degree_map(rd, j, "start", where);
   d.chosen = degree_map(rd, j, "chosen", where);
-  if (j.contains("fixed_by_user")) d.fixed = j["fixed_by_user"].get<std::vector<std::string>>();
+  if (j.contains("fixed_by_user")) {
+    if (!j["fixed_by_user"].is_array()) throw Error(rd.file + ": key '" + where + "fixed_by_user' is not an array");
+    for (const json& name : j["fixed_by_user"]) {
+      if (!name.is_string()) throw Error(rd.file + ": key '" + where + "fixed_by_user' holds a non-string");
+      d.fixed.push_back(name.get<std::string>());
+    }
+  }
+  d.note = j.value("note", "");
   d.start_coefficients = j.value("start_joint_coefficients", 0);
   d.coefficients = j.value("joint_coefficients", 0);
   d.start_cv_nrmse = rd.num(j, "start_cv_nrmse_mean", where);

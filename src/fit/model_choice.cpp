@@ -60,13 +60,14 @@ std::string degree_report(const DegreeSearch& d, const std::string& chosen) {
   for (const DegreeTrial& t : d.trials)
     if (t.accepted) {
       std::snprintf(line, sizeof line, "  round %d: %s -> %d%*s cv %.3f %%, worst %.3f %%\n", t.round,
-                    t.parameter.c_str(), t.degree, static_cast<int>(std::max<std::size_t>(1, 30 - t.parameter.size())),
+                    t.parameter.c_str(), t.degree, std::max(1, 30 - static_cast<int>(t.parameter.size())),
                     "", 100 * t.cv_nrmse, 100 * t.cv_nrmse_worst);
       o << line;
     }
   std::snprintf(line, sizeof line, "  chosen  %-40s %3d coeffs  cv %.3f %%, worst %.3f %%\n",
                 layout_text(d.chosen, *family).c_str(), d.coefficients, 100 * d.cv_nrmse, 100 * d.cv_nrmse_worst);
   o << line;
+  if (!d.note.empty()) o << "  not applied: " << d.note << "\n";
   return o.str();
 }
 
@@ -208,9 +209,14 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
                                        results.begin() + static_cast<std::ptrdiff_t>((c + 1) * n_folds));
   const auto inner = nested_index(c);
   sel.degrees = search_degrees(*families[c], folds, chosen_folds, currents_of(runs), o);
-  if (sel.degrees->changed())
-    fits[c].joint = fit_family_joint_stage(*families[c], runs, fits[c].runs, with_degrees(o, sel.degrees->chosen),
-                                           inner ? &fits[*inner].joint.model : nullptr);
+  if (sel.degrees->changed()) {
+    try {
+      fits[c].joint = fit_family_joint_stage(*families[c], runs, fits[c].runs, with_degrees(o, sel.degrees->chosen),
+                                             inner ? &fits[*inner].joint.model : nullptr);
+    } catch (const std::exception& e) {  // the family's degrees' fit stands
+      sel.degrees->revert(std::string("the campaign's joint fit of the chosen degrees failed: ") + e.what());
+    }
+  }
   return sel;
 }
 

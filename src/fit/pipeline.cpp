@@ -152,6 +152,13 @@ FitOptions fit_options(const CampaignSettings& s) {
 
 namespace {
 
+// Options only the thesis model's own fitter (fit.h) takes.
+bool thesis_only_options(const CampaignSettings& s) { return s.fit.free_n.value_or(false) || s.fit.multistart; }
+
+}  // namespace
+
+namespace {
+
 std::string parameter_list(const Family& f) {
   std::string out;
   for (const ParameterSpec& p : f.parameters()) out += (out.empty() ? "" : ", ") + p.name;
@@ -252,7 +259,7 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
                 "campaign has runs with a varying current or without a stroke: fit each family "
                 "with --model NAME and compare them with mrid validate on a held-out window");
   if (beyond_strokes && !family) {
-    if (!s.fit.degrees.empty() || s.fit.free_n.value_or(false) || s.fit.multistart)
+    if (!s.fit.degrees.empty() || thesis_only_options(s))
       throw Error(campaign.source.string() + ": runs with a varying current or without a stroke are "
                   "fitted as the boucwen family (parameters A, r, c0, k0, alpha, f0); thesis-model "
                   "options (free n, multistart) do not apply");
@@ -286,12 +293,16 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
     std::vector<FamilyFitSummary> fits;
     r.selection = choose_model(runs, family_options, fits);
     const auto& families = model_families();
-    for (std::size_t k = 0; k < families.size(); ++k)
+    for (std::size_t k = 0; k < families.size(); ++k) {
       // The thesis model's own fitter has its fixed degrees: with others
-      // chosen, the boucwen family's fit is kept.
-      if (families[k]->name() == r.selection->chosen &&
-          (families[k] != &boucwen_family() || r.selection->degrees->changed()))
-        r.family = fits[k];
+      // chosen, the boucwen family's fit is kept — unless thesis-model
+      // options (free n, multistart) ask for that fitter.
+      if (families[k]->name() != r.selection->chosen) continue;
+      DegreeSearch& d = *r.selection->degrees;
+      if (families[k] == &boucwen_family() && d.changed() && thesis_only_options(s))
+        d.revert("free n and multistart are options of the thesis model's fitter, whose degrees are its own");
+      if (families[k] != &boucwen_family() || d.changed()) r.family = fits[k];
+    }
     if (r.family) {
       relative_names(*r.family, campaign.source);
       return r;

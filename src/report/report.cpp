@@ -1,5 +1,6 @@
 #include "report/report.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "model/family/family.h"
 #include "report/html.h"
 #include "report/report_data.h"
 #include "report/report_figures.h"
@@ -405,10 +407,18 @@ std::string comma_list(const std::vector<std::string>& names) {
   return t;
 }
 
-std::string layout_cell(const std::map<std::string, int>& layout) {
-  std::string t;
+// In the family's parameter order (as the CLI's summary).
+std::string layout_cell(const std::map<std::string, int>& layout, const std::string& family) {
+  std::vector<std::string> order;
+  if (const Family* f = find_family(family))
+    for (const ParameterSpec& p : f->parameters()) order.push_back(p.name);
   for (const auto& [name, degree] : layout)
-    if (degree > 0) t += (t.empty() ? "" : ", ") + name + " " + std::to_string(degree);
+    if (std::find(order.begin(), order.end(), name) == order.end()) order.push_back(name);
+  std::string t;
+  for (const std::string& name : order) {
+    const auto it = layout.find(name);
+    if (it != layout.end() && it->second > 0) t += (t.empty() ? "" : ", ") + name + " " + std::to_string(it->second);
+  }
   return t.empty() ? "all constant" : html_escape(t);
 }
 
@@ -424,13 +434,15 @@ void degree_section(std::ostream& o, const DegreeSearch& d, const std::string& f
     o << "<tr><td class=\"l\">" << step << "</td><td class=\"l\">" << layout << "</td><td>" << coefficients
       << "</td><td>" << fmt("%.3f", 100 * mean) << "</td><td>" << fmt("%.3f", 100 * worst) << "</td></tr>\n";
   };
-  row("start (the family's)", layout_cell(d.start), d.start_coefficients, d.start_cv_nrmse, d.start_cv_nrmse_worst);
+  row("start (the family's)", layout_cell(d.start, family), d.start_coefficients, d.start_cv_nrmse,
+      d.start_cv_nrmse_worst);
   for (const DegreeTrial& t : d.trials)
     if (t.accepted)
       row("round " + std::to_string(t.round), html_escape(t.parameter) + " → " + std::to_string(t.degree),
           t.coefficients, t.cv_nrmse, t.cv_nrmse_worst);
-  row("<b>chosen</b>", layout_cell(d.chosen), d.coefficients, d.cv_nrmse, d.cv_nrmse_worst);
+  row("<b>chosen</b>", layout_cell(d.chosen, family), d.coefficients, d.cv_nrmse, d.cv_nrmse_worst);
   o << "</table></div>\n";
+  if (!d.note.empty()) o << "<p class=\"bad\">Not applied: " << html_escape(d.note) << ".</p>\n";
 }
 
 void selection_section(std::ostream& o, const Page& p) {
@@ -441,7 +453,7 @@ void selection_section(std::ostream& o, const Page& p) {
     << "): the joint model fitted without the held-out data predicts it from the record's first "
        "sample. Chosen: the lowest mean held-out NRMSE; within 1 % of it, the fewest joint "
        "coefficients.</p>\n<div class=\"scroll\"><table>\n<tr><th class=\"l\">family</th><th>parameters</th>"
-       "<th>joint coefficients</th><th>fit NRMSE [%] (mean per run)</th><th>joint RMSE [N]</th>"
+       "<th>joint coefficients (family defaults)</th><th>fit NRMSE [%] (mean per run)</th><th>joint RMSE [N]</th>"
        "<th>held-out NRMSE [%] (mean)</th><th>held-out NRMSE [%] (worst)</th><th>time [s]</th><th class=\"l\"></th></tr>\n";
   for (const FamilyScore& s : m.scores) {
     o << "<tr><td class=\"l\">" << html_escape(s.family) << "</td>";

@@ -114,6 +114,15 @@ Eigen::VectorXd truth_loop(const TruthRun& t, const Stroke& stroke) {
                   : steady_state_loop(t.params, stroke, kLoopSamples).force_n;
 }
 
+// The run's stroke, else the campaign's; a loop needs one.
+Stroke loop_stroke(const Stroke& run, const Stroke& campaign, double current_a) {
+  const Stroke s = run.frequency_hz > 0 ? run : campaign;
+  if (!(s.frequency_hz > 0) || !(s.amplitude_mm > 0))
+    throw Error("the run at " + std::to_string(current_a) +
+                " A has no stroke to compare steady loops under (a record without a stroke)");
+  return s;
+}
+
 const TruthRun& truth_at(const std::vector<TruthRun>& truth, double current_a) {
   const TruthRun* t = nullptr;
   for (const TruthRun& c : truth)
@@ -122,9 +131,12 @@ const TruthRun& truth_at(const std::vector<TruthRun>& truth, double current_a) {
   return *t;
 }
 
+// The larger, a NaN (an undefined error) counting as the worst.
+double worse(double a, double b) { return std::isnan(a) || std::isnan(b) ? NAN : std::max(a, b); }
+
 void add(Fidelity& f, RunFidelity rf) {
-  f.worst_run_loop_error = std::max(f.worst_run_loop_error, rf.run_loop_error);
-  f.worst_joint_loop_error = std::max(f.worst_joint_loop_error, rf.joint_loop_error);
+  f.worst_run_loop_error = worse(f.worst_run_loop_error, rf.run_loop_error);
+  f.worst_joint_loop_error = worse(f.worst_joint_loop_error, rf.joint_loop_error);
   if (std::isfinite(rf.k0_error)) f.worst_abs_k0_error = std::max(f.worst_abs_k0_error, std::abs(rf.k0_error));
   if (std::isfinite(rf.amplitude_error))
     f.worst_abs_amplitude_error = std::max(f.worst_abs_amplitude_error, std::abs(rf.amplitude_error));
@@ -137,7 +149,7 @@ Fidelity compare_family_fit(const FamilyFitSummary& fit, const Stroke& campaign_
   const Family& family = *fit.family;
   for (const FamilyRunFit& r : fit.runs) {
     const TruthRun& t = truth_at(truth, r.current_a);
-    const Stroke stroke = r.stroke.frequency_hz > 0 ? r.stroke : campaign_stroke;
+    const Stroke stroke = loop_stroke(r.stroke, campaign_stroke, r.current_a);
     const Eigen::VectorXd loop = truth_loop(t, stroke);
     RunFidelity rf{r.current_a, rms_fraction(loop, family_steady_loop(family, r.value, stroke, kLoopSamples)),
                    rms_fraction(loop, family_steady_loop(family, fit.joint.model.at(r.current_a), stroke,
@@ -157,16 +169,17 @@ Fidelity compare_with_truth(const FitRecord& fit, const std::vector<TruthRun>& t
   for (const RunFit& r : fit.summary.runs) {
     const TruthRun& t = truth_at(truth, r.current_a);
     const BoucWenParams joint = m.at(r.current_a);
+    const Stroke stroke = loop_stroke(r.stroke, fit.stroke, r.current_a);
     RunFidelity rf{r.current_a, NAN, NAN, NAN, NAN};
     if (!t.family) {
-      rf.run_loop_error = loop_error_fraction(t.params, r.params.value, fit.stroke);
-      rf.joint_loop_error = loop_error_fraction(t.params, joint, fit.stroke);
+      rf.run_loop_error = loop_error_fraction(t.params, r.params.value, stroke);
+      rf.joint_loop_error = loop_error_fraction(t.params, joint, stroke);
       rf.k0_error = joint.k0 - t.params.k0;
       rf.amplitude_error = hysteretic_force_amplitude(joint) / hysteretic_force_amplitude(t.params) - 1.0;
     } else {
-      const Eigen::VectorXd loop = truth_loop(t, fit.stroke);
-      rf.run_loop_error = rms_fraction(loop, steady_state_loop(r.params.value, fit.stroke, kLoopSamples).force_n);
-      rf.joint_loop_error = rms_fraction(loop, steady_state_loop(joint, fit.stroke, kLoopSamples).force_n);
+      const Eigen::VectorXd loop = truth_loop(t, stroke);
+      rf.run_loop_error = rms_fraction(loop, steady_state_loop(r.params.value, stroke, kLoopSamples).force_n);
+      rf.joint_loop_error = rms_fraction(loop, steady_state_loop(joint, stroke, kLoopSamples).force_n);
     }
     add(f, rf);
   }
