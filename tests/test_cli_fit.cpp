@@ -8,6 +8,7 @@
 #include "fit/fit_json.h"
 #include "report/truth_compare.h"
 #include "synthetic/family_synth.h"
+#include "tables/tables.h"
 #include <cmath>
 
 using namespace mrid;

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "model/synth.h"
+#include "tables/tables.h"
 
 namespace mrid {
 
@@ -75,44 +76,28 @@ std::vector<TruthRun> read_truth_json(const std::filesystem::path& file) {
   return out;
 }
 
-double loop_error_fraction(const BoucWenParams& truth, const BoucWenParams& model,
-                           const Stroke& stroke) {
-  const SteadyLoop a = steady_state_loop(truth, stroke, kLoopSamples);
-  const SteadyLoop b = steady_state_loop(model, stroke, kLoopSamples);
-  const double rms = std::sqrt((a.force_n - b.force_n).squaredNorm() / a.force_n.size());
-  return rms / a.force_n.cwiseAbs().maxCoeff();
-}
-
-Eigen::VectorXd family_steady_loop(const Family& family, const std::vector<double>& theta, const Stroke& stroke,
-                                   int samples_per_cycle) {
-  constexpr int kCycles = 10;  // from rest: the Bouc-Wen state saturates within one
-  const Eigen::Index n = static_cast<Eigen::Index>(kCycles + 1) * samples_per_cycle;
-  const double w = 2 * M_PI * stroke.frequency_hz;
-  Eigen::VectorXd x(n), v(n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const double phase = 2 * M_PI * static_cast<double>(k % samples_per_cycle) / samples_per_cycle;
-    x[k] = stroke.amplitude_mm * std::sin(phase);
-    v[k] = stroke.amplitude_mm * w * std::cos(phase);
-  }
-  const double dt = 1.0 / (stroke.frequency_hz * samples_per_cycle);
-  return simulate_force(family, theta, {x.data(), v.data(), n, n - samples_per_cycle, dt});
-}
-
 namespace {
-
-// Loops of one current: truth, per-run model, joint model.
-struct Loops {
-  Eigen::VectorXd truth, run, joint;
-};
 
 double rms_fraction(const Eigen::VectorXd& truth, const Eigen::VectorXd& model) {
   return std::sqrt((truth - model).squaredNorm() / static_cast<double>(truth.size())) / truth.cwiseAbs().maxCoeff();
 }
 
-Eigen::VectorXd truth_loop(const TruthRun& t, const Stroke& stroke) {
-  return t.family ? family_steady_loop(*t.family, t.theta, stroke, kLoopSamples)
-                  : steady_state_loop(t.params, stroke, kLoopSamples).force_n;
+Eigen::VectorXd thesis_loop(const BoucWenParams& p, const Stroke& stroke) {
+  return steady_state_loop(p, stroke, kLoopSamples).force_n;
 }
+
+Eigen::VectorXd truth_loop(const TruthRun& t, const Stroke& stroke) {
+  return t.family ? family_steady_loop(*t.family, t.theta, stroke, kLoopSamples) : thesis_loop(t.params, stroke);
+}
+
+}  // namespace
+
+double loop_error_fraction(const BoucWenParams& truth, const BoucWenParams& model,
+                           const Stroke& stroke) {
+  return rms_fraction(thesis_loop(truth, stroke), thesis_loop(model, stroke));
+}
+
+namespace {
 
 // The run's stroke, else the campaign's; a loop needs one.
 Stroke loop_stroke(const Stroke& run, const Stroke& campaign, double current_a) {
@@ -170,16 +155,12 @@ Fidelity compare_with_truth(const FitRecord& fit, const std::vector<TruthRun>& t
     const TruthRun& t = truth_at(truth, r.current_a);
     const BoucWenParams joint = m.at(r.current_a);
     const Stroke stroke = loop_stroke(r.stroke, fit.stroke, r.current_a);
-    RunFidelity rf{r.current_a, NAN, NAN, NAN, NAN};
+    const Eigen::VectorXd loop = truth_loop(t, stroke);
+    RunFidelity rf{r.current_a, rms_fraction(loop, thesis_loop(r.params.value, stroke)),
+                   rms_fraction(loop, thesis_loop(joint, stroke)), NAN, NAN};
     if (!t.family) {
-      rf.run_loop_error = loop_error_fraction(t.params, r.params.value, stroke);
-      rf.joint_loop_error = loop_error_fraction(t.params, joint, stroke);
       rf.k0_error = joint.k0 - t.params.k0;
       rf.amplitude_error = hysteretic_force_amplitude(joint) / hysteretic_force_amplitude(t.params) - 1.0;
-    } else {
-      const Eigen::VectorXd loop = truth_loop(t, stroke);
-      rf.run_loop_error = rms_fraction(loop, steady_state_loop(r.params.value, stroke, kLoopSamples).force_n);
-      rf.joint_loop_error = rms_fraction(loop, steady_state_loop(joint, stroke, kLoopSamples).force_n);
     }
     add(f, rf);
   }

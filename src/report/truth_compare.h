@@ -34,12 +34,6 @@ std::vector<TruthRun> read_truth_json(const std::filesystem::path& file);
 double loop_error_fraction(const BoucWenParams& truth, const BoucWenParams& model,
                            const Stroke& stroke);
 
-// The steady loop of a family's model under `stroke`, at the phases of
-// steady_state_loop (k/samples of a cycle, from x = 0 rising): the force
-// after 10 cycles from rest.
-Eigen::VectorXd family_steady_loop(const Family& family, const std::vector<double>& theta, const Stroke& stroke,
-                                   int samples_per_cycle);
-
 struct RunFidelity {
   double current_a = 0.0;
   double run_loop_error = 0.0;    // per-run model vs truth (fraction of peak)

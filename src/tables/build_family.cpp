@@ -110,6 +110,14 @@ void check_family_model(const FamilyModel& m, const Stroke& stroke) {
 
 }  // namespace
 
+Eigen::VectorXd family_steady_loop(const Family& family, const std::vector<double>& theta, const Stroke& stroke,
+                                   int samples_per_cycle, bool* settled) {
+  bool ok = false;
+  const Eigen::VectorXd f = steady_cycle_force(family, theta, cycle_path(stroke, {}, samples_per_cycle), stroke, ok);
+  if (settled) *settled = ok;
+  return f.head(samples_per_cycle);  // the last phase, 2π, is the first again
+}
+
 TableSet build_tables(const FamilyModel& model, const Stroke& stroke, const TableOptions& options) {
   check_family_model(model, stroke);
   TableSet t = model_table_axes(stroke, options);

@@ -67,6 +67,13 @@ TableSet build_tables(const CurrentModel& model, const Stroke& stroke,
 // controller interpolates), with the same saturation rules.
 TableSet build_tables(const FamilyModel& model, const Stroke& stroke, const TableOptions& options);
 
+// The steady loop of a family's model under `stroke` at phases 2πk/samples
+// (k = 0 … samples − 1, the phases of steady_state_loop), as the tables
+// take it: cycles from rest until two successive ones agree to 1e-9 of the
+// force (`settled` says whether they did).
+Eigen::VectorXd family_steady_loop(const Family& family, const std::vector<double>& theta, const Stroke& stroke,
+                                   int samples_per_cycle, bool* settled = nullptr);
+
 // From conditioned runs (options.from_data is implied).
 TableSet build_tables_from_data(const std::vector<ConditionedRun>& runs,
                                 const TableOptions& options);
