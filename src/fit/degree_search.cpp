@@ -88,13 +88,28 @@ std::vector<Score> score_layouts(const Family& family, const std::vector<Layout>
       scores[l].models.push_back(std::move(results[q].model));
     }
     scores[l].mean = mean_of(held);
-    scores[l].worst = held.empty() ? NAN : *std::max_element(held.begin(), held.end());
+    scores[l].worst = worst_of(held);
     if (scores[l].error.empty() && !std::isfinite(scores[l].mean)) scores[l].error = "no finite held-out score";
   }
   return scores;
 }
 
 }  // namespace
+
+std::vector<std::pair<std::string, int>> varying_degrees(const std::map<std::string, int>& layout,
+                                                         const Family* family) {
+  std::vector<std::string> order;
+  if (family)
+    for (const ParameterSpec& p : family->parameters()) order.push_back(p.name);
+  for (const auto& [name, degree] : layout)
+    if (std::find(order.begin(), order.end(), name) == order.end()) order.push_back(name);
+  std::vector<std::pair<std::string, int>> out;
+  for (const std::string& name : order) {
+    const auto it = layout.find(name);
+    if (it != layout.end() && it->second > 0) out.emplace_back(name, it->second);
+  }
+  return out;
+}
 
 FamilyFitOptions with_degrees(FamilyFitOptions o, const std::map<std::string, int>& degrees) {
   for (const auto& [name, degree] : degrees) o.degrees[name] = degree;
@@ -115,7 +130,7 @@ DegreeSearch search_degrees(const Family& family, const std::vector<Fold>& folds
   std::vector<double> held;
   for (const FoldResult& r : start) held.insert(held.end(), r.nrmse.begin(), r.nrmse.end());
   s.start_cv_nrmse = s.cv_nrmse = mean_of(held);
-  s.start_cv_nrmse_worst = s.cv_nrmse_worst = held.empty() ? NAN : *std::max_element(held.begin(), held.end());
+  s.start_cv_nrmse_worst = s.cv_nrmse_worst = worst_of(held);
   s.start_coefficients = s.coefficients = coefficient_count(s.start);
   s.chosen = s.start;
   double best = s.cv_nrmse;

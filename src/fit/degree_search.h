@@ -18,6 +18,7 @@
 #pragma once
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fit/folds.h"
@@ -62,6 +63,12 @@ struct DegreeSearch {
 DegreeSearch search_degrees(const Family& family, const std::vector<Fold>& folds,
                             const std::vector<FoldResult>& start, const std::vector<double>& currents,
                             const FamilyFitOptions& options);
+
+// The parameters of `layout` whose degree is above 0, in `family`'s
+// parameter order (names it does not have, or every name without a family,
+// in the layout's order): what the summaries list.
+std::vector<std::pair<std::string, int>> varying_degrees(const std::map<std::string, int>& layout,
+                                                         const Family* family);
 
 // Fit options whose degrees are `degrees` (with the options' own).
 FamilyFitOptions with_degrees(FamilyFitOptions options, const std::map<std::string, int>& degrees);

@@ -52,6 +52,19 @@ FamilyFitOptions fold_options(FamilyFitOptions o) {
   return o;
 }
 
+// `m` with each polynomial of higher degree than `degrees` refitted through
+// its own values at `currents` (least squares, in the link's space).
+FamilyModel lowered(FamilyModel m, const std::vector<int>& degrees, const std::vector<double>& currents) {
+  for (std::size_t j = 0; j < m.coefficients.size(); ++j) {
+    std::vector<double>& c = m.coefficients[j];
+    if (static_cast<int>(c.size()) <= degrees[j] + 1) continue;
+    std::vector<double> values;
+    for (double I : currents) values.push_back(Polynomial{c}(I));
+    c = fit_polynomial(currents, values, std::vector<double>(currents.size(), 1.0), degrees[j]).poly.coefficients;
+  }
+  return m;
+}
+
 }  // namespace
 
 std::vector<FamilyRunFit> fold_train_fits(const Family& family, const Fold& fold,
@@ -71,19 +84,6 @@ std::vector<FamilyRunFit> fold_train_fits(const Family& family, const Fold& fold
   return fits;
 }
 
-// `m` with each polynomial of higher degree than `degrees` refitted through
-// its own values at `currents` (least squares, in the link's space).
-static FamilyModel lowered(FamilyModel m, const std::vector<int>& degrees, const std::vector<double>& currents) {
-  for (std::size_t j = 0; j < m.coefficients.size(); ++j) {
-    std::vector<double>& c = m.coefficients[j];
-    if (static_cast<int>(c.size()) <= degrees[j] + 1) continue;
-    std::vector<double> values;
-    for (double I : currents) values.push_back(Polynomial{c}(I));
-    c = fit_polynomial(currents, values, std::vector<double>(currents.size(), 1.0), degrees[j]).poly.coefficients;
-  }
-  return m;
-}
-
 FoldResult fit_fold(const Family& family, const Fold& fold, std::vector<FamilyRunFit> train_fits,
                     const FamilyFitOptions& o, const FamilyModel* nested_joint, const FamilyModel* warm) {
   FamilyJointFit joint;
@@ -100,6 +100,10 @@ FoldResult fit_fold(const Family& family, const Fold& fold, std::vector<FamilyRu
   r.train_fits = std::move(train_fits);
   for (const ConditionedRun& t : fold.test) r.nrmse.push_back(validate_run(joint.model, t).scores.nrmse);
   return r;
+}
+
+double worst_of(const std::vector<double>& v) {
+  return v.empty() ? NAN : *std::max_element(v.begin(), v.end());
 }
 
 double mean_of(const std::vector<double>& v) {

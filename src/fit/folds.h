@@ -47,6 +47,7 @@ FoldResult fit_fold(const Family& family, const Fold& fold, std::vector<FamilyRu
                     const FamilyFitOptions& options, const FamilyModel* nested_joint,
                     const FamilyModel* warm = nullptr);
 
-double mean_of(const std::vector<double>& v);  // NaN when empty
+double mean_of(const std::vector<double>& v);   // NaN when empty
+double worst_of(const std::vector<double>& v);  // the largest; NaN when empty
 
 }  // namespace mrid

@@ -37,10 +37,10 @@ std::vector<std::size_t> longest_first(std::size_t count, Cost&& cost) {
   return order;
 }
 
-std::string layout_text(const std::map<std::string, int>& layout, const Family& family) {
+std::string layout_text(const std::map<std::string, int>& layout, const Family* family) {
   std::string t;
-  for (const ParameterSpec& p : family.parameters())
-    if (layout.count(p.name) && layout.at(p.name) > 0) t += (t.empty() ? "" : " ") + p.name + "=" + std::to_string(layout.at(p.name));
+  for (const auto& [name, degree] : varying_degrees(layout, family))
+    t += (t.empty() ? "" : " ") + name + "=" + std::to_string(degree);
   return t.empty() ? "none" : t;
 }
 
@@ -54,7 +54,7 @@ std::string degree_report(const DegreeSearch& d, const std::string& chosen) {
                 chosen.c_str(), d.trials.size(), d.seconds, fixed.c_str());
   o << line;
   std::snprintf(line, sizeof line, "  start   %-40s %3d coeffs  cv %.3f %%, worst %.3f %%\n",
-                layout_text(d.start, *family).c_str(), d.start_coefficients, 100 * d.start_cv_nrmse,
+                layout_text(d.start, family).c_str(), d.start_coefficients, 100 * d.start_cv_nrmse,
                 100 * d.start_cv_nrmse_worst);
   o << line;
   for (const DegreeTrial& t : d.trials)
@@ -65,7 +65,7 @@ std::string degree_report(const DegreeSearch& d, const std::string& chosen) {
       o << line;
     }
   std::snprintf(line, sizeof line, "  chosen  %-40s %3d coeffs  cv %.3f %%, worst %.3f %%\n",
-                layout_text(d.chosen, *family).c_str(), d.coefficients, 100 * d.cv_nrmse, 100 * d.cv_nrmse_worst);
+                layout_text(d.chosen, family).c_str(), d.coefficients, 100 * d.cv_nrmse, 100 * d.cv_nrmse_worst);
   o << line;
   if (!d.note.empty()) o << "  not applied: " << d.note << "\n";
   return o.str();
@@ -191,7 +191,7 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
     for (const auto& r : fits[k].runs) per_run.push_back(r.nrmse);
     s.fit_nrmse = mean_of(per_run);
     s.cv_nrmse = mean_of(held);
-    s.cv_nrmse_worst = held.empty() ? NAN : *std::max_element(held.begin(), held.end());
+    s.cv_nrmse_worst = worst_of(held);
     s.converged = converged;
     if (!std::isfinite(s.cv_nrmse) && s.error.empty()) s.error = "cross-validation gave no finite score";
   }

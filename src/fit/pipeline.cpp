@@ -155,10 +155,6 @@ namespace {
 // Options only the thesis model's own fitter (fit.h) takes.
 bool thesis_only_options(const CampaignSettings& s) { return s.fit.free_n.value_or(false) || s.fit.multistart; }
 
-}  // namespace
-
-namespace {
-
 std::string parameter_list(const Family& f) {
   std::string out;
   for (const ParameterSpec& p : f.parameters()) out += (out.empty() ? "" : ", ") + p.name;

@@ -1,6 +1,5 @@
 #include "report/report.h"
 
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -409,16 +408,9 @@ std::string comma_list(const std::vector<std::string>& names) {
 
 // In the family's parameter order (as the CLI's summary).
 std::string layout_cell(const std::map<std::string, int>& layout, const std::string& family) {
-  std::vector<std::string> order;
-  if (const Family* f = find_family(family))
-    for (const ParameterSpec& p : f->parameters()) order.push_back(p.name);
-  for (const auto& [name, degree] : layout)
-    if (std::find(order.begin(), order.end(), name) == order.end()) order.push_back(name);
   std::string t;
-  for (const std::string& name : order) {
-    const auto it = layout.find(name);
-    if (it != layout.end() && it->second > 0) t += (t.empty() ? "" : ", ") + name + " " + std::to_string(it->second);
-  }
+  for (const auto& [name, degree] : varying_degrees(layout, find_family(family)))
+    t += (t.empty() ? "" : ", ") + name + " " + std::to_string(degree);
   return t.empty() ? "all constant" : html_escape(t);
 }
 
