@@ -53,6 +53,8 @@ if(MRID_STATIC_DEPS)
 endif()
 find_package(Ceres REQUIRED)
 find_package(SUNDIALS REQUIRED COMPONENTS cvodes nvecserial)
+# MAT v7 files' compressed variables (io/mat_v5.cpp).
+find_package(ZLIB REQUIRED)
 include(cmake/static_deps.cmake)
 if(MRID_STATIC_DEPS AND NOT MRID_SANITIZE)
   # libstdc++ and libgcc's unwinder from their archives too: the dynamic

@@ -1,5 +1,5 @@
 # Ceres's dependencies (glog, gflags, SuiteSparse, CXSparse, LAPACK/BLAS) and
-# SUNDIALS linked from Debian's static archives instead of their shared
+# SUNDIALS (and zlib) linked from Debian's static archives instead of their shared
 # libraries. Every mrid command loads its shared libraries at start, before
 # doing anything: with these ~20 of them that was 5 of the ~5.5 ms
 # `mrid --version` took, the largest part of a quick command such as
@@ -48,7 +48,7 @@ endfunction()
 
 foreach(target glog::glog SuiteSparse::CHOLMOD SuiteSparse::SPQR SuiteSparse::AMD SuiteSparse::CAMD
                SuiteSparse::COLAMD SuiteSparse::CCOLAMD SuiteSparse::Config CXSparse::CXSparse
-               BLAS::BLAS LAPACK::LAPACK Ceres::ceres)
+               BLAS::BLAS LAPACK::LAPACK Ceres::ceres ZLIB::ZLIB)
   mrid_use_static_archive(${target})
 endforeach()
 # CHOLMOD's archive calls METIS, which its shared library linked itself

@@ -17,7 +17,7 @@ target_include_directories(mrid_io_fuzz SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS})
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/../src/io/matio_api.cpp PROPERTIES
                             COMPILE_DEFINITIONS MRID_MATIO_SONAME="${MRID_MATIO_SONAME}")
 target_link_libraries(mrid_io_fuzz PUBLIC Eigen3::Eigen Threads::Threads ${CMAKE_DL_LIBS}
-                      tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
+                      tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json ZLIB::ZLIB)
 
 function(mrid_fuzz_target target source)
   add_executable(${target} ${source})

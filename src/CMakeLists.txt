@@ -26,7 +26,7 @@ mrid_stage(core DEPS Eigen3::Eigen Threads::Threads)
 # link, and nothing for projects using the installed mrid to find.
 target_include_directories(mrid_core SYSTEM PRIVATE
                            $<TARGET_PROPERTY:fmt::fmt-header-only,INTERFACE_INCLUDE_DIRECTORIES>)
-mrid_stage(io DEPS mrid_core ${CMAKE_DL_LIBS} nlohmann_json::nlohmann_json)
+mrid_stage(io DEPS mrid_core ${CMAKE_DL_LIBS} nlohmann_json::nlohmann_json ZLIB::ZLIB)
 # toml++ header-only (its default), in the two files that parse TOML, rather
 # than its shared library: one C++ shared library fewer to load at every
 # start, and with none left libstdc++ can be linked statically.

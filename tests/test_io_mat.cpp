@@ -3,7 +3,9 @@
 #include <catch2/catch.hpp>
 #include <matio.h>
 #include <unistd.h>
+#include <zlib.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cstdio>
@@ -32,21 +34,22 @@ Eigen::MatrixXd sample_matrix() {
   return m;
 }
 
-// Writes one variable with raw matio, to make the classes mrid never writes.
-void write_raw(const fs::path& file, matvar_t* var) {
+// Writes one variable with raw matio, to make the classes mrid never writes
+// (and, compressed, the v7 files MATLAB's `save` writes by default).
+void write_raw(const fs::path& file, matvar_t* var, matio_compression compression = MAT_COMPRESSION_NONE) {
   mat_t* mat = Mat_CreateVer(file.c_str(), nullptr, MAT_FT_MAT5);
   REQUIRE(mat != nullptr);
   REQUIRE(var != nullptr);
-  REQUIRE(Mat_VarWrite(mat, var, MAT_COMPRESSION_NONE) == 0);
+  REQUIRE(Mat_VarWrite(mat, var, compression) == 0);
   Mat_VarFree(var);
   REQUIRE(Mat_Close(mat) == 0);
 }
 
 template <typename T>
 void write_numeric(const fs::path& file, const std::string& name, matio_classes cls,
-                   matio_types type, std::vector<T> values) {
+                   matio_types type, std::vector<T> values, matio_compression compression) {
   std::array<size_t, 2> dims{1, values.size()};
-  write_raw(file, Mat_VarCreate(name.c_str(), cls, type, 2, dims.data(), values.data(), 0));
+  write_raw(file, Mat_VarCreate(name.c_str(), cls, type, 2, dims.data(), values.data(), 0), compression);
 }
 
 void truncate_to(const fs::path& file, std::uintmax_t fraction_numerator, std::uintmax_t denominator) {
@@ -148,23 +151,28 @@ TEST_CASE("read_mat_vector accepts a column vector and rejects a matrix", "[io][
 TEST_CASE("numeric classes other than double are converted exactly", "[io][mat]") {
   TempDir dir;
   const auto file = dir / "classes.mat";
+  const auto compression = GENERATE(MAT_COMPRESSION_NONE, MAT_COMPRESSION_ZLIB);
   SECTION("int16") {
-    write_numeric<std::int16_t>(file, "x", MAT_C_INT16, MAT_T_INT16, {-32768, 0, 32767});
+    write_numeric<std::int16_t>(file, "x", MAT_C_INT16, MAT_T_INT16, {-32768, 0, 32767}, compression);
     CHECK(mrid::read_mat_vector(file, "x") == Eigen::Vector3d(-32768, 0, 32767));
   }
   SECTION("uint8") {
-    write_numeric<std::uint8_t>(file, "x", MAT_C_UINT8, MAT_T_UINT8, {0, 128, 255});
+    write_numeric<std::uint8_t>(file, "x", MAT_C_UINT8, MAT_T_UINT8, {0, 128, 255}, compression);
     CHECK(mrid::read_mat_vector(file, "x") == Eigen::Vector3d(0, 128, 255));
   }
   SECTION("single") {
     // 0.5, -1.25 and 3 are exact in float, so the double values are exact too.
-    write_numeric<float>(file, "x", MAT_C_SINGLE, MAT_T_SINGLE, {0.5f, -1.25f, 3.0f});
+    write_numeric<float>(file, "x", MAT_C_SINGLE, MAT_T_SINGLE, {0.5f, -1.25f, 3.0f}, compression);
     CHECK(mrid::read_mat_vector(file, "x") == Eigen::Vector3d(0.5, -1.25, 3.0));
   }
+  SECTION("double stored as int16, as MATLAB saves whole numbers") {
+    write_numeric<std::int16_t>(file, "x", MAT_C_DOUBLE, MAT_T_INT16, {-3, 0, 300}, compression);
+    CHECK(mrid::read_mat_vector(file, "x") == Eigen::Vector3d(-3, 0, 300));
+  }
   SECTION("int32 and uint64") {
-    write_numeric<std::int32_t>(file, "x", MAT_C_INT32, MAT_T_INT32, {-100000, 7, 2000000000});
+    write_numeric<std::int32_t>(file, "x", MAT_C_INT32, MAT_T_INT32, {-100000, 7, 2000000000}, compression);
     CHECK(mrid::read_mat_vector(file, "x") == Eigen::Vector3d(-100000, 7, 2000000000));
-    write_numeric<std::uint64_t>(file, "y", MAT_C_UINT64, MAT_T_UINT64, {1, 2, 1ull << 40});
+    write_numeric<std::uint64_t>(file, "y", MAT_C_UINT64, MAT_T_UINT64, {1, 2, 1ull << 40}, compression);
     CHECK(mrid::read_mat_vector(file, "y") == Eigen::Vector3d(1, 2, std::ldexp(1.0, 40)));
   }
 }
@@ -172,6 +180,7 @@ TEST_CASE("numeric classes other than double are converted exactly", "[io][mat]"
 TEST_CASE("non-numeric variables are rejected naming file and variable", "[io][mat]") {
   TempDir dir;
   const auto file = dir / "odd.mat";
+  const auto compression = GENERATE(MAT_COMPRESSION_NONE, MAT_COMPRESSION_ZLIB);
   std::array<size_t, 2> dims{1, 3};
   std::string expected_kind;
   std::vector<double> re{1, 2, 3}, im{0, 1, 0};
@@ -183,17 +192,32 @@ TEST_CASE("non-numeric variables are rejected naming file and variable", "[io][m
   mat_sparse_t sparse{1, ir.data(), 1, jc.data(), 4, 1, sparse_values.data()};
   SECTION("complex") {
     write_raw(file, Mat_VarCreate("bad", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims.data(), &complex_data,
-                                  MAT_F_COMPLEX));
+                                  MAT_F_COMPLEX), compression);
     expected_kind = "complex";
   }
   SECTION("char") {
-    write_raw(file, Mat_VarCreate("bad", MAT_C_CHAR, MAT_T_UINT8, 2, dims.data(), letters.data(), 0));
+    write_raw(file, Mat_VarCreate("bad", MAT_C_CHAR, MAT_T_UINT8, 2, dims.data(), letters.data(), 0), compression);
     expected_kind = "char";
   }
   SECTION("sparse") {
     write_raw(file, Mat_VarCreate("bad", MAT_C_SPARSE, MAT_T_DOUBLE, 2, dims.data(), &sparse,
-                                  MAT_F_DONT_COPY_DATA));
+                                  MAT_F_DONT_COPY_DATA), compression);
     expected_kind = "sparse";
+  }
+  SECTION("logical") {
+    std::array<std::uint8_t, 3> flags{1, 0, 1};
+    write_raw(file, Mat_VarCreate("bad", MAT_C_UINT8, MAT_T_UINT8, 2, dims.data(), flags.data(), MAT_F_LOGICAL),
+              compression);
+    expected_kind = "logical";
+  }
+  SECTION("3 dimensions") {
+    std::array<size_t, 3> three{2, 1, 2};
+    std::vector<double> values(4, 1.0);
+    write_raw(file, Mat_VarCreate("bad", MAT_C_DOUBLE, MAT_T_DOUBLE, 3, three.data(), values.data(), 0),
+              compression);
+    CHECK_THAT(error_of([&] { mrid::read_mat_matrix(file, "bad"); }),
+               Contains(file.string()) && Contains("'bad'") && Contains("2x1x2") && Contains("2 dimensions"));
+    return;
   }
   SECTION("struct") {
     std::array<size_t, 2> one{1, 1};
@@ -202,7 +226,7 @@ TEST_CASE("non-numeric variables are rejected naming file and variable", "[io][m
     double value = 1.0;
     Mat_VarSetStructFieldByName(
         s, "a", 0, Mat_VarCreate(nullptr, MAT_C_DOUBLE, MAT_T_DOUBLE, 2, one.data(), &value, 0));
-    write_raw(file, s);
+    write_raw(file, s, compression);
     expected_kind = "struct";
   }
   const auto message = error_of([&] { mrid::read_mat_matrix(file, "bad"); });
@@ -450,4 +474,158 @@ TEST_CASE("a MAT header with an unknown version word is refused before matio rea
   mrid::testing::write_file(file, bytes);
   CHECK_THAT(error_of([&] { mrid::read_mat_vector(file, "C1V"); }),
              Contains(file.string()) && Contains("header version 0x0300"));
+}
+
+namespace {
+
+// The same file in the other byte order: the header's "IM" and version word,
+// and every tag and value of mrid's own v5 layout (matrix, array flags,
+// dimensions, name, real part), swapped.
+std::string byte_swapped_v5(std::string bytes) {
+  const auto swap_run = [&](size_t at, size_t count, size_t width) {
+    for (size_t k = 0; k < count; ++k) std::reverse(bytes.begin() + at + k * width, bytes.begin() + at + (k + 1) * width);
+  };
+  const auto width_of = [](std::uint32_t type) -> size_t {
+    switch (type) {
+      case 1: case 2: return 1;
+      case 5: case 6: return 4;
+      case 9: return 8;
+      default: FAIL("type " << type << " is not in mrid's v5 layout"); return 1;
+    }
+  };
+  swap_run(124, 1, 2);
+  std::swap(bytes[126], bytes[127]);
+  for (size_t at = 128; at < bytes.size();) {
+    std::uint32_t tag[2];
+    std::memcpy(tag, bytes.data() + at, sizeof tag);
+    REQUIRE(tag[0] == 14);  // miMATRIX
+    const size_t end = at + 8 + tag[1];
+    swap_run(at, 2, 4);
+    for (size_t sub = at + 8; sub < end;) {
+      std::uint32_t head[2];
+      std::memcpy(head, bytes.data() + sub, sizeof head);
+      if ((head[0] >> 16) != 0) {  // small data element: 4 bytes of tag, ≤ 4 of data
+        const std::uint32_t type = head[0] & 0xFFFF, n = head[0] >> 16;
+        swap_run(sub, 1, 4);
+        swap_run(sub + 4, n / width_of(type), width_of(type));
+        sub += 8;
+      } else {
+        swap_run(sub, 2, 4);
+        swap_run(sub + 8, head[1] / width_of(head[0]), width_of(head[0]));
+        sub += 8 + (head[1] + 7) / 8 * 8;
+      }
+    }
+    at = (end + 7) / 8 * 8;
+  }
+  return bytes;
+}
+
+}  // namespace
+
+TEST_CASE("v7 files (zlib-compressed variables) read exactly, as matio wrote them", "[io][mat]") {
+  TempDir dir;
+  const auto file = dir / "v7.mat";
+  // Far beyond the reader's first 64 KiB of output, and barely compressible.
+  Eigen::VectorXd long_trace(100000);
+  for (Eigen::Index i = 0; i < long_trace.size(); ++i) long_trace[i] = std::sin(0.37 * i) * 1e3 + 1e-9 * i;
+  const std::vector<mrid::MatVariable> vars = {
+      {"C1V", long_trace}, {"m", sample_matrix()}, {"none", {}}, {"abcdefghij", Eigen::RowVectorXd::LinSpaced(5, 1, 5)}};
+  mat_t* mat = Mat_CreateVer(file.c_str(), nullptr, MAT_FT_MAT5);
+  REQUIRE(mat);
+  for (const auto& v : vars) {
+    std::array<size_t, 2> dims{static_cast<size_t>(v.value.rows()), static_cast<size_t>(v.value.cols())};
+    matvar_t* var = Mat_VarCreate(v.name.c_str(), MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims.data(),
+                                  const_cast<double*>(v.value.data()), MAT_F_DONT_COPY_DATA);
+    REQUIRE(Mat_VarWrite(mat, var, MAT_COMPRESSION_ZLIB) == 0);
+    Mat_VarFree(var);
+  }
+  REQUIRE(Mat_Close(mat) == 0);
+  REQUIRE(fs::file_size(file) < 8 * 100000);  // compressed indeed
+  CHECK(mrid::list_mat_variables(file) == std::vector<std::string>{"C1V", "m", "none", "abcdefghij"});
+  for (const auto& v : vars) {
+    INFO(v.name);
+    const Eigen::MatrixXd back = mrid::read_mat_matrix(file, v.name);
+    REQUIRE(back.rows() == v.value.rows());
+    REQUIRE(back.cols() == v.value.cols());
+    CHECK(back == v.value);
+  }
+  mrid::write_mat(dir / "v5.mat", {{"C2V", long_trace.reverse()}});
+  const auto both = mrid::read_mat_vectors({{file, {"C1V"}}, {dir / "v5.mat", {"C2V"}}});
+  CHECK(both[0][0] == long_trace);
+  CHECK(both[1][0] == long_trace.reverse());
+}
+
+TEST_CASE("a v5 file in the other byte order reads as in this machine's", "[io][mat]") {
+  TempDir dir;
+  Eigen::VectorXd trace = Eigen::VectorXd::LinSpaced(9, -2.5, 1e5);
+  mrid::write_mat(dir / "native.mat", {{"m", sample_matrix()}, {"C1V", trace}, {"abcdefghi", {}}});
+  const auto file = dir / "swapped.mat";
+  mrid::testing::write_file(file, byte_swapped_v5(mrid::testing::read_file(dir / "native.mat")));
+  REQUIRE(mrid::testing::read_file(file).substr(126, 2) == "MI");
+  CHECK(mrid::list_mat_variables(file) == std::vector<std::string>{"m", "C1V", "abcdefghi"});
+  CHECK(mrid::read_mat_matrix(file, "m") == sample_matrix());
+  CHECK(mrid::read_mat_vector(file, "C1V") == trace);
+  CHECK(mrid::read_mat_matrix(file, "abcdefghi").size() == 0);
+}
+
+TEST_CASE("corrupt v5 and v7 variables end in an error naming the file and what is wrong", "[io][mat]") {
+  TempDir dir;
+  const auto file = dir / "bad.mat";
+  std::string expected;
+  SECTION("dimensions larger than the data") {
+    mrid::write_mat(file, {{"C1V", Eigen::Vector3d(1, 2, 3)}});
+    std::string bytes = mrid::testing::read_file(file);
+    // 128 header + 8 matrix tag + 16 array flags + 8 dimensions tag: rows.
+    const std::int32_t rows = 1000000;
+    std::memcpy(bytes.data() + 160, &rows, sizeof rows);
+    mrid::testing::write_file(file, bytes);
+    expected = "need 1000000";
+  }
+  SECTION("a negative dimension") {
+    mrid::write_mat(file, {{"C1V", Eigen::Vector3d(1, 2, 3)}});
+    std::string bytes = mrid::testing::read_file(file);
+    const std::int32_t rows = -3;
+    std::memcpy(bytes.data() + 160, &rows, sizeof rows);
+    mrid::testing::write_file(file, bytes);
+    expected = "negative dimension";
+  }
+  SECTION("compressed data that are not zlib's") {
+    write_numeric<double>(file, "C1V", MAT_C_DOUBLE, MAT_T_DOUBLE, {1, 2, 3}, MAT_COMPRESSION_ZLIB);
+    std::string bytes = mrid::testing::read_file(file);
+    REQUIRE(static_cast<unsigned char>(bytes[136]) == 0x78);  // zlib's header, after the element's tag
+    bytes[136] = 0;
+    mrid::testing::write_file(file, bytes);
+    expected = "invalid";
+  }
+  SECTION("a compressed element cut short") {
+    write_numeric<double>(file, "C1V", MAT_C_DOUBLE, MAT_T_DOUBLE, std::vector<double>(1000, 0.25),
+                          MAT_COMPRESSION_ZLIB);
+    std::string bytes = mrid::testing::read_file(file);
+    std::uint32_t compressed = 0;
+    std::memcpy(&compressed, bytes.data() + 132, sizeof compressed);
+    compressed /= 2;  // the tag now ends the element halfway through the stream
+    std::memcpy(bytes.data() + 132, &compressed, sizeof compressed);
+    mrid::testing::write_file(file, bytes.substr(0, 136 + compressed));
+    expected = "end early";
+  }
+  SECTION("a compressed element claiming more than deflate can hold") {
+    // A matrix tag claiming 4 GB, deflated: a few bytes.
+    std::uint32_t tag[2] = {14, 0xFFFFFFF0u};
+    std::string packed(64, '\0');
+    uLongf packed_bytes = packed.size();
+    REQUIRE(compress(reinterpret_cast<Bytef*>(packed.data()), &packed_bytes, reinterpret_cast<const Bytef*>(tag),
+                     sizeof tag) == Z_OK);
+    mrid::write_mat(file, {});
+    std::string bytes = mrid::testing::read_file(file).substr(0, 128);
+    const std::uint32_t element[2] = {15, static_cast<std::uint32_t>(packed_bytes)};
+    bytes.append(reinterpret_cast<const char*>(element), sizeof element);
+    bytes.append(packed.data(), packed_bytes);
+    mrid::testing::write_file(file, bytes);
+    expected = "claims 4294967280 bytes";
+  }
+  const auto message = error_of([&] {
+    mrid::list_mat_variables(file);
+    mrid::read_mat_vector(file, "C1V");
+  });
+  CHECK_THAT(message, Contains(file.string()) && Contains("corrupt MAT file") && Contains(expected));
 }

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <fstream>
 #include <functional>
 #include <memory>
@@ -15,10 +16,13 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/isolated.h"
+#include "io/mat_v5.h"
 #include "io/matio_api.h"
 
 namespace mrid {
 namespace {
+
+using mat_v5::variable_label;
 
 // matio (and HDF5 underneath it, for v7.3 files) print their own diagnostics to
 // stderr. Users should see one mrid message naming the file instead, so both
@@ -55,70 +59,6 @@ struct VarFreer {
   void operator()(matvar_t* var) const { matio().VarFree(var); }
 };
 using MatVar = std::unique_ptr<matvar_t, VarFreer>;
-
-std::uint32_t byte_swapped(std::uint32_t v) {
-  return (v >> 24) | ((v >> 8) & 0xFF00u) | ((v << 8) & 0xFF0000u) | (v << 24);
-}
-
-// matio trusts the sizes in a matrix's first sub-elements (array flags,
-// dimensions, name) and allocates what they claim: a corrupt dimensions tag of
-// 0x70000008 bytes made it malloc 3.7 GB (found by fuzz/fuzz_mat). Each of
-// them must lie inside its variable's element [begin, end).
-void check_matrix_header(std::ifstream& in, const std::filesystem::path& file, int index,
-                         std::uint64_t begin, std::uint64_t end, bool swap) {
-  std::uint64_t offset = begin;
-  for (int sub = 0; sub < 3 && offset < end; ++sub) {
-    std::array<std::uint32_t, 2> tag{};
-    if (end - offset < 8)
-      throw Error(file.string() + ": corrupt MAT file (variable #" + std::to_string(index) +
-                  " has an incomplete sub-element tag at byte " + std::to_string(offset) + ")");
-    in.seekg(static_cast<std::streamoff>(offset));
-    in.read(reinterpret_cast<char*>(tag.data()), sizeof(tag));
-    if (!in) throw Error(file.string() + ": read error at byte " + std::to_string(offset));
-    const std::uint32_t first = swap ? byte_swapped(tag[0]) : tag[0];
-    // A "small data element" packs its size into the tag's upper 16 bits and
-    // its data into the tag's second word: 8 bytes in all.
-    const std::uint64_t bytes = (first >> 16) != 0 ? 0 : (swap ? byte_swapped(tag[1]) : tag[1]);
-    const std::uint64_t next = offset + 8 + (bytes + 7) / 8 * 8;
-    if (next > end)
-      throw Error(file.string() + ": corrupt MAT file (variable #" + std::to_string(index) +
-                  ": a sub-element at byte " + std::to_string(offset) + " claims " +
-                  std::to_string(bytes) + " bytes, past the variable's end at byte " +
-                  std::to_string(end) + ")");
-    offset = next;
-  }
-}
-
-// matio reads a truncated v5 file without complaint and fills the missing
-// samples with zeros (or leftover memory), so the top-level element tags are
-// walked here: each variable must end inside the file.
-void check_v5_not_truncated(const std::filesystem::path& file, bool swap) {
-  constexpr std::uint32_t kMiMatrix = 14;
-  constexpr std::uint64_t kHeaderBytes = 128;  // already read and checked by read_header
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw Error(file.string() + ": cannot open for reading");
-  const std::uint64_t size = std::filesystem::file_size(file);
-  std::uint64_t offset = kHeaderBytes;
-  for (int index = 1; offset < size; ++index) {
-    if (size - offset < 8)
-      throw Error(file.string() + ": truncated MAT file (variable #" + std::to_string(index) +
-                  " has an incomplete tag at byte " + std::to_string(offset) + ")");
-    std::array<std::uint32_t, 2> tag{};
-    in.seekg(static_cast<std::streamoff>(offset));
-    in.read(reinterpret_cast<char*>(tag.data()), sizeof(tag));
-    if (!in) throw Error(file.string() + ": read error at byte " + std::to_string(offset));
-    const std::uint32_t type = swap ? byte_swapped(tag[0]) : tag[0];
-    const std::uint64_t bytes = swap ? byte_swapped(tag[1]) : tag[1];
-    const std::uint64_t end = offset + 8 + bytes;
-    if (end > size)
-      throw Error(file.string() + ": truncated MAT file (variable #" + std::to_string(index) +
-                  " needs " + std::to_string(end) + " bytes, the file has " +
-                  std::to_string(size) + ")");
-    if (type == kMiMatrix) check_matrix_header(in, file, index, offset + 8, end, swap);
-    // Uncompressed matrices are padded to 8 bytes; compressed elements are not.
-    offset = type == kMiMatrix ? (end + 7) / 8 * 8 : end;
-  }
-}
 
 // matio "opens" a truncated v7.3 file (its MAT header is intact) and then
 // finds no variables, so the HDF5 layer is asked directly.
@@ -166,9 +106,8 @@ MatHeader read_header(const std::filesystem::path& file) {
               "; expected 0x0100 for v5/v7 or 0x0200 for v7.3)");
 }
 
-// Everything mrid can check by reading bytes itself, before matio sees the
-// file: these checks run in mrid's process, the matio calls in a child.
-MatVersion check_before_matio(const std::filesystem::path& file) {
+// What mrid checks by reading bytes itself before any reader sees the file.
+MatHeader checked_header(const std::filesystem::path& file) {
   std::error_code ec;
   const auto status = std::filesystem::status(file, ec);
   if (!std::filesystem::exists(status)) throw Error(file.string() + ": no such file");
@@ -177,15 +116,14 @@ MatVersion check_before_matio(const std::filesystem::path& file) {
   // matio accepts an empty file as an empty v4 MAT file; for mrid it is an error.
   if (std::filesystem::file_size(file, ec) == 0)
     throw Error(file.string() + ": file is empty (0 bytes), expected a MAT file");
-  const MatHeader header = read_header(file);
-  if (header.version == MatVersion::v5) check_v5_not_truncated(file, header.swapped);
-  return header.version;
+  return read_header(file);
 }
 
-MatFile open_with_matio(const std::filesystem::path& file, MatVersion version) {
+// A v7.3 file (v5 files are read by io/mat_v5.h).
+MatFile open_with_matio(const std::filesystem::path& file) {
   MatFile mat(matio().Open(file.c_str(), MAT_ACC_RDONLY));
   if (!mat) throw Error(file.string() + ": not a MAT file (or unreadable)");
-  if (version == MatVersion::v73) check_v73_opens(file);
+  check_v73_opens(file);
   return mat;
 }
 
@@ -255,17 +193,16 @@ std::string read_isolated(const std::filesystem::path& file, const std::function
   return outcome.payload;
 }
 
-// `read` runs on the open file in a child process.
+// `read` runs on the open v7.3 file in a child process.
 std::string read_with_matio(const std::filesystem::path& file,
                             const std::function<std::string(mat_t*)>& read) {
   // In the parent: the children then inherit an initialised HDF5 library
   // instead of each spending milliseconds initialising it again.
-  const MatVersion version = check_before_matio(file);
   load_matio_for(file);
   return read_isolated(
       file,
       [&] {
-        const MatFile mat = open_with_matio(file, version);
+        const MatFile mat = open_with_matio(file);
         return read(mat.get());
       },
       file_size_or_zero(file));
@@ -278,28 +215,6 @@ std::vector<std::string> variable_names(mat_t* mat) {
     if (var->name) names.emplace_back(var->name);
   }
   return names;
-}
-
-std::string joined(const std::vector<std::string>& names) {
-  std::string out;
-  for (const auto& name : names) out += (out.empty() ? "" : ", ") + name;
-  return out;
-}
-
-std::string class_description(const matvar_t& var) {
-  if (var.isComplex) return "complex";
-  if (var.isLogical) return "logical";
-  switch (var.class_type) {
-    case MAT_C_CELL: return "a cell array";
-    case MAT_C_STRUCT: return "a struct";
-    case MAT_C_OBJECT: return "an object";
-    case MAT_C_CHAR: return "a char array";
-    case MAT_C_SPARSE: return "sparse";
-    case MAT_C_FUNCTION: return "a function handle";
-    case MAT_C_OPAQUE: return "an opaque object";
-    case MAT_C_EMPTY: return "empty";
-    default: return "";  // a real numeric class
-  }
 }
 
 template <typename T>
@@ -325,26 +240,6 @@ bool convert_numeric(const matvar_t& var, Eigen::MatrixXd& out) {
   }
 }
 
-std::string variable_label(const std::filesystem::path& file, const std::string& name) {
-  return file.string() + ": variable '" + name + "'";
-}
-
-void check_real_matrix(const std::filesystem::path& file, const std::string& name,
-                       const matvar_t& info) {
-  const std::string kind = class_description(info);
-  if (!kind.empty())
-    throw Error(variable_label(file, name) + " is not a real numeric matrix (it is " + kind + ")");
-  if (info.rank > 2) {
-    std::string dims;
-    for (int d = 0; d < info.rank; ++d) {
-      if (d) dims += 'x';
-      dims += std::to_string(info.dims[d]);
-    }
-    throw Error(variable_label(file, name) + " is a " + dims +
-                " array, expected a matrix (2 dimensions)");
-  }
-}
-
 // matio allocates rows × cols elements as the header says before reading any
 // data: a corrupt dimension of 0xFFFFFFF3 made it malloc 32 GB (found by
 // fuzz/fuzz_mat). Data cannot be larger than the file times deflate's best
@@ -366,13 +261,10 @@ void check_size_plausible(const std::filesystem::path& file, const std::string& 
 Eigen::MatrixXd read_matrix_with_matio(mat_t* mat, const std::filesystem::path& file,
                                        const std::string& name) {
   const MatVar info{matio().VarReadInfo(mat, name.c_str())};
-  if (!info) {
-    const auto present = variable_names(mat);
-    throw Error(file.string() + ": no variable '" + name + "'; " +
-                (present.empty() ? std::string("the file has no variables")
-                                 : "the file has: " + joined(present)));
-  }
-  check_real_matrix(file, name, *info);
+  if (!info) throw mat_v5::missing_variable(file, name, variable_names(mat));
+  mat_v5::check_real_matrix(file, name,
+                            mat_v5::kind_of(info->class_type, info->isComplex != 0, info->isLogical != 0),
+                            std::vector<std::int64_t>(info->dims, info->dims + info->rank));
   check_size_plausible(file, name, *info);
   const MatVar var{matio().VarRead(mat, name.c_str())};
   const size_t rows = info->rank >= 1 ? info->dims[0] : 0;
@@ -536,6 +428,8 @@ void write_file(std::ostream& out, const std::filesystem::path& file, const std:
 void load_mat_reader() { silence_library_loggers(); }
 
 std::vector<std::string> list_mat_variables(const std::filesystem::path& file) {
+  const MatHeader header = checked_header(file);
+  if (header.version == MatVersion::v5) return mat_v5::File(file, header.swapped).names();
   const std::string bytes = read_with_matio(file, [](mat_t* mat) {
     std::string out;
     for (const auto& name : variable_names(mat)) out += name + '\0';
@@ -548,6 +442,8 @@ std::vector<std::string> list_mat_variables(const std::filesystem::path& file) {
 }
 
 Eigen::MatrixXd read_mat_matrix(const std::filesystem::path& file, const std::string& name) {
+  const MatHeader header = checked_header(file);
+  if (header.version == MatVersion::v5) return mat_v5::File(file, header.swapped).matrix(name);
   const std::string bytes = read_with_matio(
       file, [&](mat_t* mat) { return encoded({read_matrix_with_matio(mat, file, name)}); });
   size_t offset = 0;
@@ -558,24 +454,22 @@ Eigen::VectorXd read_mat_vector(const std::filesystem::path& file, const std::st
   return as_vector(file, name, read_mat_matrix(file, name));
 }
 
-std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
-    const std::vector<MatVectorRequest>& requests) {
-  if (requests.empty()) return {};
-  std::vector<MatVersion> versions;
+namespace {
+
+// The v7.3 files among `requests` (indices `which`, in order) through one
+// child process; a crash or hang is re-read file by file to name its file.
+void read_v73_vectors(const std::vector<MatVectorRequest>& requests, const std::vector<size_t>& which,
+                      std::vector<std::vector<Eigen::VectorXd>>& out) {
   std::uintmax_t total_bytes = 0;
-  for (const auto& r : requests) {
-    versions.push_back(check_before_matio(r.file));
-    total_bytes += file_size_or_zero(r.file);
-  }
-  load_matio_for(requests.front().file);
+  for (const size_t i : which) total_bytes += file_size_or_zero(requests[i].file);
+  const auto& first = requests[which.front()].file;
+  load_matio_for(first);
   std::string bytes;
   try {
-    // Named after the first file; a crash or hang is re-read file by file
-    // below to find the file that caused it.
-    bytes = read_isolated(requests.front().file, [&] {
+    bytes = read_isolated(first, [&] {
       std::vector<Eigen::MatrixXd> vectors;
-      for (size_t i = 0; i < requests.size(); ++i) {
-        const MatFile mat = open_with_matio(requests[i].file, versions[i]);
+      for (const size_t i : which) {
+        const MatFile mat = open_with_matio(requests[i].file);
         for (const auto& name : requests[i].names)
           vectors.push_back(as_vector(requests[i].file, name,
                                       read_matrix_with_matio(mat.get(), requests[i].file, name)));
@@ -583,16 +477,42 @@ std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
       return encoded(vectors);
     }, total_bytes);
   } catch (const ReaderDied&) {
-    for (const auto& r : requests)
-      for (const auto& name : r.names) (void)read_mat_vector(r.file, name);
+    for (const size_t i : which)
+      for (const auto& name : requests[i].names) (void)read_mat_vector(requests[i].file, name);
     throw;  // every file read cleanly alone: report the combined failure
   }
-  std::vector<std::vector<Eigen::VectorXd>> out;
   size_t offset = 0;
-  for (const auto& r : requests) {
-    out.emplace_back();
-    for (size_t k = 0; k < r.names.size(); ++k) out.back().push_back(take_matrix(bytes, offset));
+  for (const size_t i : which)
+    for (size_t k = 0; k < requests[i].names.size(); ++k) out[i].push_back(take_matrix(bytes, offset));
+}
+
+}  // namespace
+
+std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
+    const std::vector<MatVectorRequest>& requests) {
+  std::vector<MatHeader> headers;
+  for (const auto& r : requests) headers.push_back(checked_header(r.file));
+  std::vector<std::vector<Eigen::VectorXd>> out(requests.size());
+  // v5 files here, in order, up to the first that fails; the v7.3 files
+  // before that one then through one child, so that the error thrown is the
+  // first file's, as reading them one by one would find it.
+  std::exception_ptr v5_error;
+  std::vector<size_t> v73;
+  for (size_t i = 0; i < requests.size() && !v5_error; ++i) {
+    if (headers[i].version != MatVersion::v5) {
+      v73.push_back(i);
+      continue;
+    }
+    try {
+      const mat_v5::File file(requests[i].file, headers[i].swapped);
+      for (const auto& name : requests[i].names)
+        out[i].push_back(as_vector(requests[i].file, name, file.matrix(name)));
+    } catch (const Error&) {
+      v5_error = std::current_exception();
+    }
   }
+  if (!v73.empty()) read_v73_vectors(requests, v73, out);
+  if (v5_error) std::rethrow_exception(v5_error);
   return out;
 }
 

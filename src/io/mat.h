@@ -1,7 +1,8 @@
 // MATLAB .mat files: the bench's traces (C1V, C2V) and the lookup tables
-// controllers `load` (DataLookup.mat, CurrentLookup.mat). Reading (v5, v7,
-// v7.3) and writing v7.3 go through matio, loaded on first use
-// (io/matio_api.h); v5 files are written by mrid, as matio writes them.
+// controllers `load` (DataLookup.mat, CurrentLookup.mat). v5 and v7 files
+// are read (io/mat_v5.h) and v5 files written by mrid itself, byte for byte
+// as matio writes them; v7.3 (HDF5) files are read and written through
+// matio, loaded on first use (io/matio_api.h), and read in a child process.
 #pragma once
 #include <Eigen/Core>
 #include <filesystem>
@@ -32,10 +33,10 @@ Eigen::MatrixXd read_mat_matrix(const std::filesystem::path& file, const std::st
 Eigen::VectorXd read_mat_vector(const std::filesystem::path& file, const std::string& name);
 
 // Several vectors from each of several files, in the order asked. Each call
-// above reads its file in a child process of its own (see read_with_matio in
-// mat.cpp); starting one costs milliseconds, so a campaign's dozens of
-// channels are read through one child here. Throws mrid::Error for the first
-// file that fails, naming it, exactly as reading the files one by one would.
+// above reads a v7.3 file in a child process of its own (see read_with_matio
+// in mat.cpp); starting one costs milliseconds, so a campaign's v7.3 files
+// are read through one child here. Throws mrid::Error for the first file
+// that fails, naming it, exactly as reading the files one by one would.
 struct MatVectorRequest {
   std::filesystem::path file;
   std::vector<std::string> names;
@@ -44,8 +45,8 @@ std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
     const std::vector<MatVectorRequest>& requests);
 
 // Loads and initialises matio now, if it is not yet (io/matio_api.h). A
-// process that forks workers which read MAT files calls it first, so that
-// the workers inherit the loaded library instead of each loading it (~7 ms).
+// process that forks workers which may read v7.3 files calls it first, so
+// that the workers inherit the loaded library instead of each loading it (~7 ms).
 // Throws mrid::Error when matio cannot be loaded.
 void load_mat_reader();
 
