@@ -201,34 +201,49 @@ void sensitive_stage(const double* p, const Coefficients& c, const Sensitive& ba
     M.solve(base.du[i] + gh * L.w_p[i], base.dz[i] + gh * L.g_p[i], Y.du[i], Y.dz[i]);
 }
 
+// The stages' states of one step, kept from step to step: a SensitiveQ is
+// 1 KB, and copying (or zeroing) three of them per SDIRK step cost more than
+// the few columns a thread carries.
+template <class S>
+struct StageStates {
+  S y1, base, y2;
+};
+
 // One sample interval in k SDIRK steps carrying the sensitivity columns
-// lo … hi−1; stage(base, v, γh, Y) solves one stage with its sensitivities;
+// lo … hi−1; stage(base, v, γh, Y) solves one stage with its sensitivities
+// (Y's u and z hold the initial guess; it writes Y's columns lo … hi−1);
 // `bounded`: z is projected onto [−1, 1] (z_bounded).
 template <class S, class Stage>
-void sensitive_steps(S& s, double dt, double v0, double v1, int k, int lo, int hi, bool bounded, Stage&& stage) {
+void sensitive_steps(S& s, StageStates<S>& w, double dt, double v0, double v1, int k, int lo, int hi,
+                     bool bounded, Stage&& stage) {
   const double h = dt / k, c = (1 - kGamma) / kGamma;
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
-    S Y1 = s;
-    stage(s, va, kGamma * h, Y1);
-    S base;
-    base.u = s.u + c * (Y1.u - s.u);
-    base.z = s.z + c * (Y1.z - s.z);
+    w.y1.u = s.u;
+    w.y1.z = s.z;
+    stage(s, va, kGamma * h, w.y1);
+    w.base.u = s.u + c * (w.y1.u - s.u);
+    w.base.z = s.z + c * (w.y1.z - s.z);
     for (int i = lo; i < hi; ++i) {
-      base.du[i] = s.du[i] + c * (Y1.du[i] - s.du[i]);
-      base.dz[i] = s.dz[i] + c * (Y1.dz[i] - s.dz[i]);
+      w.base.du[i] = s.du[i] + c * (w.y1.du[i] - s.du[i]);
+      w.base.dz[i] = s.dz[i] + c * (w.y1.dz[i] - s.dz[i]);
     }
-    S Y2 = Y1;
-    stage(base, vb, kGamma * h, Y2);
-    s = Y2;
-    if (bounded && project_z(s.z))
-      for (int i = lo; i < hi; ++i) s.dz[i] = 0.0;
+    w.y2.u = w.y1.u;
+    w.y2.z = w.y1.z;
+    stage(w.base, vb, kGamma * h, w.y2);
+    s.u = w.y2.u;
+    s.z = w.y2.z;
+    const bool projected = bounded && project_z(s.z);
+    for (int i = lo; i < hi; ++i) {
+      s.du[i] = w.y2.du[i];
+      s.dz[i] = projected ? 0.0 : w.y2.dz[i];
+    }
   }
 }
 
-void sensitive_interval(const double* p, const Coefficients& c, Sensitive& s, double dt, double v0, double v1,
-                        int k) {
-  sensitive_steps(s, dt, v0, v1, k, 0, kParams, z_bounded(p),
+void sensitive_interval(const double* p, const Coefficients& c, Sensitive& s, StageStates<Sensitive>& w,
+                        double dt, double v0, double v1, int k) {
+  sensitive_steps(s, w, dt, v0, v1, k, 0, kParams, z_bounded(p),
                   [p, &c](const Sensitive& base, double v, double gh, Sensitive& Y) {
     sensitive_stage(p, c, base, v, gh, Y);
   });
@@ -236,11 +251,12 @@ void sensitive_interval(const double* p, const Coefficients& c, Sensitive& s, do
 
 void run_sdirk_sensitivities(const double* p, const SamplePath& path, const StepRule& rule, double* F, double* J) {
   Sensitive s;
+  StageStates<Sensitive> w;
   const Coefficients c(p);
   const Eigen::Index n = path.outputs();
   for (Eigen::Index k = 0; k < path.size; ++k) {
     if (k > 0)
-      sensitive_interval(p, c, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
+      sensitive_interval(p, c, s, w, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
                          rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], p[kA]));
     if (k < path.prelude) continue;
     const double v = path.v_mm_s[k], x = path.x_mm[k];
@@ -282,10 +298,10 @@ void sensitive_stage_q(const double* p, const Coefficients& c, const VaryingStep
   for (int i = st.lo; i < st.hi; ++i) M.solve(base.du[i] + gh * wq[i], base.dz[i] + gh * gq[i], Y.du[i], Y.dz[i]);
 }
 
-void sensitive_interval_q(const double* p, const VaryingStep& st, SensitiveQ& s, double dt, double v0, double v1,
-                          int k) {
+void sensitive_interval_q(const double* p, const VaryingStep& st, SensitiveQ& s, StageStates<SensitiveQ>& w,
+                          double dt, double v0, double v1, int k) {
   const Coefficients c(p);
-  sensitive_steps(s, dt, v0, v1, k, st.lo, st.hi, z_bounded(p),
+  sensitive_steps(s, w, dt, v0, v1, k, st.lo, st.hi, z_bounded(p),
                   [p, &c, &st](const SensitiveQ& base, double v, double gh, SensitiveQ& Y) {
                     sensitive_stage_q(p, c, st, base, v, gh, Y);
                   });
@@ -296,12 +312,13 @@ void sensitive_interval_q(const double* p, const VaryingStep& st, SensitiveQ& s,
 void run_varying_sensitivities(const VaryingTheta& vt, const LaggedCurrent& coil, const SamplePath& path,
                                const StepRule& rule, double* F, double* J, int lo, int hi) {
   SensitiveQ s;
+  StageStates<SensitiveQ> w;
   double p[kParams];
   const Eigen::Index n = path.outputs();
   for (Eigen::Index k = 0; k < path.size; ++k) {
     if (k > 0) {
       const VaryingStep st{vt, vt.at(interval_mean(coil.u, k), interval_mean(coil.du_deta, k)), lo, hi};
-      sensitive_interval_q(st.point.theta, st, s, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
+      sensitive_interval_q(st.point.theta, st, s, w, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
                            rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], st.point.theta[kA]));
     }
     if (k < path.prelude) continue;
