@@ -32,6 +32,7 @@ using Jet = ceres::Jet<double, kParams>;
 
 constexpr double kGamma = 0.29289321881345248;  // 1 − 1/√2
 
+
 inline double value_of(double t) { return t; }
 inline double value_of(const Jet& t) { return t.a; }
 
@@ -207,6 +208,7 @@ void sensitive_stage(const double* p, const Coefficients& c, const Sensitive& ba
 template <class S>
 struct StageStates {
   S y1, base, y2;
+  double du_dt = 0.0, dz_dt = 0.0;  // the last step's rates of u and z
 };
 
 // One sample interval in k SDIRK steps carrying the sensitivity columns
@@ -219,8 +221,8 @@ void sensitive_steps(S& s, StageStates<S>& w, double dt, double v0, double v1, i
   const double h = dt / k, c = (1 - kGamma) / kGamma;
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
-    w.y1.u = s.u;
-    w.y1.z = s.z;
+    w.y1.u = s.u + kGamma * h * w.du_dt;
+    w.y1.z = std::clamp(s.z + kGamma * h * w.dz_dt, -1.0, 1.0);
     stage(s, va, kGamma * h, w.y1);
     w.base.u = s.u + c * (w.y1.u - s.u);
     w.base.z = s.z + c * (w.y1.z - s.z);
@@ -228,9 +230,12 @@ void sensitive_steps(S& s, StageStates<S>& w, double dt, double v0, double v1, i
       w.base.du[i] = s.du[i] + c * (w.y1.du[i] - s.du[i]);
       w.base.dz[i] = s.dz[i] + c * (w.y1.dz[i] - s.dz[i]);
     }
-    w.y2.u = w.y1.u;
-    w.y2.z = w.y1.z;
+    // The state at γh extrapolated to h: a closer guess than the stage's.
+    w.y2.u = s.u + (w.y1.u - s.u) / kGamma;
+    w.y2.z = std::clamp(s.z + (w.y1.z - s.z) / kGamma, -1.0, 1.0);
     stage(w.base, vb, kGamma * h, w.y2);
+    w.du_dt = (w.y2.u - s.u) / h;
+    w.dz_dt = (w.y2.z - s.z) / h;
     s.u = w.y2.u;
     s.z = w.y2.z;
     const bool projected = bounded && project_z(s.z);
