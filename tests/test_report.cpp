@@ -14,6 +14,7 @@
 
 #include "core/error.h"
 #include "fit/pipeline.h"
+#include "report/gnuplot.h"
 #include "report/report.h"
 #include "report/report_data.h"
 #include "tables/tables.h"
@@ -356,6 +357,67 @@ TEST_CASE("without a working gnuplot no report.html and no scratch files remain"
     CHECK(!fs::exists(out.path / "report.html"));
   }
   CHECK(tmp.no_scratch_left());
+}
+
+TEST_CASE("reports drawn by a kept gnuplot are the reports drawn by their own") {
+  PrivateTmp tmp;
+  TempDir out, bin;
+  write_fit(out.path);
+  // gnuplot, counting its starts.
+  const fs::path counting = bin.path / "gnuplot";
+  std::ofstream(counting) << "#!/bin/sh\necho started >> '" << (bin.path / "starts").string()
+                          << "'\nexec gnuplot \"$@\"\n";
+  fs::permissions(counting, fs::perms::owner_all);
+  const auto starts = [&] { return std::count(std::istreambuf_iterator<char>(*std::make_unique<std::ifstream>(bin.path / "starts")), {}, '\n'); };
+  ReportOptions o;
+  o.record = &bench_record();
+  o.gnuplot = counting.string();
+  write_report(out.path, o);
+  const std::string alone = read_text(out.path / "report.html");
+  REQUIRE(starts() == 1);
+  std::string kept, again;
+  {
+    const ReportGnuplots gnuplots(1, counting.string());
+    REQUIRE(gnuplots.active());
+    write_report(out.path, o);
+    kept = read_text(out.path / "report.html");
+    write_report(out.path, o);
+    again = read_text(out.path / "report.html");
+  }
+  CHECK(starts() == 2);  // one for both reports
+  const std::regex scratch("mrid-report-[0-9A-Za-z-]+");
+  REQUIRE(alone.size() > 100000);
+  CHECK(std::regex_replace(kept, scratch, "S") == std::regex_replace(alone, scratch, "S"));
+  CHECK(std::regex_replace(again, scratch, "S") == std::regex_replace(alone, scratch, "S"));
+  // Another executable than the kept one's starts its own.
+  {
+    const ReportGnuplots gnuplots(1, "gnuplot");
+    write_report(out.path, o);
+  }
+  CHECK(starts() == 3);
+  CHECK(tmp.no_scratch_left());
+}
+
+TEST_CASE("a kept gnuplot reports a script's error, serves the next, and is dropped once stopped") {
+  TempDir dir;
+  report_internal::GnuplotPool pool(1, "gnuplot", dir.path);
+  report_internal::GnuplotOptions o;
+  const auto script = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir.path / name) << text;
+    return dir.path / name;
+  };
+  const fs::path svg = dir.path / "ok.svg";
+  const fs::path good = script("good.gp", "reset session\nset terminal svg\nset output '" + svg.string() +
+                                              "'\nplot sin(x)\n");
+  CHECK_THROWS_WITH(pool.try_run(script("bad.gp", "reset session\nplot boom(x)\n"), o),
+                    Catch::Contains("failed") && Catch::Contains("undefined function: boom"));
+  REQUIRE(pool.try_run(good, o));
+  CHECK(read_text(svg).find("</svg>") != std::string::npos);  // complete: its output was closed
+  o.timeout_s = 0.3;
+  CHECK_THROWS_WITH(pool.try_run(script("hang.gp", "pause 30\n"), o), Catch::Contains("did not finish within 0.3 s"));
+  CHECK_FALSE(pool.try_run(good, o));  // stopped: the caller starts its own gnuplot
+  o.executable = "/bin/false";
+  CHECK_FALSE(pool.try_run(good, o));
 }
 
 TEST_CASE("long spans are thinned to the point budget") {

@@ -683,6 +683,10 @@ BatchResult run_batch(const BatchOptions& options) {
     load_mat_reader();
   } catch (const Error&) {
   }
+  // One gnuplot per job, kept for every campaign's report instead of one
+  // started per report.
+  std::optional<ReportGnuplots> gnuplots;
+  if (options.report != ReportPolicy::none) gnuplots.emplace(jobs, options.gnuplot);
   // Each campaign in a process of its own (see core/process_pool.h); its
   // outcome comes back as JSON. A stop (SIGINT/SIGTERM) is passed on to the
   // running campaigns, which finish their current step and clean up.

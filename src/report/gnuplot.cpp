@@ -1,12 +1,18 @@
 #include "report/gnuplot.h"
 
 #include <fcntl.h>
+#include <poll.h>
+#include <sys/file.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
+#include <atomic>
 #include <cerrno>
+#include <csignal>
+#include <cstdlib>
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -18,6 +24,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "report/figure_script.h"
 
 extern char** environ;
 
@@ -57,14 +64,27 @@ std::string read_text(const fs::path& file) {
 }
 
 // The last few lines of gnuplot's output: the error is at the end.
-std::string log_tail(const fs::path& log) {
-  std::string text = read_text(log);
+std::string tail_of(std::string text) {
   while (!text.empty() && (text.back() == '\n' || text.back() == ' ')) text.pop_back();
   std::size_t pos = text.size();
   for (int lines = 0; lines < 6 && pos != std::string::npos && pos > 0; ++lines)
     pos = text.rfind('\n', pos - 1);
   return pos == std::string::npos ? text : text.substr(pos + 1);
 }
+
+std::string log_tail(const fs::path& log) { return tail_of(read_text(log)); }
+
+Error timed_out(const GnuplotOptions& options) {
+  std::ostringstream m;
+  m << "gnuplot ('" << options.executable << "') did not finish within " << options.timeout_s
+    << " s and was stopped";
+  return Error(m.str());
+}
+
+const GnuplotPool* g_pool = nullptr;
+
+// The server's input is closed (it died before the script was sent).
+struct ServerGone {};
 
 class SpawnActions {
  public:
@@ -120,14 +140,10 @@ int wait_with_timeout(pid_t pid, double timeout_s) {
 }  // namespace
 
 void run_gnuplot(const fs::path& script, const fs::path& log, const GnuplotOptions& options) {
+  if (g_pool && g_pool->try_run(script, options)) return;
   const pid_t pid = spawn_gnuplot(script, log, options.executable);
   const int status = wait_with_timeout(pid, options.timeout_s);
-  if (status == -1) {
-    std::ostringstream m;
-    m << "gnuplot ('" << options.executable << "') did not finish within " << options.timeout_s
-      << " s and was stopped";
-    throw Error(m.str());
-  }
+  if (status == -1) throw timed_out(options);
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
   std::ostringstream m;
   m << "gnuplot ('" << options.executable << "') failed ";
@@ -142,9 +158,208 @@ void run_gnuplot(const fs::path& script, const fs::path& log, const GnuplotOptio
 
 namespace {
 
+// A pipe whose both ends close on exec: only the server's dup2'd copies
+// reach gnuplot, and no other server inherits them (its stdin would then
+// never see end-of-file).
+std::array<int, 2> cloexec_pipe() {
+  std::array<int, 2> fds{-1, -1};
+  if (pipe2(fds.data(), O_CLOEXEC) != 0) throw Error(std::string("cannot create a pipe for gnuplot: ") + std::strerror(errno));
+  return fds;
+}
+
+bool write_all(int fd, const std::string& text) {
+  for (std::size_t done = 0; done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;  // EPIPE: the server has gone
+    done += static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+std::uintmax_t size_or_zero(const fs::path& file) {
+  std::error_code ec;
+  const auto n = fs::file_size(file, ec);
+  return ec ? 0 : n;
+}
+
+void mark_dead(const fs::path& dead) { std::ofstream{dead}; }
+
+// Holds an flock(2) lock through a descriptor of its own (a fresh open:
+// locks taken through an inherited descriptor would be shared with the
+// processes that inherited it).
+class FileLock {
+ public:
+  explicit FileLock(const fs::path& file) : fd_(::open(file.c_str(), O_RDWR | O_CLOEXEC)) {
+    if (fd_ >= 0 && flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+    }
+  }
+  ~FileLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+  bool held() const { return fd_ >= 0; }
+
+ private:
+  int fd_;
+};
+
+}  // namespace
+
+GnuplotPool::GnuplotPool(int servers, const std::string& executable, const fs::path& folder)
+    : executable_(executable) {
+  for (int k = 0; k < servers; ++k) {
+    Server sv;
+    sv.log = folder / ("server-" + std::to_string(k) + ".log");
+    sv.lock = folder / ("server-" + std::to_string(k) + ".lock");
+    sv.dead = folder / ("server-" + std::to_string(k) + ".dead");
+    std::ofstream{sv.lock};
+    const auto in = cloexec_pipe(), out = cloexec_pipe();
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, in[0], 0);
+    posix_spawn_file_actions_adddup2(&actions, out[1], 1);
+    posix_spawn_file_actions_addopen(&actions, 2, sv.log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    // A process group of its own: a Ctrl-C at the terminal would make gnuplot
+    // abandon the script it runs and report success. The batch's campaigns
+    // see the interrupt and stop; the server ends with the pool.
+    posix_spawnattr_t attributes;
+    posix_spawnattr_init(&attributes);
+    posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP);
+    posix_spawnattr_setpgroup(&attributes, 0);
+    std::string arg0 = executable;
+    char* argv[] = {arg0.data(), nullptr};
+    const bool search_path = executable.find('/') == std::string::npos;
+    const int rc = search_path ? posix_spawnp(&sv.pid, executable.c_str(), &actions, &attributes, argv, environ)
+                               : posix_spawn(&sv.pid, executable.c_str(), &actions, &attributes, argv, environ);
+    posix_spawnattr_destroy(&attributes);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(in[0]);
+    ::close(out[1]);
+    sv.input = in[1];
+    sv.output = out[0];
+    if (rc != 0) {
+      ::close(sv.input);
+      ::close(sv.output);
+      throw Error("cannot start gnuplot ('" + executable + "'): " + std::strerror(rc));
+    }
+    servers_.push_back(sv);
+  }
+}
+
+GnuplotPool::~GnuplotPool() {
+  for (const Server& sv : servers_) {
+    ::close(sv.input);  // end of input: gnuplot exits
+    ::close(sv.output);
+  }
+  for (const Server& sv : servers_) {
+    int status = 0;
+    try {
+      if (wait_with_timeout(sv.pid, 1.0) != -1) continue;
+    } catch (const Error&) {  // already reaped (stopped by a report's timeout and gone)
+    }
+    kill(sv.pid, SIGKILL);
+    waitpid(sv.pid, &status, WNOHANG);
+  }
+}
+
+bool GnuplotPool::try_run(const fs::path& script, const GnuplotOptions& options) const {
+  if (options.executable != executable_) return false;
+  for (const Server& sv : servers_) {
+    if (fs::exists(sv.dead)) continue;
+    const FileLock lock(sv.lock);
+    if (!lock.held() || fs::exists(sv.dead)) continue;  // in use, or died meanwhile
+    // A server whose input is gone is marked, and the report starts its own.
+    static const bool ignore_sigpipe = [] { return std::signal(SIGPIPE, SIG_IGN) != SIG_ERR; }();
+    (void)ignore_sigpipe;
+    try {
+      run_in(sv, script, options);
+      return true;
+    } catch (const ServerGone&) {
+      mark_dead(sv.dead);
+      return false;
+    }
+  }
+  return false;
+}
+
+void GnuplotPool::run_in(const Server& sv, const fs::path& script, const GnuplotOptions& options) const {
+  static std::atomic<int> runs{0};
+  const std::string token = std::to_string(getpid()) + "-" + std::to_string(++runs);
+  const std::uintmax_t log_from = size_or_zero(sv.log);
+  // After the script, whether it ended or failed: the last figure's output
+  // closed, the error number reported on stdout with the token, and cleared.
+  const std::string commands = "set terminal unknown\nload " + gp_quote(script.string()) + "\nunset output\nset print '-'\n" +
+                               "print sprintf('mrid-done " + token + " %d', GPVAL_ERRNO)\nreset errors\nset print\n";
+  if (!write_all(sv.input, commands)) throw ServerGone{};
+  const std::string done = "mrid-done " + token + " ";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.timeout_s);
+  std::string pending;
+  for (;;) {
+    // Lines of earlier, abandoned scripts (a campaign killed mid-report) are skipped.
+    for (std::size_t eol; (eol = pending.find('\n')) != std::string::npos; pending.erase(0, eol + 1)) {
+      if (pending.compare(0, done.size(), done) != 0) continue;
+      if (std::atoi(pending.c_str() + done.size()) == 0) return;
+      const std::string tail = tail_of(read_text(sv.log).substr(std::min<std::uintmax_t>(log_from, size_or_zero(sv.log))));
+      throw Error("gnuplot ('" + options.executable + "') failed" + (tail.empty() ? "" : ": " + tail));
+    }
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    pollfd p{sv.output, POLLIN, 0};
+    const int ready = left.count() > 0 ? ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000))) : 0;
+    if (ready < 0 && errno == EINTR) continue;
+    if (ready == 0) {
+      if (std::chrono::steady_clock::now() < deadline) continue;
+      kill(sv.pid, SIGKILL);
+      mark_dead(sv.dead);
+      throw timed_out(options);
+    }
+    char buf[4096];
+    const ssize_t n = ::read(sv.output, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {  // gnuplot ended in the middle of the script
+      mark_dead(sv.dead);
+      const std::string tail = tail_of(read_text(sv.log).substr(std::min<std::uintmax_t>(log_from, size_or_zero(sv.log))));
+      throw Error("gnuplot ('" + options.executable + "') failed (it ended)" + (tail.empty() ? "" : ": " + tail));
+    }
+    pending.append(buf, static_cast<std::size_t>(n));
+  }
+}
+
+void use_gnuplot_pool(const GnuplotPool* pool) { g_pool = pool; }
+
+namespace {
+
 void replace_all(std::string& s, const std::string& from, const std::string& to) {
   for (std::size_t pos = s.find(from); pos != std::string::npos; pos = s.find(from, pos + to.size()))
     s.replace(pos, from.size(), to);
+}
+
+// gnuplot opens and at once closes a group here and there, with attributes
+// that depend on what the same process drew before (the last stroke colour:
+// a kept gnuplot, see GnuplotPool, wrote `rgb( 68, 68, 68)` where a fresh one
+// wrote `currentColor`). Such a group draws nothing.
+void drop_empty_groups(std::string& s) {
+  const std::string close = "</g>";
+  std::string out;
+  out.reserve(s.size());
+  std::size_t from = 0;
+  for (std::size_t at = s.find(close); at != std::string::npos; at = s.find(close, at + close.size())) {
+    std::size_t gt = at;  // the '>' before </g>, across whitespace
+    while (gt > from && std::isspace(static_cast<unsigned char>(s[gt - 1]))) --gt;
+    if (gt == from || s[gt - 1] != '>') continue;
+    const std::size_t lt = s.rfind('<', gt - 1);
+    if (lt == std::string::npos || lt < from || s.compare(lt, 3, "<g ") != 0 || s[gt - 2] == '/') continue;
+    std::size_t next = at + close.size();
+    if (next < s.size() && s[next] == '\n') ++next;
+    out.append(s, from, lt - from);
+    from = next;
+    at = next - close.size();
+  }
+  out.append(s, from, std::string::npos);
+  s = std::move(out);
 }
 
 void erase_between(std::string& s, const std::string& open, const std::string& close) {
@@ -206,6 +421,7 @@ std::string inline_svg(const std::string& svg_text, const std::string& id_prefix
   for (const char* q : {"'", "\""})
     replace_all(s, std::string("href=") + q + "#", std::string("href=") + q + "#" + id_prefix);
   replace_all(s, "url(#", "url(#" + id_prefix);
+  drop_empty_groups(s);
   return prefix_ids(s, id_prefix);
 }
 

@@ -2,8 +2,11 @@
 // gnuplot run with a timeout, and the clean-up that lets gnuplot's SVG files
 // be inlined side by side in one HTML page.
 #pragma once
+#include <sys/types.h>
+
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace mrid::report_internal {
 
@@ -31,6 +34,45 @@ struct GnuplotOptions {
 // gnuplot is not installed, exits with an error, or times out.
 void run_gnuplot(const std::filesystem::path& script, const std::filesystem::path& log,
                  const GnuplotOptions& options);
+
+// gnuplot processes kept for many scripts. `mrid batch` keeps one per job
+// (report.h's ReportGnuplots) before forking its campaigns, and a campaign's
+// report runs its script in a free one instead of starting gnuplot, which
+// costs ~40 ms of CPU (82 shared libraries) of a report's ~150. A script runs
+// there as in a process of its own: `load`ed, every figure beginning with
+// `reset session`, its output closed after it; an error, a timeout or the
+// server's death ends in run_gnuplot's errors. A server that died or was
+// stopped is marked and not used again: later reports start their own.
+class GnuplotPool {
+ public:
+  // Starts `servers` gnuplot processes; `folder` (existing, private to this
+  // pool) holds their logs and lock files. Throws mrid::Error when gnuplot
+  // cannot be started.
+  GnuplotPool(int servers, const std::string& executable, const std::filesystem::path& folder);
+  ~GnuplotPool();  // closes the servers' input, waits 1 s for them to end, then kills
+  GnuplotPool(const GnuplotPool&) = delete;
+  GnuplotPool& operator=(const GnuplotPool&) = delete;
+
+  // Runs `script` in a free, live server of `options.executable` and returns
+  // true; false when there is none (the caller runs gnuplot itself). A free
+  // server is one no process holds the lock of, so forked children of the
+  // pool's owner share it. Throws as run_gnuplot does.
+  bool try_run(const std::filesystem::path& script, const GnuplotOptions& options) const;
+
+ private:
+  struct Server {
+    pid_t pid = -1;
+    int input = -1, output = -1;  // its stdin (written) and stdout (read)
+    std::filesystem::path log, lock, dead;
+  };
+  void run_in(const Server& server, const std::filesystem::path& script, const GnuplotOptions& options) const;
+
+  std::string executable_;
+  std::vector<Server> servers_;
+};
+
+// The pool run_gnuplot tries first (nullptr, the default: none).
+void use_gnuplot_pool(const GnuplotPool* pool);
 
 // gnuplot's SVG made fit for inlining into HTML: the XML prolog, the
 // namespace URLs and the generic <title> removed, and every id (and reference

@@ -10,6 +10,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "model/family/family.h"
+#include "report/gnuplot.h"
 #include "report/html.h"
 #include "report/report_data.h"
 #include "report/report_figures.h"
@@ -524,6 +525,25 @@ void write_report(const fs::path& out_dir, const ReportOptions& options) {
   const Page page{record, fit_json, campaign, tables, tables_error, svg, options};
   const std::string html = render(page);
   write_text_atomically(out_dir / "report.html", [&html](std::ostream& out) { out << html; });
+}
+
+struct ReportGnuplots::Impl {
+  report_internal::ScratchFolder folder{"mrid-gnuplots-"};
+  report_internal::GnuplotPool pool;
+  Impl(int servers, const std::string& gnuplot) : pool(servers, gnuplot, folder.path()) {}
+};
+
+ReportGnuplots::ReportGnuplots(int servers, const std::string& gnuplot) {
+  try {
+    impl_ = std::make_unique<Impl>(servers, gnuplot);
+    report_internal::use_gnuplot_pool(&impl_->pool);
+  } catch (const Error&) {
+    impl_.reset();
+  }
+}
+
+ReportGnuplots::~ReportGnuplots() {
+  if (impl_) report_internal::use_gnuplot_pool(nullptr);
 }
 
 }  // namespace mrid

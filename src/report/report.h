@@ -17,6 +17,7 @@
 // RMSE %.3f N, NRMSE %.3f %, R² %.5f.
 #pragma once
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -62,5 +63,24 @@ struct ReportOptions {
 // not installed ("gnuplot not found: …") or fails; report.html is then not
 // written (a previous one stays as it was).
 void write_report(const std::filesystem::path& out_dir, const ReportOptions& options = {});
+
+// gnuplot processes kept, while this object lives, for the reports that this
+// process and the children it forks draw with the same gnuplot executable
+// (mrid batch: one per job), so that a report does not start its own: ~40
+// of a bench campaign's ~150 ms of report CPU. See GnuplotPool in
+// report/gnuplot.h. When gnuplot cannot be started none are kept, and each
+// report starts its own (and fails with its usual message). One at a time.
+class ReportGnuplots {
+ public:
+  ReportGnuplots(int servers, const std::string& gnuplot);
+  ~ReportGnuplots();
+  ReportGnuplots(const ReportGnuplots&) = delete;
+  ReportGnuplots& operator=(const ReportGnuplots&) = delete;
+  bool active() const { return impl_ != nullptr; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace mrid
