@@ -1,6 +1,6 @@
-// libFuzzer targets for the .mat loaders, on arbitrary bytes (v4, v5 and
-// v7.3/HDF5 inputs all reach matio). mrid::Error is expected; anything else is
-// a finding.
+// libFuzzer targets for the .mat loaders, on arbitrary bytes. v5/v7 inputs
+// reach mrid's own reader (io/mat_v5.h), v7.3/HDF5 inputs matio; mrid::Error
+// is expected; anything else is a finding.
 //
 // fuzz_mat: the readers as mrid runs them, matio in a child process. A crash
 //   inside matio or HDF5 must come back as an mrid::Error naming the file.

@@ -169,6 +169,20 @@ TEST_CASE("numeric classes other than double are converted exactly", "[io][mat]"
     write_numeric<std::int16_t>(file, "x", MAT_C_DOUBLE, MAT_T_INT16, {-3, 0, 300}, compression);
     CHECK(mrid::read_mat_vector(file, "x") == Eigen::Vector3d(-3, 0, 300));
   }
+  SECTION("integer classes stored wider take the value matio gives them") {
+    write_numeric<double>(file, "x", MAT_C_INT16, MAT_T_DOUBLE, {3.7, -2.5, 32767.0}, compression);
+    mat_t* mat = Mat_Open(file.c_str(), MAT_ACC_RDONLY);
+    REQUIRE(mat);
+    matvar_t* var = Mat_VarRead(mat, "x");
+    REQUIRE(var);
+    REQUIRE(var->class_type == MAT_C_INT16);
+    const auto* reference = static_cast<const std::int16_t*>(var->data);
+    const Eigen::VectorXd ours = mrid::read_mat_vector(file, "x");
+    REQUIRE(ours.size() == 3);
+    for (int i = 0; i < 3; ++i) CHECK(ours[i] == reference[i]);
+    Mat_VarFree(var);
+    Mat_Close(mat);
+  }
   SECTION("int32 and uint64") {
     write_numeric<std::int32_t>(file, "x", MAT_C_INT32, MAT_T_INT32, {-100000, 7, 2000000000}, compression);
     CHECK(mrid::read_mat_vector(file, "x") == Eigen::Vector3d(-100000, 7, 2000000000));
@@ -447,6 +461,16 @@ TEST_CASE("read_mat_vectors reads several files at once and names the one that c
   CHECK(both[1][1] == b);
   CHECK(mrid::read_mat_vectors({}).empty());
 
+  SECTION("the first failing file's error wins, whatever is wrong with a later one") {
+    CHECK_THAT(error_of([&] {
+                 mrid::read_mat_vectors({{dir / "one.mat", {"X"}}, {dir / "missing.mat", {"C1V"}}});
+               }),
+               Contains("one.mat") && Contains("'X'") && !Contains("no such file"));
+    CHECK_THAT(error_of([&] {
+                 mrid::read_mat_vectors({{dir / "two.mat", {"X"}}, {dir / "one.mat", {"Y"}}});
+               }),
+               Contains("two.mat") && Contains("'X'"));
+  }
   SECTION("an ordinary error names its file") {
     CHECK_THAT(error_of([&] {
                  mrid::read_mat_vectors({{dir / "one.mat", {"C1V"}}, {dir / "two.mat", {"C3V"}}});

@@ -398,6 +398,21 @@ TEST_CASE("reports drawn by a kept gnuplot are the reports drawn by their own") 
   CHECK(tmp.no_scratch_left());
 }
 
+TEST_CASE("inlined figures keep every element but empty groups") {
+  const std::string svg =
+      "<?xml version=\"1.0\"?>\n<svg width=\"10\">\n<g fill=\"none\" stroke=\"rgb( 68,  68,  68)\">\n</g>\n"
+      "<g id=\"a\">\n<path d=\"M0\"/>\n</g>\n<g stroke=\"red\"/>\n<g class=\"outer\">\n<g class=\"inner\">  \n</g>\n</g>\n"
+      "<text>g</text>\n</svg>\n";
+  const std::string out = report_internal::inline_svg(svg, "f1_", "fig.svg");
+  CHECK(out.find("rgb( 68") == std::string::npos);      // the empty group is gone
+  CHECK(out.find("inner") == std::string::npos);
+  CHECK(out.find("<path d=\"M0\"/>") != std::string::npos);  // a group with content stays
+  CHECK(out.find("id=\"f1_a\"") != std::string::npos);
+  CHECK(out.find("<g stroke=\"red\"/>") != std::string::npos);  // self-closing: not an open group
+  CHECK(out.find("class=\"outer\"") != std::string::npos);     // emptied only by its child: kept
+  CHECK(out.find("<text>g</text>") != std::string::npos);
+}
+
 TEST_CASE("a kept gnuplot reports a script's error, serves the next, and is dropped once stopped") {
   TempDir dir;
   report_internal::GnuplotPool pool(1, "gnuplot", dir.path);

@@ -490,29 +490,28 @@ void read_v73_vectors(const std::vector<MatVectorRequest>& requests, const std::
 
 std::vector<std::vector<Eigen::VectorXd>> read_mat_vectors(
     const std::vector<MatVectorRequest>& requests) {
-  std::vector<MatHeader> headers;
-  for (const auto& r : requests) headers.push_back(checked_header(r.file));
   std::vector<std::vector<Eigen::VectorXd>> out(requests.size());
-  // v5 files here, in order, up to the first that fails; the v7.3 files
-  // before that one then through one child, so that the error thrown is the
-  // first file's, as reading them one by one would find it.
-  std::exception_ptr v5_error;
+  // Headers and v5 files here, in order, up to the first file that fails;
+  // the v7.3 files before that one then through one child, so that the
+  // error thrown is the first file's, as reading them one by one would find it.
+  std::exception_ptr first_error;
   std::vector<size_t> v73;
-  for (size_t i = 0; i < requests.size() && !v5_error; ++i) {
-    if (headers[i].version != MatVersion::v5) {
-      v73.push_back(i);
-      continue;
-    }
+  for (size_t i = 0; i < requests.size() && !first_error; ++i) {
     try {
-      const mat_v5::File file(requests[i].file, headers[i].swapped);
+      const MatHeader header = checked_header(requests[i].file);
+      if (header.version != MatVersion::v5) {
+        v73.push_back(i);
+        continue;
+      }
+      const mat_v5::File file(requests[i].file, header.swapped);
       for (const auto& name : requests[i].names)
         out[i].push_back(as_vector(requests[i].file, name, file.matrix(name)));
     } catch (const Error&) {
-      v5_error = std::current_exception();
+      first_error = std::current_exception();
     }
   }
   if (!v73.empty()) read_v73_vectors(requests, v73, out);
-  if (v5_error) std::rethrow_exception(v5_error);
+  if (first_error) std::rethrow_exception(first_error);
   return out;
 }
 

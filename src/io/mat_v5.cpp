@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <climits>
+#include <cmath>
+#include <limits>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -24,6 +26,7 @@ constexpr std::size_t kHeaderBytes = 128;
 // A matrix's array flags, dimensions and name (≤ 63 characters) fit in this,
 // unless it has hundreds of dimensions (and is refused for them anyway).
 constexpr std::size_t kHeadBytes = 4096;
+constexpr std::size_t kMaxDims = 64, kMaxNameBytes = 255;  // twice and four times MATLAB's own limits
 // Deflate's best ratio: no compressed element can hold more.
 constexpr std::size_t kDeflateMaxRatio = 1032;
 
@@ -91,6 +94,33 @@ void convert_values(std::uint32_t type, const char* data, Eigen::Index n, bool s
   }
 }
 
+template <class T>
+double narrowed(double v) {
+  if (!(v == v)) return 0.0;  // NaN
+  const double lo = static_cast<double>(std::numeric_limits<T>::min());
+  const double hi = static_cast<double>(std::numeric_limits<T>::max());
+  return static_cast<double>(static_cast<T>(std::clamp(std::trunc(v), lo, hi)));  // every bound is exact in double
+}
+
+// Values stored in a wider type than their class (a single stored as double,
+// an int16 as double) take the class's value, as matio gives them: rounded to
+// float, or truncated and saturated to the integer type. Values stored in
+// the class's own type or a narrower one are unchanged by this.
+void narrow_to_class(int class_code, Eigen::MatrixXd& m) {
+  double (*f)(double) = nullptr;
+  switch (class_code) {
+    case kSingleClass: f = [](double v) { return static_cast<double>(static_cast<float>(v)); }; break;
+    case 8: f = narrowed<std::int8_t>; break;
+    case 9: f = narrowed<std::uint8_t>; break;
+    case 10: f = narrowed<std::int16_t>; break;
+    case 11: f = narrowed<std::uint16_t>; break;
+    case 12: f = narrowed<std::int32_t>; break;
+    case 13: f = narrowed<std::uint32_t>; break;
+    default: return;  // double; 64-bit integers are held as the nearest double either way
+  }
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = f(m.data()[i]);
+}
+
 // A matrix element's header: the sub-elements every class starts with.
 struct MatrixHead {
   int class_code = 0;
@@ -118,6 +148,9 @@ MatrixHead read_head(std::string_view c, bool swap, Corrupt&& corrupt) {
   const Element dims = need(flags.next, "dimensions");
   if (dims.type != kInt32 || dims.bytes == 0 || dims.bytes % 4 != 0)
     throw corrupt("its dimensions are not int32 values");
+  // MATLAB itself stops at 32 dimensions and 63-character names; more is a
+  // corrupt size field (and would make a message of megabytes).
+  if (dims.bytes / 4 > kMaxDims) throw corrupt("it claims " + std::to_string(dims.bytes / 4) + " dimensions");
   for (std::size_t k = 0; k < dims.bytes; k += 4) {
     const auto d = load<std::int32_t>(c.data() + dims.data + k, swap);
     if (d < 0) throw corrupt("it has a negative dimension");
@@ -125,6 +158,7 @@ MatrixHead read_head(std::string_view c, bool swap, Corrupt&& corrupt) {
   }
   const Element name = need(dims.next, "name");
   if (name.type != kInt8 && name.type != kUInt8) throw corrupt("its name is not a character string");
+  if (name.bytes > kMaxNameBytes) throw corrupt("its name is " + std::to_string(name.bytes) + " bytes long");
   h.name.assign(c.data() + name.data, name.bytes);
   h.name.resize(std::min(h.name.size(), h.name.find('\0')));  // as a C string, like matio
   h.rest = name.next;
@@ -289,8 +323,7 @@ Eigen::MatrixXd File::matrix(const std::string& name) const {
                   std::to_string(rows) + "x" + std::to_string(cols) + " need " + std::to_string(rows * cols));
   Eigen::MatrixXd out(rows, cols);
   convert_values(data->type, c.data() + data->data, out.size(), swapped_, out.data());
-  if (head.class_code == kSingleClass)  // stored wider than its class: the class's value
-    for (Eigen::Index i = 0; i < out.size(); ++i) out.data()[i] = static_cast<float>(out.data()[i]);
+  narrow_to_class(head.class_code, out);
   return out;
 }
 

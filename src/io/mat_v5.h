@@ -46,8 +46,8 @@ class File {
   // The variables' names, in file order.
   std::vector<std::string> names() const;
 
-  // The first variable called `name` as doubles (any real numeric class,
-  // converted exactly). Errors name the file and the variable: missing (with
+  // The first variable called `name` as doubles (any real numeric class;
+  // exact but for 64-bit integers beyond 2^53, which round to the nearest). Errors name the file and the variable: missing (with
   // the variables present), not a real numeric matrix (complex, logical,
   // char, sparse, cell, struct, …), more than 2 dimensions, or corrupt.
   Eigen::MatrixXd matrix(const std::string& name) const;

@@ -167,14 +167,28 @@ std::array<int, 2> cloexec_pipe() {
   return fds;
 }
 
+// False when the server has gone (EPIPE). SIGPIPE is blocked meanwhile, and
+// one it raised is taken, so that neither this process nor the gnuplots it
+// may start later inherit a changed disposition.
 bool write_all(int fd, const std::string& text) {
+  sigset_t pipe_signal, before;
+  sigemptyset(&pipe_signal);
+  sigaddset(&pipe_signal, SIGPIPE);
+  pthread_sigmask(SIG_BLOCK, &pipe_signal, &before);
+  bool ok = true;
   for (std::size_t done = 0; done < text.size();) {
     const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return false;  // EPIPE: the server has gone
+    if (n <= 0) {
+      ok = false;
+      const timespec now{0, 0};
+      sigtimedwait(&pipe_signal, nullptr, &now);
+      break;
+    }
     done += static_cast<std::size_t>(n);
   }
-  return true;
+  pthread_sigmask(SIG_SETMASK, &before, nullptr);
+  return ok;
 }
 
 std::uintmax_t size_or_zero(const fs::path& file) {
@@ -211,13 +225,31 @@ class FileLock {
 
 GnuplotPool::GnuplotPool(int servers, const std::string& executable, const fs::path& folder)
     : executable_(executable) {
+  try {
+    start(servers, folder);
+  } catch (...) {
+    stop();  // the servers started so far
+    throw;
+  }
+}
+
+void GnuplotPool::start(int servers, const fs::path& folder) {
+  const std::string& executable = executable_;
   for (int k = 0; k < servers; ++k) {
     Server sv;
     sv.log = folder / ("server-" + std::to_string(k) + ".log");
     sv.lock = folder / ("server-" + std::to_string(k) + ".lock");
     sv.dead = folder / ("server-" + std::to_string(k) + ".dead");
     std::ofstream{sv.lock};
-    const auto in = cloexec_pipe(), out = cloexec_pipe();
+    const auto in = cloexec_pipe();
+    std::array<int, 2> out{};
+    try {
+      out = cloexec_pipe();
+    } catch (...) {
+      ::close(in[0]);
+      ::close(in[1]);
+      throw;
+    }
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_adddup2(&actions, in[0], 0);
@@ -250,19 +282,21 @@ GnuplotPool::GnuplotPool(int servers, const std::string& executable, const fs::p
   }
 }
 
-GnuplotPool::~GnuplotPool() {
+GnuplotPool::~GnuplotPool() { stop(); }
+
+void GnuplotPool::stop() {
   for (const Server& sv : servers_) {
     ::close(sv.input);  // end of input: gnuplot exits
     ::close(sv.output);
   }
+  // One second in all; wait_with_timeout kills and reaps a server still running then.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(1);
   for (const Server& sv : servers_) {
-    int status = 0;
+    const std::chrono::duration<double> left = deadline - std::chrono::steady_clock::now();
     try {
-      if (wait_with_timeout(sv.pid, 1.0) != -1) continue;
-    } catch (const Error&) {  // already reaped (stopped by a report's timeout and gone)
+      wait_with_timeout(sv.pid, std::max(0.01, left.count()));
+    } catch (const Error&) {  // not ours to wait for any more: nothing to do
     }
-    kill(sv.pid, SIGKILL);
-    waitpid(sv.pid, &status, WNOHANG);
   }
 }
 
@@ -273,8 +307,6 @@ bool GnuplotPool::try_run(const fs::path& script, const GnuplotOptions& options)
     const FileLock lock(sv.lock);
     if (!lock.held() || fs::exists(sv.dead)) continue;  // in use, or died meanwhile
     // A server whose input is gone is marked, and the report starts its own.
-    static const bool ignore_sigpipe = [] { return std::signal(SIGPIPE, SIG_IGN) != SIG_ERR; }();
-    (void)ignore_sigpipe;
     try {
       run_in(sv, script, options);
       return true;
@@ -287,8 +319,13 @@ bool GnuplotPool::try_run(const fs::path& script, const GnuplotOptions& options)
 }
 
 void GnuplotPool::run_in(const Server& sv, const fs::path& script, const GnuplotOptions& options) const {
+  // Unique even when a killed campaign's pid comes back with a later one.
+  static const std::string nonce = [] {
+    std::random_device rd;
+    return std::to_string(rd()) + std::to_string(rd());
+  }();
   static std::atomic<int> runs{0};
-  const std::string token = std::to_string(getpid()) + "-" + std::to_string(++runs);
+  const std::string token = std::to_string(getpid()) + "-" + nonce + "-" + std::to_string(++runs);
   const std::uintmax_t log_from = size_or_zero(sv.log);
   // After the script, whether it ended or failed: the last figure's output
   // closed, the error number reported on stdout with the token, and cleared.
@@ -299,12 +336,16 @@ void GnuplotPool::run_in(const Server& sv, const fs::path& script, const Gnuplot
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.timeout_s);
   std::string pending;
   for (;;) {
-    // Lines of earlier, abandoned scripts (a campaign killed mid-report) are skipped.
-    for (std::size_t eol; (eol = pending.find('\n')) != std::string::npos; pending.erase(0, eol + 1)) {
-      if (pending.compare(0, done.size(), done) != 0) continue;
-      if (std::atoi(pending.c_str() + done.size()) == 0) return;
-      const std::string tail = tail_of(read_text(sv.log).substr(std::min<std::uintmax_t>(log_from, size_or_zero(sv.log))));
-      throw Error("gnuplot ('" + options.executable + "') failed" + (tail.empty() ? "" : ": " + tail));
+    // Anything else on stdout (a script's prints, the marker of an earlier,
+    // abandoned script) is passed over.
+    if (const std::size_t at = pending.find(done); at != std::string::npos) {
+      if (pending.find('\n', at) != std::string::npos) {
+        if (std::atoi(pending.c_str() + at + done.size()) == 0) return;
+        const std::string tail = tail_of(read_text(sv.log).substr(std::min<std::uintmax_t>(log_from, size_or_zero(sv.log))));
+        throw Error("gnuplot ('" + options.executable + "') failed" + (tail.empty() ? "" : ": " + tail));
+      }
+    } else if (pending.size() > 2 * done.size()) {
+      pending.erase(0, pending.size() - done.size());
     }
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     pollfd p{sv.output, POLLIN, 0};

@@ -65,6 +65,8 @@ class GnuplotPool {
     int input = -1, output = -1;  // its stdin (written) and stdout (read)
     std::filesystem::path log, lock, dead;
   };
+  void start(int servers, const std::filesystem::path& folder);
+  void stop();  // closes every server's input, waits 1 s in all, kills the rest
   void run_in(const Server& server, const std::filesystem::path& script, const GnuplotOptions& options) const;
 
   std::string executable_;
