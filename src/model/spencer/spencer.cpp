@@ -132,8 +132,10 @@ bool project_z(T& z) {
 
 // Newton's first guess for a stage: the state extrapolated along the last
 // step's rate (2.88 → 2.61 iterations per stage on a white-noise fit), z
-// kept inside [−1, 1] where the dynamics keep it there.
-double guess_z(double z, bool bounded) { return bounded ? std::clamp(z, -1.0, 1.0) : z; }
+// kept inside [−1, 1]. Only a guess: where z may leave the interval (r < −1,
+// trial steps of a fit) an unclamped one ran away, and Spencer's
+// cross-validation on fixtures/real took 10.4 s instead of 7.8.
+double guess_z(double z) { return std::clamp(z, -1.0, 1.0); }
 
 struct StepRates {
   double du_dt = 0.0, dz_dt = 0.0;
@@ -147,12 +149,12 @@ void step_interval(const T* p, const double* pv, T* s, StepRates& rate, double d
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
     const double u0 = value_of(s[0]), z0 = value_of(s[1]);
-    T Y1[2] = {T(u0 + kGamma * h * rate.du_dt), T(guess_z(z0 + kGamma * h * rate.dz_dt, bounded))};
+    T Y1[2] = {T(u0 + kGamma * h * rate.du_dt), T(guess_z(z0 + kGamma * h * rate.dz_dt))};
     solve_stage(p, c, s, va, kGamma * h, Y1);
     // f(Y1) = (Y1 − s)/(γh) exactly at the stage solution: no evaluation.
     const double e = (1 - kGamma) / kGamma;
     const T base[2] = {s[0] + e * (Y1[0] - s[0]), s[1] + e * (Y1[1] - s[1])};
-    T Y2[2] = {T(u0 + (value_of(Y1[0]) - u0) / kGamma), T(guess_z(z0 + (value_of(Y1[1]) - z0) / kGamma, bounded))};
+    T Y2[2] = {T(u0 + (value_of(Y1[0]) - u0) / kGamma), T(guess_z(z0 + (value_of(Y1[1]) - z0) / kGamma))};
     solve_stage(p, c, base, vb, kGamma * h, Y2);
     rate.du_dt = (value_of(Y2[0]) - u0) / h;
     rate.dz_dt = (value_of(Y2[1]) - z0) / h;
@@ -236,7 +238,7 @@ void sensitive_steps(S& s, StageStates<S>& w, double dt, double v0, double v1, i
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
     w.y1.u = s.u + kGamma * h * w.du_dt;
-    w.y1.z = guess_z(s.z + kGamma * h * w.dz_dt, bounded);
+    w.y1.z = guess_z(s.z + kGamma * h * w.dz_dt);
     stage(s, va, kGamma * h, w.y1);
     w.base.u = s.u + c * (w.y1.u - s.u);
     w.base.z = s.z + c * (w.y1.z - s.z);
@@ -246,7 +248,7 @@ void sensitive_steps(S& s, StageStates<S>& w, double dt, double v0, double v1, i
     }
     // The state at γh extrapolated to h: a closer guess than the stage's.
     w.y2.u = s.u + (w.y1.u - s.u) / kGamma;
-    w.y2.z = guess_z(s.z + (w.y1.z - s.z) / kGamma, bounded);
+    w.y2.z = guess_z(s.z + (w.y1.z - s.z) / kGamma);
     stage(w.base, vb, kGamma * h, w.y2);
     w.du_dt = (w.y2.u - s.u) / h;
     w.dz_dt = (w.y2.z - s.z) / h;
