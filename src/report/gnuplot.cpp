@@ -102,14 +102,21 @@ class SpawnActions {
   posix_spawn_file_actions_t actions_;
 };
 
+// `exe` (looked up on PATH unless it holds a '/') with `argument` when not
+// empty; the posix_spawn error number, 0 when it started.
+int spawn(pid_t& pid, const std::string& exe, const std::string& argument,
+          const posix_spawn_file_actions_t* actions, const posix_spawnattr_t* attributes) {
+  std::string arg0 = exe, arg1 = argument;
+  char* argv[] = {arg0.data(), argument.empty() ? nullptr : arg1.data(), nullptr};
+  return exe.find('/') == std::string::npos ? posix_spawnp(&pid, exe.c_str(), actions, attributes, argv, environ)
+                                            : posix_spawn(&pid, exe.c_str(), actions, attributes, argv, environ);
+}
+
 pid_t spawn_gnuplot(const fs::path& script, const fs::path& log, const std::string& exe) {
   const SpawnActions actions(log);
-  std::string arg0 = exe, arg1 = script.string();
-  char* argv[] = {arg0.data(), arg1.data(), nullptr};
   pid_t pid = 0;
   const bool search_path = exe.find('/') == std::string::npos;
-  const int rc = search_path ? posix_spawnp(&pid, exe.c_str(), actions.get(), nullptr, argv, environ)
-                             : posix_spawn(&pid, exe.c_str(), actions.get(), nullptr, argv, environ);
+  const int rc = spawn(pid, exe, script.string(), actions.get(), nullptr);
   if (rc == ENOENT)
     throw Error("gnuplot not found (looked for '" + exe +
                 "'" + (search_path ? " on PATH" : "") +
@@ -262,11 +269,7 @@ void GnuplotPool::start(int servers, const fs::path& folder) {
     posix_spawnattr_init(&attributes);
     posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP);
     posix_spawnattr_setpgroup(&attributes, 0);
-    std::string arg0 = executable;
-    char* argv[] = {arg0.data(), nullptr};
-    const bool search_path = executable.find('/') == std::string::npos;
-    const int rc = search_path ? posix_spawnp(&sv.pid, executable.c_str(), &actions, &attributes, argv, environ)
-                               : posix_spawn(&sv.pid, executable.c_str(), &actions, &attributes, argv, environ);
+    const int rc = spawn(sv.pid, executable, "", &actions, &attributes);
     posix_spawnattr_destroy(&attributes);
     posix_spawn_file_actions_destroy(&actions);
     ::close(in[0]);
@@ -327,12 +330,16 @@ void GnuplotPool::run_in(const Server& sv, const fs::path& script, const Gnuplot
   static std::atomic<int> runs{0};
   const std::string token = std::to_string(getpid()) + "-" + nonce + "-" + std::to_string(++runs);
   const std::uintmax_t log_from = size_or_zero(sv.log);
-  // After the script, whether it ended or failed: the last figure's output
-  // closed, the error number reported on stdout with the token, and cleared.
+  // The terminal a fresh gnuplot has, the script, then whether it ended or
+  // failed: the last figure's output closed, the error number reported on
+  // stdout with the token, and cleared.
   const std::string commands = "set terminal unknown\nload " + gp_quote(script.string()) + "\nunset output\nset print '-'\n" +
                                "print sprintf('mrid-done " + token + " %d', GPVAL_ERRNO)\nreset errors\nset print\n";
   if (!write_all(sv.input, commands)) throw ServerGone{};
   const std::string done = "mrid-done " + token + " ";
+  const auto log_tail_since = [&] {  // what gnuplot said about this script
+    return tail_of(read_text(sv.log).substr(std::min<std::uintmax_t>(log_from, size_or_zero(sv.log))));
+  };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.timeout_s);
   std::string pending;
   for (;;) {
@@ -341,7 +348,7 @@ void GnuplotPool::run_in(const Server& sv, const fs::path& script, const Gnuplot
     if (const std::size_t at = pending.find(done); at != std::string::npos) {
       if (pending.find('\n', at) != std::string::npos) {
         if (std::atoi(pending.c_str() + at + done.size()) == 0) return;
-        const std::string tail = tail_of(read_text(sv.log).substr(std::min<std::uintmax_t>(log_from, size_or_zero(sv.log))));
+        const std::string tail = log_tail_since();
         throw Error("gnuplot ('" + options.executable + "') failed" + (tail.empty() ? "" : ": " + tail));
       }
     } else if (pending.size() > 2 * done.size()) {
@@ -362,7 +369,7 @@ void GnuplotPool::run_in(const Server& sv, const fs::path& script, const Gnuplot
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {  // gnuplot ended in the middle of the script
       mark_dead(sv.dead);
-      const std::string tail = tail_of(read_text(sv.log).substr(std::min<std::uintmax_t>(log_from, size_or_zero(sv.log))));
+      const std::string tail = log_tail_since();
       throw Error("gnuplot ('" + options.executable + "') failed (it ended)" + (tail.empty() ? "" : ": " + tail));
     }
     pending.append(buf, static_cast<std::size_t>(n));

@@ -137,8 +137,22 @@ bool project_z(T& z) {
 // cross-validation on fixtures/real took 10.4 s instead of 7.8.
 double guess_z(double z) { return std::clamp(z, -1.0, 1.0); }
 
+// The guesses for one step's two stages: the first from the last step's
+// rates, the second from the first stage's state (at γh) extrapolated to h.
 struct StepRates {
   double du_dt = 0.0, dz_dt = 0.0;
+  void first_stage(double u, double z, double h, double& u1, double& z1) const {
+    u1 = u + kGamma * h * du_dt;
+    z1 = guess_z(z + kGamma * h * dz_dt);
+  }
+  static void second_stage(double u, double z, double u1, double z1, double& u2, double& z2) {
+    u2 = u + (u1 - u) / kGamma;
+    z2 = guess_z(z + (z1 - z) / kGamma);
+  }
+  void took(double u, double z, double u2, double z2, double h) {
+    du_dt = (u2 - u) / h;
+    dz_dt = (z2 - z) / h;
+  }
 };
 
 template <class T>
@@ -149,15 +163,17 @@ void step_interval(const T* p, const double* pv, T* s, StepRates& rate, double d
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
     const double u0 = value_of(s[0]), z0 = value_of(s[1]);
-    T Y1[2] = {T(u0 + kGamma * h * rate.du_dt), T(guess_z(z0 + kGamma * h * rate.dz_dt))};
+    double g0, g1;
+    rate.first_stage(u0, z0, h, g0, g1);
+    T Y1[2] = {T(g0), T(g1)};
     solve_stage(p, c, s, va, kGamma * h, Y1);
     // f(Y1) = (Y1 − s)/(γh) exactly at the stage solution: no evaluation.
     const double e = (1 - kGamma) / kGamma;
     const T base[2] = {s[0] + e * (Y1[0] - s[0]), s[1] + e * (Y1[1] - s[1])};
-    T Y2[2] = {T(u0 + (value_of(Y1[0]) - u0) / kGamma), T(guess_z(z0 + (value_of(Y1[1]) - z0) / kGamma))};
+    StepRates::second_stage(u0, z0, value_of(Y1[0]), value_of(Y1[1]), g0, g1);
+    T Y2[2] = {T(g0), T(g1)};
     solve_stage(p, c, base, vb, kGamma * h, Y2);
-    rate.du_dt = (value_of(Y2[0]) - u0) / h;
-    rate.dz_dt = (value_of(Y2[1]) - z0) / h;
+    rate.took(u0, z0, value_of(Y2[0]), value_of(Y2[1]), h);
     s[0] = Y2[0];
     s[1] = Y2[1];
     if (bounded) project_z(s[1]);
@@ -224,7 +240,7 @@ void sensitive_stage(const double* p, const Coefficients& c, const Sensitive& ba
 template <class S>
 struct StageStates {
   S y1, base, y2;
-  double du_dt = 0.0, dz_dt = 0.0;  // the last step's rates of u and z
+  StepRates rate;
 };
 
 // One sample interval in k SDIRK steps carrying the sensitivity columns
@@ -237,8 +253,7 @@ void sensitive_steps(S& s, StageStates<S>& w, double dt, double v0, double v1, i
   const double h = dt / k, c = (1 - kGamma) / kGamma;
   for (int j = 0; j < k; ++j) {
     const double va = v0 + (v1 - v0) * (j + kGamma) / k, vb = v0 + (v1 - v0) * (j + 1.0) / k;
-    w.y1.u = s.u + kGamma * h * w.du_dt;
-    w.y1.z = guess_z(s.z + kGamma * h * w.dz_dt);
+    w.rate.first_stage(s.u, s.z, h, w.y1.u, w.y1.z);
     stage(s, va, kGamma * h, w.y1);
     w.base.u = s.u + c * (w.y1.u - s.u);
     w.base.z = s.z + c * (w.y1.z - s.z);
@@ -246,12 +261,9 @@ void sensitive_steps(S& s, StageStates<S>& w, double dt, double v0, double v1, i
       w.base.du[i] = s.du[i] + c * (w.y1.du[i] - s.du[i]);
       w.base.dz[i] = s.dz[i] + c * (w.y1.dz[i] - s.dz[i]);
     }
-    // The state at γh extrapolated to h: a closer guess than the stage's.
-    w.y2.u = s.u + (w.y1.u - s.u) / kGamma;
-    w.y2.z = guess_z(s.z + (w.y1.z - s.z) / kGamma);
+    StepRates::second_stage(s.u, s.z, w.y1.u, w.y1.z, w.y2.u, w.y2.z);
     stage(w.base, vb, kGamma * h, w.y2);
-    w.du_dt = (w.y2.u - s.u) / h;
-    w.dz_dt = (w.y2.z - s.z) / h;
+    w.rate.took(s.u, s.z, w.y2.u, w.y2.z, h);
     s.u = w.y2.u;
     s.z = w.y2.z;
     const bool projected = bounded && project_z(s.z);
