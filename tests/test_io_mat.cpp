@@ -422,6 +422,36 @@ TEST_CASE("an atomic write that cannot be renamed into place names the target", 
   CHECK(mrid::testing::files_in(dir.path()) == std::vector<std::string>{"out.csv"});
 }
 
+// replace_file swaps a regular file out instead of renaming over it; what a
+// user sees must be what rename gives: the new content under the name, the
+// previous file untouched for whoever still holds it, no leftover.
+TEST_CASE("replacing an output keeps the previous file intact for its other names", "[io][atomic]") {
+  TempDir dir;
+  const auto target = dir / "tables.json", kept = dir / "kept.json";
+  mrid::testing::write_file(target, "old\n");
+  fs::create_hard_link(target, kept);  // stands for a reader that still has the old file
+  mrid::write_text_atomically(target, [](std::ostream& out) { out << "new\n"; });
+  CHECK(mrid::testing::read_file(target) == "new\n");
+  CHECK(mrid::testing::read_file(kept) == "old\n");
+  CHECK(mrid::testing::files_in(dir.path()) == std::vector<std::string>{"kept.json", "tables.json"});
+
+  SECTION("a symbolic link in the way is replaced, not its target") {
+    const auto link = dir / "link.json";
+    fs::create_symlink(kept, link);
+    mrid::write_text_atomically(link, [](std::ostream& out) { out << "via link\n"; });
+    CHECK_FALSE(fs::is_symlink(link));
+    CHECK(mrid::testing::read_file(link) == "via link\n");
+    CHECK(mrid::testing::read_file(kept) == "old\n");
+  }
+  SECTION("a target that does not exist yet is simply moved into place") {
+    const auto from = dir / ".staged", to = dir / "fresh.csv";
+    mrid::testing::write_file(from, "x\n");
+    CHECK_FALSE(mrid::replace_file(from, to));
+    CHECK(mrid::testing::read_file(to) == "x\n");
+    CHECK_FALSE(fs::exists(from));
+  }
+}
+
 // Found by fuzz/fuzz_mat; they crash (or overrun buffers inside) Debian's
 // libhdf5 1.10.8 and libmatio 1.5.23 when read in-process:
 //   hdf5_segv.mat           SEGV in H5F__accum_read (a Release build crashes too)

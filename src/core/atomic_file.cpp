@@ -1,7 +1,11 @@
 #include "core/atomic_file.h"
 
 #include <atomic>
+#include <cerrno>
+#include <cstdio>
+#include <fcntl.h>
 #include <fstream>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/error.h"
@@ -17,13 +21,31 @@ std::filesystem::path temporary_path_for(const std::filesystem::path& target) {
   return target.parent_path() / name;
 }
 
+std::error_code replace_file(const std::filesystem::path& from, const std::filesystem::path& to) {
+  struct stat existing {};
+  // Only a regular file is exchanged: anything else (a folder in the way)
+  // must reach rename, which refuses it with the error the user should see.
+  if (::lstat(to.c_str(), &existing) == 0 && S_ISREG(existing.st_mode)) {
+    if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_EXCHANGE) == 0) {
+      // `from` now names the previous file. Failing to delete it leaves a
+      // hidden leftover, not a wrong output, so it is not an error.
+      ::unlink(from.c_str());
+      return {};
+    }
+    // EINVAL or ENOSYS: no exchange on this file system (or kernel); other
+    // errors will be met again, and reported, by rename.
+  }
+  std::error_code ec;
+  std::filesystem::rename(from, to, ec);
+  return ec;
+}
+
 void write_atomically(const std::filesystem::path& target,
                       const std::function<void(const std::filesystem::path&)>& write) {
   const auto tmp = temporary_path_for(target);
   try {
     write(tmp);
-    std::error_code ec;
-    std::filesystem::rename(tmp, target, ec);
+    const std::error_code ec = replace_file(tmp, target);
     // Reported as an mrid::Error so the user sees which output could not be
     // put in place (e.g. a folder of that name is in the way).
     if (ec) throw Error(target.string() + ": cannot replace it with the new file: " + ec.message());

@@ -7,11 +7,23 @@
 #include <ostream>
 #include <string>
 #include <string_view>
+#include <system_error>
 
 namespace mrid {
 
 // Path of a fresh temporary file beside `target` (same folder, so rename is atomic).
 std::filesystem::path temporary_path_for(const std::filesystem::path& target);
+
+// Puts the complete file `from` in place as `to` (same file system) in one
+// atomic step. A regular file already at `to` is swapped out
+// (renameat2's RENAME_EXCHANGE) and then deleted, rather than replaced by
+// rename: ext4 flushes the new file's data on a replacing rename (its
+// auto_da_alloc heuristic), which cost the eight tables 3-4 ms of their ~20.
+// As with any output written without fsync, the new data reach the disk
+// within the file system's commit interval; `sync` makes them durable.
+// Where the file system cannot exchange names, this is a plain rename.
+// Returns the error of the step that failed.
+std::error_code replace_file(const std::filesystem::path& from, const std::filesystem::path& to);
 
 // Calls `write(tmp_path)` and renames tmp_path onto `target`; on any exception
 // the temporary is removed and the exception propagates.

@@ -168,7 +168,7 @@ void write_tables(const std::filesystem::path& dir, const TableSet& t, const Tab
   // Everything is complete: each rename is atomic, so every file is either the
   // previous version or the new one, never partial.
   for (const std::string& name : table_file_names()) {
-    std::filesystem::rename(s / name, dir / name, ec);
+    ec = replace_file(s / name, dir / name);
     if (ec) throw Error((dir / name).string() + ": cannot move the new table into place: " + ec.message());
   }
 }
