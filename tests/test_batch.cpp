@@ -60,7 +60,7 @@ std::map<std::string, fs::file_time_type> mtimes_below(const fs::path& dir) {
 bool any_temporary_below(const fs::path& dir) {
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
-    if (name.find(".tmp.") != std::string::npos || name.find("staging") != std::string::npos)
+    if (name.find(".tmp.") != std::string::npos || name.find(".mrid-staged-") != std::string::npos)
       return true;
   }
   return false;

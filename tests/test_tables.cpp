@@ -267,7 +267,7 @@ TEST_CASE("write_tables: MATLAB layout, tables.json round trip, CSV, C header") 
   p.stroke = kBench;
   write_tables(dir, t, p);
   for (const auto& name : table_file_names()) CHECK(fs::exists(dir / name));
-  // No staging folder left behind.
+  // No staged file left behind.
   for (const auto& e : fs::directory_iterator(dir))
     CHECK(e.path().filename().string().rfind(".mrid", 0) != 0);
 
@@ -314,6 +314,26 @@ TEST_CASE("write_tables: MATLAB layout, tables.json round trip, CSV, C header") 
   CHECK(run("cc -std=c99 -pedantic -Wall -Wextra -Werror -fsyntax-only -x c " + h.string()) == 0);
   CHECK(run("c++ -std=c++17 -Wall -Wextra -Werror -fsyntax-only -x c++ " + h.string()) == 0);
   CHECK(read_text(h).find("#define MRID_TABLES_N_VELOCITY 196") != std::string::npos);
+}
+
+// The new files wait under hidden names in the output folder until all are
+// written; one that cannot be put in place must name itself and leave none
+// of those names behind.
+TEST_CASE("write_tables: a table that cannot be put in place is named, and nothing staged is left") {
+  const CurrentModel m = truth_model();
+  const TableSet t = build_tables(m, kBench, {});
+  const fs::path dir = fresh_dir("blocked");
+  TableProvenance p;
+  p.model = table_model_json(m);
+  p.stroke = kBench;
+  write_tables(dir, t, p);
+  fs::remove(dir / "mrid_tables.h");  // the last one put in place
+  fs::create_directories(dir / "mrid_tables.h" / "occupied");
+  CHECK_THROWS_WITH(write_tables(dir, t, p),
+                    Catch::Contains((dir / "mrid_tables.h").string()) && Catch::Contains("cannot move"));
+  for (const auto& e : fs::directory_iterator(dir)) CHECK(e.path().filename().string().rfind(".mrid", 0) != 0);
+  CHECK(fs::is_directory(dir / "mrid_tables.h" / "occupied"));
+  CHECK(load_table_set(dir).velocity_mm_s.size() == 196);
 }
 
 TEST_CASE("load_table_set names the file and key of a malformed tables.json") {

@@ -71,27 +71,30 @@ std::vector<MatVariable> current_lookup(const TableSet& t) {
           {"Ia", to_matrix(t.current_accel_a)}, {"Id", to_matrix(t.current_decel_a)}};
 }
 
-// A staging folder inside `dir`, removed (with anything left in it) on scope exit.
-class StagingDir {
+// Hidden names in `dir` that the new files are written under until all are
+// complete; any left over are removed on scope exit. Not a staging folder:
+// its mkdir and rmdir cost `mrid tables` 1-4 ms (ext4 rmdir waits on the
+// journal), a sixth of the command.
+class StagedNames {
  public:
-  explicit StagingDir(const std::filesystem::path& dir) {
+  explicit StagedNames(std::filesystem::path dir) : dir_(std::move(dir)) {
     std::random_device rd;
-    path_ = dir / (".mrid-tables-staging-" + std::to_string(::getpid()) + "-" +
-                   std::to_string(rd()));
-    std::error_code ec;
-    if (!std::filesystem::create_directory(path_, ec))
-      throw Error(path_.string() + ": cannot create the staging folder: " + ec.message());
+    prefix_ = ".mrid-staged-" + std::to_string(::getpid()) + "-" + std::to_string(rd()) + "-";
   }
-  ~StagingDir() {
+  ~StagedNames() {
+    if (all_moved_) return;
     std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
+    for (const std::string& name : table_file_names()) std::filesystem::remove(staged(name), ec);
   }
-  StagingDir(const StagingDir&) = delete;
-  StagingDir& operator=(const StagingDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
+  StagedNames(const StagedNames&) = delete;
+  StagedNames& operator=(const StagedNames&) = delete;
+  std::filesystem::path staged(const std::string& name) const { return dir_ / (prefix_ + name); }
+  void all_moved() { all_moved_ = true; }
 
  private:
-  std::filesystem::path path_;
+  std::filesystem::path dir_;
+  std::string prefix_;
+  bool all_moved_ = false;
 };
 
 }  // namespace
@@ -139,8 +142,7 @@ void write_tables(const std::filesystem::path& dir, const TableSet& t, const Tab
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir.string() + ": cannot create the output folder: " + ec.message());
-  const StagingDir staging(dir);
-  const auto& s = staging.path();
+  StagedNames staging(dir);
   // The forward grids' digits, which three files share; then every file in
   // one parallel step, the longest first so that the short ones fill in
   // around them.
@@ -164,13 +166,14 @@ void write_tables(const std::filesystem::path& dir, const TableSet& t, const Tab
       {"current_accel.csv", text([&](TextSink& o) { table_text::inverse_csv(o, t, digits, true); })},
       {"current_decel.csv", text([&](TextSink& o) { table_text::inverse_csv(o, t, digits, false); })}};
   parallel_for(files.size(), thread_count(0, files.size()),
-               [&](std::size_t k) { files[k].second(s / files[k].first); });
+               [&](std::size_t k) { files[k].second(staging.staged(files[k].first)); });
   // Everything is complete: each rename is atomic, so every file is either the
   // previous version or the new one, never partial.
   for (const std::string& name : table_file_names()) {
-    ec = replace_file(s / name, dir / name);
+    ec = replace_file(staging.staged(name), dir / name);
     if (ec) throw Error((dir / name).string() + ": cannot move the new table into place: " + ec.message());
   }
+  staging.all_moved();
 }
 
 }  // namespace mrid
