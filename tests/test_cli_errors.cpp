@@ -7,6 +7,7 @@
 // only come from the corruption.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -303,6 +304,73 @@ TEST_CASE("unknown manifest keys are warnings: the campaign still fits") {
   CHECK_THAT(r.err, Catch::Contains("mrid: warning: ") && Catch::Contains("campaign.toml") &&
                         Catch::Contains("'operator'") && Catch::Contains("'stroke.phase_deg'"));
   CHECK(fs::is_regular_file(out / "fit.json"));
+}
+
+// ---------------------------------------------------------------- flags
+
+// Usage errors (CLI11's) and flags that contradict each other are bad input
+// like a corrupt file: exit 2, "mrid: error:", nothing fitted or written.
+TEST_CASE("usage errors and contradictory flags exit 2 before any fit, keeping the previous fit.json") {
+  const std::string bench = quoted(source_path("fixtures/bench"));
+  for (const std::string flags :
+       {"--cycles 0", "--cycles abc", "--multistart 0", "--max-iterations 0", "--skip-cycles -1",
+        "--cutoff-hz 0", "--lower k0=5 --upper k0=1", "--start k0=9 --upper k0=1", "--no-such-flag"}) {
+    TempDir out;
+    write_file(out / "fit.json", kPreviousFit);
+    const auto r = run_mrid("fit " + bench + " -o " + quoted(out.path()) + " -q " + flags);
+    INFO(flags << "\nstderr: " << r.err);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Catch::StartsWith("mrid: error: "));
+    CHECK(read_file(out / "fit.json") == kPreviousFit);
+  }
+  const auto bounds = run_mrid("fit " + bench + " -o unused --lower k0=5 --upper k0=1");
+  CHECK_THAT(bounds.err, Catch::Contains("--lower k0 = 5") && Catch::Contains("--upper k0 = 1"));
+  const auto no_out = run_mrid("fit " + bench);
+  CHECK(no_out.exit_code == 2);
+  CHECK_THAT(no_out.err, Catch::StartsWith("mrid: error: ") && Catch::Contains("--out"));
+  CHECK(run_mrid("--version").exit_code == 0);
+  CHECK(run_mrid("fit --help").exit_code == 0);
+}
+
+// An output folder that cannot be made is found before the fit, not after it.
+TEST_CASE("an output folder that is a file is refused before any fit, by fit and batch") {
+  TempDir work;
+  write_file(work / "a-file", "x");
+  const std::string bench = quoted(source_path("fixtures/bench"));
+  for (const std::string command :
+       {"fit " + bench + " -o " + quoted(work / "a-file"), "fit " + bench + " -o " + quoted(work / "a-file" / "sub"),
+        "batch " + bench + " -o " + quoted(work / "a-file")}) {
+    const auto start = std::chrono::steady_clock::now();
+    const auto r = run_mrid(command);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    INFO(command << "\nstderr: " << r.err);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Catch::StartsWith("mrid: error: ") && Catch::Contains("a-file") &&
+                          Catch::Contains("is a file"));
+    CHECK(seconds < 5.0);  // refused at once: no campaign was fitted (a fit takes longer under ASan)
+  }
+  CHECK(files_below(work.path()) == std::vector<std::string>{"a-file"});
+}
+
+// A near miss of a key mrid knows is most likely a typo whose intended key
+// would change the fit (the run's segment, a calibration factor): its
+// warning (unknown keys are warnings, issue 6) names the key it was meant to be.
+TEST_CASE("a misspelt manifest key's warning names the key it was meant to be") {
+  for (const auto& [from, to, expected] : std::vector<std::array<std::string, 3>>{
+           {"[calibration]\n", "[calibraton]\n", "unknown key 'calibraton' (ignored) — did you mean 'calibration'?"},
+           {"force_n_per_volt", "force_n_per_v",
+            "'calibration.force_n_per_v' (ignored) — did you mean 'calibration.force_n_per_volt'?"},
+           {"current_a = 0.5\n", "current_a = 0.5\nsegmnet = 1\n", "did you mean 'run[6].segment'?"},
+           {"name = ", "date = \"2026-12-17\"\nname = ", "unknown key 'date' (ignored)\n"}}) {
+    CampaignCopy campaign("csv");
+    replace_in_file(campaign / "campaign.toml", from, to);
+    TempDir out;
+    const auto r = run_mrid("fit " + quoted(campaign / "campaign.toml") + " -o " + quoted(out.path()) +
+                            " -q --no-report --max-iterations 1 --allow-unconverged");
+    INFO(to << "\nstderr: " << r.err);
+    CHECK_THAT(r.err, Catch::Contains("mrid: warning: ") && Catch::Contains("campaign.toml:") &&
+                          Catch::Contains(expected));
+  }
 }
 
 // ---------------------------------------------------------------- mrid tables

@@ -14,6 +14,7 @@
 #include "synthetic/family_synth.h"
 
 using namespace mrid::testing;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -109,6 +110,36 @@ TEST_CASE("mrid validate names a missing campaign or fit record and writes nothi
 
   CHECK(files_below(out.path()) == std::vector<std::string>{"bad.json"});
   CHECK(run_mrid("validate " + quoted(fit / "fit.json")).exit_code != 0);  // usage error
+}
+
+// A run beyond the fitted currents is predicted by extrapolating the
+// current polynomials; like `mrid tables`, validate must say so.
+TEST_CASE("mrid validate warns about runs beyond the fitted currents, and refuses a file as its folder") {
+  TempDir fit, work;
+  fit_bench(fit);  // 0 … 1.1 A
+  const fs::path campaign = work / "campaign";
+  fs::copy(source_path("fixtures/csv"), campaign, fs::copy_options::recursive);
+  std::string manifest = read_file(campaign / "campaign.toml");
+  const std::string run = "file = \"run_500mA.csv\"\ncurrent_a = 0.5\n";
+  REQUIRE(manifest.find(run) != std::string::npos);
+  manifest.replace(manifest.find(run), run.size(), "file = \"run_500mA.csv\"\ncurrent_a = 1.6\n");
+  write_file(campaign / "campaign.toml", manifest);
+  const auto r = run_mrid("validate " + quoted(fit / "fit.json") + " " + quoted(campaign) + " -o " +
+                          quoted(work / "val") + " -q");
+  INFO(r.err);
+  CHECK(r.exit_code == 0);
+  CHECK(count(r.err, "beyond the fitted runs' currents") == 1);
+  CHECK_THAT(r.err, Catch::Contains("run_500mA.csv") && Catch::Contains("1.6 … 1.6 A") &&
+                        Catch::Contains("(0 … 1.1 A)"));
+  CHECK(count(read_file(work / "val" / "validation.json"), "beyond the fitted runs' currents") == 1);
+
+  write_file(work / "a-file", "x");
+  const auto refused = run_mrid("validate " + quoted(fit / "fit.json") + " " +
+                                quoted(source_path("fixtures/bench")) + " -o " + quoted(work / "a-file"));
+  CHECK(refused.exit_code == 2);
+  CHECK_THAT(refused.err, Catch::StartsWith("mrid: error: ") && Catch::Contains("a-file") &&
+                              Catch::Contains("is a file"));
+  CHECK(read_file(work / "a-file") == "x");
 }
 
 TEST_CASE("a failing gnuplot leaves a previous validation as it was") {

@@ -487,7 +487,9 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
   c.converged = record.all_converged();
   check_stop(o);
 
-  fs::create_directories(out_dir);
+  std::error_code made;
+  fs::create_directories(out_dir, made);
+  if (made) throw Error(out_dir.string() + ": cannot create the output folder: " + made.message());
   const fs::path fit_json = out_dir / "fit.json";
   write_fit_json(fit_json, record);
   check_stop(o);

@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "cli/commands.h"
+#include "cli/output_folder.h"
 #include "cli/settings_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -117,6 +118,7 @@ void report_failures(const BatchResult& r) {
 void run_batch_command(BatchArgs& a) {
   if (a.list) return run_list(a);
   if (a.out.empty()) throw Error("batch: -o/--out OUTROOT is required (only --list works without it)");
+  check_output_folder(a.out);
   BatchOptions o = options_from(a);
   const bool terminal = ::isatty(STDERR_FILENO);
   o.progress = [terminal](const BatchProgress& p) { print_progress(p, terminal); };
@@ -135,7 +137,7 @@ void run_batch_command(BatchArgs& a) {
   // replace the archive-wide batch.json; the plain merge run writes it.
   const bool whole_archive = o.only.empty();
   if (whole_archive) {
-    std::filesystem::create_directories(o.out_root);
+    create_output_folder(o.out_root);
     const auto file = o.out_root / "batch.json";
     const nlohmann::json j = batch_json(result, o);
     write_text_atomically(file, [&](std::ostream& out) { out << j.dump(2) << "\n"; });

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "cli/commands.h"
+#include "cli/output_folder.h"
 #include "cli/settings_flags.h"
 #include "core/error.h"
 #include "fit/pipeline.h"
@@ -79,7 +80,7 @@ void finish_fit(const FitArgs& a, const FitRecord& record, const Campaign* trace
   warn_runs(runs);
   warn_joint(joint);
   const std::filesystem::path out(a.out);
-  std::filesystem::create_directories(out);
+  create_output_folder(out);
   write_fit_json(out / "fit.json", record);
   if (!a.no_report) {
     ReportOptions ro;
@@ -104,6 +105,7 @@ void finish_fit(const FitArgs& a, const FitRecord& record, const Campaign* trace
 }
 
 void run_fit(FitArgs& a) {
+  check_output_folder(a.out);
   if (a.causal) a.settings.filter.zero_phase = false;
   a.settings.fit.start = parse_assignments(a.start, "--start");
   a.settings.fit.lower = parse_assignments(a.lower, "--lower");

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/output_folder.h"
 #include "cli/settings_flags.h"
 #include "core/atomic_file.h"
 #include "fit/validate_json.h"
@@ -28,6 +29,7 @@ struct ValidateArgs {
 };
 
 void run_validate(ValidateArgs& a) {
+  check_output_folder(a.out);
   if (a.causal) a.settings.filter.zero_phase = false;
   ValidateOptions vo;
   vo.fit_json = a.fit_json;
@@ -40,7 +42,7 @@ void run_validate(ValidateArgs& a) {
   // DIR as it was.
   const std::string html = render_validation_page(summary, a.page);
   const std::filesystem::path out(a.out);
-  std::filesystem::create_directories(out);
+  create_output_folder(out);
   write_validation_json(out / "validation.json", summary);
   write_text_atomically(out / "validation.html", [&html](std::ostream& o) { o << html; });
   if (!a.quiet)

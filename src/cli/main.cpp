@@ -22,7 +22,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version end here too, with exit code 0.
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    // A usage error is bad input like any other: same prefix, exit code 2.
+    std::cerr << "mrid: error: " << e.what() << "\nRun with --help for more information.\n";
+    return 2;
   } catch (const mrid::cli::ExitCode& e) {
     return e.code;
   } catch (const mrid::Error& e) {

@@ -14,15 +14,21 @@ inline void add_settings_flags(CLI::App& cmd, CampaignSettings& s, bool& causal)
   cmd.add_flag("--thesis", s.thesis,
                "Reproduce the seed's procedure (causal filter, span 100:350, z(0) = 0, par0)");
   cmd.add_option("--cutoff-hz", s.filter.cutoff_hz,
-                 "Low-pass cut-off [Hz] (default 9 x stroke frequency)");
+                 "Low-pass cut-off [Hz] (default 9 x stroke frequency)")
+      ->check(CLI::PositiveNumber);
   cmd.add_flag("--causal", causal, "Causal filter (the seed's filter) instead of zero-phase");
-  cmd.add_option("--cycles", s.span.cycles, "Whole stroke cycles to fit (default: all)");
-  cmd.add_option("--skip-cycles", s.span.skip_cycles, "Start-up cycles to drop (default 1)");
+  // The same ranges as the manifest's keys (io/manifest.cpp).
+  cmd.add_option("--cycles", s.span.cycles, "Whole stroke cycles to fit (default: all)")
+      ->check(CLI::Range(1, 1000000));
+  cmd.add_option("--skip-cycles", s.span.skip_cycles, "Start-up cycles to drop (default 1)")
+      ->check(CLI::NonNegativeNumber);
   cmd.add_flag("--free-n", s.fit.free_n, "Fit the exponent n too (default n = 2)");
-  cmd.add_option("--multistart", s.fit.multistart, "Start points per run");
-  cmd.add_option("--max-iterations", s.fit.max_iterations, "LM iterations per solve");
+  cmd.add_option("--multistart", s.fit.multistart, "Start points per run")->check(CLI::Range(1, 100000));
+  cmd.add_option("--max-iterations", s.fit.max_iterations, "LM iterations per solve")
+      ->check(CLI::Range(1, 100000000));
   cmd.add_option("--model", s.fit.model,
-                 "Model family: " + family_names() + " (default boucwen, the thesis model)");
+                 "Model family: " + family_names() +
+                     ", or auto (every family, chosen by cross-validation); default boucwen, the thesis model");
   cmd.add_option("--current-lag-hz", s.fit.current_lag_hz,
                  "Runs with a current channel: fix the coil's lag behind the driver (corner "
                  "frequency eta/2pi, Hz; default: fitted)")

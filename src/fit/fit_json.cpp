@@ -441,7 +441,8 @@ json selection_json(const ModelSelection& m) {
     scores.push_back(j);
   }
   json j = {{"method", m.method}, {"folds", m.folds}, {"families", scores}, {"chosen", m.chosen},
-            {"rule", "lowest mean held-out NRMSE; within 1 % of it, the fewest joint coefficients"}};
+            {"rule", "lowest mean held-out NRMSE; within 1 % of it, the fewest joint coefficients"},
+            {"seconds", m.seconds}};
   if (m.degrees) j["degrees"] = degree_search_json(*m.degrees);
   return j;
 }
@@ -450,6 +451,7 @@ ModelSelection selection_from_json(const Reader& rd, const json& j) {
   ModelSelection m;
   m.method = j.value("method", "");
   m.folds = j.value("folds", 0);
+  m.seconds = j.value("seconds", 0.0);
   m.chosen = rd.at(j, "chosen", "model_selection.").get<std::string>();
   if (j.contains("families") && j["families"].is_array())
     for (std::size_t i = 0; i < j["families"].size(); ++i) {

@@ -1,5 +1,6 @@
 #include "fit/model_choice.h"
 
+#include <chrono>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -75,6 +76,7 @@ std::string degree_report(const DegreeSearch& d, const std::string& chosen) {
 
 ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const FamilyFitOptions& o,
                             std::vector<FamilyFitSummary>& fits) {
+  const auto t0 = std::chrono::steady_clock::now();
   ModelSelection sel;
   const std::vector<Stroke> strokes = distinct_strokes(runs);
   std::vector<Fold> folds;
@@ -217,6 +219,7 @@ ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const Famil
       sel.degrees->revert(std::string("the campaign's joint fit of the chosen degrees failed: ") + e.what());
     }
   }
+  sel.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sel;
 }
 
@@ -239,6 +242,9 @@ std::string ModelSelection::BriefReport() const {
     o << line;
   }
   if (degrees) o << degree_report(*degrees, chosen);
+  std::snprintf(line, sizeof line, "model choice: %.1f s in all (every family, its folds, the degree search)\n",
+                seconds);
+  o << line;
   return o.str();
 }
 

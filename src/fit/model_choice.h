@@ -41,6 +41,7 @@ struct ModelSelection {
   // cross-validation (fit/degree_search.h); the family's fit in `fits` is
   // then the joint model of the chosen degrees.
   std::optional<DegreeSearch> degrees;
+  double seconds = 0.0;  // the whole choice: every family, the folds, the degree search
   std::string BriefReport() const;
 };
 

@@ -186,7 +186,7 @@ const Family* settings_family(const CampaignSettings& s, const std::string& wher
     return &boucwen_family();  // every family is fitted; the thesis model's names are checked
   }
   const Family* f = find_family(name);
-  if (!f) throw Error(where + ": model '" + name + "' is not a model family (" + family_names() + ")");
+  if (!f) throw Error(where + ": model '" + name + "' is not a model family (" + family_names() + ", or auto)");
   if (s.thesis) throw Error(where + ": the thesis mode fits the thesis model only (model boucwen), not " + name);
   if (s.fit.free_n.value_or(false)) throw Error(where + ": a free exponent n is a boucwen option, not one of " + name);
   return f;
@@ -215,10 +215,43 @@ std::vector<ConditionedRun> condition_campaign(const Campaign& c, const Conditio
   return runs;
 }
 
+namespace {
+
+// The manifest checks its own bounds as it reads them; the command line's
+// (--lower, --upper, --start) and their mix with the manifest's are checked
+// here, before any fit: Ceres would refuse them run by run.
+std::string number_text(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+void check_merged_bounds(const FitSettings& cli, const FitSettings& s, const std::string& where) {
+  const auto from = [&](const std::map<std::string, double>& flags, const char* flag, const char* key,
+                        const std::string& name) {
+    return flags.count(name) ? std::string(flag) + " " + name : "fit." + std::string(key) + "." + name;
+  };
+  for (const auto& [name, lo] : s.lower)
+    if (const auto up = s.upper.find(name); up != s.upper.end() && !(lo < up->second))
+      throw Error(where + ": the lower bound of " + name + " (" + from(cli.lower, "--lower", "lower", name) +
+                  " = " + number_text(lo) + ") must be below its upper bound (" +
+                  from(cli.upper, "--upper", "upper", name) + " = " + number_text(up->second) + ")");
+  for (const auto& [name, start] : s.start) {
+    const auto lo = s.lower.find(name);
+    const auto up = s.upper.find(name);
+    if ((lo != s.lower.end() && start < lo->second) || (up != s.upper.end() && start > up->second))
+      throw Error(where + ": the start value of " + name + " (" + from(cli.start, "--start", "start", name) +
+                  " = " + number_text(start) + ") lies outside its bounds");
+  }
+}
+
+}  // namespace
+
 FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
                               const std::string& tool_version) {
   if (campaign.runs.empty()) throw Error(campaign.source.string() + ": the campaign has no runs");
   const CampaignSettings s = merge_settings(cli, campaign);
+  check_merged_bounds(cli.fit, s.fit, campaign.source.string());
   const Family* family = settings_family(s, campaign.source.string());
   if (!family && !s.fit.degrees.empty())
     throw Error(campaign.source.string() + ": polynomial degrees are set per parameter for the "

@@ -175,6 +175,33 @@ ValidationSummary validate_campaign(const FamilyJointFit& joint, const Campaign&
   return out;
 }
 
+namespace {
+
+// A run outside the currents the model was fitted to is predicted by
+// extrapolating its current polynomials: say so, as `mrid tables` does.
+template <class Runs>
+void warn_beyond_fitted_currents(const Runs& fitted, ValidationSummary& s) {
+  if (fitted.empty()) return;  // a joint-only fit of current channels: no per-run currents
+  double lo = INFINITY, hi = -INFINITY;
+  for (const auto& r : fitted) lo = std::min(lo, r.current_a), hi = std::max(hi, r.current_a);
+  constexpr double tol = 1e-9;
+  for (const ConditionedRun& run : s.conditioned) {
+    double run_lo = run.current_a, run_hi = run.current_a;
+    if (run.current_series_a.size()) {
+      run_lo = run.current_series_a.minCoeff();
+      run_hi = run.current_series_a.maxCoeff();
+    }
+    if (run_lo >= lo - tol && run_hi <= hi + tol) continue;
+    char text[160];
+    std::snprintf(text, sizeof text, "current %.4g … %.4g A lies beyond the fitted runs' currents (%.4g … %.4g A)",
+                  run_lo, run_hi, lo, hi);
+    s.warnings.push_back(campaign_relative_name(run.file, s.campaign_source) + ": " + text +
+                         ": the prediction extrapolates the model's current dependence");
+  }
+}
+
+}  // namespace
+
 ValidationSummary validate(const ValidateOptions& options) {
   if (!fs::exists(options.fit_json))
     throw Error(options.fit_json.string() + ": no fit record here (run `mrid fit` first)");
@@ -184,6 +211,10 @@ ValidationSummary validate(const ValidateOptions& options) {
   ValidationSummary s =
       record.family ? validate_campaign(record.family->joint, load_campaign(options.campaign), options.settings)
                     : validate_campaign(record.summary.joint, load_campaign(options.campaign), options.settings);
+  if (record.family)
+    warn_beyond_fitted_currents(record.family->runs, s);
+  else
+    warn_beyond_fitted_currents(record.summary.runs, s);
   s.tool_version = options.tool_version;
   s.fit_json = options.fit_json;
   return s;

@@ -1,10 +1,14 @@
 #include "io/manifest.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <iterator>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <string_view>
+#include <vector>
 #include <toml++/toml.h>
 
 #include "core/error.h"
@@ -52,15 +56,44 @@ std::string joined_key(const std::string& parent, std::string_view name) {
   return parent.empty() ? std::string(name) : parent + "." + std::string(name);
 }
 
-// Warns about keys mrid does not know: a typo ("filtr") must not silently
-// change the analysis, but it should not stop a run either.
+// Edits (insertions, deletions, substitutions, swaps of neighbours) between two keys.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i)
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1])});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+// The known key `key` is most likely a misspelling of, if any: one edit
+// for a short key (a "date" is not a misspelt "name"), else two, or a
+// quarter of the key's length ("force_n_per_v").
+std::optional<std::string> near_miss(std::string_view key, const std::set<std::string, std::less<>>& known) {
+  std::optional<std::string> best;
+  std::size_t best_distance = (key.size() < 5 ? 1 : std::max<std::size_t>(2, key.size() / 4)) + 1;
+  for (const std::string& k : known)
+    if (const std::size_t d = edit_distance(key, k); d < best_distance) best = k, best_distance = d;
+  return best;
+}
+
+// Keys mrid does not know are warnings, and the run goes ahead (notes, an
+// operator's name). A near miss of a known key ("segmnet") is most likely a
+// typo whose intended key would change the analysis (a run's segment, a
+// calibration factor): its warning names the key it was meant to be.
 void warn_unknown_keys(const Context& ctx, const toml::table& table, const std::string& parent,
                        const std::set<std::string, std::less<>>& known) {
   for (auto&& [key, node] : table) {
     if (known.count(key.str())) continue;
     std::string where = ctx.file.string();
     if (key.source().begin.line > 0) where.append(":").append(std::to_string(key.source().begin.line));
-    ctx.warnings->push_back(where + ": unknown key '" + joined_key(parent, key.str()) + "' (ignored)");
+    const std::string name = joined_key(parent, key.str());
+    const auto meant = near_miss(key.str(), known);
+    ctx.warnings->push_back(where + ": unknown key '" + name + "' (ignored)" +
+                            (meant ? " — did you mean '" + joined_key(parent, *meant) + "'?" : std::string()));
   }
 }
 

@@ -15,6 +15,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/file_util.h"
 #include "core/isolated.h"
 #include "io/mat_v5.h"
 #include "io/matio_api.h"
@@ -144,12 +145,6 @@ std::size_t read_memory_limit(std::uintmax_t file_bytes) {
 bool read_in_process() {
   const char* value = std::getenv("MRID_MAT_IN_PROCESS");
   return value && std::strcmp(value, "1") == 0;
-}
-
-std::uintmax_t file_size_or_zero(const std::filesystem::path& file) {
-  std::error_code ec;
-  const auto bytes = std::filesystem::file_size(file, ec);
-  return ec ? 0 : bytes;
 }
 
 std::string outcome_message(const std::filesystem::path& file, const IsolatedOutcome& r) {

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/file_util.h"
 #include "report/figure_script.h"
 
 extern char** environ;
@@ -198,12 +199,6 @@ bool write_all(int fd, const std::string& text) {
   return ok;
 }
 
-std::uintmax_t size_or_zero(const fs::path& file) {
-  std::error_code ec;
-  const auto n = fs::file_size(file, ec);
-  return ec ? 0 : n;
-}
-
 void mark_dead(const fs::path& dead) { std::ofstream{dead}; }
 
 // Holds an flock(2) lock through a descriptor of its own (a fresh open:
@@ -329,7 +324,7 @@ void GnuplotPool::run_in(const Server& sv, const fs::path& script, const Gnuplot
   }();
   static std::atomic<int> runs{0};
   const std::string token = std::to_string(getpid()) + "-" + nonce + "-" + std::to_string(++runs);
-  const std::uintmax_t log_from = size_or_zero(sv.log);
+  const std::uintmax_t log_from = file_size_or_zero(sv.log);
   // The terminal a fresh gnuplot has, the script, then whether it ended or
   // failed: the last figure's output closed, the error number reported on
   // stdout with the token, and cleared.
@@ -338,7 +333,7 @@ void GnuplotPool::run_in(const Server& sv, const fs::path& script, const Gnuplot
   if (!write_all(sv.input, commands)) throw ServerGone{};
   const std::string done = "mrid-done " + token + " ";
   const auto log_tail_since = [&] {  // what gnuplot said about this script
-    return tail_of(read_text(sv.log).substr(std::min<std::uintmax_t>(log_from, size_or_zero(sv.log))));
+    return tail_of(read_text(sv.log).substr(std::min<std::uintmax_t>(log_from, file_size_or_zero(sv.log))));
   };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(options.timeout_s);
   std::string pending;

@@ -178,17 +178,27 @@ TableSet build_tables_from_data(const std::vector<ConditionedRun>& unsorted,
   return t;
 }
 
-Stroke table_stroke(const FitRecord& record, const TableOptions& options,
-                    const std::string& fit_json) {
-  if (options.stroke) return *options.stroke;
-  if (record.has_single_stroke()) return record.stroke;
+namespace {
+
+// "F,X; F,X" as --stroke takes them.
+std::string stroke_list(const std::vector<Stroke>& strokes) {
   std::string list;
-  for (const Stroke& s : record.strokes) {
+  for (const Stroke& s : strokes) {
     char text[64];
     std::snprintf(text, sizeof text, "%s%.4g,%.4g", list.empty() ? "" : "; ", s.frequency_hz,
                   s.amplitude_mm);
     list += text;
   }
+  return list;
+}
+
+}  // namespace
+
+Stroke table_stroke(const FitRecord& record, const TableOptions& options,
+                    const std::string& fit_json) {
+  if (options.stroke) return *options.stroke;
+  if (record.has_single_stroke()) return record.stroke;
+  const std::string list = stroke_list(record.strokes);
   if (record.strokes.empty())
     throw Error(fit_json + ": the campaign's records have no periodic stroke (white-noise tests); "
                 "the tables' loops need one: choose it with --stroke F,X (Hz, mm), e.g. --stroke 4,4");
@@ -213,8 +223,9 @@ TableSet build_tables(const FitRecord& record, const TableOptions& options) {
     }
     if (runs.empty())
       throw Error(record.campaign_source.string() + ": no run has the stroke " +
-                  std::to_string(stroke.frequency_hz) + " Hz, " +
-                  std::to_string(stroke.amplitude_mm) + " mm asked for the tables");
+                  std::to_string(stroke.frequency_hz) + " Hz, " + std::to_string(stroke.amplitude_mm) +
+                  " mm asked for the tables (--from-data needs a measured stroke" +
+                  (record.strokes.empty() ? std::string(")") : "; the campaign's: " + stroke_list(record.strokes) + ")"));
     return build_tables_from_data(runs, options);
   }
   TableSet t = record.family ? build_tables(record.family->joint.model, stroke, options)
