@@ -404,9 +404,26 @@ TEST_CASE("a campaign of several strokes, which gets no default tables, is up to
   INFO(first.out << first.err);
   REQUIRE(first.exit_code == 0);
   CHECK_FALSE(fs::exists(out / "real" / "tables.json"));
-  const auto second = run_mrid(cmd);
-  REQUIRE(second.exit_code == 0);
+  // Said, not silent: in the summary and batch.json, the first run and the next.
+  for (const std::string& output : {first.out, std::string()}) {
+    const auto run = output.empty() ? run_mrid(cmd) : first;
+    INFO(run.out);
+    REQUIRE(run.exit_code == 0);
+    CHECK_THAT(run.out, Contains(", no tables") && Contains("--stroke F,X"));
+    const auto batch = read_json(out / "batch.json");
+    CHECK(batch["campaigns"][0]["tables"] == false);
+    CHECK_THAT(batch["campaigns"][0]["tables_note"].get<std::string>(), Contains("several strokes"));
+  }
   CHECK(statuses(out / "batch.json").at("real") == "skipped");
+  // --stroke gives every campaign its tables at that stroke, and is a change
+  // of configuration: the campaign is refitted.
+  const auto with_stroke = run_mrid(cmd + " --stroke 2,10");
+  INFO(with_stroke.out << with_stroke.err);
+  REQUIRE(with_stroke.exit_code == 0);
+  CHECK(statuses(out / "batch.json").at("real") == "fitted");
+  CHECK(read_json(out / "real" / "tables.json")["provenance"]["stroke"]["amplitude_mm"] == 10.0);
+  CHECK(read_json(out / "batch.json")["campaigns"][0]["tables"] == true);
+  CHECK(run_mrid(cmd + " --stroke 1e9,10").exit_code == 2);
 }
 
 TEST_CASE("mrid batch --list needs no output root, a batch does") {

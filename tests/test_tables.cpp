@@ -388,7 +388,19 @@ TEST_CASE("mrid tables CLI: writes every file, warns beyond fitted currents, wri
   const TableSet small = load_table_set(dir / "small");
   CHECK(small.current_a.size() == 11);
   CHECK(small.force_n.size() == 5);
-  CHECK(small.warnings.empty());
+  // Within the fitted currents, but the ±100 N axis asked for is narrower
+  // than the model's forces: that, and only that, is said.
+  REQUIRE(small.warnings.size() == 1);
+  CHECK_THAT(small.warnings[0], Catch::Contains("beyond the inverse grids' force axis (-100 … 100 N)") &&
+                                    Catch::Contains("--f-min/--f-max"));
+  // The bench stroke peaks at 100.5 mm/s: the thesis's 99 mm/s axis is not
+  // worth a warning, a 50 mm/s one is.
+  CHECK(run(mrid + " tables " + (dir / "fit.json").string() + " -o " + (dir / "slow").string() +
+            " --v-min -50 --v-max 50 --i-max 1.0") == 0);
+  const TableSet slow = load_table_set(dir / "slow");
+  CAPTURE(slow.warnings);
+  REQUIRE(slow.warnings.size() == 1);
+  CHECK_THAT(slow.warnings[0], Catch::Contains("peak velocity 100.5 mm/s lies beyond the velocity axis (-50 … 50 mm/s)"));
 }
 
 TEST_CASE("the monotone-column inverse returns exactly what the general scan returns") {

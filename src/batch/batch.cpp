@@ -29,6 +29,11 @@ namespace fs = std::filesystem;
 
 // ---------------------------------------------------------------- discovery
 
+// Why a fitted campaign has no tables.
+constexpr const char* kNoTablesNote =
+    "the campaign holds several strokes and tables need one: pass --stroke F,X (Hz, mm), or run "
+    "mrid tables --stroke F,X on its fit.json";
+
 namespace {
 
 bool holds_bench_file(const fs::path& dir) {
@@ -339,14 +344,14 @@ bool stop_requested(const BatchOptions& o) { return o.stop && o.stop->load(); }
 nlohmann::json effective_configuration(const BatchOptions& o) {
   const TableOptions& t = o.tables;
   auto axis = [](const AxisRange& a) { return nlohmann::json{a.min, a.max, a.step}; };
-  return {{"settings", settings_json(o.settings)},
-          {"tables",
-           {{"velocity_mm_s", axis(t.velocity_mm_s)},
-            {"current_a", axis(t.current_a)},
-            {"force_n", axis(t.force_n)},
-            {"from_data", t.from_data},
-            {"steps_per_cycle", t.steps_per_cycle}}},
-          {"allow_unconverged", o.allow_unconverged}};
+  nlohmann::json tables = {{"velocity_mm_s", axis(t.velocity_mm_s)},
+                           {"current_a", axis(t.current_a)},
+                           {"force_n", axis(t.force_n)},
+                           {"from_data", t.from_data},
+                           {"steps_per_cycle", t.steps_per_cycle}};
+  // Only when set, so that the stamps of batches without --stroke still hold.
+  if (t.stroke) tables["stroke"] = {t.stroke->frequency_hz, t.stroke->amplitude_mm};
+  return {{"settings", settings_json(o.settings)}, {"tables", tables}, {"allow_unconverged", o.allow_unconverged}};
 }
 
 // What an up-to-date campaign has; report.html is optional (ReportPolicy).
@@ -384,6 +389,7 @@ std::optional<CampaignOutcome> up_to_date(const fs::path& out_dir, const std::st
     c.fit_seconds = r.at("seconds").get<double>();
     c.converged = r.at("converged").get<bool>();
     tables = r.value("tables", true);
+    c.tables = tables;
     c.has_report = r.value("report", false) && fs::is_regular_file(out_dir / "report.html");
   } catch (const nlohmann::json::exception&) {
     return std::nullopt;
@@ -577,6 +583,7 @@ CampaignOutcome process_campaign(const BatchCampaign& bc, const BatchOptions& o)
       c.reason = fitted.unacceptable;
       return c;
     }
+    c.tables = fitted.tables;
     write_stamp(out_dir, inputs, config, c, fitted.tables, o);
     c.status = BatchStatus::fitted;
   } catch (const Interrupted&) {
@@ -622,7 +629,8 @@ std::vector<BatchCampaign> select_campaigns(const BatchOptions& o) {
 nlohmann::json outcome_json(const CampaignOutcome& c) {
   return {{"status", to_string(c.status)}, {"reason", c.reason},       {"runs", c.runs},
           {"worst_nrmse", c.worst_nrmse},  {"seconds", c.seconds},     {"fit_seconds", c.fit_seconds},
-          {"converged", c.converged},      {"report_drawn", c.report_drawn}, {"has_report", c.has_report}};
+          {"converged", c.converged},      {"report_drawn", c.report_drawn}, {"has_report", c.has_report},
+          {"tables", c.tables}};
 }
 
 BatchStatus status_named(const std::string& name) {
@@ -652,6 +660,7 @@ CampaignOutcome outcome_of(const TaskEnd& end, const CampaignOutcome& base) {
   c.converged = j.at("converged").get<bool>();
   c.report_drawn = j.at("report_drawn").get<bool>();
   c.has_report = j.at("has_report").get<bool>();
+  c.tables = j.at("tables").get<bool>();
   return c;
 }
 
@@ -731,6 +740,10 @@ nlohmann::json batch_json(const BatchResult& r, const BatchOptions& o) {
       j["converged"] = c.converged;
       j["fit_seconds"] = c.fit_seconds;
     }
+    if (c.status == BatchStatus::fitted || c.status == BatchStatus::skipped) {
+      j["tables"] = c.tables;
+      if (!c.tables) j["tables_note"] = kNoTablesNote;
+    }
     campaigns.push_back(std::move(j));
   }
   const std::string status = r.interrupted ? "interrupted" : r.any_failed() ? "failed" : "ok";
@@ -748,6 +761,7 @@ nlohmann::json batch_json(const BatchResult& r, const BatchOptions& o) {
 }
 
 std::string batch_summary_table(const BatchResult& r) {
+  bool untabled = false;
   std::size_t width = 8;
   for (const CampaignOutcome& c : r.campaigns) width = std::max(width, c.rel.size());
   std::ostringstream s;
@@ -767,8 +781,11 @@ std::string batch_summary_table(const BatchResult& r) {
       case BatchStatus::failed: s << "FAILED"; break;
       case BatchStatus::interrupted: s << "interrupted"; break;
     }
+    if ((c.status == BatchStatus::fitted || c.status == BatchStatus::skipped) && !c.tables) s << ", no tables";
     s << "\n";
+    if ((c.status == BatchStatus::fitted || c.status == BatchStatus::skipped) && !c.tables) untabled = true;
   }
+  if (untabled) s << "no tables: " << kNoTablesNote << "\n";
   return s.str();
 }
 

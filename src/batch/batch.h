@@ -72,6 +72,7 @@ struct CampaignOutcome {
   bool converged = false;
   bool report_drawn = false;   // report.html drawn in this batch
   bool has_report = false;     // OUT/<rel>/report.html shows this campaign's current fit
+  bool tables = false;         // its tables were made (none for several strokes without --stroke)
 };
 
 struct BatchProgress {

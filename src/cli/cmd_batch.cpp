@@ -12,6 +12,7 @@
 
 #include "cli/commands.h"
 #include "cli/output_folder.h"
+#include "cli/stroke_flag.h"
 #include "cli/settings_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -31,6 +32,7 @@ struct BatchArgs {
   bool causal = false;
   bool no_report = false;
   std::string report = "changed";
+  std::string stroke;  // "F,X"
   bool list = false;
   std::vector<std::string> only;
   std::optional<std::size_t> index;
@@ -96,6 +98,7 @@ BatchOptions options_from(BatchArgs& a) {
   o.settings = overlay_settings(from_file, a.settings);
   o.report = a.no_report ? ReportPolicy::none : parse_report_policy(a.report);
   o.tool_version = MRID_VERSION;
+  if (!a.stroke.empty()) o.tables.stroke = parse_stroke(a.stroke);
   o.only = a.only;
   if (a.index) {
     const auto all = discover_campaigns(a.root, a.out);
@@ -164,6 +167,9 @@ void add_batch_command(CLI::App& app) {
   cmd->add_option("-j,--jobs", a->options.jobs, "Campaigns fitted at once (default: all cores)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--force", a->options.force, "Refit up-to-date campaigns too");
+  cmd->add_option("--stroke", a->stroke,
+                  "Tables of every campaign at this stroke FREQUENCY_HZ,AMPLITUDE_MM (default: each "
+                  "campaign's own; a campaign of several strokes gets no tables without it)");
   cmd->add_option("--config", a->config,
                   "TOML file with thesis, [filter], [span], [fit] settings for every campaign")
       ->check(CLI::ExistingFile);

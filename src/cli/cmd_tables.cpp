@@ -3,6 +3,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/stroke_flag.h"
 #include "core/error.h"
 #include "fit/fit_json.h"
 #include "tables/tables.h"
@@ -17,22 +18,6 @@ struct TablesArgs {
   std::string stroke;  // "F,X"
   TableOptions options;
 };
-
-// "--stroke 2,9.6" → {2 Hz, 9.6 mm}.
-Stroke parse_stroke(const std::string& text) {
-  const auto comma = text.find(',');
-  try {
-    std::size_t used_f = 0, used_x = 0;
-    if (comma == std::string::npos) throw std::invalid_argument("no comma");
-    const double f = std::stod(text.substr(0, comma), &used_f);
-    const double x = std::stod(text.substr(comma + 1), &used_x);
-    if (used_f != comma || used_x != text.size() - comma - 1 || !(f > 0) || !(x > 0))
-      throw std::invalid_argument("not positive numbers");
-    return {f, x};
-  } catch (const std::exception&) {
-    throw Error("--stroke '" + text + "': expected FREQUENCY_HZ,AMPLITUDE_MM, both > 0 (e.g. 2,9.6)");
-  }
-}
 
 void add_axis_flags(CLI::App* cmd, const std::string& flag, const std::string& quantity,
                     const std::string& unit, AxisRange& axis) {

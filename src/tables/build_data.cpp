@@ -180,6 +180,44 @@ TableSet build_tables_from_data(const std::vector<ConditionedRun>& unsorted,
 
 namespace {
 
+// The default axes are the thesis bench's (forces −540 … 480 N, velocities
+// −96 … 99 mm/s): another damper's tables can outgrow them. Say so (in the
+// set and on stderr), with the flags that widen them, rather than leave a
+// user to find most inverse cells saturated or fast motion clamped.
+void warn(TableSet& t, const std::string& w) {
+  t.warnings.push_back(w);
+  std::cerr << "mrid: warning: " << w << "\n";
+}
+
+void check_axes_cover(TableSet& t) {
+  if (t.velocity_mm_s.empty() || t.force_n.empty()) return;
+  const double v_lo = t.velocity_mm_s.front(), v_hi = t.velocity_mm_s.back();
+  const double peak = t.peak_velocity_mm_s;
+  char text[320];
+  // 10 % of slack: the thesis bench's own stroke peaks at 100.5 mm/s, just
+  // beyond its 99 mm/s axis, by the thesis's choice.
+  if (peak > 0 && (peak > 1.1 * v_hi || -peak < 1.1 * v_lo)) {
+    std::snprintf(text, sizeof text,
+                  "the stroke's peak velocity %.4g mm/s lies beyond the velocity axis (%.4g … %.4g mm/s): "
+                  "faster motion is looked up at the axis's edge; widen it with --v-min/--v-max",
+                  peak, v_lo, v_hi);
+    warn(t, text);
+  }
+  double f_lo = INFINITY, f_hi = -INFINITY;
+  for (const Grid* g : {&t.force_accel_n, &t.force_decel_n})
+    for (double f : g->values)
+      if (std::isfinite(f)) f_lo = std::min(f_lo, f), f_hi = std::max(f_hi, f);
+  const double a_lo = t.force_n.front(), a_hi = t.force_n.back();
+  const double step = t.force_n.size() > 1 ? t.force_n[1] - t.force_n[0] : 0.0;
+  if (f_lo < a_lo - step || f_hi > a_hi + step) {
+    std::snprintf(text, sizeof text,
+                  "the forward forces reach %.4g … %.4g N, beyond the inverse grids' force axis "
+                  "(%.4g … %.4g N): stronger demands are not in the tables; widen it with --f-min/--f-max",
+                  f_lo, f_hi, a_lo, a_hi);
+    warn(t, text);
+  }
+}
+
 // "F,X; F,X" as --stroke takes them.
 std::string stroke_list(const std::vector<Stroke>& strokes) {
   std::string list;
@@ -226,7 +264,9 @@ TableSet build_tables(const FitRecord& record, const TableOptions& options) {
                   std::to_string(stroke.frequency_hz) + " Hz, " + std::to_string(stroke.amplitude_mm) +
                   " mm asked for the tables (--from-data needs a measured stroke" +
                   (record.strokes.empty() ? std::string(")") : "; the campaign's: " + stroke_list(record.strokes) + ")"));
-    return build_tables_from_data(runs, options);
+    TableSet t = build_tables_from_data(runs, options);
+    check_axes_cover(t);
+    return t;
   }
   TableSet t = record.family ? build_tables(record.family->joint.model, stroke, options)
                              : build_tables(record.summary.joint.model, stroke, options);
@@ -236,6 +276,7 @@ TableSet build_tables(const FitRecord& record, const TableOptions& options) {
   else
     for (const auto& r : record.summary.runs) currents.push_back(r.current_a);
   check_current_range(t, currents, "fitted runs' currents");
+  check_axes_cover(t);
   return t;
 }
 
