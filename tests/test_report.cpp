@@ -201,6 +201,17 @@ TEST_CASE("with tables.json the report adds the forward and inverse heat maps") 
   require_self_contained(html);
   require_unique_ids(html);
   CHECK(tmp.no_scratch_left());
+
+  // A refit into the folder leaves these tables behind: they are not this
+  // fit's, and the report must not show them as if they were.
+  FitRecord refit = bench_record();
+  refit.summary.joint.model.f0 += 1.0;
+  write_fit(out.path, refit);
+  write_report(out.path);
+  const std::string stale = read_text(out.path / "report.html");
+  CHECK(count(stale, "<svg") == kBenchRuns * kFiguresPerRun + kCurrentFigures);
+  CHECK(count(stale, "was built from an earlier fit") == 2);  // the notes and the tables section
+  CHECK(count(stale, "No tables in this folder") == 0);
 }
 
 TEST_CASE("the plotted residuals are the fit's residuals") {

@@ -1,9 +1,12 @@
 #include "report/report.h"
 
+#include <nlohmann/json.hpp>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -15,6 +18,7 @@
 #include "report/report_data.h"
 #include "report/report_figures.h"
 #include "tables/lookup.h"
+#include "tables/tables.h"
 
 namespace mrid {
 
@@ -376,7 +380,9 @@ std::size_t count_saturated(const FlagGrid<std::uint8_t>& g) {
 void table_section(std::ostream& o, const Page& p) {
   o << "<h2 id=\"tables\">Lookup tables</h2>\n";
   if (!p.tables) {
-    o << "<p>No tables in this folder (no tables.json). Build them with <code>mrid tables "
+    o << "<p>" << (p.tables_error.empty() ? std::string("No tables in this folder (no tables.json).")
+                                           : html_escape(p.tables_error) + ".")
+      << " Build them with <code>mrid tables "
       << html_escape((p.fit_json).string()) << " -o " << html_escape(p.fit_json.parent_path().string())
       << "</code>, then run <code>mrid report</code> again.</p>\n";
     return;
@@ -489,13 +495,29 @@ FitRecord load_record(const fs::path& fit_json) {
   return read_fit_json(fit_json);
 }
 
+// Whether tables.json was built from this fit: a refit into the folder
+// leaves the earlier fit's tables, which must not be shown as this fit's.
+bool tables_from(const fs::path& file, const FitRecord& record) {
+  std::ifstream in(file);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.contains("provenance") || !j["provenance"].contains("model")) return true;
+  return j["provenance"]["model"] == table_model_json(record);
+}
+
 // The tables are optional: a folder without them gets a note; a tables.json
-// that cannot be read gets a warning instead of costing the whole report.
-std::optional<TableSet> load_tables(const fs::path& out_dir, std::string& error) {
+// that cannot be read, or was built from another fit, gets a warning instead
+// of costing the whole report.
+std::optional<TableSet> load_tables(const fs::path& out_dir, const FitRecord& record, std::string& error) {
   const fs::path file = out_dir / "tables.json";
   if (!fs::exists(file)) return std::nullopt;
   try {
-    return load_table_set(file);
+    TableSet t = load_table_set(file);
+    if (!tables_from(file, record)) {
+      error = "tables not shown: " + file.string() +
+              " was built from an earlier fit (its model is not this fit.json's); rebuild them with mrid tables";
+      return std::nullopt;
+    }
+    return t;
   } catch (const std::exception& e) {
     error = std::string("tables not shown: ") + e.what();
     return std::nullopt;
@@ -512,7 +534,7 @@ void write_report(const fs::path& out_dir, const ReportOptions& options) {
       rebuild_campaign(record, fit_json, options.campaign, options.settings, options.campaign_data);
   std::string tables_error;
   const std::optional<TableSet> tables =
-      options.tables ? std::optional<TableSet>(*options.tables) : load_tables(out_dir, tables_error);
+      options.tables ? std::optional<TableSet>(*options.tables) : load_tables(out_dir, record, tables_error);
 
   std::map<std::string, std::string> svg;
   {
