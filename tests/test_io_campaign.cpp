@@ -401,9 +401,9 @@ std::vector<std::pair<size_t, size_t>> rows_of(const std::vector<std::string>& e
 
 // A DAQ-style export: preamble, header, rows numbered from 1 whose CHANNEL0 is
 // the row number / 1000 V and CHANNEL1 minus it; `events` by row (1-based).
-std::string daq_export(size_t rows, const std::map<size_t, std::string>& events) {
-  std::string out = "Header Size:  7\r\nVersion:  2\r\nSampling Interval:  0.005\r\n"
-                    "Sampling Rate:  200\r\nSample Count:  " + std::to_string(rows) +
+std::string daq_export(size_t rows, const std::map<size_t, std::string>& events, int rate_hz = 200) {
+  std::string out = "Header Size:  7\r\nVersion:  2\r\nSampling Interval:  " + std::to_string(1.0 / rate_hz) +
+                    "\r\nSampling Rate:  " + std::to_string(rate_hz) + "\r\nSample Count:  " + std::to_string(rows) +
                     "\r\nDevice Serial Number:  0\r\n"
                     "Sample Number, Date/Time, CHANNEL0, CHANNEL1, Events\r\n";
   for (size_t r = 1; r <= rows; ++r) {
@@ -486,6 +486,21 @@ TEST_CASE("a manifest's segments are the acquisitions of a DAQ export", "[io][ca
   for (const auto& run : campaign.runs) CHECK(run.sample_rate_hz == 200.0);
 }
 
+// The export states its rate above the header; a manifest that says
+// otherwise would scale every frequency and velocity by the ratio.
+TEST_CASE("a sample rate that contradicts the DAQ preamble names the line and both rates", "[io][campaign]") {
+  TempDir dir;
+  write_file(dir / "raw.txt", daq_export(12, {}));  // "Sampling Rate:  200" on line 4
+  std::string head = kDaqManifestHead;
+  head.replace(head.find("sample_rate_hz = 200"), 20, "sample_rate_hz = 100");
+  write_file(dir / "campaign.toml", head + daq_run("raw.txt", 0, 0.0));
+  CHECK_THROWS_WITH(mrid::load_campaign(dir.path()),
+                    Catch::Contains("raw.txt:4: the file states 200 Hz") &&
+                        Catch::Contains("sets sample_rate_hz = 100: one of them is wrong"));
+  write_file(dir / "campaign.toml", head + daq_run("raw.txt", 0, 0.0) + "sample_rate_hz = 200\n");
+  CHECK(mrid::load_campaign(dir.path()).runs.at(0).sample_rate_hz == 200.0);  // the run's own rate agrees
+}
+
 TEST_CASE("a segment that does not exist names the file and its acquisitions", "[io][campaign]") {
   TempDir dir;
   std::map<size_t, std::string> events = {{1, "DAQ Start"}};
@@ -518,7 +533,7 @@ TEST_CASE("errors in a segment name the file and the segment", "[io][campaign]")
 
 TEST_CASE("per-run columns and sample rates, equal currents keep manifest order", "[io][campaign]") {
   TempDir dir;
-  write_file(dir / "fast.txt", daq_export(6, {{3, "DAQ Pause"}, {4, "DAQ Resume"}}));
+  write_file(dir / "fast.txt", daq_export(6, {{3, "DAQ Pause"}, {4, "DAQ Resume"}}, 1000));
   // The slow file wires the channels the other way round, has a time column, a
   // trailing separator and no events (it is one acquisition: no segment).
   write_file(dir / "slow.csv", "time,force_v,disp_v,\n0,-0.001,0.001,\n0.005,-0.002,0.002,\n"

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <optional>
@@ -388,6 +389,30 @@ CsvTable read_csv(const std::filesystem::path& file) {
   return table;
 }
 
+namespace {
+
+// "Sampling Rate:  1000" (or "Sample Rate: …") in the lines above the header,
+// as DAQ software writes its settings.
+void read_stated_sample_rate(const std::vector<std::string_view>& lines, size_t header_index, CsvTable& table) {
+  for (size_t i = 0; i < header_index && i < lines.size(); ++i) {
+    std::string_view line = lines[i];
+    while (!line.empty() && (line.front() == ' ' || line.front() == '\t')) line.remove_prefix(1);
+    for (std::string_view key : {"Sampling Rate:", "Sample Rate:"}) {
+      if (line.substr(0, key.size()) != key) continue;
+      const std::string value(line.substr(key.size()));
+      char* end = nullptr;
+      const double rate = std::strtod(value.c_str(), &end);
+      if (end != value.c_str() && std::isfinite(rate) && rate > 0) {
+        table.stated_sample_rate_hz = rate;
+        table.stated_sample_rate_line = static_cast<long>(i) + 1;
+      }
+      return;
+    }
+  }
+}
+
+}  // namespace
+
 CsvTable read_csv(const std::filesystem::path& file, const CsvReadOptions& options) {
   const std::string text = read_whole_file(file);
   const auto lines = split_lines(text);
@@ -396,6 +421,7 @@ CsvTable read_csv(const std::filesystem::path& file, const CsvReadOptions& optio
                                          : find_header(file, lines, wanted);
   CsvTable table;
   table.header_line = static_cast<long>(h.index) + 1;
+  read_stated_sample_rate(lines, h.index, table);
   std::vector<size_t> numeric_at, text_at;
   for (const auto& name : options.numeric) {
     numeric_at.push_back(position_of(file, h, name));

@@ -18,6 +18,10 @@ struct CsvTable {
   std::vector<std::string> text_header;
   std::vector<std::vector<std::string>> text_columns;  // one per text_header name, one cell a row
   long header_line = 0;                                // file line (1-based) of the header row
+  // The rate a DAQ preamble above the header states ("Sampling Rate:  1000"),
+  // and its line; read_csv(file, options) only.
+  std::optional<double> stated_sample_rate_hz;
+  long stated_sample_rate_line = 0;
 
   // Column by header name; throws mrid::Error naming `file` and the missing
   // column (and listing the ones present).
