@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "fit/brief_table.h"
 #include "core/parallel.h"
 #include "fit/fit.h"
 #include "fit/numeric_util.h"
@@ -214,17 +215,17 @@ bool FitSummary::all_converged() const {
 std::string FitSummary::BriefReport() const {
   std::ostringstream o;
   char line[512];
-  std::snprintf(line, sizeof line, "%7s %-14s %9s %9s %9s %7s %8s %9s %9s %7s %7s %8s %4s %4s\n",
-                "I [A]", "file", "gamma", "beta", "A", "c0", "k0", "alpha", "f0", "rmse N",
+  const int width = brief_name_width(runs, 14);
+  std::snprintf(line, sizeof line, "%7s %-*s %9s %9s %9s %7s %8s %9s %9s %7s %7s %8s %4s %4s\n",
+                "I [A]", width, "file", "gamma", "beta", "A", "c0", "k0", "alpha", "f0", "rmse N",
                 "nrmse%", "R2", "it", "ok");
   o << line;
   for (const RunFit& r : runs) {
     const BoucWenParams& p = r.params.value;
-    std::string name = r.file.substr(r.file.find_last_of('/') + 1);
-    if (r.segment) name.append(1, '#').append(std::to_string(*r.segment));  // (g++ 12 warns falsely on "#" + …)
+    const std::string name = brief_run_name(r.file, r.segment);
     std::snprintf(line, sizeof line,
-                  "%7.3f %-14s %9.4f %9.4f %9.4f %7.4f %8.4f %9.3f %9.3f %7.3f %7.3f %8.5f %4d %4s\n",
-                  r.current_a, name.c_str(), p.gamma,
+                  "%7.3f %-*s %9.4f %9.4f %9.4f %7.4f %8.4f %9.3f %9.3f %7.3f %7.3f %8.5f %4d %4s\n",
+                  r.current_a, width, name.c_str(), p.gamma,
                   p.beta, p.A, p.c0, p.k0, p.alpha, p.f0, r.rmse_n, 100 * r.nrmse, r.r2,
                   r.iterations, r.converged ? "yes" : "NO");
     o << line;

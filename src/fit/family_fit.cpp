@@ -1,5 +1,6 @@
 // Per-run and joint fits of a model family through its interface.
 #include "fit/family_fit.h"
+#include "fit/brief_table.h"
 
 #include <ceres/ceres.h>
 
@@ -883,9 +884,10 @@ bool FamilyFitSummary::all_converged() const {
 
 std::string FamilyFitSummary::BriefReport() const {
   std::ostringstream o;
-  char cell[64];
+  char cell[320];
   o << "model " << family->name() << ": " << family->summary() << "\n";
-  std::snprintf(cell, sizeof cell, "%7s %-14s", "I [A]", "file");
+  const int width = std::min(brief_name_width(runs, 14), 200);
+  std::snprintf(cell, sizeof cell, "%7s %-*s", "I [A]", width, "file");
   o << cell;
   for (const auto& p : family->parameters()) {
     std::snprintf(cell, sizeof cell, " %10s", p.name.c_str());
@@ -893,9 +895,8 @@ std::string FamilyFitSummary::BriefReport() const {
   }
   o << "  rmse N  nrmse%       R2   it  ok\n";
   for (const auto& r : runs) {
-    std::string name = r.file.substr(r.file.find_last_of('/') + 1);
-    if (r.segment) name.append(1, '#').append(std::to_string(*r.segment));
-    std::snprintf(cell, sizeof cell, "%7.3f %-14s", r.current_a, name.c_str());
+    const std::string name = brief_run_name(r.file, r.segment);
+    std::snprintf(cell, sizeof cell, "%7.3f %-*s", r.current_a, width, name.c_str());
     o << cell;
     for (double v : r.value) {
       std::snprintf(cell, sizeof cell, " %10.5g", v);

@@ -186,7 +186,9 @@ const Family* settings_family(const CampaignSettings& s, const std::string& wher
     return &boucwen_family();  // every family is fitted; the thesis model's names are checked
   }
   const Family* f = find_family(name);
-  if (!f) throw Error(where + ": model '" + name + "' is not a model family (" + family_names() + ", or auto)");
+  if (!f)
+    throw Error(where + ": model '" + name + "' (--model, or [model] family) is not a model family (" +
+                family_names() + ", or auto)");
   if (s.thesis) throw Error(where + ": the thesis mode fits the thesis model only (model boucwen), not " + name);
   if (s.fit.free_n.value_or(false)) throw Error(where + ": a free exponent n is a boucwen option, not one of " + name);
   return f;
@@ -254,8 +256,8 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
   check_merged_bounds(cli.fit, s.fit, campaign.source.string());
   const Family* family = settings_family(s, campaign.source.string());
   if (!family && !s.fit.degrees.empty())
-    throw Error(campaign.source.string() + ": polynomial degrees are set per parameter for the "
-                "other model families; the boucwen model's are cubic");
+    throw Error(campaign.source.string() + ": polynomial degrees (--degree, or [model.degrees]) are set "
+                "per parameter for the other model families; the boucwen model's are cubic");
   const bool automatic = s.fit.model.value_or("") == "auto";
   if (automatic && !(s.fit.start.empty() && s.fit.lower.empty() && s.fit.upper.empty()))
     throw Error(campaign.source.string() + ": --model auto takes no start values or bounds: "

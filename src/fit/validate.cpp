@@ -1,4 +1,5 @@
 #include "fit/validate.h"
+#include "fit/brief_table.h"
 
 #include <algorithm>
 #include <chrono>
@@ -109,14 +110,13 @@ double ValidationSummary::worst_nrmse_offset_free() const {
 std::string ValidationSummary::BriefReport() const {
   std::ostringstream o;
   char line[512];
-  std::snprintf(line, sizeof line, "%-20s %7s %9s %8s %8s %9s\n", "file", "I [A]", "rmse N",
+  const int width = brief_name_width(runs, 20);
+  std::snprintf(line, sizeof line, "%-*s %7s %9s %8s %8s %9s\n", width, "file", "I [A]", "rmse N",
                 "nrmse%", "offfree%", "R2");
   o << line;
   for (const RunValidation& r : runs) {
-    std::string name = r.file.substr(r.file.find_last_of('/') + 1);
-    // append, not += "#" + …: GCC 12 warns falsely (-Wrestrict, PR 105329) on the latter.
-    if (r.segment) name.append("#").append(std::to_string(*r.segment));
-    std::snprintf(line, sizeof line, "%-20s %7.3f %9.3f %8.3f %8.3f %9.5f\n", name.c_str(),
+    const std::string name = brief_run_name(r.file, r.segment);
+    std::snprintf(line, sizeof line, "%-*s %7.3f %9.3f %8.3f %8.3f %9.5f\n", width, name.c_str(),
                   r.current_a, r.scores.rmse_n, 100 * r.scores.nrmse,
                   100 * r.scores.nrmse_offset_free, r.scores.r2);
     o << line;
