@@ -234,7 +234,9 @@ TEST_CASE("a CSV missing a column the manifest names lists the columns it has") 
   CampaignCopy campaign("csv");
   const fs::path run = campaign / "run_300mA.csv";
   edit_csv(run, [](long, const std::string& line) { return line.substr(0, line.rfind(',')); });
-  require_rejected(campaign / "campaign.toml", {"run_300mA.csv", "'loadcell_V'", "lvdt_V"});
+  // …and the run of the manifest that asked for it (its 4th [[run]], line 30).
+  require_rejected(campaign / "campaign.toml",
+                   {"run_300mA.csv", "'loadcell_V'", "lvdt_V", "; read for ", "campaign.toml:30 (run[4])"});
 }
 
 TEST_CASE("a ragged CSV row is reported with its line") {

@@ -139,7 +139,15 @@ const CsvTable& cached_csv(CsvCache& cache, const ManifestRun& entry, const CsvR
   for (const auto* names : {&options.numeric, &options.text})
     for (const auto& name : *names) key += std::string(1, '\0') + name;
   auto it = cache.find(key);
-  if (it == cache.end()) it = cache.emplace(key, read_csv(entry.file, options)).first;
+  if (it == cache.end()) {
+    try {
+      it = cache.emplace(key, read_csv(entry.file, options)).first;
+    } catch (const Error& e) {
+      // The file's error names the file and line; the run that read it (and
+      // whose columns or [csv] settings may be the wrong ones) is named too.
+      throw Error(std::string(e.what()) + "; read for " + entry.where);
+    }
+  }
   return it->second;
 }
 

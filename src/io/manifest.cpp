@@ -451,6 +451,7 @@ ManifestRun read_run(const Context& ctx, const toml::table& run, const std::stri
   warn_unknown_keys(ctx, run, key,
                     {"file", "current_a", "segment", "sample_rate_hz", "window_s", "columns"});
   ManifestRun r;
+  r.where = prefix(ctx, &run) + " (" + key + ")";
   const auto current = number(ctx, run, "current_a", key + ".current_a");
   check(ctx, run, "current_a", key + ".current_a", current, [](double v) { return v >= 0; },
         "must be >= 0 A");

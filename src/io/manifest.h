@@ -27,6 +27,7 @@ struct ManifestRun {
   std::optional<double> sample_rate_hz;           // the run's own; overrides the top-level one
   std::optional<std::array<double, 2>> window_s;  // [t0, t1] s from the run's first sample
   RunColumns columns;                             // resolved: never empty
+  std::string where;  // "campaign.toml:36 (run[6])": for errors found in the run's file
 };
 
 struct FilterSettings {
