@@ -90,7 +90,9 @@ void finish_fit(const FitArgs& a, const FitRecord& record, const Campaign* trace
     ro.campaign_data = traces;
     write_report(out, ro);
   }
-  if (!a.quiet) std::cout << header << brief << "wrote " << (out / "fit.json").string() << "\n";
+  if (!a.quiet)
+    std::cout << header << brief << "wrote " << (out / "fit.json").string()
+              << (a.no_report ? "" : " and report.html") << "\n";
   if (record.all_converged()) return;
   for (const auto& r : runs)
     if (!r.converged)
