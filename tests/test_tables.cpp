@@ -57,6 +57,14 @@ double loop_branch_force(const SteadyLoop& loop, double v, bool accelerating) {
   return 0;
 }
 
+// The provenance write_tables records for tables of model `m` at the bench stroke.
+TableProvenance bench_provenance(const CurrentModel& m) {
+  TableProvenance p;
+  p.model = table_model_json(m);
+  p.stroke = kBench;
+  return p;
+}
+
 fs::path fresh_dir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("mrid_test_tables_" + name);
   fs::remove_all(d);
@@ -262,9 +270,7 @@ TEST_CASE("write_tables: MATLAB layout, tables.json round trip, CSV, C header") 
   const CurrentModel m = truth_model();
   const TableSet t = build_tables(m, kBench, {});
   const fs::path dir = fresh_dir("write");
-  TableProvenance p;
-  p.model = table_model_json(m);
-  p.stroke = kBench;
+  const TableProvenance p = bench_provenance(m);
   write_tables(dir, t, p);
   for (const auto& name : table_file_names()) CHECK(fs::exists(dir / name));
   // No staged file left behind.
@@ -323,9 +329,7 @@ TEST_CASE("write_tables: a table that cannot be put in place is named, and nothi
   const CurrentModel m = truth_model();
   const TableSet t = build_tables(m, kBench, {});
   const fs::path dir = fresh_dir("blocked");
-  TableProvenance p;
-  p.model = table_model_json(m);
-  p.stroke = kBench;
+  const TableProvenance p = bench_provenance(m);
   write_tables(dir, t, p);
   fs::remove(dir / "mrid_tables.h");  // the last one put in place
   fs::create_directories(dir / "mrid_tables.h" / "occupied");
