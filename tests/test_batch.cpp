@@ -424,6 +424,13 @@ TEST_CASE("a campaign of several strokes, which gets no default tables, is up to
   CHECK(read_json(out / "real" / "tables.json")["provenance"]["stroke"]["amplitude_mm"] == 10.0);
   CHECK(read_json(out / "batch.json")["campaigns"][0]["tables"] == true);
   CHECK(run_mrid(cmd + " --stroke 1e9,10").exit_code == 2);
+  // Refitted without --stroke again, the folder must not keep those tables
+  // (a controller would load them), nor a staged file a killed run left.
+  write_file(out / "real" / ".mrid-staged-1-2-mrid_tables.h", "left by a killed run");
+  const auto refit = run_mrid(cmd + " --force");
+  REQUIRE(refit.exit_code == 0);
+  for (const std::string& name : table_file_names()) CHECK_FALSE(fs::exists(out / "real" / name));
+  CHECK_FALSE(fs::exists(out / "real" / ".mrid-staged-1-2-mrid_tables.h"));
 }
 
 TEST_CASE("mrid batch --list needs no output root, a batch does") {

@@ -326,7 +326,8 @@ TEST_CASE("usage errors and contradictory flags exit 2 before any fit, keeping t
     CHECK(read_file(out / "fit.json") == kPreviousFit);
   }
   const auto bounds = run_mrid("fit " + bench + " -o unused --lower k0=5 --upper k0=1");
-  CHECK_THAT(bounds.err, Catch::Contains("--lower k0 = 5") && Catch::Contains("--upper k0 = 1"));
+  CHECK_THAT(bounds.err, Catch::Contains("lower bound of k0 (5, from --lower") &&
+                            Catch::Contains("upper bound (1, from --upper"));
   const auto no_out = run_mrid("fit " + bench);
   CHECK(no_out.exit_code == 2);
   CHECK_THAT(no_out.err, Catch::StartsWith("mrid: error: ") && Catch::Contains("--out"));

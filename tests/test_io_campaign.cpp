@@ -499,6 +499,12 @@ TEST_CASE("a sample rate that contradicts the DAQ preamble names the line and bo
                         Catch::Contains("sets sample_rate_hz = 100: one of them is wrong"));
   write_file(dir / "campaign.toml", head + daq_run("raw.txt", 0, 0.0) + "sample_rate_hz = 200\n");
   CHECK(mrid::load_campaign(dir.path()).runs.at(0).sample_rate_hz == 200.0);  // the run's own rate agrees
+  // A rate in other units is not read as a number of Hz ("1 kHz" is not 1 Hz).
+  std::string export_text = daq_export(12, {});
+  export_text.replace(export_text.find("Sampling Rate:  200"), 19, "Sampling Rate:  0.2 kHz");
+  write_file(dir / "raw.txt", export_text);
+  write_file(dir / "campaign.toml", kDaqManifestHead + daq_run("raw.txt", 0, 0.0));
+  CHECK(mrid::load_campaign(dir.path()).runs.at(0).sample_rate_hz == 200.0);
 }
 
 TEST_CASE("a segment that does not exist names the file and its acquisitions", "[io][campaign]") {

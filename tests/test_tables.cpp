@@ -273,9 +273,9 @@ TEST_CASE("write_tables: MATLAB layout, tables.json round trip, CSV, C header") 
   const TableProvenance p = bench_provenance(m);
   write_tables(dir, t, p);
   for (const auto& name : table_file_names()) CHECK(fs::exists(dir / name));
-  // No staged file left behind.
+  // No staged or temporary file (hidden names) left behind.
   for (const auto& e : fs::directory_iterator(dir))
-    CHECK(e.path().filename().string().rfind(".mrid", 0) != 0);
+    CHECK(e.path().filename().string().rfind(".", 0) != 0);
 
   const Eigen::MatrixXd vq = read_mat_matrix(dir / "DataLookup.mat", "vq");
   const Eigen::MatrixXd iq = read_mat_matrix(dir / "DataLookup.mat", "iq");
@@ -335,7 +335,7 @@ TEST_CASE("write_tables: a table that cannot be put in place is named, and nothi
   fs::create_directories(dir / "mrid_tables.h" / "occupied");
   CHECK_THROWS_WITH(write_tables(dir, t, p),
                     Catch::Contains((dir / "mrid_tables.h").string()) && Catch::Contains("cannot move"));
-  for (const auto& e : fs::directory_iterator(dir)) CHECK(e.path().filename().string().rfind(".mrid", 0) != 0);
+  for (const auto& e : fs::directory_iterator(dir)) CHECK(e.path().filename().string().rfind(".", 0) != 0);
   CHECK(fs::is_directory(dir / "mrid_tables.h" / "occupied"));
   CHECK(load_table_set(dir).velocity_mm_s.size() == 196);
 }

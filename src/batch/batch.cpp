@@ -416,8 +416,8 @@ void write_stamp(const fs::path& out_dir, const std::string& inputs, const nlohm
   write_text_atomically(out_dir / kBatchStampName, [&](std::ostream& out) { out << stamp.dump(2) << "\n"; });
 }
 
-// Leftovers of an abandoned write: write_atomically's `.NAME.tmp.PID.N` files
-// and write_tables' staging folders.
+// Leftovers of an abandoned write: write_atomically's `.NAME.tmp.PID.N` files,
+// write_tables' staged `.mrid-staged-…` files and older versions' staging folders.
 void remove_temporaries(const fs::path& out_dir) {
   std::error_code ec;
   if (!fs::is_directory(out_dir, ec)) return;
@@ -425,7 +425,7 @@ void remove_temporaries(const fs::path& out_dir) {
   for (const auto& e : fs::directory_iterator(out_dir, ec)) {
     const std::string name = e.path().filename().string();
     if ((name.size() > 1 && name[0] == '.' && name.find(".tmp.") != std::string::npos) ||
-        name.rfind(".mrid-tables-staging-", 0) == 0)
+        name.rfind(".mrid-staged-", 0) == 0 || name.rfind(".mrid-tables-staging-", 0) == 0)
       doomed.push_back(e.path());
   }
   for (const fs::path& p : doomed) fs::remove_all(p, ec);
@@ -515,6 +515,11 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
     provenance.stroke = *table_options.stroke;
     write_tables(out_dir, *tables, provenance);
     f.tables = true;
+  } else {
+    // Tables of an earlier fit (before a stroke was added) would contradict
+    // the new fit.json, and a controller would load them.
+    std::error_code gone;
+    for (const std::string& name : table_file_names()) fs::remove(out_dir / name, gone);
   }
   if (!c.converged && !o.allow_unconverged)
     f.unacceptable = record.family ? unconverged_reason(*record.family) : unconverged_reason(record.summary);

@@ -40,11 +40,29 @@ std::error_code replace_file(const std::filesystem::path& from, const std::files
   return ec;
 }
 
+namespace {
+
+// Starts writing the file's data to disk without waiting for it. ext4 then
+// allocates its blocks now, in the journal transaction before the one that
+// puts the file in place, so after a power cut the name holds the old file or
+// the complete new one, as a rename over the old file gave (ext4 flushes on
+// such a rename; the exchange in replace_file skips that). Advice only: on
+// file systems without delayed allocation it changes nothing but the timing.
+void start_writeback(const std::filesystem::path& file) {
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::sync_file_range(fd, 0, 0, SYNC_FILE_RANGE_WRITE);
+  ::close(fd);
+}
+
+}  // namespace
+
 void write_atomically(const std::filesystem::path& target,
                       const std::function<void(const std::filesystem::path&)>& write) {
   const auto tmp = temporary_path_for(target);
   try {
     write(tmp);
+    start_writeback(tmp);
     const std::error_code ec = replace_file(tmp, target);
     // Reported as an mrid::Error so the user sees which output could not be
     // put in place (e.g. a folder of that name is in the way).

@@ -19,8 +19,10 @@ std::filesystem::path temporary_path_for(const std::filesystem::path& target);
 // (renameat2's RENAME_EXCHANGE) and then deleted, rather than replaced by
 // rename: ext4 flushes the new file's data on a replacing rename (its
 // auto_da_alloc heuristic), which cost the eight tables 3-4 ms of their ~20.
-// As with any output written without fsync, the new data reach the disk
-// within the file system's commit interval; `sync` makes them durable.
+// write_atomically starts the new file's writeback before it is put in place
+// (in the writing thread), so a power cut still leaves the old file or the
+// complete new one under the name; without fsync, the newest version may be
+// the one lost.
 // Where the file system cannot exchange names, this is a plain rename.
 // Returns the error of the step that failed.
 std::error_code replace_file(const std::filesystem::path& from, const std::filesystem::path& to);

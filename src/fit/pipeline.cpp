@@ -219,31 +219,34 @@ std::vector<ConditionedRun> condition_campaign(const Campaign& c, const Conditio
 
 namespace {
 
-// The manifest checks its own bounds as it reads them; the command line's
-// (--lower, --upper, --start) and their mix with the manifest's are checked
-// here, before any fit: Ceres would refuse them run by run.
 std::string number_text(double v) {
   char text[32];
   std::snprintf(text, sizeof text, "%g", v);
   return text;
 }
 
+// The manifest checks its own bounds as it reads them; the command line's
+// (--lower, --upper, --start, which a batch configuration's [fit] tables
+// arrive with) and their mix with the manifest's are checked here, before any
+// fit: Ceres would refuse them run by run.
 void check_merged_bounds(const FitSettings& cli, const FitSettings& s, const std::string& where) {
-  const auto from = [&](const std::map<std::string, double>& flags, const char* flag, const char* key,
-                        const std::string& name) {
-    return flags.count(name) ? std::string(flag) + " " + name : "fit." + std::string(key) + "." + name;
+  const auto value = [&](const std::map<std::string, double>& flags, const char* flag, const char* key,
+                         const std::string& name, double v) {
+    return number_text(v) + ", from " +
+           (flags.count(name) ? std::string(flag) + " or a batch configuration"
+                              : "the manifest's fit." + std::string(key) + "." + name);
   };
   for (const auto& [name, lo] : s.lower)
     if (const auto up = s.upper.find(name); up != s.upper.end() && !(lo < up->second))
-      throw Error(where + ": the lower bound of " + name + " (" + from(cli.lower, "--lower", "lower", name) +
-                  " = " + number_text(lo) + ") must be below its upper bound (" +
-                  from(cli.upper, "--upper", "upper", name) + " = " + number_text(up->second) + ")");
+      throw Error(where + ": the lower bound of " + name + " (" + value(cli.lower, "--lower", "lower", name, lo) +
+                  ") must be below its upper bound (" + value(cli.upper, "--upper", "upper", name, up->second) +
+                  ")");
   for (const auto& [name, start] : s.start) {
     const auto lo = s.lower.find(name);
     const auto up = s.upper.find(name);
     if ((lo != s.lower.end() && start < lo->second) || (up != s.upper.end() && start > up->second))
-      throw Error(where + ": the start value of " + name + " (" + from(cli.start, "--start", "start", name) +
-                  " = " + number_text(start) + ") lies outside its bounds");
+      throw Error(where + ": the start value of " + name + " (" + value(cli.start, "--start", "start", name, start) +
+                  ") lies outside its bounds");
   }
 }
 

@@ -178,23 +178,49 @@ ValidationSummary validate_campaign(const FamilyJointFit& joint, const Campaign&
 namespace {
 
 // A run outside the currents the model was fitted to is predicted by
-// extrapolating its current polynomials: say so, as `mrid tables` does.
-template <class Runs>
-void warn_beyond_fitted_currents(const Runs& fitted, ValidationSummary& s) {
-  if (fitted.empty()) return;  // a joint-only fit of current channels: no per-run currents
+// extrapolating its current polynomials: say so, as `mrid tables` does. The
+// fitted range: the constant runs' currents and the varying runs' (as fitted);
+// a validated channel by its 1st and 99th percentiles (spikes do not count),
+// with the tolerance that makes a channel one constant current (20 mA or 5 %).
+struct CurrentRange {
   double lo = INFINITY, hi = -INFINITY;
-  for (const auto& r : fitted) lo = std::min(lo, r.current_a), hi = std::max(hi, r.current_a);
-  constexpr double tol = 1e-9;
+  void add(double a, double b) { lo = std::min(lo, a), hi = std::max(hi, b); }
+};
+
+CurrentRange fitted_currents(const FitRecord& record) {
+  CurrentRange r;
+  if (!record.family) {
+    for (const auto& run : record.summary.runs) r.add(run.current_a, run.current_a);
+    return r;
+  }
+  for (const auto& run : record.family->runs) r.add(run.current_a, run.current_a);
+  for (const auto& run : record.family->varying) r.add(run.current_min_a, run.current_max_a);
+  return r;
+}
+
+CurrentRange validated_currents(const ConditionedRun& run) {
+  CurrentRange r;
+  if (!run.current_series_a.size()) {
+    r.add(run.current_a, run.current_a);
+    return r;
+  }
+  std::vector<double> sorted(run.current_series_a.begin(), run.current_series_a.end());
+  std::sort(sorted.begin(), sorted.end());
+  const auto at = [&](double q) { return sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))]; };
+  r.add(at(0.01), at(0.99));
+  return r;
+}
+
+void warn_beyond_fitted_currents(const FitRecord& record, ValidationSummary& s) {
+  const CurrentRange fitted = fitted_currents(record);
+  if (!(fitted.lo <= fitted.hi)) return;
+  const double tol = std::max(0.02, 0.05 * fitted.hi);
   for (const ConditionedRun& run : s.conditioned) {
-    double run_lo = run.current_a, run_hi = run.current_a;
-    if (run.current_series_a.size()) {
-      run_lo = run.current_series_a.minCoeff();
-      run_hi = run.current_series_a.maxCoeff();
-    }
-    if (run_lo >= lo - tol && run_hi <= hi + tol) continue;
+    const CurrentRange v = validated_currents(run);
+    if (v.lo >= fitted.lo - tol && v.hi <= fitted.hi + tol) continue;
     char text[160];
     std::snprintf(text, sizeof text, "current %.4g … %.4g A lies beyond the fitted runs' currents (%.4g … %.4g A)",
-                  run_lo, run_hi, lo, hi);
+                  v.lo, v.hi, fitted.lo, fitted.hi);
     s.warnings.push_back(campaign_relative_name(run.file, s.campaign_source) + ": " + text +
                          ": the prediction extrapolates the model's current dependence");
   }
@@ -211,10 +237,7 @@ ValidationSummary validate(const ValidateOptions& options) {
   ValidationSummary s =
       record.family ? validate_campaign(record.family->joint, load_campaign(options.campaign), options.settings)
                     : validate_campaign(record.summary.joint, load_campaign(options.campaign), options.settings);
-  if (record.family)
-    warn_beyond_fitted_currents(record.family->runs, s);
-  else
-    warn_beyond_fitted_currents(record.summary.runs, s);
+  warn_beyond_fitted_currents(record, s);
   s.tool_version = options.tool_version;
   s.fit_json = options.fit_json;
   return s;

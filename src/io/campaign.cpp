@@ -245,9 +245,10 @@ RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry, CsvCache& cac
   if (table.stated_sample_rate_hz &&
       std::abs(*table.stated_sample_rate_hz - run.sample_rate_hz) > 0.01 * *table.stated_sample_rate_hz)
     throw Error(entry.file.string() + ":" + std::to_string(table.stated_sample_rate_line) + ": the file states " +
-                number_text(*table.stated_sample_rate_hz) + " Hz ('Sampling Rate') but " +
-                (entry.columns.time ? "its time column gives " : m.file.string() + " sets sample_rate_hz = ") +
-                number_text(run.sample_rate_hz) + (entry.sample_rate_hz ? " for this run" : "") +
+                number_text(*table.stated_sample_rate_hz) + " Hz ('" + table.stated_sample_rate_text + "') but " +
+                (entry.columns.time ? "its time column gives " + number_text(run.sample_rate_hz) + " Hz"
+                                    : m.file.string() + " sets sample_rate_hz = " + number_text(run.sample_rate_hz) +
+                                          (entry.sample_rate_hz ? " for this run" : "")) +
                 ": one of them is wrong");
   // read_csv has already rejected non-finite cells, naming their line.
   check_channels(run, "column '" + entry.columns.displacement + "'",

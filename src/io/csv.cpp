@@ -1,6 +1,7 @@
 #include "io/csv.h"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -402,9 +403,17 @@ void read_stated_sample_rate(const std::vector<std::string_view>& lines, size_t 
       const std::string value(line.substr(key.size()));
       char* end = nullptr;
       const double rate = std::strtod(value.c_str(), &end);
-      if (end != value.c_str() && std::isfinite(rate) && rate > 0) {
+      // Only a plain number of Hz: "1 kHz" or "1,000" is not read as 1.
+      std::string unit = value.substr(static_cast<std::size_t>(end - value.c_str()));
+      unit.erase(std::remove_if(unit.begin(), unit.end(), [](unsigned char c) { return std::isspace(c); }),
+                 unit.end());
+      for (char& c : unit) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      if (end != value.c_str() && std::isfinite(rate) && rate > 0 && (unit.empty() || unit == "hz" || unit == "s/s")) {
         table.stated_sample_rate_hz = rate;
         table.stated_sample_rate_line = static_cast<long>(i) + 1;
+        std::string_view text = line;
+        while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.remove_suffix(1);
+        table.stated_sample_rate_text = std::string(text);
       }
       return;
     }

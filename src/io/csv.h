@@ -22,6 +22,7 @@ struct CsvTable {
   // and its line; read_csv(file, options) only.
   std::optional<double> stated_sample_rate_hz;
   long stated_sample_rate_line = 0;
+  std::string stated_sample_rate_text;  // that line, trimmed
 
   // Column by header name; throws mrid::Error naming `file` and the missing
   // column (and listing the ones present).
