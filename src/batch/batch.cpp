@@ -27,14 +27,19 @@ namespace mrid {
 
 namespace fs = std::filesystem;
 
-// ---------------------------------------------------------------- discovery
+namespace {
 
 // Why a fitted campaign has no tables.
 constexpr const char* kNoTablesNote =
     "the campaign holds several strokes and tables need one: pass --stroke F,X (Hz, mm), or run "
     "mrid tables --stroke F,X on its fit.json";
 
-namespace {
+// Fitted (now or before) but without tables: a campaign of several strokes.
+bool fitted_without_tables(const CampaignOutcome& c) {
+  return (c.status == BatchStatus::fitted || c.status == BatchStatus::skipped) && !c.tables;
+}
+
+// ---------------------------------------------------------------- discovery
 
 bool holds_bench_file(const fs::path& dir) {
   std::error_code ec;
@@ -381,20 +386,18 @@ std::optional<CampaignOutcome> up_to_date(const fs::path& out_dir, const std::st
       !stamp->contains("configuration") || (*stamp)["configuration"] != config)
     return std::nullopt;
   CampaignOutcome c;
-  bool tables = true;
   try {
     const nlohmann::json& r = stamp->at("result");
     c.runs = r.at("runs").get<int>();
     c.worst_nrmse = r.at("worst_nrmse").get<double>();
     c.fit_seconds = r.at("seconds").get<double>();
     c.converged = r.at("converged").get<bool>();
-    tables = r.value("tables", true);
-    c.tables = tables;
+    c.tables = r.value("tables", true);
     c.has_report = r.value("report", false) && fs::is_regular_file(out_dir / "report.html");
   } catch (const nlohmann::json::exception&) {
     return std::nullopt;
   }
-  for (const std::string& name : expected_outputs(tables))
+  for (const std::string& name : expected_outputs(c.tables))
     if (!fs::is_regular_file(out_dir / name)) return std::nullopt;  // deleted by hand: redo
   return c;
 }
@@ -425,7 +428,7 @@ void remove_temporaries(const fs::path& out_dir) {
   for (const auto& e : fs::directory_iterator(out_dir, ec)) {
     const std::string name = e.path().filename().string();
     if ((name.size() > 1 && name[0] == '.' && name.find(".tmp.") != std::string::npos) ||
-        name.rfind(".mrid-staged-", 0) == 0 || name.rfind(".mrid-tables-staging-", 0) == 0)
+        name.rfind(kStagedTablePrefix, 0) == 0 || name.rfind(".mrid-tables-staging-", 0) == 0)
       doomed.push_back(e.path());
   }
   for (const fs::path& p : doomed) fs::remove_all(p, ec);
@@ -745,10 +748,8 @@ nlohmann::json batch_json(const BatchResult& r, const BatchOptions& o) {
       j["converged"] = c.converged;
       j["fit_seconds"] = c.fit_seconds;
     }
-    if (c.status == BatchStatus::fitted || c.status == BatchStatus::skipped) {
-      j["tables"] = c.tables;
-      if (!c.tables) j["tables_note"] = kNoTablesNote;
-    }
+    if (c.status == BatchStatus::fitted || c.status == BatchStatus::skipped) j["tables"] = c.tables;
+    if (fitted_without_tables(c)) j["tables_note"] = kNoTablesNote;
     campaigns.push_back(std::move(j));
   }
   const std::string status = r.interrupted ? "interrupted" : r.any_failed() ? "failed" : "ok";
@@ -786,9 +787,9 @@ std::string batch_summary_table(const BatchResult& r) {
       case BatchStatus::failed: s << "FAILED"; break;
       case BatchStatus::interrupted: s << "interrupted"; break;
     }
-    if ((c.status == BatchStatus::fitted || c.status == BatchStatus::skipped) && !c.tables) s << ", no tables";
+    if (fitted_without_tables(c)) s << ", no tables";
     s << "\n";
-    if ((c.status == BatchStatus::fitted || c.status == BatchStatus::skipped) && !c.tables) untabled = true;
+    untabled = untabled || fitted_without_tables(c);
   }
   if (untabled) s << "no tables: " << kNoTablesNote << "\n";
   return s.str();

@@ -16,7 +16,7 @@ inline void check_output_folder(const std::filesystem::path& out) {
   namespace fs = std::filesystem;
   if (out.empty()) throw Error("the output folder (-o) is empty; name a folder");
   std::error_code ec;
-  for (fs::path p = out.empty() ? fs::path(".") : out;; p = p.parent_path()) {
+  for (fs::path p = out;; p = p.parent_path()) {
     const fs::file_status st = fs::status(p, ec);
     if (fs::exists(st)) {
       if (fs::is_directory(st)) return;

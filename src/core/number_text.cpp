@@ -240,6 +240,12 @@ void append_general(std::string& out, double v, int precision) {
   append_general(out, decimal_digits(v), precision);
 }
 
+std::string general_text(double v, int precision) {
+  std::string out;
+  append_general(out, v, precision);
+  return out;
+}
+
 void append_general_keep_point(std::string& out, const DecimalDigits& digits, int precision) {
   char buf[kBuffer];
   out.append(buf, static_cast<std::size_t>(general_at(buf, kBuffer, digits, precision, true) - buf));

@@ -41,6 +41,9 @@ char* write_json_number(char* out, const DecimalDigits& d);
 // printf("%.*g", precision, v).
 void append_general(std::string& out, const DecimalDigits& d, int precision);
 void append_general(std::string& out, double v, int precision);
+// v as printf's %.*g writes it (and an iostream, whose default precision is
+// 6): for values in messages.
+std::string general_text(double v, int precision = 6);
 
 // printf("%#.*g", precision, v): the decimal point and trailing zeros kept,
 // so the text is always a floating literal in C.

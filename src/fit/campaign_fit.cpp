@@ -11,8 +11,8 @@
 #include <sstream>
 
 #include "core/error.h"
-#include "fit/brief_table.h"
 #include "core/parallel.h"
+#include "fit/brief_table.h"
 #include "fit/fit.h"
 #include "fit/numeric_util.h"
 #include "fit/residual.h"

@@ -1,6 +1,5 @@
 // Per-run and joint fits of a model family through its interface.
 #include "fit/family_fit.h"
-#include "fit/brief_table.h"
 
 #include <ceres/ceres.h>
 
@@ -15,6 +14,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "fit/bounded_solve.h"
+#include "fit/brief_table.h"
 #include "fit/numeric_util.h"
 #include "fit/residual.h"
 #include "model/boucwen/family.h"

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "core/number_text.h"
 #include "model/boucwen/family.h"
 
 namespace mrid {
@@ -219,12 +220,6 @@ std::vector<ConditionedRun> condition_campaign(const Campaign& c, const Conditio
 
 namespace {
 
-std::string number_text(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", v);
-  return text;
-}
-
 // The manifest checks its own bounds as it reads them; the command line's
 // (--lower, --upper, --start, which a batch configuration's [fit] tables
 // arrive with) and their mix with the manifest's are checked here, before any
@@ -232,7 +227,7 @@ std::string number_text(double v) {
 void check_merged_bounds(const FitSettings& cli, const FitSettings& s, const std::string& where) {
   const auto value = [&](const std::map<std::string, double>& flags, const char* flag, const char* key,
                          const std::string& name, double v) {
-    return number_text(v) + ", from " +
+    return general_text(v) + ", from " +
            (flags.count(name) ? std::string(flag) + " or a batch configuration"
                               : "the manifest's fit." + std::string(key) + "." + name);
   };

@@ -1,5 +1,4 @@
 #include "fit/validate.h"
-#include "fit/brief_table.h"
 
 #include <algorithm>
 #include <chrono>
@@ -9,6 +8,8 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/statistics.h"
+#include "fit/brief_table.h"
 
 namespace mrid {
 
@@ -204,10 +205,8 @@ CurrentRange validated_currents(const ConditionedRun& run) {
     r.add(run.current_a, run.current_a);
     return r;
   }
-  std::vector<double> sorted(run.current_series_a.begin(), run.current_series_a.end());
-  std::sort(sorted.begin(), sorted.end());
-  const auto at = [&](double q) { return sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))]; };
-  r.add(at(0.01), at(0.99));
+  const auto [low, high] = percentile_range_1_99({run.current_series_a.begin(), run.current_series_a.end()});
+  r.add(low, high);
   return r;
 }
 

@@ -7,10 +7,11 @@
 #include <cstdlib>
 #include <map>
 #include <regex>
-#include <sstream>
 #include <string_view>
 
 #include "core/error.h"
+#include "core/number_text.h"
+#include "core/statistics.h"
 #include "io/csv.h"
 #include "io/mat.h"
 
@@ -19,12 +20,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string number_text(double value) {
-  std::ostringstream out;
-  out.precision(10);
-  out << value;
-  return out.str();
-}
+// Values in this file's messages carry 10 significant digits.
+std::string number_text(double value) { return general_text(value, 10); }
 
 // MATLAB's num2str for the bench's values: at most 4 decimals, no trailing
 // zeros, so 0.30000000000000004 → "0.3" and 1.0 → "1".
@@ -188,10 +185,8 @@ double run_current(const ManifestRun& entry, const Eigen::VectorXd* volts, const
   const std::string label = kind + *entry.columns.current + "'";
   const Eigen::VectorXd amps = rows_of(*volts, rows) * amps_per_volt;
   if (amps.size() == 0) throw Error(name + ": " + label + " (current) has no samples");
-  std::vector<double> sorted(amps.begin(), amps.end());
-  std::sort(sorted.begin(), sorted.end());
-  const auto at = [&](double q) { return sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))]; };
-  const double low = at(0.01), high = at(0.99), mean = amps.mean();
+  const auto [low, high] = percentile_range_1_99({amps.begin(), amps.end()});
+  const double mean = amps.mean();
   // A driver's command is clean; a measured coil current carries ~10 mA of
   // noise and ripple: 20 mA or 5 % of the current is "constant".
   const double tolerance = std::max(0.02, 0.05 * std::abs(mean));

@@ -396,8 +396,8 @@ namespace {
 // as DAQ software writes its settings.
 void read_stated_sample_rate(const std::vector<std::string_view>& lines, size_t header_index, CsvTable& table) {
   for (size_t i = 0; i < header_index && i < lines.size(); ++i) {
-    std::string_view line = lines[i];
-    while (!line.empty() && (line.front() == ' ' || line.front() == '\t')) line.remove_prefix(1);
+    long leading = 0;
+    const std::string_view line = trimmed(lines[i], leading);
     for (std::string_view key : {"Sampling Rate:", "Sample Rate:"}) {
       if (line.substr(0, key.size()) != key) continue;
       const std::string value(line.substr(key.size()));
@@ -411,9 +411,7 @@ void read_stated_sample_rate(const std::vector<std::string_view>& lines, size_t 
       if (end != value.c_str() && std::isfinite(rate) && rate > 0 && (unit.empty() || unit == "hz" || unit == "s/s")) {
         table.stated_sample_rate_hz = rate;
         table.stated_sample_rate_line = static_cast<long>(i) + 1;
-        std::string_view text = line;
-        while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.remove_suffix(1);
-        table.stated_sample_rate_text = std::string(text);
+        table.stated_sample_rate_text = std::string(line);
       }
       return;
     }

@@ -6,12 +6,12 @@
 #include <iterator>
 #include <optional>
 #include <set>
-#include <sstream>
 #include <string_view>
 #include <vector>
 #include <toml++/toml.h>
 
 #include "core/error.h"
+#include "core/number_text.h"
 
 namespace mrid {
 namespace {
@@ -32,12 +32,6 @@ std::string prefix(const Context& ctx, const toml::node* node) {
 [[noreturn]] void fail(const Context& ctx, const toml::node* node, const std::string& key,
                        const std::string& why) {
   throw Error(prefix(ctx, node) + ": key '" + key + "': " + why);
-}
-
-std::string number_text(double value) {
-  std::ostringstream out;
-  out << value;
-  return out.str();
 }
 
 std::string type_name(const toml::node& node) {
@@ -112,7 +106,7 @@ std::optional<double> number(const Context& ctx, const toml::table& table, std::
   if (!node) return std::nullopt;
   if (const auto* i = node->as_integer()) return static_cast<double>(i->get());
   if (const auto* f = node->as_floating_point()) {
-    if (!std::isfinite(f->get())) fail(ctx, node, key, "must be finite, got " + number_text(f->get()));
+    if (!std::isfinite(f->get())) fail(ctx, node, key, "must be finite, got " + general_text(f->get()));
     return f->get();
   }
   fail(ctx, node, key, "expected a number, got " + type_name(*node));
@@ -150,7 +144,7 @@ void check(const Context& ctx, const toml::table& table, std::string_view name,
            const std::string& key, const std::optional<T>& value, Predicate ok,
            const std::string& rule) {
   if (value && !ok(*value))
-    fail(ctx, table.get(name), key, rule + ", got " + number_text(static_cast<double>(*value)));
+    fail(ctx, table.get(name), key, rule + ", got " + general_text(static_cast<double>(*value)));
 }
 
 std::optional<double> positive(const Context& ctx, const toml::table& table, std::string_view name,
@@ -266,8 +260,8 @@ void read_filter(const Context& ctx, const toml::table& root, Manifest& m) {
   m.filter.zero_phase = boolean(ctx, *t, "zero_phase", "filter.zero_phase");
   if (m.filter.cutoff_hz && m.sample_rate_hz && *m.filter.cutoff_hz >= *m.sample_rate_hz / 2)
     fail(ctx, t->get("cutoff_hz"), "filter.cutoff_hz",
-         "must be below half the sample rate (" + number_text(*m.sample_rate_hz / 2) + " Hz), got " +
-             number_text(*m.filter.cutoff_hz));
+         "must be below half the sample rate (" + general_text(*m.sample_rate_hz / 2) + " Hz), got " +
+             general_text(*m.filter.cutoff_hz));
 }
 
 void read_span(const Context& ctx, const toml::table& root, Manifest& m) {
@@ -324,15 +318,15 @@ void check_bounds(const Context& ctx, const toml::table& fit, const FitSettings&
   for (const auto& [param, lo] : s.lower) {
     if (const auto up = s.upper.find(param); up != s.upper.end() && !(lo < up->second))
       fail(ctx, upper_table->get(param), "fit.upper." + param,
-           "must be greater than fit.lower." + param + " (" + number_text(lo) + "), got " +
-               number_text(up->second));
+           "must be greater than fit.lower." + param + " (" + general_text(lo) + "), got " +
+               general_text(up->second));
   }
   for (const auto& [param, start] : s.start) {
     const auto lo = s.lower.find(param);
     const auto up = s.upper.find(param);
     if ((lo != s.lower.end() && start < lo->second) || (up != s.upper.end() && start > up->second))
       fail(ctx, start_table->get(param), "fit.start." + param,
-           "start value " + number_text(start) + " lies outside its bounds");
+           "start value " + general_text(start) + " lies outside its bounds");
   }
 }
 
@@ -438,11 +432,11 @@ std::optional<std::array<double, 2>> read_window(const Context& ctx, const toml:
     else fail(ctx, &element, k, "expected two numbers of seconds, got " + type_name(element));
   }
   if (!std::isfinite(window[0]) || !std::isfinite(window[1]) || window[0] < 0)
-    fail(ctx, node, k, "t0 and t1 must be finite and >= 0 s, got [" + number_text(window[0]) +
-                           ", " + number_text(window[1]) + "]");
+    fail(ctx, node, k, "t0 and t1 must be finite and >= 0 s, got [" + general_text(window[0]) +
+                           ", " + general_text(window[1]) + "]");
   if (!(window[0] < window[1]))
-    fail(ctx, node, k, "t0 must be < t1, got [" + number_text(window[0]) + ", " +
-                           number_text(window[1]) + "]");
+    fail(ctx, node, k, "t0 must be < t1, got [" + general_text(window[0]) + ", " +
+                           general_text(window[1]) + "]");
   return window;
 }
 
@@ -494,8 +488,8 @@ void check_run_sample_rate(const Context& ctx, const toml::table& root, const to
   if (m.filter.cutoff_hz && r.sample_rate_hz && *m.filter.cutoff_hz >= *r.sample_rate_hz / 2) {
     const toml::table* filter = root.get_as<toml::table>("filter");
     fail(ctx, filter ? filter->get("cutoff_hz") : run.get("sample_rate_hz"), "filter.cutoff_hz",
-         "must be below half the sample rate of " + key + " (" + number_text(*r.sample_rate_hz / 2) +
-             " Hz), got " + number_text(*m.filter.cutoff_hz));
+         "must be below half the sample rate of " + key + " (" + general_text(*r.sample_rate_hz / 2) +
+             " Hz), got " + general_text(*m.filter.cutoff_hz));
   }
 }
 

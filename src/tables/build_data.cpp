@@ -109,8 +109,14 @@ std::string range_text(double lo, double hi) {
   return s.str();
 }
 
-// Warns (in the set and on stderr) and flags forward rows when the table's
-// current range extends beyond the runs the model was fitted to.
+// A table's warning: in the set (tables.json) and on stderr.
+void warn(TableSet& t, const std::string& w) {
+  t.warnings.push_back(w);
+  std::cerr << "mrid: warning: " << w << "\n";
+}
+
+// Warns and flags forward rows when the table's current range extends beyond
+// the runs the model was fitted to.
 void check_current_range(TableSet& t, const std::vector<double>& run_currents,
                          const std::string& what) {
   if (run_currents.empty()) return;
@@ -121,8 +127,7 @@ void check_current_range(TableSet& t, const std::vector<double>& run_currents,
                         range_text(t.current_a.front(), t.current_a.back()) +
                         " extends beyond the " + what + " (" + range_text(*lo, *hi) +
                         "); rows outside are extrapolated and flagged";
-  t.warnings.push_back(w);
-  std::cerr << "mrid: warning: " << w << "\n";
+  warn(t, w);
   for (auto* flags : {&t.force_accel_flags, &t.force_decel_flags})
     for (std::size_t i = 0; i < flags->rows; ++i)
       if (t.current_a[i] < *lo - tol || t.current_a[i] > *hi + tol)
@@ -184,11 +189,6 @@ namespace {
 // −96 … 99 mm/s): another damper's tables can outgrow them. Say so (in the
 // set and on stderr), with the flags that widen them, rather than leave a
 // user to find most inverse cells saturated or fast motion clamped.
-void warn(TableSet& t, const std::string& w) {
-  t.warnings.push_back(w);
-  std::cerr << "mrid: warning: " << w << "\n";
-}
-
 void check_axes_cover(TableSet& t) {
   if (t.velocity_mm_s.empty() || t.force_n.empty()) return;
   const double v_lo = t.velocity_mm_s.front(), v_hi = t.velocity_mm_s.back();

@@ -112,6 +112,10 @@ nlohmann::json table_model_json(const FitRecord& record);
 // Names of the files write_tables produces.
 std::vector<std::string> table_file_names();
 
+// write_tables writes the new files under this prefix, in the output folder,
+// until all are complete (a killed run can leave them: batch removes them).
+inline constexpr const char* kStagedTablePrefix = ".mrid-staged-";
+
 // Writes DataLookup.mat, CurrentLookup.mat, tables.json, force_accel.csv,
 // force_decel.csv, current_accel.csv, current_decel.csv and mrid_tables.h into
 // `dir` (created if missing). Every file is first written completely into a

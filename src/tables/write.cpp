@@ -79,7 +79,7 @@ class StagedNames {
  public:
   explicit StagedNames(std::filesystem::path dir) : dir_(std::move(dir)) {
     std::random_device rd;
-    prefix_ = ".mrid-staged-" + std::to_string(::getpid()) + "-" + std::to_string(rd()) + "-";
+    prefix_ = kStagedTablePrefix + std::to_string(::getpid()) + "-" + std::to_string(rd()) + "-";
   }
   ~StagedNames() {
     if (all_moved_) return;
