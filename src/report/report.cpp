@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
-#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -497,11 +496,9 @@ FitRecord load_record(const fs::path& fit_json) {
 
 // Whether tables.json was built from this fit: a refit into the folder
 // leaves the earlier fit's tables, which must not be shown as this fit's.
-bool tables_from(const fs::path& file, const FitRecord& record) {
-  std::ifstream in(file);
-  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-  if (j.is_discarded() || !j.contains("provenance") || !j["provenance"].contains("model")) return true;
-  return j["provenance"]["model"] == table_model_json(record);
+bool tables_from(const nlohmann::json& tables_json, const FitRecord& record) {
+  if (!tables_json.contains("provenance") || !tables_json["provenance"].contains("model")) return true;
+  return tables_json["provenance"]["model"] == table_model_json(record);
 }
 
 // The tables are optional: a folder without them gets a note; a tables.json
@@ -511,8 +508,9 @@ std::optional<TableSet> load_tables(const fs::path& out_dir, const FitRecord& re
   const fs::path file = out_dir / "tables.json";
   if (!fs::exists(file)) return std::nullopt;
   try {
-    TableSet t = load_table_set(file);
-    if (!tables_from(file, record)) {
+    const nlohmann::json j = read_tables_json(file);
+    TableSet t = table_set_from_json(j, file.string());
+    if (!tables_from(j, record)) {
       error = "tables not shown: " + file.string() +
               " was built from an earlier fit (its model is not this fit.json's); rebuild them with mrid tables";
       return std::nullopt;

@@ -89,6 +89,10 @@ struct TableSet {
 // Reads DIR/tables.json (or the file itself when given a file). Throws
 // std::runtime_error naming the file and the missing or malformed key.
 TableSet load_table_set(const std::filesystem::path& dir_or_file);
+// Its two steps: tables.json parsed (errors name the file), and the set
+// read from it (`file` names it in errors), for callers that also read other keys.
+nlohmann::json read_tables_json(const std::filesystem::path& file);
+TableSet table_set_from_json(const nlohmann::json& j, const std::string& file);
 
 // ---------------------------------------------------------------------------
 // Implementation (inline so the header stands alone).
@@ -247,19 +251,25 @@ inline double TableSet::current(double force, double v, bool accelerating) const
   return lookup_detail::invert_piecewise_linear(current_a, column, force).first;
 }
 
+inline nlohmann::json read_tables_json(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(file.string() + ": cannot open the tables file");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::runtime_error(file.string() + ": not valid JSON: " + e.what());
+  }
+}
+
 inline TableSet load_table_set(const std::filesystem::path& dir_or_file) {
   const std::filesystem::path file = std::filesystem::is_directory(dir_or_file)
                                          ? dir_or_file / "tables.json"
                                          : dir_or_file;
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file.string() + ": cannot open the tables file");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw std::runtime_error(file.string() + ": not valid JSON: " + e.what());
-  }
-  const lookup_detail::JsonReader rd{file.string()};
+  return table_set_from_json(read_tables_json(file), file.string());
+}
+
+inline TableSet table_set_from_json(const nlohmann::json& j, const std::string& file) {
+  const lookup_detail::JsonReader rd{file};
   TableSet t;
   const auto& axes = rd.at(j, "", "axes");
   t.velocity_mm_s = rd.axis(axes, "velocity_mm_s");
@@ -283,8 +293,7 @@ inline TableSet load_table_set(const std::filesystem::path& dir_or_file) {
         rd.flags(rd.at(i, ip, "saturation"), ip + "saturation", nv, nf);
   }
   const auto& peak = rd.at(j, "", "peak_velocity_mm_s");
-  if (!peak.is_number())
-    throw std::runtime_error(file.string() + ": key 'peak_velocity_mm_s' is not a number");
+  if (!peak.is_number()) throw std::runtime_error(file + ": key 'peak_velocity_mm_s' is not a number");
   t.peak_velocity_mm_s = peak.get<double>();
   if (j.contains("source") && j["source"].is_string()) t.source = j["source"].get<std::string>();
   if (j.contains("warnings") && j["warnings"].is_array())
