@@ -10,6 +10,7 @@
 #include "model/boucwen/cvode.h"
 #include "model/boucwen/family.h"
 #include "model/family/family.h"
+#include "model/family/shared_least_squares.h"
 #include "model/spencer/spencer.h"
 
 using namespace mrid;
@@ -205,4 +206,50 @@ TEST_CASE("at 13 samples per cycle the thesis model as a family follows every re
   // taken linear in time around the turn.
   CHECK(turned < 0.1 * linear);
   CHECK(turned < 0.01 * peak);
+}
+
+TEST_CASE("least squares with shared columns agrees with a QR of the whole matrix") {
+  // Columns of very different scales (as z ∈ [−1, 1], w in mm/s, x in mm
+  // and 1 in a start search) and a known solution plus noise.
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const Eigen::Index n = 2000;
+  Eigen::MatrixXd B(n, 3), Z(n, 2);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) / n;
+    B.row(k) << 150.0 * std::sin(40 * t) + normal(rng), 2.0 * t, 1.0;
+    Z.row(k) << std::tanh(3 * std::cos(25 * t)), 1e-3 * normal(rng);
+  }
+  const Eigen::VectorXd truth = (Eigen::VectorXd(5) << 300.0, 2e4, 0.8, -12.0, 45.0).finished();
+  Eigen::MatrixXd X(n, 5);
+  X << Z, B;
+  Eigen::VectorXd F = X * truth;
+  for (Eigen::Index k = 0; k < n; ++k) F[k] += 3.0 * normal(rng);
+  const mrid::SharedColumnsLeastSquares shared(B, F);
+
+  SECTION("full rank") {
+    Eigen::VectorXd c;
+    const double ssr = shared.solve(Z, c);
+    const Eigen::VectorXd reference = X.colPivHouseholderQr().solve(F);
+    const double reference_ssr = (X * reference - F).squaredNorm();
+    // The scaled normal equations' condition here is ~10 (nearly
+    // uncorrelated columns), so both solutions agree to ~1e-13 of each
+    // coefficient's own scale; 1e-9 leaves room without hiding a wrong block.
+    for (Eigen::Index i = 0; i < 5; ++i) CHECK(c[i] == Approx(reference[i]).epsilon(1e-9));
+    // |F|² ≈ 1e8 and the ssr ≈ 1.8e4: the expansion's error ~κ·1e-16·|F|²
+    // is ~1e-7 absolute.
+    CHECK(ssr == Approx(reference_ssr).epsilon(1e-9));
+  }
+  SECTION("a zero column: rank deficient, the same residual") {
+    Eigen::MatrixXd Z0 = Z;
+    Z0.col(1).setZero();
+    Eigen::MatrixXd X0(n, 5);
+    X0 << Z0, B;
+    Eigen::VectorXd c;
+    const double ssr = shared.solve(Z0, c);
+    const double reference_ssr = (X0 * X0.colPivHouseholderQr().solve(F) - F).squaredNorm();
+    REQUIRE(c.allFinite());
+    CHECK(ssr == Approx(reference_ssr).epsilon(1e-9));
+    CHECK((X0 * c - F).squaredNorm() == Approx(reference_ssr).epsilon(1e-9));
+  }
 }

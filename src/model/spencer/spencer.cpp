@@ -19,6 +19,7 @@
 
 #include "model/boucwen/family.h"
 #include "core/parallel.h"
+#include "model/family/shared_least_squares.h"
 #include "model/family/state_space.h"
 #include "model/family/varying.h"
 #include "model/spencer/equations.h"
@@ -517,12 +518,17 @@ RelativeMotion relative_motion(const SamplePath& path, const double* force, doub
   return m;
 }
 
+// The second pass starts from the first's end state. Where it meets the
+// first pass's z exactly, the rest of it would repeat the first pass step
+// for step, so it stops there: the memory of z's start fades within a few
+// reversals, and a start search runs this ~800 times over 9 000 samples.
 Eigen::VectorXd z_along(const Eigen::VectorXd& u, double A, double r) {
   Eigen::VectorXd z(u.size());
   double zk = 0.0;
-  for (int pass = 0; pass < 2; ++pass)  // the second pass starts from the first's end state
+  for (int pass = 0; pass < 2; ++pass)
     for (Eigen::Index k = 0; k < u.size(); ++k) {
       if (k > 0) boucwen_z_step(A, r, zk, u[k] - u[k - 1]);
+      if (pass == 1 && zk == z[k]) return z;
       z[k] = zk;
     }
   return z;
@@ -533,17 +539,20 @@ struct Trial {
   std::vector<double> theta;
 };
 
-Trial equation_error(const SamplePath& path, const double* force, double A, double r, double c1) {
-  const Eigen::Index n = path.outputs(), o = path.prelude;
-  const Eigen::Map<const Eigen::VectorXd> F(force, n);
-  const auto [w, u] = relative_motion(path, force, c1);
-  const Eigen::VectorXd z = z_along(u, A, r);
-  Eigen::MatrixXd X(n, 5);
-  X << z, w, u, Eigen::Map<const Eigen::VectorXd>(path.x_mm + o, n), Eigen::VectorXd::Ones(n);
-  const Eigen::VectorXd c = X.colPivHouseholderQr().solve(F);
+// The columns that do not depend on the shape (A, r): w, ∫w, x and 1.
+Eigen::MatrixXd shared_columns(const SamplePath& path, const RelativeMotion& motion) {
+  const Eigen::Index n = path.outputs();
+  Eigen::MatrixXd B(n, 4);
+  B << motion.w, motion.u, Eigen::Map<const Eigen::VectorXd>(path.x_mm + path.prelude, n), Eigen::VectorXd::Ones(n);
+  return B;
+}
+
+Trial equation_error(const RelativeMotion& motion, const SharedColumnsLeastSquares& shared, double A, double r,
+                     double c1) {
+  Eigen::VectorXd c;
+  const double ssr = shared.solve(z_along(motion.u, A, r), c);
   // f0 absorbs k0·u(0), unknown at the span's start.
-  return {(X * c - F).squaredNorm(),
-          {A, r, std::max(c[0], 0.0), std::max(c[1], 0.0), c1, std::max(c[2], 0.0), c[3], c[4]}};
+  return {ssr, {A, r, std::max(c[0], 0.0), std::max(c[1], 0.0), c1, std::max(c[2], 0.0), c[3], c[4]}};
 }
 
 std::vector<std::vector<double>> SpencerFamily::start_candidates(const SamplePath& path,
@@ -554,10 +563,16 @@ std::vector<std::vector<double>> SpencerFamily::start_candidates(const SamplePat
   const Eigen::Map<const Eigen::VectorXd> F(force, n);
   const double scale = std::max(peak(force, 0, n, F.mean()), 1e-6) /
                        std::max(peak(path.v_mm_s, path.prelude, path.size), 1e-6);
-  std::vector<Trial> trials;
-  for (const auto& shape : saturation_shape_grid(amplitude_mm, 2))
-    for (double m : {0.3, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0, 32.0})
-      trials.push_back(equation_error(path, force, shape[0], shape[1], m * scale));
+  const std::vector<std::vector<double>> shapes = saturation_shape_grid(amplitude_mm, 2);
+  const std::vector<double> multipliers = {0.3, 0.5, 0.7, 1.0, 1.5, 2.5, 4.0, 8.0, 32.0};
+  std::vector<Trial> trials(shapes.size() * multipliers.size());
+  for (std::size_t j = 0; j < multipliers.size(); ++j) {
+    const double c1 = multipliers[j] * scale;
+    const RelativeMotion motion = relative_motion(path, force, c1);
+    const SharedColumnsLeastSquares shared(shared_columns(path, motion), F);
+    for (std::size_t i = 0; i < shapes.size(); ++i)
+      trials[i * multipliers.size() + j] = equation_error(motion, shared, shapes[i][0], shapes[i][1], c1);
+  }
   std::sort(trials.begin(), trials.end(), [](const Trial& a, const Trial& b) { return a.ssr < b.ssr; });
   // Equation error favours some shapes the simulation does not: rank the best
   // few again by the simulated force, with k1 and f0 re-solved exactly.
@@ -574,25 +589,32 @@ struct ModelTrial {
   FamilyModel model;
 };
 
-ModelTrial varying_equation_error(const FamilyModel& layout, const SamplePath& path, const double* force,
-                                  const RelativeMotion& motion, double A, double r, double c1) {
+// The columns that do not depend on the shape (A, r): c0's w·uᵐ, then
+// ∫w, x and 1.
+Eigen::MatrixXd varying_shared_columns(const SamplePath& path, const RelativeMotion& motion, int dc) {
   const Eigen::Index n = path.outputs(), o = path.prelude;
-  const Eigen::Map<const Eigen::VectorXd> F(force, n);
-  const Eigen::VectorXd& w = motion.w;
-  const Eigen::VectorXd& u = motion.u;
-  const Eigen::VectorXd z = z_along(u, A, r);
+  const Eigen::Map<const Eigen::VectorXd> current(path.current_a + o, n);
+  Eigen::MatrixXd B(n, dc + 3);
+  Eigen::ArrayXd power = Eigen::ArrayXd::Ones(n);
+  for (int m = 0; m < dc; ++m, power *= current.array()) B.col(m) = motion.w.array() * power;
+  B.col(dc) = motion.u;
+  B.col(dc + 1) = Eigen::Map<const Eigen::VectorXd>(path.x_mm + o, n);
+  B.col(dc + 2).setOnes();
+  return B;
+}
+
+ModelTrial varying_equation_error(const FamilyModel& layout, const SamplePath& path,
+                                  const RelativeMotion& motion, const SharedColumnsLeastSquares& shared,
+                                  double A, double r, double c1) {
+  const Eigen::Index n = path.outputs(), o = path.prelude;
+  const Eigen::VectorXd z = z_along(motion.u, A, r);
   const int da = static_cast<int>(layout.coefficients[kAlpha].size()), dc = static_cast<int>(layout.coefficients[kC0].size());
-  Eigen::MatrixXd X(n, da + dc + 3);
+  Eigen::MatrixXd Z(n, da);
   const Eigen::Map<const Eigen::VectorXd> current(path.current_a + o, n);
   Eigen::ArrayXd power = Eigen::ArrayXd::Ones(n);
-  for (int m = 0; m < std::max(da, dc); ++m, power *= current.array()) {
-    if (m < da) X.col(m) = z.array() * power;
-    if (m < dc) X.col(da + m) = w.array() * power;
-  }
-  X.col(da + dc) = u;
-  X.col(da + dc + 1) = Eigen::Map<const Eigen::VectorXd>(path.x_mm + o, n);
-  X.col(da + dc + 2).setOnes();
-  const Eigen::VectorXd c = X.colPivHouseholderQr().solve(F);
+  for (int m = 0; m < da; ++m, power *= current.array()) Z.col(m) = z.array() * power;
+  Eigen::VectorXd c;
+  const double ssr = shared.solve(Z, c);
   FamilyModel m = layout;
   for (auto& coefficients : m.coefficients) std::fill(coefficients.begin(), coefficients.end(), 0.0);
   m.coefficients[kA][0] = std::log(A);
@@ -604,7 +626,7 @@ ModelTrial varying_equation_error(const FamilyModel& layout, const SamplePath& p
   m.coefficients[kK0][0] = std::max(c[da + dc], 0.0);
   m.coefficients[kK1][0] = c[da + dc + 1];
   m.coefficients[kF0][0] = c[da + dc + 2];  // absorbs k0·u(0), unknown at the start
-  return {(X * c - F).squaredNorm(), std::move(m)};
+  return {ssr, std::move(m)};
 }
 
 // Half the mean travel between velocity reversals: a sine's amplitude, and
@@ -645,9 +667,11 @@ std::vector<FamilyModel> SpencerFamily::model_start_candidates(const FamilyModel
   parallel_for(multipliers.size(), thread_count(path.threads, multipliers.size()), [&](std::size_t i) {
     const double c1 = multipliers[i] * scale;
     const RelativeMotion motion = relative_motion(path, force, c1);
+    const int dc = static_cast<int>(layout.coefficients[kC0].size());
+    const SharedColumnsLeastSquares shared(varying_shared_columns(path, motion, dc), F);
     std::optional<ModelTrial> best;
     for (const auto& shape : shapes) {
-      ModelTrial t = varying_equation_error(layout, path, force, motion, shape[0], shape[1], c1);
+      ModelTrial t = varying_equation_error(layout, path, motion, shared, shape[0], shape[1], c1);
       if (!best || t.ssr < best->ssr) best = std::move(t);
     }
     out[i] = std::move(best->model);
