@@ -220,3 +220,39 @@ TEST_CASE("explicit SDIRK sensitivities equal the automatic-differentiation ones
     }
   }
 }
+
+TEST_CASE("a varying current's Jacobian on two threads is the one-thread Jacobian, bit for bit") {
+  // Two threads hand the stage states from the one that solves them to the
+  // one that carries the columns, through a ring of 32 768 states: 6 s of
+  // fast reversals at 3 kHz at a sharp transition (A = 47 /mm, several
+  // SDIRK steps per sample) pass 5.4·10⁵ states through it, 16 times round.
+  Sine s = fast_reversals(3.7);
+  const Eigen::Index reps = 6, n1 = s.x.size();
+  Sine longer{Eigen::VectorXd(reps * n1), Eigen::VectorXd(reps * n1), s.dt};
+  for (Eigen::Index r = 0; r < reps; ++r) {
+    longer.x.segment(r * n1, n1) = s.x;
+    longer.v.segment(r * n1, n1) = s.v;
+  }
+  Eigen::VectorXd current(longer.x.size());
+  for (Eigen::Index k = 0; k < current.size(); ++k) current[k] = (k / 150) % 3 == 0 ? 0.0 : 0.5 * ((k / 150) % 3);
+  FamilyModel m;
+  m.family = &spencer_family();
+  for (std::size_t j = 0; j < k1997.size(); ++j) {
+    m.coefficients.push_back({j == 0 ? std::log(k1997[j]) : k1997[j], j == 0 ? 0.0 : 0.1 * k1997[j]});
+    m.log_link.push_back(j == 0);
+  }
+  SamplePath p = longer.path(300);
+  p.current_a = current.data();
+  const Eigen::Index n = p.outputs();
+  const int q = m.coefficient_count() + 1;
+  Eigen::VectorXd F1(n), F2(n);
+  Eigen::MatrixXd J1(n, q), J2(n, q);
+  p.threads = 1;
+  spencer_family().simulate_model(m, 190.0, p, F1.data(), J1.data());
+  p.threads = 2;
+  spencer_family().simulate_model(m, 190.0, p, F2.data(), J2.data());
+  REQUIRE(F1.allFinite());
+  REQUIRE(J1.allFinite());
+  CHECK((F1.array() == F2.array()).all());
+  CHECK((J1.array() == J2.array()).all());
+}

@@ -13,9 +13,12 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <optional>
+#include <thread>
 #include <type_traits>
+#include <vector>
 
 #include "model/boucwen/family.h"
 #include "core/parallel.h"
@@ -322,9 +325,9 @@ struct VaryingStep {
   int lo, hi;                 // the columns carried
 };
 
-void sensitive_stage_q(const double* p, const Coefficients& c, const VaryingStep& st, const SensitiveQ& base,
-                       double v, double gh, SensitiveQ& Y) {
-  const Linearization L = solve_stage_state(p, c, base, v, gh, Y);
+// Y's columns, given its state (Y.u, Y.z) and the linearisation there.
+void stage_columns_q(const Linearization& L, const VaryingStep& st, const SensitiveQ& base, double gh,
+                     SensitiveQ& Y) {
   const StageMatrix M(L, gh);
   double wq[kMaxColumns], gq[kMaxColumns];
   st.vt.chain(st.point, L.w_p, wq);
@@ -332,19 +335,98 @@ void sensitive_stage_q(const double* p, const Coefficients& c, const VaryingStep
   for (int i = st.lo; i < st.hi; ++i) M.solve(base.du[i] + gh * wq[i], base.dz[i] + gh * gq[i], Y.du[i], Y.dz[i]);
 }
 
+void sensitive_stage_q(const double* p, const Coefficients& c, const VaryingStep& st, const SensitiveQ& base,
+                       double v, double gh, SensitiveQ& Y) {
+  stage_columns_q(solve_stage_state(p, c, base, v, gh, Y), st, base, gh, Y);
+}
+
+// The stage states of one simulation, handed from the thread that solves
+// them to the one that carries the sensitivities: a single-producer,
+// single-consumer ring. The consumer runs the same loop and knows how many
+// states to take. Positions are published in batches, so that the two cores
+// do not trade a cache line for every state.
+class StageStream {
+ public:
+  void push(double u, double z) {
+    if (written_ == free_until_) wait_for_room();
+    ring_[written_ & kMask] = {u, z};
+    if ((++written_ & (kBatch - 1)) == 0) published_.store(written_, std::memory_order_release);
+  }
+  // The producer's last states, however few.
+  void flush() { published_.store(written_, std::memory_order_release); }
+  void pop(double& u, double& z) {
+    if (read_ == available_until_) wait_for_states();
+    const auto& state = ring_[read_ & kMask];
+    u = state[0];
+    z = state[1];
+    if ((++read_ & (kBatch - 1)) == 0) consumed_.store(read_, std::memory_order_release);
+  }
+  // Either side gives up (an exception): the other stops waiting.
+  void abandon() { abandoned_.store(true, std::memory_order_release); }
+  struct Abandoned {};
+
+ private:
+  static constexpr std::size_t kCapacity = std::size_t{1} << 15, kMask = kCapacity - 1, kBatch = 256;
+  void wait_for_room() {
+    for (int spins = 0;; ++spins) {
+      free_until_ = consumed_.load(std::memory_order_acquire) + kCapacity;
+      if (written_ != free_until_) return;
+      pause(spins);
+    }
+  }
+  void wait_for_states() {
+    for (int spins = 0;; ++spins) {
+      available_until_ = published_.load(std::memory_order_acquire);
+      if (read_ != available_until_) return;
+      pause(spins);
+    }
+  }
+  void pause(int spins) const {
+    if (abandoned_.load(std::memory_order_acquire)) throw Abandoned{};
+    if (spins > 64) std::this_thread::yield();
+  }
+
+  std::vector<std::array<double, 2>> ring_ = std::vector<std::array<double, 2>>(kCapacity);
+  alignas(64) std::size_t written_ = 0, free_until_ = kCapacity;  // the producer's
+  alignas(64) std::size_t read_ = 0, available_until_ = 0;        // the consumer's
+  alignas(64) std::atomic<std::size_t> published_{0};
+  alignas(64) std::atomic<std::size_t> consumed_{0};
+  alignas(64) std::atomic<bool> abandoned_{false};
+};
+
+// How a sensitivity pass gets its stages' states: each solved where the
+// pass runs (kSolve), solved and handed on (kSolveAndSend, no columns
+// carried), or taken from the thread that solves them (kReceive).
+enum class StageSource { kSolve, kSolveAndSend, kReceive };
+
 void sensitive_interval_q(const double* p, const VaryingStep& st, SensitiveQ& s, StageStates<SensitiveQ>& w,
-                          double dt, double v0, double v1, int k) {
+                          double dt, double v0, double v1, int k, StageSource source, StageStream* stream) {
   const Coefficients c(p);
   sensitive_steps(s, w, dt, v0, v1, k, st.lo, st.hi, z_bounded(p),
-                  [p, &c, &st](const SensitiveQ& base, double v, double gh, SensitiveQ& Y) {
-                    sensitive_stage_q(p, c, st, base, v, gh, Y);
+                  [p, &c, &st, source, stream](const SensitiveQ& base, double v, double gh, SensitiveQ& Y) {
+                    switch (source) {
+                      case StageSource::kSolve:
+                        return sensitive_stage_q(p, c, st, base, v, gh, Y);
+                      case StageSource::kSolveAndSend: {
+                        double y[2] = {Y.u, Y.z};
+                        const double b[2] = {base.u, base.z};
+                        solve_stage(p, c, b, v, gh, y);
+                        Y.u = y[0];
+                        Y.z = y[1];
+                        return stream->push(Y.u, Y.z);
+                      }
+                      case StageSource::kReceive:
+                        stream->pop(Y.u, Y.z);
+                        return stage_columns_q(linearize(p, c, Y.u, Y.z, v), st, base, gh, Y);
+                    }
                   });
 }
 
-// Columns lo … hi−1 of J (and F when given): column groups are independent
-// given the state, so threads can share them (each solves the state itself).
+// Columns lo … hi−1 of J (and F when given), the stages' states as `source`
+// says (with kSolveAndSend only the states, sent on `stream`).
 void run_varying_sensitivities(const VaryingTheta& vt, const LaggedCurrent& coil, const SamplePath& path,
-                               const StepRule& rule, double* F, double* J, int lo, int hi) {
+                               const StepRule& rule, double* F, double* J, int lo, int hi,
+                               StageSource source = StageSource::kSolve, StageStream* stream = nullptr) {
   SensitiveQ s;
   StageStates<SensitiveQ> w;
   double p[kParams];
@@ -353,9 +435,10 @@ void run_varying_sensitivities(const VaryingTheta& vt, const LaggedCurrent& coil
     if (k > 0) {
       const VaryingStep st{vt, vt.at(interval_mean(coil.u, k), interval_mean(coil.du_deta, k)), lo, hi};
       sensitive_interval_q(st.point.theta, st, s, w, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                           rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], st.point.theta[kA]));
+                           rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], st.point.theta[kA]),
+                           source, stream);
     }
-    if (k < path.prelude) continue;
+    if (k < path.prelude || source == StageSource::kSolveAndSend) continue;
     const VaryingTheta::Point at_k = vt.at(coil.u[k], coil.du_deta[k]);
     std::copy_n(at_k.theta, kParams, p);
     const double v = path.v_mm_s[k], x = path.x_mm[k];
@@ -372,6 +455,29 @@ void run_varying_sensitivities(const VaryingTheta& vt, const LaggedCurrent& coil
     vt.chain(at_k, fp, fq);
     for (int i = lo; i < hi; ++i) J[i * n + o] = fq[i] - p[kC1] * (L.w_u * s.du[i] + L.w_z * s.dz[i]);
   }
+  if (stream && source == StageSource::kSolveAndSend) stream->flush();
+}
+
+// The Jacobian on two threads: one solves the states and hands them to the
+// other, which carries every column. The solve is over half of a pass (36 000
+// samples, 17 columns: 13.5 of 24 ms), so splitting the columns instead, with
+// each thread solving the states itself, gained nothing on two cores. The
+// same states, so the same numbers as on one thread.
+void run_varying_sensitivities_pipelined(const VaryingTheta& vt, const LaggedCurrent& coil, const SamplePath& path,
+                                         const StepRule& rule, double* F, double* J) {
+  StageStream stream;
+  parallel_for(2, 2, [&](std::size_t side) {
+    try {
+      if (side == 0) run_varying_sensitivities(vt, coil, path, rule, nullptr, nullptr, 0, 0,
+                                               StageSource::kSolveAndSend, &stream);
+      else run_varying_sensitivities(vt, coil, path, rule, F, J, 0, vt.columns(), StageSource::kReceive, &stream);
+    } catch (const StageStream::Abandoned&) {
+      // the other side's error is the one reported
+    } catch (...) {
+      stream.abandon();
+      throw;
+    }
+  });
 }
 
 std::vector<ParameterSpec> specs() {
@@ -439,11 +545,8 @@ class SpencerFamily final : public Family {
           path, rate, [&](Eigen::Index k, double f) { F[k] = f; });
     }
     if (integration_.explicit_sensitivities && vt.columns() <= kMaxColumns) {
-      const int q = vt.columns(), groups = std::clamp(path.threads, 1, q);
-      return parallel_for(static_cast<std::size_t>(groups), groups, [&](std::size_t g) {
-        const int lo = q * static_cast<int>(g) / groups, hi = q * (static_cast<int>(g) + 1) / groups;
-        run_varying_sensitivities(vt, c, path, rate, g == 0 ? F : nullptr, jacobian, lo, hi);
-      });
+      if (path.threads >= 2) return run_varying_sensitivities_pipelined(vt, c, path, rate, F, jacobian);
+      return run_varying_sensitivities(vt, c, path, rate, F, jacobian, 0, vt.columns());
     }
     Jet th[kParams];
     const Eigen::Index n = path.outputs();
