@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "core/error.h"
@@ -295,10 +296,17 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
   if (starts.empty()) throw Error(run.file + ": no usable start values for the " + family.name() + " model");
 
   const double sst = (path.force_n.array() - path.force_n.mean()).square().sum();
+  // The starts are taken in order until one fits well. A constant fit of a
+  // varying current (only a start for the joint model) seldom does, so all
+  // its starts are solved; it is made alone, so side by side on the cores.
+  std::vector<std::optional<Solved>> side_by_side(starts.size());
+  if (has_varying_current(run))
+    parallel_for(starts.size(), thread_count(o.threads, starts.size()),
+                 [&](std::size_t i) { side_by_side[i] = solve_run(family, path, starts[i], o); });
   Solved best;
   bool have = false;
-  for (const auto& start : starts) {
-    Solved s = solve_run(family, path, start, o);
+  for (std::size_t i = 0; i < starts.size(); ++i) {
+    Solved s = side_by_side[i] ? std::move(*side_by_side[i]) : solve_run(family, path, starts[i], o);
     if (!s.summary.IsSolutionUsable()) continue;
     if (!have || s.summary.final_cost < best.summary.final_cost) {
       best = std::move(s);
