@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <array>
 #include <functional>
+#include <vector>
 
 #include "core/parallel.h"
 #include "model/family/family.h"
@@ -58,8 +59,7 @@ class StateSpaceFamily final : public Family {
     });
   }
 
-  // θ(u) per sample (and at each interval's midpoint for the step); the
-  // Jacobian's columns come kParams at a time, one pass each.
+  // θ(u) per sample (and at each interval's midpoint for the step).
   void simulate_model(const FamilyModel& model, double eta_per_s, const SamplePath& path, double* force,
                       double* jacobian) const override {
     const LaggedCurrent c = lag_current(path.current_a, path.size, path.dt_s, eta_per_s);
@@ -73,26 +73,8 @@ class StateSpaceFamily final : public Family {
           },
           path, [&](Eigen::Index k, const double& f) { force[k] = f; });
     }
-    using J = ceres::Jet<double, M::kParams>;
-    const Eigen::Index n = path.outputs();
-    const int passes = (vt.columns() + M::kParams - 1) / M::kParams;
-    parallel_for(static_cast<std::size_t>(passes), std::clamp(path.threads, 1, passes), [&](std::size_t pass) {
-      const int q0 = static_cast<int>(pass) * M::kParams;
-      const int lanes = std::min(M::kParams, vt.columns() - q0);
-      std::array<J, M::kParams> th;
-      run<J>(
-          [&](Eigen::Index k, bool mid) {
-            if (mid) vt.jets(interval_mean(c.u, k), interval_mean(c.du_deta, k), q0, th.data());
-            else vt.jets(c.u[k], c.du_deta[k], q0, th.data());
-            return th.data();
-          },
-          path, [&](Eigen::Index k, const J& f) {
-            if (pass == 0) force[k] = f.a;
-            for (int i = 0; i < lanes; ++i) jacobian[(q0 + i) * n + k] = f.v[i];
-          });
-    });
+    varying_sensitivities(vt, c, path, force, jacobian);
   }
-
   std::vector<std::vector<double>> start_candidates(const SamplePath& path, const double* force,
                                                     double amplitude_mm) const override {
     return starts_(*this, path, force, amplitude_mm);
@@ -109,6 +91,66 @@ class StateSpaceFamily final : public Family {
         M::step(theta(k, true), s.data(),
                 Interval{p.step_s(k), p.x_mm[k - 1], p.x_mm[k], p.v_mm_s[k - 1], p.v_mm_s[k]});
       if (k >= p.prelude) sink(k - p.prelude, M::force(theta(k, false), s.data(), p.x_mm[k], p.v_mm_s[k]));
+    }
+  }
+
+  // The Jacobian of a varying current's simulation by explicit sensitivities:
+  // each step's (and force's) own derivatives in a small Jet over (state, θ),
+  // the columns (coefficients and η, often 15–20 of them) carried forward by
+  // the chain rule. Carrying the columns themselves in Jets took a pass per
+  // kParams of them (the thesis model, 36 000 samples, 19 columns: 29 ms
+  // in four passes on one thread, 16 on two).
+  static void varying_sensitivities(const VaryingTheta& vt, const LaggedCurrent& c, const SamplePath& p,
+                                    double* force, double* J) {
+    constexpr int S = M::kStates, P = M::kParams, kStateRows = std::max(1, S);
+    using L = ceres::Jet<double, S + P>;
+    const int q = vt.columns();
+    const Eigen::Index n = p.outputs();
+    std::vector<double> ds(static_cast<std::size_t>(kStateRows * q), 0.0), next(ds.size()), chained(q), row(q);
+    std::array<L, P> th;
+    std::array<L, kStateRows> state;
+    std::array<double, kStateRows> value{};
+    const auto at = [&](double u, double du_deta) {
+      const VaryingTheta::Point point = vt.at(u, du_deta);
+      for (int j = 0; j < P; ++j) th[j] = L(point.theta[j], S + j);
+      for (int i = 0; i < S; ++i) state[i] = L(value[i], i);
+      return point;
+    };
+    // ∂(row's quantity)/∂q: through θ at `point`, and through the state.
+    const auto columns = [&](const VaryingTheta::Point& point, const L& row, double* out) {
+      vt.chain(point, row.v.data() + S, chained.data());
+      for (int col = 0; col < q; ++col) {
+        double d = chained[col];
+        for (int l = 0; l < S; ++l) d += row.v[l] * ds[static_cast<std::size_t>(l * q + col)];
+        out[col] = d;
+      }
+    };
+    {
+      const VaryingTheta::Point point = at(c.u[0], c.du_deta[0]);
+      M::rest(th.data(), state.data());
+      for (int i = 0; i < S; ++i) {
+        value[i] = state[i].a;
+        columns(point, state[i], &next[static_cast<std::size_t>(i * q)]);
+      }
+      ds.swap(next);
+    }
+    for (Eigen::Index k = 0; k < p.size; ++k) {
+      if (k > 0) {
+        const VaryingTheta::Point point = at(interval_mean(c.u, k), interval_mean(c.du_deta, k));
+        M::step(th.data(), state.data(), Interval{p.step_s(k), p.x_mm[k - 1], p.x_mm[k], p.v_mm_s[k - 1], p.v_mm_s[k]});
+        for (int i = 0; i < S; ++i) {
+          value[i] = state[i].a;
+          columns(point, state[i], &next[static_cast<std::size_t>(i * q)]);
+        }
+        ds.swap(next);
+      }
+      if (k < p.prelude) continue;
+      const VaryingTheta::Point point = at(c.u[k], c.du_deta[k]);
+      const L f = M::force(th.data(), state.data(), p.x_mm[k], p.v_mm_s[k]);
+      const Eigen::Index o = k - p.prelude;
+      force[o] = f.a;
+      columns(point, f, row.data());
+      for (int col = 0; col < q; ++col) J[col * n + o] = row[col];
     }
   }
 
