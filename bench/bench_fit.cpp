@@ -7,9 +7,11 @@
 #include <cstdlib>
 #include <vector>
 
+#include "core/heap.h"
 #include "fit/pipeline.h"
 
 int main(int argc, char** argv) {
+  mrid::prepare_heap();  // as mrid's main: the heap the commands run with
   const int threads = argc > 1 ? std::atoi(argv[1]) : 0;
   const int reps = argc > 2 ? std::atoi(argv[2]) : 15;
   const mrid::Campaign campaign = mrid::load_campaign(MRID_SOURCE_DIR "/fixtures/bench");

@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 
+#include "core/heap.h"
 #include "model/spencer/spencer.h"
 
 using namespace mrid;
@@ -114,6 +115,7 @@ void compare(const std::string& label, const Result& r, const Result& ref) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  mrid::prepare_heap();  // as mrid's main: the heap the commands run with
   const double volts = argc > 1 ? std::atof(argv[1]) : 1.0;
   const std::vector<double> th = spencer_1997(volts);
   std::printf("Spencer 1997 at %.2f V in mrid units: A %.4g r %.3g alpha %.4g c0 %.4g c1 %.4g k0 %.4g k1 %.4g f0 %.4g\n",

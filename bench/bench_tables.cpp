@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "core/error.h"
+#include "core/heap.h"
 #include "fit/fit_json.h"
 #include "report/truth_compare.h"
 #include "tables/tables.h"
@@ -34,6 +35,7 @@ double best_ms(const std::function<void()>& f) {
 }  // namespace
 
 int main(int argc, char** argv) try {
+  mrid::prepare_heap();  // as mrid's main: the heap the commands run with
   namespace fs = std::filesystem;
   mrid::CurrentModel model = mrid::truth_current_model();
   mrid::Stroke stroke{4.0, 4.0};

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "core/heap.h"
 #include "fit/pipeline.h"
 #include "fit/validate.h"
 #include "synthetic/family_synth.h"
@@ -58,6 +59,7 @@ static void print_spread(const Family& f, const std::vector<std::vector<double>>
 }
 
 int main(int argc, char** argv) {
+  mrid::prepare_heap();  // as mrid's main: the heap the commands run with
   int threads = 0, seeds = 1;
   std::vector<std::string> families;
   for (int i = 1; i < argc; ++i) {
