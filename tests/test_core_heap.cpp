@@ -67,6 +67,16 @@ TEST_CASE("prepare_heap: large blocks from the heap, reused after free, advised 
     WARN("the allocator is not glibc's main heap here: prepare_heap does nothing");
     return;
   }
+  // What is cut from the heap's top after prepare_heap lies in the advised
+  // part, not in the 4 KiB pages below its first 2 MiB boundary (up to 2
+  // MiB of them were used first: 185 of `mrid tables`' 300 page faults).
+  // 256 KiB: larger than the start-up's freed blocks, so from the top.
+  void* next = std::malloc(std::size_t{256} << 10);
+  REQUIRE(next);
+  const std::string mode = thp_mode();
+  const bool thp = mode.find("[never]") == std::string::npos && !mode.empty();
+  if (thp) CHECK(mapping_of(next).flags.find(" hg") != std::string::npos);
+  std::free(next);
   // 8 MiB: above glibc's default mmap threshold (128 KiB, at most 32 MiB
   // when it adapts), below the 32 MiB the heap was grown by.
   constexpr std::size_t kBlock = std::size_t{8} << 20;
@@ -75,8 +85,7 @@ TEST_CASE("prepare_heap: large blocks from the heap, reused after free, advised 
   // Its last byte: the heap's first 2 MiB boundary may lie inside the block.
   const Mapping m = mapping_of(static_cast<char*>(first) + kBlock - 1);
   CHECK(m.name == "[heap]");
-  const std::string mode = thp_mode();
-  if (mode.find("[never]") == std::string::npos && !mode.empty()) CHECK(m.flags.find(" hg") != std::string::npos);
+  if (thp) CHECK(m.flags.find(" hg") != std::string::npos);
   else WARN("transparent huge pages are off here (" << mode << "): no advice to check");
   std::free(first);
   // Kept for reuse: glibc's default would have unmapped an mmapped block, or

@@ -1,5 +1,11 @@
 #include "core/heap.h"
 
+// A C library header first: it defines __GLIBC__, which the test below
+// needs (a precompiled header used to provide it; without one the policy
+// was silently left out).
+#include <cstdint>
+#include <cstdlib>
+
 // The sanitizers bring allocators of their own.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define MRID_HEAP_REPLACED 1
@@ -13,12 +19,16 @@
 #include <malloc.h>
 #include <sys/mman.h>
 #include <unistd.h>
-
-#include <cstdint>
-#include <cstdlib>
 #endif
 
 namespace mrid {
+
+#if defined(__GLIBC__) && !defined(MRID_HEAP_REPLACED)
+namespace {
+// Held for the process's life; volatile, so the allocation is not elided.
+void* volatile kept_below_boundary = nullptr;
+}  // namespace
+#endif
 
 void prepare_heap() {
 #if defined(__GLIBC__) && !defined(MRID_HEAP_REPLACED)
@@ -55,6 +65,15 @@ void prepare_heap() {
   const auto top = reinterpret_cast<std::uintptr_t>(sbrk(0));
   if (top > from) madvise(reinterpret_cast<void*>(from), top - from, MADV_HUGEPAGE);  // advice only
   std::free(block);
+  // Freed, the block is the heap's top again, and what is cut from it first
+  // is the stretch below the first 2 MiB boundary, which cannot be a huge
+  // page (the start-up's allocations share it): up to 2 MiB in 4 KiB faults,
+  // 185 of `mrid tables`' 300. That stretch stays allocated, never touched
+  // (so it costs address space, not memory), and the top then starts on
+  // the boundary. Its request's chunk (8 bytes of header, 16-byte steps) ends
+  // exactly there: block and boundary are both 16-byte aligned.
+  const std::size_t gap = from - reinterpret_cast<std::uintptr_t>(block);
+  if (top > from && gap >= 64) kept_below_boundary = std::malloc(gap - 16);
 #endif
 }
 
