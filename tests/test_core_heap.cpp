@@ -91,5 +91,12 @@ TEST_CASE("prepare_heap: large blocks from the heap, reused after free, advised 
   // Kept for reuse: glibc's default would have unmapped an mmapped block, or
   // trimmed the heap's top (128 KiB threshold) past a heap block.
   CHECK(mapping_of(static_cast<char*>(first) + kBlock - 1).name == "[heap]");
+  // A batch worker (a fork) starts cutting on a 2 MiB page of its own: the
+  // next block from the top begins on a boundary.
+  mrid::start_worker_heap();
+  void* worker = std::malloc(std::size_t{256} << 10);
+  REQUIRE(worker);
+  CHECK(reinterpret_cast<std::uintptr_t>(worker) % (std::uintptr_t{2} << 20) == 0);
+  std::free(worker);
 #endif
 }

@@ -25,8 +25,25 @@ namespace mrid {
 
 #if defined(__GLIBC__) && !defined(MRID_HEAP_REPLACED)
 namespace {
-// Held for the process's life; volatile, so the allocation is not elided.
+constexpr std::size_t kHuge = std::size_t{2} << 20;
+
+// Held for the process's life; volatile, so the allocations are not elided.
 void* volatile kept_below_boundary = nullptr;
+void* volatile kept_in_worker = nullptr;
+
+// The block at `at` was just cut from the heap's top and freed, so the top
+// starts at it again; what is cut from the top first is the stretch below the next
+// 2 MiB boundary, which cannot be a huge page (other allocations share its
+// 2 MiB). That stretch is kept allocated, never touched (it costs address
+// space, not memory), so the top starts on the boundary. The request's
+// chunk (8 bytes of header, 16-byte steps) ends exactly there: block and
+// boundary are both 16-byte aligned.
+void* skip_to_boundary(std::uintptr_t at) {
+  const auto boundary = (at + kHuge - 1) & ~(kHuge - 1);
+  const std::size_t gap = boundary - at;
+  if (gap < 64 || reinterpret_cast<std::uintptr_t>(sbrk(0)) <= boundary) return nullptr;
+  return std::malloc(gap - 16);
+}
 }  // namespace
 #endif
 
@@ -49,7 +66,7 @@ void prepare_heap() {
   // glibc.malloc.hugetlb=1 tunable does for all of the heap, which only the
   // environment can set. The heap grows 32 MiB at a time beyond that, in 4 KiB
   // pages (a campaign of the bench fixture's size touches ~10 MB).
-  constexpr std::size_t kPad = std::size_t{32} << 20, kHuge = std::size_t{2} << 20;
+  constexpr std::size_t kPad = std::size_t{32} << 20;
   mallopt(M_TOP_PAD, static_cast<int>(kPad));
   // Threads allocate from this heap too, not from arenas of their own (each
   // a fresh 64 MiB mapping faulted 4 KiB at a time). They then share one
@@ -64,16 +81,22 @@ void prepare_heap() {
   const auto from = (reinterpret_cast<std::uintptr_t>(block) + kHuge - 1) & ~(kHuge - 1);
   const auto top = reinterpret_cast<std::uintptr_t>(sbrk(0));
   if (top > from) madvise(reinterpret_cast<void*>(from), top - from, MADV_HUGEPAGE);  // advice only
+  const auto at = reinterpret_cast<std::uintptr_t>(block);
   std::free(block);
-  // Freed, the block is the heap's top again, and what is cut from it first
-  // is the stretch below the first 2 MiB boundary, which cannot be a huge
-  // page (the start-up's allocations share it): up to 2 MiB in 4 KiB faults,
-  // 185 of `mrid tables`' 300. That stretch stays allocated, never touched
-  // (so it costs address space, not memory), and the top then starts on
-  // the boundary. Its request's chunk (8 bytes of header, 16-byte steps) ends
-  // exactly there: block and boundary are both 16-byte aligned.
-  const std::size_t gap = from - reinterpret_cast<std::uintptr_t>(block);
-  if (top > from && gap >= 64) kept_below_boundary = std::malloc(gap - 16);
+  // The start-up's allocations share the first 2 MiB: up to 2 MiB in 4 KiB
+  // faults were used first (185 of `mrid tables`' 300).
+  kept_below_boundary = skip_to_boundary(at);
+#endif
+}
+
+void start_worker_heap() {
+#if defined(__GLIBC__) && !defined(MRID_HEAP_REPLACED)
+  // 256 KiB: larger than the freed blocks a parent leaves, so from the top.
+  void* probe = std::malloc(std::size_t{256} << 10);
+  if (!probe) return;
+  const auto at = reinterpret_cast<std::uintptr_t>(probe);
+  std::free(probe);
+  kept_in_worker = skip_to_boundary(at);
 #endif
 }
 

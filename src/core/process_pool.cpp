@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/heap.h"
 
 namespace mrid {
 namespace {
@@ -31,6 +32,7 @@ struct Child {
 };
 
 [[noreturn]] void run_child(int fd, std::size_t i, const std::function<std::string(std::size_t)>& task) {
+  start_worker_heap();
   std::string payload;
   const char status = child_reply::run([&] { return task(i); }, payload);
   write_all_or_exit(fd, &status, 1);
