@@ -4,8 +4,7 @@
 # doing anything: with these ~20 of them that was 5 of the ~5.5 ms
 # `mrid --version` took, the largest part of a quick command such as
 # `mrid tables` (~24 ms). Archives that are not position-independent
-# (libunwind.a) and libraries Debian ships only shared (METIS, libgfortran,
-# libgomp) stay shared. Included after find_package(Ceres) and SUNDIALS.
+# (libunwind.a) and libraries Debian ships only shared (METIS) stay shared. Included after find_package(Ceres) and SUNDIALS.
 # The option itself is declared in CMakeLists.txt, before find_package(Ceres).
 set(MRID_SUNDIALS_LIBRARIES SUNDIALS::cvodes SUNDIALS::nvecserial)
 if(NOT MRID_STATIC_DEPS)
@@ -60,8 +59,20 @@ set_property(TARGET SuiteSparse::CHOLMOD APPEND PROPERTY INTERFACE_LINK_LIBRARIE
 # first, so that exceptions keep gcc's unwinder, as with the shared glog.
 set_property(TARGET glog::glog APPEND PROPERTY INTERFACE_LINK_LIBRARIES gcc_s unwind)
 
-# LAPACK's archive is Fortran (libgfortran); SuiteSparse's use OpenMP (libgomp).
-set_property(TARGET Ceres::ceres APPEND PROPERTY INTERFACE_LINK_LIBRARIES gfortran gomp)
+# LAPACK's archive is Fortran (libgfortran, which uses libquadmath);
+# SuiteSparse's use OpenMP (libgomp). Their archives come with GCC's
+# libgfortran-12-dev and libgcc-12-dev, which mrid's packages always bring
+# (libsundials-dev depends on gfortran): three shared objects fewer at every
+# start. Where the compiler has no archive of one, it stays shared.
+foreach(runtime gfortran gomp quadmath)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=lib${runtime}.a
+                  OUTPUT_VARIABLE archive OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(IS_ABSOLUTE "${archive}" AND EXISTS "${archive}")
+    set_property(TARGET Ceres::ceres APPEND PROPERTY INTERFACE_LINK_LIBRARIES "${archive}")
+  else()
+    set_property(TARGET Ceres::ceres APPEND PROPERTY INTERFACE_LINK_LIBRARIES ${runtime})
+  endif()
+endforeach()
 
 # SUNDIALS ships its archives as targets of their own.
 if(TARGET SUNDIALS::cvodes_static AND TARGET SUNDIALS::nvecserial_static)
