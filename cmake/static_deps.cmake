@@ -59,12 +59,17 @@ set_property(TARGET SuiteSparse::CHOLMOD APPEND PROPERTY INTERFACE_LINK_LIBRARIE
 # first, so that exceptions keep gcc's unwinder, as with the shared glog.
 set_property(TARGET glog::glog APPEND PROPERTY INTERFACE_LINK_LIBRARIES gcc_s unwind)
 
-# LAPACK's archive is Fortran (libgfortran, which uses libquadmath);
-# SuiteSparse's use OpenMP (libgomp). Their archives come with GCC's
-# libgfortran-12-dev and libgcc-12-dev, which mrid's packages always bring
-# (libsundials-dev depends on gfortran): three shared objects fewer at every
-# start. Where the compiler has no archive of one, it stays shared.
-foreach(runtime gfortran gomp quadmath)
+# LAPACK's and BLAS's archives are Fortran (libgfortran, which uses
+# libquadmath); SuiteSparse's use OpenMP (libgomp). libgfortran's and
+# libgomp's archives come with GCC (libgfortran-12-dev, libgcc-12-dev),
+# which mrid's packages always bring (libsundials-dev depends on gfortran),
+# and the GCC Runtime Library Exception covers linking them in: two shared
+# objects fewer at every start. libquadmath stays shared: it is LGPL-2.1,
+# outside that exception. Where the compiler has no archive, a runtime stays
+# shared. They follow Ceres's own dependencies, which name LAPACK's and
+# SuiteSparse's archives by path (not through their targets), so on
+# Ceres's link interface, after them.
+foreach(runtime gfortran gomp)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=lib${runtime}.a
                   OUTPUT_VARIABLE archive OUTPUT_STRIP_TRAILING_WHITESPACE)
   if(IS_ABSOLUTE "${archive}" AND EXISTS "${archive}")
@@ -73,6 +78,7 @@ foreach(runtime gfortran gomp quadmath)
     set_property(TARGET Ceres::ceres APPEND PROPERTY INTERFACE_LINK_LIBRARIES ${runtime})
   endif()
 endforeach()
+set_property(TARGET Ceres::ceres APPEND PROPERTY INTERFACE_LINK_LIBRARIES quadmath)
 
 # SUNDIALS ships its archives as targets of their own.
 if(TARGET SUNDIALS::cvodes_static AND TARGET SUNDIALS::nvecserial_static)

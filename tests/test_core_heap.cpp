@@ -92,11 +92,11 @@ TEST_CASE("prepare_heap: large blocks from the heap, reused after free, advised 
   // trimmed the heap's top (128 KiB threshold) past a heap block.
   CHECK(mapping_of(static_cast<char*>(first) + kBlock - 1).name == "[heap]");
   // A batch worker (a fork) starts cutting on a 2 MiB page of its own: the
-  // next block from the top begins on a boundary.
+  // next block from the top begins just past a boundary (its header on it).
   mrid::start_worker_heap();
   void* worker = std::malloc(std::size_t{256} << 10);
   REQUIRE(worker);
-  CHECK(reinterpret_cast<std::uintptr_t>(worker) % (std::uintptr_t{2} << 20) == 0);
+  CHECK(reinterpret_cast<std::uintptr_t>(worker) % (std::uintptr_t{2} << 20) == 16);
   std::free(worker);
 #endif
 }

@@ -240,6 +240,18 @@ TEST_CASE("least squares with shared columns agrees with a QR of the whole matri
     // is ~1e-7 absolute.
     CHECK(ssr == Approx(reference_ssr).epsilon(1e-9));
   }
+  SECTION("an exact fit: the residual summed, not cancelled") {
+    const Eigen::VectorXd exact = X * truth;
+    const mrid::SharedColumnsLeastSquares noiseless(B, exact);
+    Eigen::VectorXd c;
+    const double ssr = noiseless.solve(Z, c);
+    // |F|² − 2cᵀg + cᵀGc would leave ~1e-16·|F|² ≈ 1e-8 of rounding, of
+    // either sign (a negative one clamped to 0); summed, the residual is c's
+    // own rounding, ~(1e-16·|F|)² ≈ 1e-23.
+    CHECK(ssr > 0.0);
+    CHECK(ssr < 1e-20 * exact.squaredNorm());
+    for (Eigen::Index i = 0; i < 5; ++i) CHECK(c[i] == Approx(truth[i]).epsilon(1e-8));
+  }
   SECTION("a zero column: rank deficient, the same residual") {
     Eigen::MatrixXd Z0 = Z;
     Z0.col(1).setZero();

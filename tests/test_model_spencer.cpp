@@ -223,9 +223,10 @@ TEST_CASE("explicit SDIRK sensitivities equal the automatic-differentiation ones
 
 TEST_CASE("a varying current's Jacobian on two threads is the one-thread Jacobian, bit for bit") {
   // Two threads hand the stage states from the one that solves them to the
-  // one that carries the columns, through a ring of 32 768 states: 6 s of
+  // one that carries the columns, through a ring of 4 096 states: 6 s of
   // fast reversals at 3 kHz at a sharp transition (A = 47 /mm, several
-  // SDIRK steps per sample) pass 5.4·10⁵ states through it, 16 times round.
+  // SDIRK steps per sample) pass 5.4·10⁵ states through it, 132 times round.
+  // (With one usable core the one-thread path runs twice: equal too.)
   Sine s = fast_reversals(3.7);
   const Eigen::Index reps = 6, n1 = s.x.size();
   Sine longer{Eigen::VectorXd(reps * n1), Eigen::VectorXd(reps * n1), s.dt};

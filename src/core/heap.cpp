@@ -31,18 +31,45 @@ constexpr std::size_t kHuge = std::size_t{2} << 20;
 void* volatile kept_below_boundary = nullptr;
 void* volatile kept_in_worker = nullptr;
 
-// The block at `at` was just cut from the heap's top and freed, so the top
-// starts at it again; what is cut from the top first is the stretch below the next
-// 2 MiB boundary, which cannot be a huge page (other allocations share its
-// 2 MiB). That stretch is kept allocated, never touched (it costs address
-// space, not memory), so the top starts on the boundary. The request's
-// chunk (8 bytes of header, 16-byte steps) ends exactly there: block and
-// boundary are both 16-byte aligned.
-void* skip_to_boundary(std::uintptr_t at) {
-  const auto boundary = (at + kHuge - 1) & ~(kHuge - 1);
-  const std::size_t gap = boundary - at;
-  if (gap < 64 || reinterpret_cast<std::uintptr_t>(sbrk(0)) <= boundary) return nullptr;
-  return std::malloc(gap - 16);
+// The heap's top chunk: from its header to the heap's end (sbrk(0)); its
+// size is mallinfo2's keepcost.
+struct Top {
+  std::uintptr_t header, end;
+};
+Top heap_top() {
+  const auto end = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  return {end - mallinfo2().keepcost, end};
+}
+
+// The top's whole 2 MiB pages, offered to transparent huge pages (advice
+// only: one fault per 2 MiB where the kernel's THP mode is `madvise` or
+// `always`, nothing changes where it is `never`).
+void advise_top() {
+  const Top top = heap_top();
+  const auto from = (top.header + kHuge - 1) & ~(kHuge - 1);
+  if (top.end > from) madvise(reinterpret_cast<void*>(from), top.end - from, MADV_HUGEPAGE);
+}
+
+// What is cut from the top first is the stretch below its next 2 MiB
+// boundary, which cannot be a huge page (other allocations share those
+// 2 MiB). That stretch is kept allocated and never touched (it costs
+// address space, not memory), so that the top starts on the boundary.
+// Requests below ~2 KiB may come from glibc's caches instead of the top,
+// so a shorter stretch is stretched to the boundary after; where the
+// filler did not come from the top after all, it is given back.
+void* skip_to_boundary() {
+  const Top top = heap_top();
+  auto boundary = (top.header + kHuge - 1) & ~(kHuge - 1);
+  if (boundary - top.header < 2048) boundary += kHuge;
+  if (boundary + kHuge > top.end) return nullptr;  // no whole huge page left to gain
+  // A chunk of boundary − header bytes (8 of header, 16-byte steps): the
+  // top then starts on the boundary.
+  void* filler = std::malloc(boundary - top.header - 16);
+  if (filler && reinterpret_cast<std::uintptr_t>(filler) != top.header + 16) {
+    std::free(filler);
+    return nullptr;
+  }
+  return filler;
 }
 }  // namespace
 #endif
@@ -74,29 +101,24 @@ void prepare_heap() {
   // evaluation, took the same time with it (5.9 s).
   mallopt(M_ARENA_MAX, 1);
   // A block larger than whatever the start-up left free in the heap makes
-  // glibc extend the heap now; the block's whole 2 MiB pages are advised
-  // and, freed, stay the heap's top, from which later allocations are cut.
+  // glibc extend the heap now; freed, it is the heap's top, from which later
+  // allocations are cut, and its whole 2 MiB pages are advised.
   void* block = std::malloc(wide ? kPad : kPad - (std::size_t{1} << 20));  // below the threshold
   if (!block) return;
-  const auto from = (reinterpret_cast<std::uintptr_t>(block) + kHuge - 1) & ~(kHuge - 1);
-  const auto top = reinterpret_cast<std::uintptr_t>(sbrk(0));
-  if (top > from) madvise(reinterpret_cast<void*>(from), top - from, MADV_HUGEPAGE);  // advice only
-  const auto at = reinterpret_cast<std::uintptr_t>(block);
   std::free(block);
+  advise_top();
   // The start-up's allocations share the first 2 MiB: up to 2 MiB in 4 KiB
   // faults were used first (185 of `mrid tables`' 300).
-  kept_below_boundary = skip_to_boundary(at);
+  kept_below_boundary = skip_to_boundary();
 #endif
 }
 
 void start_worker_heap() {
 #if defined(__GLIBC__) && !defined(MRID_HEAP_REPLACED)
-  // 256 KiB: larger than the freed blocks a parent leaves, so from the top.
-  void* probe = std::malloc(std::size_t{256} << 10);
-  if (!probe) return;
-  const auto at = reinterpret_cast<std::uintptr_t>(probe);
-  std::free(probe);
-  kept_in_worker = skip_to_boundary(at);
+  // Where the parent's heap grew past its advised part, that part is a
+  // mapping of its own, without the advice: advised here.
+  advise_top();
+  kept_in_worker = skip_to_boundary();
 #endif
 }
 

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -299,13 +300,21 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
   // The starts are taken in order until one fits well. A constant fit of a
   // varying current (only a start for the joint model) seldom does, so all
   // its starts are solved; it is made alone, so side by side on the cores.
+  // A start that fails is reported only where the loop would have reached it.
   std::vector<std::optional<Solved>> side_by_side(starts.size());
+  std::vector<std::exception_ptr> failed(starts.size());
   if (has_varying_current(run))
-    parallel_for(starts.size(), thread_count(o.threads, starts.size()),
-                 [&](std::size_t i) { side_by_side[i] = solve_run(family, path, starts[i], o); });
+    parallel_for(starts.size(), thread_count(o.threads, starts.size()), [&](std::size_t i) {
+      try {
+        side_by_side[i] = solve_run(family, path, starts[i], o);
+      } catch (...) {
+        failed[i] = std::current_exception();
+      }
+    });
   Solved best;
   bool have = false;
   for (std::size_t i = 0; i < starts.size(); ++i) {
+    if (failed[i]) std::rethrow_exception(failed[i]);
     Solved s = side_by_side[i] ? std::move(*side_by_side[i]) : solve_run(family, path, starts[i], o);
     if (!s.summary.IsSolutionUsable()) continue;
     if (!have || s.summary.final_cost < best.summary.final_cost) {

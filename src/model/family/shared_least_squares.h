@@ -14,9 +14,13 @@ namespace mrid {
 // a varying current a quarter of a white-noise fit: 780 trials on 9 000
 // samples.) The columns are scaled to unit norm before the small system is
 // solved, so its condition κ is that of their correlations, not of their
-// units. The normal equations square κ, and the residual sum of squares,
-// taken as |F|² − 2cᵀg + cᵀGc, carries an error of ~κ·1e-16·|F|²: ample for
-// ranking start values, which is all it is for.
+// units; the normal equations square it. The coefficients are start values
+// and the residual sum of squares ranks them, which ~κ²·1e-16 of relative
+// error leaves alone. Where the scaled system is rank deficient (a column
+// that is zero or a combination of others) the trial falls back to a QR of
+// the whole matrix, whose pivoting picks its basic solution, and where the
+// residual is so small next to |F|² that taking it as |F|² − 2cᵀg + cᵀGc
+// would cancel, it is summed directly.
 class SharedColumnsLeastSquares {
  public:
   SharedColumnsLeastSquares(Eigen::MatrixXd B, Eigen::VectorXd F)
@@ -38,12 +42,24 @@ class SharedColumnsLeastSquares {
     const Eigen::VectorXd scale =
         G.diagonal().unaryExpr([](double d) { return d > 0 ? 1.0 / std::sqrt(d) : 1.0; });
     const auto S = scale.asDiagonal();
-    const Eigen::MatrixXd scaled = S * G * S;
-    c = S * scaled.colPivHouseholderQr().solve(S * g);
-    return std::max(FtF_ - 2.0 * c.dot(g) + c.dot(G * c), 0.0);
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(S * G * S);
+    if (qr.rank() < p + q) return solve_whole(Z, c);
+    c = S * qr.solve(S * g);
+    const double ssr = FtF_ - 2.0 * c.dot(g) + c.dot(G * c);
+    return ssr > 1e-8 * FtF_ ? ssr : residual(Z, c);
   }
 
  private:
+  double solve_whole(const Eigen::MatrixXd& Z, Eigen::VectorXd& c) const {
+    Eigen::MatrixXd X(Z.rows(), Z.cols() + B_.cols());
+    X << Z, B_;
+    c = X.colPivHouseholderQr().solve(F_);
+    return (X * c - F_).squaredNorm();
+  }
+  double residual(const Eigen::MatrixXd& Z, const Eigen::VectorXd& c) const {
+    return (F_ - Z * c.head(Z.cols()) - B_ * c.tail(B_.cols())).squaredNorm();
+  }
+
   Eigen::MatrixXd B_;
   Eigen::VectorXd F_;
   Eigen::MatrixXd BtB_;

@@ -366,7 +366,11 @@ class StageStream {
   struct Abandoned {};
 
  private:
-  static constexpr std::size_t kCapacity = std::size_t{1} << 15, kMask = kCapacity - 1, kBatch = 256;
+  // 64 KiB of states (in the cores' L2 caches), 16 batches: a full ring
+  // holds only published batches, so the producer never waits on states it
+  // has not yet published.
+  static constexpr std::size_t kCapacity = std::size_t{1} << 12, kMask = kCapacity - 1, kBatch = 256;
+  static_assert(kCapacity % kBatch == 0 && (kBatch & (kBatch - 1)) == 0);
   void wait_for_room() {
     for (int spins = 0;; ++spins) {
       free_until_ = consumed_.load(std::memory_order_acquire) + kCapacity;
@@ -545,7 +549,9 @@ class SpencerFamily final : public Family {
           path, rate, [&](Eigen::Index k, double f) { F[k] = f; });
     }
     if (integration_.explicit_sensitivities && vt.columns() <= kMaxColumns) {
-      if (path.threads >= 2) return run_varying_sensitivities_pipelined(vt, c, path, rate, F, jacobian);
+      // Two threads that spin while they wait: only where two cores are ours.
+      if (std::min(path.threads, static_cast<int>(usable_cores())) >= 2)
+        return run_varying_sensitivities_pipelined(vt, c, path, rate, F, jacobian);
       return run_varying_sensitivities(vt, c, path, rate, F, jacobian, 0, vt.columns());
     }
     Jet th[kParams];
