@@ -527,7 +527,7 @@ class FamilyVaryingCost final : public ceres::CostFunction {
     SamplePath view = path_.view();
     view.threads = threads_;
     const Eigen::VectorXd& r = trial_.residuals(
-        parameters, parameter_block_sizes(), any, m.family->cheap_jacobian(), path_.force_n, columns,
+        parameters, parameter_block_sizes(), any, m.family->cheap_model_jacobian(), path_.force_n, columns,
         [&](double* force, double* J) { m.family->simulate_model(m, parameters[p][0], view, force, J); });
     Eigen::Map<Eigen::VectorXd>(residuals, n) = r;
     if (!r.allFinite()) return false;

@@ -111,6 +111,8 @@ class Family {
   // compute it with every trial point, which the solver evaluates first
   // without it and, once accepted, again with it.
   virtual bool cheap_jacobian() const { return false; }
+  // The same for simulate_model's Jacobian (a varying current's).
+  virtual bool cheap_model_jacobian() const { return cheap_jacobian(); }
 
   // How the family's gauge and identifiability are handled (README, report).
   virtual const std::string& gauge() const = 0;
