@@ -54,20 +54,26 @@ void advise_top() {
 // boundary, which cannot be a huge page (other allocations share those
 // 2 MiB). That stretch is kept allocated and never touched (it costs
 // address space, not memory), so that the top starts on the boundary.
-// Requests below ~2 KiB may come from glibc's caches instead of the top,
-// so a shorter stretch is stretched to the boundary after; where the
-// filler did not come from the top after all, it is given back.
+// glibc serves a request from its caches or bins before the top when a
+// free block fits (the start-up's are small; a batch parent's may be
+// megabytes), so a stretch under 64 KiB is taken to the boundary after
+// (3 % of start-ups; a test of this once met a 4.9 KiB stretch that a free
+// block served instead), and a filler that came from elsewhere is kept too
+// (a free block less for the rest to reuse) and the top tried again, a few
+// times.
 void* skip_to_boundary() {
-  const Top top = heap_top();
-  auto boundary = (top.header + kHuge - 1) & ~(kHuge - 1);
-  if (boundary - top.header < 2048) boundary += kHuge;
-  if (boundary + kHuge > top.end) return nullptr;  // no whole huge page left to gain
-  // A chunk of boundary − header bytes (8 of header, 16-byte steps): the
-  // top then starts on the boundary.
-  void* filler = std::malloc(boundary - top.header - 16);
-  if (filler && reinterpret_cast<std::uintptr_t>(filler) != top.header + 16) {
-    std::free(filler);
-    return nullptr;
+  void* filler = nullptr;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    const Top top = heap_top();
+    auto boundary = (top.header + kHuge - 1) & ~(kHuge - 1);
+    if (boundary - top.header < (std::size_t{64} << 10)) boundary += kHuge;
+    if (boundary + kHuge > top.end) return filler;  // no whole huge page left to gain
+    // A chunk of boundary − header bytes (8 of header, 16-byte steps): the
+    // top then starts on the boundary.
+    void* block = std::malloc(boundary - top.header - 16);
+    if (!block) return filler;
+    filler = block;
+    if (reinterpret_cast<std::uintptr_t>(block) == top.header + 16) return filler;
   }
   return filler;
 }
