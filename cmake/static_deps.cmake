@@ -4,7 +4,8 @@
 # doing anything: with these ~20 of them that was 5 of the ~5.5 ms
 # `mrid --version` took, the largest part of a quick command such as
 # `mrid tables` (~24 ms). Archives that are not position-independent
-# (libunwind.a) and libraries Debian ships only shared (METIS) stay shared. Included after find_package(Ceres) and SUNDIALS.
+# (libunwind.a) and libraries Debian ships only shared (METIS) stay shared.
+# Included after find_package(Ceres) and SUNDIALS.
 # The option itself is declared in CMakeLists.txt, before find_package(Ceres).
 set(MRID_SUNDIALS_LIBRARIES SUNDIALS::cvodes SUNDIALS::nvecserial)
 if(NOT MRID_STATIC_DEPS)

@@ -17,7 +17,6 @@
 #include <functional>
 #include <vector>
 
-#include "core/parallel.h"
 #include "model/family/family.h"
 #include "model/family/interval.h"
 #include "model/family/varying.h"
@@ -130,24 +129,25 @@ class StateSpaceFamily final : public Family {
         out[col] = d;
       }
     };
-    {
-      const VaryingTheta::Point point = at(c.u[0], c.du_deta[0]);
-      M::rest(th.data(), state.data());
+    // The new state (rest or stepped, with θ at `point`): its values, and
+    // its columns from the old state's.
+    const auto take_state = [&](const VaryingTheta::Point& point) {
       for (int i = 0; i < S; ++i) {
         value[i] = state[i].a;
         columns(point, state[i], &next[static_cast<std::size_t>(i * q)]);
       }
       ds.swap(next);
+    };
+    {
+      const VaryingTheta::Point point = at(c.u[0], c.du_deta[0]);
+      M::rest(th.data(), state.data());
+      take_state(point);
     }
     for (Eigen::Index k = 0; k < p.size; ++k) {
       if (k > 0) {
         const VaryingTheta::Point point = at(interval_mean(c.u, k), interval_mean(c.du_deta, k));
         M::step(th.data(), state.data(), Interval{p.step_s(k), p.x_mm[k - 1], p.x_mm[k], p.v_mm_s[k - 1], p.v_mm_s[k]});
-        for (int i = 0; i < S; ++i) {
-          value[i] = state[i].a;
-          columns(point, state[i], &next[static_cast<std::size_t>(i * q)]);
-        }
-        ds.swap(next);
+        take_state(point);
       }
       if (k < p.prelude) continue;
       const VaryingTheta::Point point = at(c.u[k], c.du_deta[k]);

@@ -218,15 +218,20 @@ struct Sensitive {
   double du[kParams] = {}, dz[kParams] = {};
 };
 
-// The stage's state (Newton in double) and the linearisation there that
-// its sensitivities need.
+// The stage's state (Newton in double; Y's u and z hold the guess).
 template <class S>
-Linearization solve_stage_state(const double* p, const Coefficients& c, const S& base, double v, double gh, S& Y) {
+void solve_state(const double* p, const Coefficients& c, const S& base, double v, double gh, S& Y) {
   double y[2] = {Y.u, Y.z};
   const double b[2] = {base.u, base.z};
   solve_stage(p, c, b, v, gh, y);
   Y.u = y[0];
   Y.z = y[1];
+}
+
+// The stage's state and the linearisation there that its sensitivities need.
+template <class S>
+Linearization solve_stage_state(const double* p, const Coefficients& c, const S& base, double v, double gh, S& Y) {
+  solve_state(p, c, base, v, gh, Y);
   return linearize(p, c, Y.u, Y.z, v);
 }
 
@@ -411,14 +416,9 @@ void sensitive_interval_q(const double* p, const VaryingStep& st, SensitiveQ& s,
                     switch (source) {
                       case StageSource::kSolve:
                         return sensitive_stage_q(p, c, st, base, v, gh, Y);
-                      case StageSource::kSolveAndSend: {
-                        double y[2] = {Y.u, Y.z};
-                        const double b[2] = {base.u, base.z};
-                        solve_stage(p, c, b, v, gh, y);
-                        Y.u = y[0];
-                        Y.z = y[1];
+                      case StageSource::kSolveAndSend:
+                        solve_state(p, c, base, v, gh, Y);
                         return stream->push(Y.u, Y.z);
-                      }
                       case StageSource::kReceive:
                         stream->pop(Y.u, Y.z);
                         return stage_columns_q(linearize(p, c, Y.u, Y.z, v), st, base, gh, Y);
@@ -648,11 +648,25 @@ struct Trial {
   std::vector<double> theta;
 };
 
-// The columns that do not depend on the shape (A, r): w, ∫w, x and 1.
-Eigen::MatrixXd shared_columns(const SamplePath& path, const RelativeMotion& motion) {
+// v·Iᵐ for m = 0 … count − 1 over the span (the current is read only where
+// count > 1: a constant-current path has none).
+Eigen::MatrixXd times_powers(const Eigen::VectorXd& v, const SamplePath& path, int count) {
+  Eigen::MatrixXd out(v.size(), count);
+  Eigen::ArrayXd power = Eigen::ArrayXd::Ones(v.size());
+  for (int m = 0; m < count; ++m) {
+    if (m > 0) power *= Eigen::Map<const Eigen::ArrayXd>(path.current_a + path.prelude, v.size());
+    out.col(m) = v.array() * power;
+  }
+  return out;
+}
+
+// The equation error's columns that do not depend on the shape (A, r):
+// c0's w·Iᵐ (`dc` of them; one, w, at a constant current), ∫w, x and 1.
+Eigen::MatrixXd shared_columns(const SamplePath& path, const RelativeMotion& motion, int dc) {
   const Eigen::Index n = path.outputs();
-  Eigen::MatrixXd B(n, 4);
-  B << motion.w, motion.u, Eigen::Map<const Eigen::VectorXd>(path.x_mm + path.prelude, n), Eigen::VectorXd::Ones(n);
+  Eigen::MatrixXd B(n, dc + 3);
+  B << times_powers(motion.w, path, dc), motion.u, Eigen::Map<const Eigen::VectorXd>(path.x_mm + path.prelude, n),
+      Eigen::VectorXd::Ones(n);
   return B;
 }
 
@@ -678,7 +692,7 @@ std::vector<std::vector<double>> SpencerFamily::start_candidates(const SamplePat
   for (std::size_t j = 0; j < multipliers.size(); ++j) {
     const double c1 = multipliers[j] * scale;
     const RelativeMotion motion = relative_motion(path, force, c1);
-    const SharedColumnsLeastSquares shared(shared_columns(path, motion), F);
+    const SharedColumnsLeastSquares shared(shared_columns(path, motion, 1), F);
     for (std::size_t i = 0; i < shapes.size(); ++i)
       trials[i * multipliers.size() + j] = equation_error(motion, shared, shapes[i][0], shapes[i][1], c1);
   }
@@ -698,32 +712,12 @@ struct ModelTrial {
   FamilyModel model;
 };
 
-// The columns that do not depend on the shape (A, r): c0's w·uᵐ, then
-// ∫w, x and 1.
-Eigen::MatrixXd varying_shared_columns(const SamplePath& path, const RelativeMotion& motion, int dc) {
-  const Eigen::Index n = path.outputs(), o = path.prelude;
-  const Eigen::Map<const Eigen::VectorXd> current(path.current_a + o, n);
-  Eigen::MatrixXd B(n, dc + 3);
-  Eigen::ArrayXd power = Eigen::ArrayXd::Ones(n);
-  for (int m = 0; m < dc; ++m, power *= current.array()) B.col(m) = motion.w.array() * power;
-  B.col(dc) = motion.u;
-  B.col(dc + 1) = Eigen::Map<const Eigen::VectorXd>(path.x_mm + o, n);
-  B.col(dc + 2).setOnes();
-  return B;
-}
-
 ModelTrial varying_equation_error(const FamilyModel& layout, const SamplePath& path,
                                   const RelativeMotion& motion, const SharedColumnsLeastSquares& shared,
                                   double A, double r, double c1) {
-  const Eigen::Index n = path.outputs(), o = path.prelude;
-  const Eigen::VectorXd z = z_along(motion.u, A, r);
   const int da = static_cast<int>(layout.coefficients[kAlpha].size()), dc = static_cast<int>(layout.coefficients[kC0].size());
-  Eigen::MatrixXd Z(n, da);
-  const Eigen::Map<const Eigen::VectorXd> current(path.current_a + o, n);
-  Eigen::ArrayXd power = Eigen::ArrayXd::Ones(n);
-  for (int m = 0; m < da; ++m, power *= current.array()) Z.col(m) = z.array() * power;
   Eigen::VectorXd c;
-  const double ssr = shared.solve(Z, c);
+  const double ssr = shared.solve(times_powers(z_along(motion.u, A, r), path, da), c);
   FamilyModel m = layout;
   for (auto& coefficients : m.coefficients) std::fill(coefficients.begin(), coefficients.end(), 0.0);
   m.coefficients[kA][0] = std::log(A);
@@ -777,7 +771,7 @@ std::vector<FamilyModel> SpencerFamily::model_start_candidates(const FamilyModel
     const double c1 = multipliers[i] * scale;
     const RelativeMotion motion = relative_motion(path, force, c1);
     const int dc = static_cast<int>(layout.coefficients[kC0].size());
-    const SharedColumnsLeastSquares shared(varying_shared_columns(path, motion, dc), F);
+    const SharedColumnsLeastSquares shared(shared_columns(path, motion, dc), F);
     std::optional<ModelTrial> best;
     for (const auto& shape : shapes) {
       ModelTrial t = varying_equation_error(layout, path, motion, shared, shape[0], shape[1], c1);
