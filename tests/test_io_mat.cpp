@@ -450,6 +450,20 @@ TEST_CASE("replacing an output keeps the previous file intact for its other name
     CHECK(mrid::testing::read_file(to) == "x\n");
     CHECK_FALSE(fs::exists(from));
   }
+  SECTION("put_in_place leaves the previous file at the staged name, and says so") {
+    const auto from = dir / ".staged";
+    mrid::testing::write_file(from, "newer\n");
+    bool previous_at_from = false;
+    CHECK_FALSE(mrid::put_in_place(from, target, previous_at_from));
+    CHECK(previous_at_from);
+    CHECK(mrid::testing::read_file(target) == "newer\n");
+    CHECK(mrid::testing::read_file(from) == "new\n");
+    const auto fresh = dir / "fresh.csv";
+    CHECK_FALSE(mrid::put_in_place(from, fresh, previous_at_from));
+    CHECK_FALSE(previous_at_from);
+    CHECK(mrid::testing::read_file(fresh) == "new\n");
+    CHECK_FALSE(fs::exists(from));
+  }
 }
 
 // Found by fuzz/fuzz_mat; they crash (or overrun buffers inside) Debian's

@@ -1,24 +1,47 @@
 // mrid command line.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <iostream>
+#include <iterator>
+#include <string_view>
 
 #include "cli/commands.h"
 #include "core/error.h"
 #include "core/heap.h"
+
+namespace {
+
+struct Command {
+  std::string_view name;
+  void (*add)(CLI::App&);
+};
+
+// In the order `mrid --help` lists them.
+constexpr Command kCommands[] = {
+    {"fit", mrid::cli::add_fit_command},         {"tables", mrid::cli::add_tables_command},
+    {"synth", mrid::cli::add_synth_command},     {"compare", mrid::cli::add_compare_command},
+    {"validate", mrid::cli::add_validate_command}, {"report", mrid::cli::add_report_command},
+    {"batch", mrid::cli::add_batch_command}};
+
+// Only the command named first gets its options built (building all seven
+// cost every start ~0.4 ms, a fiftieth of `mrid tables`); anything else
+// (--help, --version, a misspelt name) meets all of them, as CLI11 expects.
+void add_commands(CLI::App& app, std::string_view first_argument) {
+  const auto named = std::find_if(std::begin(kCommands), std::end(kCommands),
+                                  [&](const Command& c) { return c.name == first_argument; });
+  for (const Command& c : kCommands)
+    if (named == std::end(kCommands) || &c == named) c.add(app);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   mrid::prepare_heap();
   CLI::App app{"mrid — MR damper identification: bench traces to Bouc-Wen models and lookup tables"};
   app.set_version_flag("--version", std::string("mrid ") + MRID_VERSION);
   app.require_subcommand(1);
-  mrid::cli::add_fit_command(app);
-  mrid::cli::add_tables_command(app);
-  mrid::cli::add_synth_command(app);
-  mrid::cli::add_compare_command(app);
-  mrid::cli::add_validate_command(app);
-  mrid::cli::add_report_command(app);
-  mrid::cli::add_batch_command(app);
+  add_commands(app, argc > 1 ? argv[1] : "");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -21,15 +21,15 @@ std::filesystem::path temporary_path_for(const std::filesystem::path& target) {
   return target.parent_path() / name;
 }
 
-std::error_code replace_file(const std::filesystem::path& from, const std::filesystem::path& to) {
+std::error_code put_in_place(const std::filesystem::path& from, const std::filesystem::path& to,
+                             bool& previous_at_from) {
+  previous_at_from = false;
   struct stat existing {};
   // Only a regular file is exchanged: anything else (a folder in the way)
   // must reach rename, which refuses it with the error the user should see.
   if (::lstat(to.c_str(), &existing) == 0 && S_ISREG(existing.st_mode)) {
     if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_EXCHANGE) == 0) {
-      // `from` now names the previous file. Failing to delete it leaves a
-      // hidden leftover, not a wrong output, so it is not an error.
-      ::unlink(from.c_str());
+      previous_at_from = true;
       return {};
     }
     // EINVAL or ENOSYS: no exchange on this file system (or kernel); other
@@ -37,6 +37,15 @@ std::error_code replace_file(const std::filesystem::path& from, const std::files
   }
   std::error_code ec;
   std::filesystem::rename(from, to, ec);
+  return ec;
+}
+
+std::error_code replace_file(const std::filesystem::path& from, const std::filesystem::path& to) {
+  bool previous_at_from = false;
+  const std::error_code ec = put_in_place(from, to, previous_at_from);
+  // Failing to delete the previous file leaves a hidden leftover, not a
+  // wrong output, so it is not an error.
+  if (previous_at_from) ::unlink(from.c_str());
   return ec;
 }
 

@@ -27,6 +27,14 @@ std::filesystem::path temporary_path_for(const std::filesystem::path& target);
 // Returns the error of the step that failed.
 std::error_code replace_file(const std::filesystem::path& from, const std::filesystem::path& to);
 
+// replace_file without the deletion: where a previous file was swapped out,
+// it is left at `from` and `previous_at_from` set, for the caller to delete.
+// Deleting frees the file's cached pages (0.3-0.5 ms per MB on the machines
+// mrid is measured on), which a caller putting several files in place can do
+// in parallel, once all of them are in place.
+std::error_code put_in_place(const std::filesystem::path& from, const std::filesystem::path& to,
+                             bool& previous_at_from);
+
 // Calls `write(tmp_path)` and renames tmp_path onto `target`; on any exception
 // the temporary is removed and the exception propagates.
 void write_atomically(const std::filesystem::path& target,

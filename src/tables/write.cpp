@@ -1,5 +1,7 @@
 // Every output format of `mrid tables`, staged and then renamed into place.
+#include <exception>
 #include <functional>
+#include <latch>
 #include <random>
 #include <system_error>
 #include <unistd.h>
@@ -97,6 +99,38 @@ class StagedNames {
   bool all_moved_ = false;
 };
 
+// The forward grids' digits, which three files share: converted by the first
+// two jobs of the step that writes the files, which the files that use them
+// wait for (a parallel step of their own cost a thread's start and end:
+// 0.1-1.5 ms of `mrid tables`' ~20 here).
+class SharedDigits {
+ public:
+  explicit SharedDigits(const TableSet& t) : t_(t), digits_(table_text::axis_digits(t)) {}
+  static constexpr std::size_t kJobs = 2;
+  // Job 0 or 1; never throws, so that the files waiting are always released.
+  void convert(std::size_t job) noexcept {
+    const bool acc = job == 0;
+    try {
+      (acc ? digits_.force_accel : digits_.force_decel) = table_text::grid_digits(acc ? t_.force_accel_n : t_.force_decel_n);
+    } catch (...) {
+      error_[job] = std::current_exception();
+    }
+    ready_.count_down();
+  }
+  const table_text::TableDigits& get() {
+    ready_.wait();
+    for (const std::exception_ptr& e : error_)
+      if (e) std::rethrow_exception(e);
+    return digits_;
+  }
+
+ private:
+  const TableSet& t_;
+  table_text::TableDigits digits_;
+  std::latch ready_{kJobs};
+  std::exception_ptr error_[kJobs];
+};
+
 }  // namespace
 
 std::vector<std::string> table_file_names() {
@@ -143,37 +177,43 @@ void write_tables(const std::filesystem::path& dir, const TableSet& t, const Tab
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir.string() + ": cannot create the output folder: " + ec.message());
   StagedNames staging(dir);
-  // The forward grids' digits, which three files share; then every file in
-  // one parallel step, the longest first so that the short ones fill in
-  // around them.
-  table_text::TableDigits digits = table_text::axis_digits(t);
-  parallel_for(2, thread_count(0, 2), [&](std::size_t k) {
-    const bool acc = k == 0;
-    (acc ? digits.force_accel : digits.force_decel) = table_text::grid_digits(acc ? t.force_accel_n : t.force_decel_n);
-  });
-  const auto text = [&](std::function<void(TextSink&)> compose) {
-    return [compose = std::move(compose)](const std::filesystem::path& file) {
-      write_streamed_atomically(file, compose);
+  SharedDigits digits(t);
+  const auto text = [&](std::function<void(TextSink&, const table_text::TableDigits&)> compose) {
+    return [&digits, compose = std::move(compose)](const std::filesystem::path& file) {
+      write_streamed_atomically(file, [&](TextSink& o) { compose(o, digits.get()); });
     };
   };
+  // The longest first, so that the short ones fill in around them.
   const std::vector<std::pair<std::string, std::function<void(const std::filesystem::path&)>>> files = {
-      {"mrid_tables.h", text([&](TextSink& o) { table_text::c_header(o, t, digits); })},
-      {"tables.json", text([&](TextSink& o) { table_text::tables_json(o, t, digits, tables_json_meta(t, p)); })},
+      {"mrid_tables.h", text([&](TextSink& o, const auto& d) { table_text::c_header(o, t, d); })},
+      {"tables.json", text([&](TextSink& o, const auto& d) { table_text::tables_json(o, t, d, tables_json_meta(t, p)); })},
       {"DataLookup.mat", [&](const std::filesystem::path& file) { write_mat(file, data_lookup(t)); }},
-      {"force_accel.csv", text([&](TextSink& o) { table_text::forward_csv(o, t, digits, true); })},
-      {"force_decel.csv", text([&](TextSink& o) { table_text::forward_csv(o, t, digits, false); })},
+      {"force_accel.csv", text([&](TextSink& o, const auto& d) { table_text::forward_csv(o, t, d, true); })},
+      {"force_decel.csv", text([&](TextSink& o, const auto& d) { table_text::forward_csv(o, t, d, false); })},
       {"CurrentLookup.mat", [&](const std::filesystem::path& file) { write_mat(file, current_lookup(t)); }},
-      {"current_accel.csv", text([&](TextSink& o) { table_text::inverse_csv(o, t, digits, true); })},
-      {"current_decel.csv", text([&](TextSink& o) { table_text::inverse_csv(o, t, digits, false); })}};
-  parallel_for(files.size(), thread_count(0, files.size()),
-               [&](std::size_t k) { files[k].second(staging.staged(files[k].first)); });
-  // Everything is complete: each rename is atomic, so every file is either the
-  // previous version or the new one, never partial.
-  for (const std::string& name : table_file_names()) {
-    ec = replace_file(staging.staged(name), dir / name);
+      {"current_accel.csv", text([&](TextSink& o, const auto& d) { table_text::inverse_csv(o, t, d, true); })},
+      {"current_decel.csv", text([&](TextSink& o, const auto& d) { table_text::inverse_csv(o, t, d, false); })}};
+  const std::size_t jobs = SharedDigits::kJobs + files.size();
+  parallel_for(jobs, thread_count(0, jobs), [&](std::size_t k) {
+    if (k < SharedDigits::kJobs) return digits.convert(k);
+    const auto& [name, write] = files[k - SharedDigits::kJobs];
+    write(staging.staged(name));
+  });
+  // Everything is complete: each step is atomic, so every file is either the
+  // previous version or the new one, never partial. The previous versions
+  // are deleted once all are in place, in parallel.
+  std::vector<std::filesystem::path> previous;
+  for (const auto& file : files) {
+    const std::string& name = file.first;
+    bool previous_at_staged = false;
+    ec = put_in_place(staging.staged(name), dir / name, previous_at_staged);
     if (ec) throw Error((dir / name).string() + ": cannot move the new table into place: " + ec.message());
+    if (previous_at_staged) previous.push_back(staging.staged(name));
   }
   staging.all_moved();
+  // Failing to delete one leaves a hidden leftover, not a wrong output.
+  parallel_for(previous.size(), thread_count(0, previous.size()),
+               [&](std::size_t k) { ::unlink(previous[k].c_str()); });
 }
 
 }  // namespace mrid
