@@ -113,6 +113,32 @@ TEST_CASE("steady-state loop is periodic and saturates at z_sat on a long stroke
   CHECK(loop.force_n[0] == Approx(p.c0 * v_peak + p.alpha * loop.z[0] + p.f0).margin(1e-9));
 }
 
+// The uniform phase grid is built only where a shape with n ≠ 2 needs it:
+// a general-n shape must get it, alone or among n = 2 shapes.
+TEST_CASE("branch states of a general-n shape follow its steady loop, alone or with n = 2 shapes") {
+  const Stroke stroke;
+  const double peak = stroke.peak_velocity_mm_s();
+  const std::vector<double> v = {-0.9 * peak, -10.0, 0.0, 35.0, 0.99 * peak};
+  HysteresisShape general = kThesisShape;
+  general.n = 1.5;
+  const BranchStates alone = steady_branch_states(general, stroke, v);
+  BoucWenParams p{general.gamma, general.beta, general.A, 0, 0, 1, 0, general.n};
+  const SteadyLoop loop = steady_state_loop(p, stroke, 200000);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const auto kd = static_cast<Eigen::Index>(std::lround(std::acos(v[i] / peak) / (2 * M_PI) * 200000)) % 200000;
+    // As for n = 2 below: one loop sample apart, |Δz| ≤ A·|Δx| ≈ 4e-3.
+    CHECK(alone.z_decel[i] == Approx(loop.z[kd]).margin(5e-3));
+  }
+  const std::vector<BranchStates> mixed = steady_branch_states({kThesisShape, general}, stroke, v);
+  const BranchStates two = steady_branch_states(kThesisShape, stroke, v);
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    CHECK(mixed[0].z_decel[i] == two.z_decel[i]);
+    CHECK(mixed[0].z_accel[i] == two.z_accel[i]);
+    CHECK(mixed[1].z_decel[i] == alone.z_decel[i]);
+    CHECK(mixed[1].z_accel[i] == alone.z_accel[i]);
+  }
+}
+
 TEST_CASE("branch states match the steady loop at the same phase") {
   const Stroke stroke;
   const double peak = stroke.peak_velocity_mm_s();

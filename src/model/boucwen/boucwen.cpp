@@ -140,8 +140,11 @@ Eigen::VectorXd x_at(const Stroke& stroke, const std::vector<double>& phases) {
                                                              static_cast<Eigen::Index>(phases.size())));
 }
 
+// `uniform`: whether a shape with n ≠ 2 will use the uniform grid (sorting
+// and placing its 8 000 points was ~0.7 of the 3.2 ms the thesis model's
+// tables took to build).
 BranchGrid branch_grid(const Stroke& stroke, const std::vector<double>& velocities,
-                       int max_steps_per_cycle) {
+                       int max_steps_per_cycle, bool uniform) {
   const double peak = stroke.peak_velocity_mm_s();
   BranchGrid g;
   g.targets.reserve(2 * velocities.size());
@@ -155,10 +158,11 @@ BranchGrid branch_grid(const Stroke& stroke, const std::vector<double>& velociti
   g.exact_phases = sorted_unique(fixed);
   g.exact_x = x_at(stroke, g.exact_phases);
   g.turning_x = x_at(stroke, {0.0, 0.5 * M_PI, 1.5 * M_PI, kTwoPi});
+  g.dx_max = stroke.amplitude_mm * kTwoPi / max_steps_per_cycle;
+  if (!uniform) return g;
   for (int k = 0; k <= max_steps_per_cycle; ++k) fixed.push_back(kTwoPi * k / max_steps_per_cycle);
   g.phases = sorted_unique(std::move(fixed));
   g.x = x_at(stroke, g.phases);
-  g.dx_max = stroke.amplitude_mm * kTwoPi / max_steps_per_cycle;
   return g;
 }
 
@@ -193,14 +197,15 @@ BranchStates branch_states_on(const BranchGrid& g, const HysteresisShape& s,
 BranchStates steady_branch_states(const HysteresisShape& s, const Stroke& stroke,
                                   const std::vector<double>& velocities,
                                   int max_steps_per_cycle) {
-  return branch_states_on(branch_grid(stroke, velocities, max_steps_per_cycle), s, velocities);
+  return branch_states_on(branch_grid(stroke, velocities, max_steps_per_cycle, !is_two(s.n)), s, velocities);
 }
 
 std::vector<BranchStates> steady_branch_states(const std::vector<HysteresisShape>& shapes,
                                                const Stroke& stroke,
                                                const std::vector<double>& velocities,
                                                int max_steps_per_cycle) {
-  const BranchGrid g = branch_grid(stroke, velocities, max_steps_per_cycle);
+  const bool uniform = std::any_of(shapes.begin(), shapes.end(), [](const HysteresisShape& s) { return !is_two(s.n); });
+  const BranchGrid g = branch_grid(stroke, velocities, max_steps_per_cycle, uniform);
   std::vector<BranchStates> out(shapes.size());
   parallel_for(shapes.size(), thread_count(0, shapes.size()),
                [&](std::size_t i) { out[i] = branch_states_on(g, shapes[i], velocities); });
