@@ -115,3 +115,68 @@ TEST_CASE("solve_holding_bounds: whole blocks on their bounds are held and relea
   CHECK(y == Approx(-2.0).epsilon(1e-6));
   CHECK_FALSE(problem.IsParameterBlockConstant(&x));
 }
+
+// The head pre-fit's judge (fit/head_prefit.h), fed the iteration summaries
+// a solver would report.
+#include "fit/head_prefit.h"
+
+namespace {
+
+ceres::IterationSummary step(int iteration, double cost, bool accepted) {
+  ceres::IterationSummary s;
+  s.iteration = iteration;
+  s.cost = cost;
+  s.step_is_successful = accepted;
+  return s;
+}
+
+// Feeds `costs` (accepted steps, after iteration 0 at 100) and returns what
+// the judge answered at each.
+std::vector<ceres::CallbackReturnType> judge(ClosingAGap& g, const std::vector<std::pair<double, bool>>& steps) {
+  std::vector<ceres::CallbackReturnType> out{g(step(0, 100.0, false))};
+  int k = 0;
+  for (const auto& [cost, accepted] : steps) out.push_back(g(step(++k, cost, accepted)));
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("a head pre-fit that has not lowered the cost by a tenth after 8 iterations is abandoned") {
+  constexpr auto kGoOn = ceres::SOLVER_CONTINUE;
+  SECTION("1.5 % lower after 8: stopped at the 8th, abandoned") {
+    ClosingAGap g;
+    const auto answers = judge(g, {{101, false}, {100.5, false}, {99.0, true}, {98.9, true}, {98.8, true},
+                                   {98.7, true}, {98.6, true}, {98.5, true}});
+    for (std::size_t k = 0; k + 1 < answers.size(); ++k) CHECK(answers[k] == kGoOn);
+    CHECK(answers.back() == ceres::SOLVER_TERMINATE_SUCCESSFULLY);
+    CHECK(g.abandoned());
+  }
+  SECTION("a tenth lower after 8, though the first five were rejected: it goes on, never asked again") {
+    ClosingAGap g;
+    const auto answers = judge(g, {{500, false}, {400, false}, {300, false}, {200, false}, {150, false},
+                                   {95, true}, {92, true}, {89.9, true}, {89, true}, {50, true}});
+    for (auto a : answers) CHECK(a == kGoOn);
+    CHECK_FALSE(g.abandoned());
+  }
+  SECTION("a rejected trial's low cost is not progress") {
+    ClosingAGap g;
+    const auto answers = judge(g, {{99, true}, {99, true}, {99, true}, {99, true}, {99, true}, {99, true},
+                                   {99, true}, {10, false}});
+    CHECK(answers.back() == ceres::SOLVER_TERMINATE_SUCCESSFULLY);
+    CHECK(g.abandoned());
+  }
+  SECTION("iterations count over solves: a second solve's iteration 0 is the point it starts from") {
+    ClosingAGap g;
+    auto answers = judge(g, {{95, true}, {94, true}, {93, true}});
+    answers.push_back(g(step(0, 93.0, false)));  // solve_holding_bounds solves again
+    for (int k = 1; k <= 4; ++k) answers.push_back(g(step(k, 93.0 - 0.5 * k, true)));
+    REQUIRE(answers.size() == 9);  // the 9th call: iteration 8 overall, the cost 91 of 100
+    CHECK(answers.back() == ceres::SOLVER_TERMINATE_SUCCESSFULLY);
+    CHECK(g.abandoned());
+  }
+  SECTION("a pre-fit that converges within 8 iterations is never judged") {
+    ClosingAGap g;
+    for (auto a : judge(g, {{99.9, true}, {99.8, true}})) CHECK(a == kGoOn);
+    CHECK_FALSE(g.abandoned());
+  }
+}

@@ -232,7 +232,9 @@ TEST_CASE("a synthetic white-noise test of the Spencer model: eta, parameters an
   testing::TempDir dir;
   WhiteNoiseOptions wn;
   wn.duration_s = 12.0;  // shorter than the issue's 20 s so the sanitized suite stays quick
-  wn.fit_until_s = 6.0;
+  // Over twice the 3 s head that the joint fit is first fitted on
+  // (family_fit.cpp: fitted_on_heads), so that path is the one tested.
+  wn.fit_until_s = 7.0;
   const WhiteNoiseFit r = fit_white_noise("spencer", wn, dir);
   const FamilyFitSummary& s = *r.record.family;
   CHECK(s.joint.converged);

@@ -17,6 +17,7 @@
 #include "core/parallel.h"
 #include "fit/bounded_solve.h"
 #include "fit/brief_table.h"
+#include "fit/head_prefit.h"
 #include "fit/numeric_util.h"
 #include "fit/residual.h"
 #include "model/boucwen/family.h"
@@ -634,10 +635,14 @@ void describe_joint_uncertainty(FamilyJointFit& j, const Eigen::MatrixXd& C, con
   }
 }
 
-}  // namespace
+// What a pre-fit changes in the joint fit beyond FamilyFitOptions.
+struct JointSolve {
+  ceres::IterationCallback* callback = nullptr;
+  bool uncertainty = true;  // the covariance, standard errors and correlations
+};
 
-FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
-                                const FamilyFitOptions& o, double start_eta) {
+FamilyJointFit fit_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
+                         const FamilyFitOptions& o, double start_eta, const JointSolve& solve) {
   const auto t0 = std::chrono::steady_clock::now();
   const Family& family = *start.family;
   std::vector<RunPath> paths;
@@ -682,13 +687,15 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
       bound_entry(problem, &eta, 1, 0, {kMinEta, kMaxEta}, bounded);
     }
   }
-  BoundedSolve solved = solve_holding_bounds(problem, solver_options(o.max_iterations, threads, o.function_tolerance), bounded);
+  ceres::Solver::Options so = solver_options(o.max_iterations, threads, o.function_tolerance);
+  if (solve.callback) so.callbacks.push_back(solve.callback);
+  BoundedSolve solved = solve_holding_bounds(problem, so, bounded);
   const ceres::Solver::Summary& summary = solved.summary;
   j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
   j.termination = summary.message;
   j.iterations = solved.iterations;
   j.eta_per_s = eta;
-  if (varying) {
+  if (varying && solve.uncertainty) {
     // η held fixed has no variance: its column is left out of the covariance.
     // Each level once, ascending, however many runs visit it.
     describe_joint_uncertainty(j, joint_covariance(problem, j.eta_fixed ? blocks : with_eta),
@@ -699,6 +706,13 @@ FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const F
   j.rmse_n = std::sqrt(2.0 * summary.final_cost / static_cast<double>(total));
   j.seconds = seconds_since(t0);
   return j;
+}
+
+}  // namespace
+
+FamilyJointFit fit_family_joint(const std::vector<ConditionedRun>& runs, const FamilyModel& start,
+                                const FamilyFitOptions& o, double start_eta) {
+  return fit_joint(runs, start, o, start_eta, {});
 }
 
 namespace {
@@ -794,6 +808,38 @@ FamilyModel best_varying_start(const std::vector<ConditionedRun>& runs, const Fa
   return candidates[best];
 }
 
+// The joint fit's start on a long varying-current record can be rough
+// (Spencer on 12.3 s of white noise: a cost 80 times the optimum's), and
+// most iterations then go to closing that gap, each a simulation of the whole
+// record. They are made on the record's first seconds instead, to a looser
+// tolerance, and the whole record takes the last few from there (23
+// iterations → 24 on 3 s and 4 on 12.3 s); a start already near its
+// optimum is fitted as before (ClosingAGap).
+constexpr double kHeadSeconds = 3.0, kHeadFunctionTolerance = 1e-6;
+
+struct JointStart {
+  FamilyModel model;
+  double eta;
+};
+
+JointStart fitted_on_heads(const std::vector<ConditionedRun>& runs, JointStart start, const FamilyFitOptions& o) {
+  std::vector<ConditionedRun> heads = runs;
+  bool shortened = false;
+  for (ConditionedRun& r : heads) {
+    const auto head = static_cast<Eigen::Index>(kHeadSeconds * r.sample_rate_hz);
+    if (!has_varying_current(r) || r.span.count < 2 * head) continue;
+    r.span.count = head;
+    shortened = true;
+  }
+  if (!shortened) return start;
+  FamilyFitOptions ho = o;
+  ho.function_tolerance = std::max(o.function_tolerance, kHeadFunctionTolerance);
+  ClosingAGap progress;
+  const FamilyJointFit fit = fit_joint(heads, start.model, ho, start.eta, {&progress, false});
+  if (progress.abandoned() || !std::isfinite(fit.rmse_n)) return start;
+  return {fit.model, fit.eta_per_s};
+}
+
 }  // namespace
 
 FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<ConditionedRun>& runs,
@@ -817,7 +863,8 @@ FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<Co
   const std::vector<int> degrees = joint_degrees(family, o, current_levels(runs));
   if (nested_joint && family.nested()) {
     const FamilyModel embedded = embed_model(family, *nested_joint, current_levels(runs), degrees);
-    return fit_family_joint(runs, best_varying_start(runs, embedded, o, nested_eta), o, nested_eta);
+    const JointStart start = fitted_on_heads(runs, {best_varying_start(runs, embedded, o, nested_eta), nested_eta}, o);
+    return fit_family_joint(runs, start.model, o, start.eta);
   }
   std::vector<FamilyRunFit> start_fits = fits;
   const std::vector<ConditionedRun> varying = select_runs(runs, true);
