@@ -165,14 +165,16 @@ TEST_CASE("a head pre-fit that has not lowered the cost by a tenth after 8 itera
     CHECK(answers.back() == ceres::SOLVER_TERMINATE_SUCCESSFULLY);
     CHECK(g.abandoned());
   }
-  SECTION("iterations count over solves: a second solve's iteration 0 is the point it starts from") {
+  SECTION("iterations count over solves, each solve's iteration 0 left out; once abandoned, every call stops") {
     ClosingAGap g;
     auto answers = judge(g, {{95, true}, {94, true}, {93, true}});
     answers.push_back(g(step(0, 93.0, false)));  // solve_holding_bounds solves again
-    for (int k = 1; k <= 4; ++k) answers.push_back(g(step(k, 93.0 - 0.5 * k, true)));
-    REQUIRE(answers.size() == 9);  // the 9th call: iteration 8 overall, the cost 91 of 100
+    for (int k = 1; k <= 5; ++k) answers.push_back(g(step(k, 93.0 - 0.2 * k, true)));
+    REQUIRE(answers.size() == 10);  // the last: the 8th step overall, the cost 92 of 100
+    for (std::size_t k = 0; k + 1 < answers.size(); ++k) CHECK(answers[k] == kGoOn);
     CHECK(answers.back() == ceres::SOLVER_TERMINATE_SUCCESSFULLY);
     CHECK(g.abandoned());
+    CHECK(g(step(0, 92.0, false)) == ceres::SOLVER_TERMINATE_SUCCESSFULLY);  // a solve after the stop
   }
   SECTION("a pre-fit that converges within 8 iterations is never judged") {
     ClosingAGap g;

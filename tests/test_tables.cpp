@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <random>
 #include <sstream>
 #include <vector>
@@ -323,20 +324,33 @@ TEST_CASE("write_tables: MATLAB layout, tables.json round trip, CSV, C header") 
 }
 
 // The new files wait under hidden names in the output folder until all are
-// written; one that cannot be put in place must name itself and leave none
-// of those names behind.
-TEST_CASE("write_tables: a table that cannot be put in place is named, and nothing staged is left") {
+// written; one that cannot be put in place must name itself, put back the
+// previous versions of those put in place before it, and leave none of the
+// hidden names behind.
+TEST_CASE("write_tables: a table that cannot be put in place is named, and the previous tables stay") {
   const CurrentModel m = truth_model();
   const TableSet t = build_tables(m, kBench, {});
   const fs::path dir = fresh_dir("blocked");
   const TableProvenance p = bench_provenance(m);
   write_tables(dir, t, p);
-  fs::remove(dir / "mrid_tables.h");  // the last one put in place
-  fs::create_directories(dir / "mrid_tables.h" / "occupied");
-  CHECK_THROWS_WITH(write_tables(dir, t, p),
-                    Catch::Contains((dir / "mrid_tables.h").string()) && Catch::Contains("cannot move"));
-  for (const auto& e : fs::directory_iterator(dir)) CHECK(e.path().filename().string().rfind(".", 0) != 0);
-  CHECK(fs::is_directory(dir / "mrid_tables.h" / "occupied"));
+  std::map<std::string, std::string> before;
+  for (const std::string& name : table_file_names()) before[name] = read_text(dir / name);
+  TableSet changed = t;
+  changed.force_accel_n.values[0] += 1.0;  // every file but the inverse CSVs differs
+  changed.current_decel_a.values[0] = 0.5;
+  for (const char* blocked : {"current_decel.csv", "mrid_tables.h"}) {
+    INFO(blocked << " blocked (put in place last, first)");
+    fs::remove(dir / blocked);
+    fs::create_directories(dir / blocked / "occupied");
+    CHECK_THROWS_WITH(write_tables(dir, changed, p),
+                      Catch::Contains((dir / blocked).string()) && Catch::Contains("cannot move"));
+    for (const auto& e : fs::directory_iterator(dir)) CHECK(e.path().filename().string().rfind(".", 0) != 0);
+    CHECK(fs::is_directory(dir / blocked / "occupied"));
+    for (const std::string& name : table_file_names())
+      if (name != blocked) CHECK(read_text(dir / name) == before[name]);
+    fs::remove_all(dir / blocked);
+    std::ofstream(dir / blocked, std::ios::binary) << before[blocked];
+  }
   CHECK(load_table_set(dir).velocity_mm_s.size() == 196);
 }
 

@@ -232,9 +232,11 @@ TEST_CASE("a synthetic white-noise test of the Spencer model: eta, parameters an
   testing::TempDir dir;
   WhiteNoiseOptions wn;
   wn.duration_s = 12.0;  // shorter than the issue's 20 s so the sanitized suite stays quick
-  // Over twice the 3 s head that the joint fit is first fitted on
-  // (family_fit.cpp: fitted_on_heads), so that path is the one tested.
-  wn.fit_until_s = 7.0;
+  // Fitted directly (6 s, less than twice the 3 s head once the filter's
+  // edges are cut) and first on its head (7 s; family_fit.cpp:
+  // fitted_on_heads).
+  wn.fit_until_s = GENERATE(6.0, 7.0);
+  INFO("fitted on the first " << wn.fit_until_s << " s");
   const WhiteNoiseFit r = fit_white_noise("spencer", wn, dir);
   const FamilyFitSummary& s = *r.record.family;
   CHECK(s.joint.converged);

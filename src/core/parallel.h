@@ -28,7 +28,9 @@ inline int thread_count(int requested, std::size_t jobs) {
   return static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(n, jobs)));
 }
 
-// Runs body(i) for i in [0, count) on `threads` threads; rethrows the first error.
+// Runs body(i) for i in [0, count) on `threads` threads, handing the indices
+// out in increasing order (a job may wait for an earlier one: it has
+// started); rethrows the first error.
 template <typename F>
 void parallel_for(std::size_t count, int threads, F body) {
   std::atomic<std::size_t> next{0};

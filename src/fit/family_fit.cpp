@@ -811,15 +811,20 @@ FamilyModel best_varying_start(const std::vector<ConditionedRun>& runs, const Fa
 // The joint fit's start on a long varying-current record can be rough
 // (Spencer on 12.3 s of white noise: a cost 80 times the optimum's), and
 // most iterations then go to closing that gap, each a simulation of the whole
-// record. They are made on the record's first seconds instead, to a looser
-// tolerance, and the whole record takes the last few from there (23
-// iterations → 24 on 3 s and 4 on 12.3 s); a start already near its
-// optimum is fitted as before (ClosingAGap).
+// record. They are made on the varying runs' first seconds instead (constant
+// runs stay whole), to a looser tolerance, and the whole record takes the
+// last few from there (23 iterations → 24 on 3 s and 4 on 12.3 s). A head
+// fit that is not closing a gap is abandoned (ClosingAGap), and one whose
+// model fits the whole record worse than the start (a head that misses
+// current levels the record visits) is not used: the record is then fitted
+// from the start, as without a head.
 constexpr double kHeadSeconds = 3.0, kHeadFunctionTolerance = 1e-6;
 
 struct JointStart {
   FamilyModel model;
   double eta;
+  int head_iterations = 0;  // spent on the head, reported with the joint fit's
+  double head_seconds = 0.0;
 };
 
 JointStart fitted_on_heads(const std::vector<ConditionedRun>& runs, JointStart start, const FamilyFitOptions& o) {
@@ -836,8 +841,21 @@ JointStart fitted_on_heads(const std::vector<ConditionedRun>& runs, JointStart s
   ho.function_tolerance = std::max(o.function_tolerance, kHeadFunctionTolerance);
   ClosingAGap progress;
   const FamilyJointFit fit = fit_joint(heads, start.model, ho, start.eta, {&progress, false});
+  start.head_iterations = fit.iterations;
+  start.head_seconds = fit.seconds;
   if (progress.abandoned() || !std::isfinite(fit.rmse_n)) return start;
-  return {fit.model, fit.eta_per_s};
+  std::vector<RunPath> paths;
+  for (const auto& r : runs) paths.push_back(make_run_path(r, o.prelude_cycles));
+  const std::vector<double> I = currents_of(runs);
+  const double start_eta = o.current_lag_hz ? 2.0 * M_PI * *o.current_lag_hz : start.eta;
+  double ssr[2];
+  parallel_for(2, thread_count(o.threads, 2), [&](std::size_t k) {
+    ssr[k] = k == 0 ? model_ssr(start.model, start_eta, paths, I) : model_ssr(fit.model, fit.eta_per_s, paths, I);
+  });
+  if (!(ssr[1] < ssr[0])) return start;
+  start.model = fit.model;
+  start.eta = fit.eta_per_s;
+  return start;
 }
 
 }  // namespace
@@ -864,7 +882,10 @@ FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<Co
   if (nested_joint && family.nested()) {
     const FamilyModel embedded = embed_model(family, *nested_joint, current_levels(runs), degrees);
     const JointStart start = fitted_on_heads(runs, {best_varying_start(runs, embedded, o, nested_eta), nested_eta}, o);
-    return fit_family_joint(runs, start.model, o, start.eta);
+    FamilyJointFit joint = fit_family_joint(runs, start.model, o, start.eta);
+    joint.iterations += start.head_iterations;
+    joint.seconds += start.head_seconds;
+    return joint;
   }
   std::vector<FamilyRunFit> start_fits = fits;
   const std::vector<ConditionedRun> varying = select_runs(runs, true);

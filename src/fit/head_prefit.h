@@ -5,7 +5,8 @@
 // as without it): a pre-fit that has not lowered the cost by a tenth after
 // 8 iterations (the first few are often rejected steps, from Ceres's wide
 // initial trust region) is stopped and marked abandoned, and the caller
-// fits the whole record from the start instead, as without a pre-fit.
+// fits the whole record from the start instead, as without a pre-fit. A
+// pre-fit that ends within 8 iterations is not judged here.
 #pragma once
 #include <ceres/iteration_callback.h>
 
@@ -17,12 +18,19 @@ class ClosingAGap final : public ceres::IterationCallback {
   static constexpr double kMinimumDecrease = 0.1;
 
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    // Once abandoned, every later solve (solve_holding_bounds may solve
+    // again after a stop) stops at once.
+    if (abandoned_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     // A rejected step reports its trial's cost: only accepted points count.
-    // Iterations are counted over every solve (solve_holding_bounds may
-    // solve again, from iteration 0).
     if (s.iteration == 0 || s.step_is_successful) cost_ = s.cost;
-    if (calls_++ == 0) start_cost_ = s.cost;
-    if (calls_ != kTrialIterations + 1 || cost_ <= (1.0 - kMinimumDecrease) * start_cost_)
+    if (!started_) {
+      started_ = true;
+      start_cost_ = s.cost;
+    }
+    // Iterations are counted over every solve, each solve's iteration 0 (its
+    // starting point, no step) left out.
+    if (s.iteration == 0 || ++iterations_ != kTrialIterations ||
+        cost_ <= (1.0 - kMinimumDecrease) * start_cost_)
       return ceres::SOLVER_CONTINUE;
     abandoned_ = true;
     return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
@@ -30,9 +38,9 @@ class ClosingAGap final : public ceres::IterationCallback {
   bool abandoned() const { return abandoned_; }
 
  private:
-  int calls_ = 0;
+  int iterations_ = 0;
   double start_cost_ = 0.0, cost_ = 0.0;
-  bool abandoned_ = false;
+  bool started_ = false, abandoned_ = false;
 };
 
 }  // namespace mrid::fit_internal

@@ -4,6 +4,8 @@
 #include <latch>
 #include <random>
 #include <system_error>
+#include <cstdio>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include "core/atomic_file.h"
@@ -100,9 +102,11 @@ class StagedNames {
 };
 
 // The forward grids' digits, which three files share: converted by the first
-// two jobs of the step that writes the files, which the files that use them
-// wait for (a parallel step of their own cost a thread's start and end:
-// 0.1-1.5 ms of `mrid tables`' ~20 here).
+// two jobs of the step that writes the files, which every text file waits
+// for (a parallel step of their own cost a thread's start and end: 0.1-1.5
+// ms of `mrid tables`' ~20 here). The inverse CSVs, which use the axes
+// only, wait too; they come last. parallel_for hands out its jobs in order,
+// so both conversions have started before any file waits.
 class SharedDigits {
  public:
   explicit SharedDigits(const TableSet& t) : t_(t), digits_(table_text::axis_digits(t)) {}
@@ -130,6 +134,39 @@ class SharedDigits {
   std::latch ready_{kJobs};
   std::exception_ptr error_[kJobs];
 };
+
+// A new file put in place, and whether its previous version waits at the
+// staged name.
+struct Placed {
+  std::filesystem::path staged, target;
+  bool previous_at_staged;
+};
+
+// Undoes `placed`, last first: each previous version back under its name,
+// each new file back at its staged name (which StagedNames then removes).
+// Best effort: it runs on the way to reporting another error.
+void put_back(const std::vector<Placed>& placed) {
+  for (auto it = placed.rbegin(); it != placed.rend(); ++it) {
+    if (it->previous_at_staged)
+      ::renameat2(AT_FDCWD, it->staged.c_str(), AT_FDCWD, it->target.c_str(), RENAME_EXCHANGE);
+    else
+      ::rename(it->target.c_str(), it->staged.c_str());
+  }
+}
+
+// The tables are in place: failing to delete a previous version (or to
+// start a thread for it) leaves a hidden leftover, not a wrong output.
+void delete_previous(const std::vector<Placed>& placed) noexcept {
+  std::vector<const Placed*> previous;
+  for (const Placed& p : placed)
+    if (p.previous_at_staged) previous.push_back(&p);
+  const auto remove = [&](std::size_t k) { ::unlink(previous[k]->staged.c_str()); };
+  try {
+    parallel_for(previous.size(), thread_count(0, previous.size()), remove);
+  } catch (...) {
+    for (std::size_t k = 0; k < previous.size(); ++k) remove(k);
+  }
+}
 
 }  // namespace
 
@@ -200,20 +237,23 @@ void write_tables(const std::filesystem::path& dir, const TableSet& t, const Tab
     write(staging.staged(name));
   });
   // Everything is complete: each step is atomic, so every file is either the
-  // previous version or the new one, never partial. The previous versions
-  // are deleted once all are in place, in parallel.
-  std::vector<std::filesystem::path> previous;
+  // previous version or the new one, never partial; and where one cannot be
+  // put in place, those before it are put back, so that the folder holds the
+  // previous set. The previous versions are deleted once all are in place,
+  // in parallel.
+  std::vector<Placed> placed;
   for (const auto& file : files) {
     const std::string& name = file.first;
-    bool previous_at_staged = false;
-    ec = put_in_place(staging.staged(name), dir / name, previous_at_staged);
-    if (ec) throw Error((dir / name).string() + ": cannot move the new table into place: " + ec.message());
-    if (previous_at_staged) previous.push_back(staging.staged(name));
+    Placed now{staging.staged(name), dir / name, false};
+    ec = put_in_place(now.staged, now.target, now.previous_at_staged);
+    if (ec) {
+      put_back(placed);
+      throw Error(now.target.string() + ": cannot move the new table into place: " + ec.message());
+    }
+    placed.push_back(std::move(now));
   }
   staging.all_moved();
-  // Failing to delete one leaves a hidden leftover, not a wrong output.
-  parallel_for(previous.size(), thread_count(0, previous.size()),
-               [&](std::size_t k) { ::unlink(previous[k].c_str()); });
+  delete_previous(placed);
 }
 
 }  // namespace mrid

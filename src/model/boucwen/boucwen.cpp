@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
 
 #include "core/error.h"
 #include "core/parallel.h"
@@ -109,7 +110,8 @@ namespace {
 
 // The phases a steady loop is integrated over: a uniform grid (for accuracy)
 // plus every target phase, plus the stroke's turning points so each interval
-// has one direction. The same for every shape.
+// has one direction. The same for every shape; `phases` and `x` are empty
+// unless a shape with n ≠ 2 uses them (branch_grid's `uniform`).
 struct BranchGrid {
   struct Target {
     double phase;
@@ -141,7 +143,7 @@ Eigen::VectorXd x_at(const Stroke& stroke, const std::vector<double>& phases) {
 }
 
 // `uniform`: whether a shape with n ≠ 2 will use the uniform grid (sorting
-// and placing its 8 000 points was ~0.7 of the 3.2 ms the thesis model's
+// and placing its 8 193 points was ~0.7 of the 3.2 ms the thesis model's
 // tables took to build).
 BranchGrid branch_grid(const Stroke& stroke, const std::vector<double>& velocities,
                        int max_steps_per_cycle, bool uniform) {
@@ -177,6 +179,7 @@ BranchStates branch_states_on(const BranchGrid& g, const HysteresisShape& s,
   out.z_decel.resize(m);
   out.clamped = g.clamped;
   const bool exact = is_two(s.n);
+  if (!exact && g.phases.empty()) throw std::logic_error("branch_states_on: no uniform phase grid for n != 2");
   const std::vector<double>& phases = exact ? g.exact_phases : g.phases;
   const Eigen::VectorXd& x = exact ? g.exact_x : g.x;
   const int substeps = rk4_substeps(s, g.dx_max);
