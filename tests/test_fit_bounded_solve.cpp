@@ -130,8 +130,9 @@ ceres::IterationSummary step(int iteration, double cost, bool accepted) {
   return s;
 }
 
-// Feeds `costs` (accepted steps, after iteration 0 at 100) and returns what
-// the judge answered at each.
+// Feeds iteration 0 at cost 100, then `steps` (each a cost and whether the
+// step was accepted) as iterations 1, 2, …, and returns what the judge
+// answered at each.
 std::vector<ceres::CallbackReturnType> judge(ClosingAGap& g, const std::vector<std::pair<double, bool>>& steps) {
   std::vector<ceres::CallbackReturnType> out{g(step(0, 100.0, false))};
   int k = 0;

@@ -4,8 +4,6 @@
 #include <latch>
 #include <random>
 #include <system_error>
-#include <cstdio>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include "core/atomic_file.h"
@@ -142,15 +140,17 @@ struct Placed {
   bool previous_at_staged;
 };
 
-// Undoes `placed`, last first: each previous version back under its name,
-// each new file back at its staged name (which StagedNames then removes).
-// Best effort: it runs on the way to reporting another error.
+// Undoes `placed`, last first, with the step that placed them: each
+// previous version swapped back under its name, each new file without one
+// moved back to its staged name (which StagedNames then removes). Best
+// effort: it runs on the way to reporting another error.
 void put_back(const std::vector<Placed>& placed) {
   for (auto it = placed.rbegin(); it != placed.rend(); ++it) {
+    bool swapped = false;
     if (it->previous_at_staged)
-      ::renameat2(AT_FDCWD, it->staged.c_str(), AT_FDCWD, it->target.c_str(), RENAME_EXCHANGE);
+      put_in_place(it->staged, it->target, swapped);
     else
-      ::rename(it->target.c_str(), it->staged.c_str());
+      put_in_place(it->target, it->staged, swapped);
   }
 }
 
