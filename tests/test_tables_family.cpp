@@ -47,12 +47,12 @@ TEST_CASE("family tables of the thesis model equal the thesis model's own tables
   const Stroke stroke{4.0, 4.0};
   const TableSet a = build_tables(m, stroke, coarse());
   const TableSet b = build_tables(boucwen_family_model(m), stroke, coarse());
-  // Both step z exactly along the polyline through the cycle's phases; they
-  // visit different phase sets (8192 uniform + grid phases vs grid phases
-  // refined), so their paths differ by the chord error X·(2π/8192)²/8 ≈ 3e-7 mm
-  // and z by about A times that: forces agree to ~1e-4 N of ~300 N.
-  CHECK(max_abs_difference(a.force_accel_n, b.force_accel_n) < 1e-3);
-  CHECK(max_abs_difference(a.force_decel_n, b.force_decel_n) < 1e-3);
+  // Both read z from the same exact periodic branch states (the family's
+  // closed form is the thesis model's; the next test holds it to a simulated
+  // loop), through differently arranged force formulas (A, r and the
+  // polynomials in ln A vs γ, β): forces agree to rounding, 1e-9 N of ~300 N.
+  CHECK(max_abs_difference(a.force_accel_n, b.force_accel_n) < 1e-9);
+  CHECK(max_abs_difference(a.force_decel_n, b.force_decel_n) < 1e-9);
   CHECK(a.force_accel_flags.values == b.force_accel_flags.values);
   // Inverse cells: both invert the forward grid linearly in I for a varying shape.
   CHECK(max_abs_difference(a.current_accel_a, b.current_accel_a) < 1e-5);
@@ -96,9 +96,49 @@ TEST_CASE("family tables hold the stateless tanh model's closed form") {
         return p[0] * v + p[1] * x + p[2] * std::tanh(p[3] * v + p[4] * sx) + p[5];
       };
       const std::size_t c = i * t.velocity_mm_s.size() + j;
-      if (std::abs(xa) > 1e-6) {  // at the stroke's ends sgn(x) is decided by rounding
-        CHECK(t.force_accel_n.values[c] == Approx(F(xa)).margin(1e-6));
-        CHECK(t.force_decel_n.values[c] == Approx(F(-xa)).margin(1e-6));
-      }
+      // At the peak velocity x = 0: each branch holds its own limit there,
+      // sgn(x) = −1 accelerating and +1 decelerating.
+      const double side = std::max(-xa, 1e-300);
+      CHECK(t.force_accel_n.values[c] == Approx(F(-side)).margin(1e-6));
+      CHECK(t.force_decel_n.values[c] == Approx(F(side)).margin(1e-6));
     }
+}
+
+TEST_CASE("a family's closed-form steady branches equal its simulated steady loop") {
+  // The closed forms (Bouc-Wen's periodic z, or no state) against the loop
+  // the table builder simulates for families without one: N uniform phases,
+  // cycles from rest until two agree to 1e-9 of the force.
+  const auto [name, theta] = GENERATE(table<std::string, std::vector<double>>({
+      {"boucwen", {1.3, 0.4, 2.3, 1.9, 190.0, -29.5}},
+      {"boucwen-tanh", {1.3, 0.4, 2.3, 1.9, 190.0, 40.0, 8.0, -29.5}},
+      {"boucwen-tanh", {0.2, -0.3, 0.8, -0.5, 60.0, 150.0, 3.0, 12.0}},
+      {"tanh", {1.8, 1.2, 180.0, 0.08, 0.4, -15.0}},
+  }));
+  const Family* family = find_family(name);
+  REQUIRE(family);
+  const Stroke stroke{4.0, 4.0};
+  constexpr int N = 64;
+  const Eigen::VectorXd loop = family_steady_loop(*family, theta, stroke, N);
+  // Velocities whose branch phases are loop phases: φ_k = 2πk/N decelerates
+  // (0 < φ < π), 2π − φ_k accelerates.
+  std::vector<double> velocities;
+  for (int k = 1; k < N / 2; ++k) velocities.push_back(stroke.peak_velocity_mm_s() * std::cos(2 * M_PI * k / N));
+  std::vector<double> accel, decel;
+  REQUIRE(family->exact_steady_branches({theta}, stroke, velocities, accel, decel));
+  REQUIRE(accel.size() == velocities.size());
+  // Both step z exactly (Riccati) between the same displacements, so only the
+  // loop's settling (1e-9 of ~400 N) and the phases' rounding (acos of a
+  // cosine, ~1e-15 rad) separate them: 1e-6 N.
+  for (int k = 1; k < N / 2; ++k) {
+    CHECK(accel[k - 1] == Approx(loop[N - k]).margin(1e-6));
+    CHECK(decel[k - 1] == Approx(loop[k]).margin(1e-6));
+  }
+}
+
+TEST_CASE("a family with an internal state and no closed form says so") {
+  const Family* spencer = find_family("spencer");
+  REQUIRE(spencer);
+  std::vector<double> accel, decel;
+  const std::vector<double> theta(static_cast<std::size_t>(spencer->parameter_count()), 1.0);
+  CHECK_FALSE(spencer->exact_steady_branches({theta}, Stroke{4.0, 4.0}, {0.0, 10.0}, accel, decel));
 }

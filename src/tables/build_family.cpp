@@ -1,5 +1,6 @@
 // Grids of any model family: forward cells from the steady loop of the model
-// at each grid current (the ideal stroke simulated until it repeats itself),
+// at each grid current (the family's closed form where it has one, else the
+// ideal stroke simulated until it repeats itself),
 // inverse cells from the forward grid, linear in I between grid currents —
 // the interpolation a controller applies to the forward grid.
 #include <algorithm>
@@ -19,7 +20,6 @@ namespace {
 struct CyclePath {
   std::vector<double> x, v;
   std::vector<std::size_t> accel_index, decel_index;  // per grid velocity
-  std::vector<bool> clamped;
   double dt_s = 0.0;  // largest step (the path's steps vary slightly)
   std::vector<double> phase;
 };
@@ -32,7 +32,6 @@ CyclePath cycle_path(const Stroke& stroke, const std::vector<double>& velocities
   CyclePath c;
   for (double v : velocities) {
     const double u = std::clamp(v / peak, -1.0, 1.0);
-    c.clamped.push_back(std::abs(v) > peak);
     // v = X·ω·cos φ: decelerating (ẍ ≤ 0) for φ ∈ [0, π], accelerating beyond.
     decel.push_back(std::acos(u));
     accel.push_back(2 * M_PI - std::acos(u));
@@ -108,6 +107,29 @@ void check_family_model(const FamilyModel& m, const Stroke& stroke) {
                 std::to_string(stroke.frequency_hz) + " Hz, " + std::to_string(stroke.amplitude_mm) + " mm)");
 }
 
+// Forward cells from the simulated steady loop at each grid current.
+void simulate_forward(const FamilyModel& model, const Stroke& stroke, const TableOptions& options,
+                      const std::vector<std::vector<double>>& thetas, TableSet& t) {
+  const CyclePath c = cycle_path(stroke, t.velocity_mm_s, options.steps_per_cycle);
+  const std::size_t ni = thetas.size(), nv = t.velocity_mm_s.size();
+  std::vector<char> settled(ni, 1);
+  parallel_for(ni, thread_count(0, ni), [&](std::size_t i) {
+    bool ok = false;
+    const Eigen::VectorXd f = steady_cycle_force(*model.family, thetas[i], c, stroke, ok);
+    settled[i] = ok;
+    for (std::size_t j = 0; j < nv; ++j) {
+      t.force_accel_n.values[i * nv + j] = f[static_cast<Eigen::Index>(c.accel_index[j])];
+      t.force_decel_n.values[i * nv + j] = f[static_cast<Eigen::Index>(c.decel_index[j])];
+    }
+  });
+  for (std::size_t i = 0; i < ni; ++i)
+    if (!settled[i]) {
+      t.warnings.push_back("the model's loop at " + std::to_string(t.current_a[i]) +
+                           " A did not settle within 512 cycles: its cells are the last cycle's");
+      break;
+    }
+}
+
 }  // namespace
 
 Eigen::VectorXd family_steady_loop(const Family& family, const std::vector<double>& theta, const Stroke& stroke,
@@ -121,32 +143,21 @@ Eigen::VectorXd family_steady_loop(const Family& family, const std::vector<doubl
 TableSet build_tables(const FamilyModel& model, const Stroke& stroke, const TableOptions& options) {
   check_family_model(model, stroke);
   TableSet t = model_table_axes(stroke, options);
-  const CyclePath c = cycle_path(stroke, t.velocity_mm_s, options.steps_per_cycle);
   const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size();
   t.force_accel_n = {ni, nv, std::vector<double>(ni * nv)};
   t.force_decel_n = t.force_accel_n;
   t.force_accel_flags = {ni, nv, std::vector<std::uint8_t>(ni * nv, kForwardExact)};
+  const double peak = stroke.peak_velocity_mm_s();
+  for (std::size_t j = 0; j < nv; ++j)
+    if (std::abs(t.velocity_mm_s[j]) > peak)
+      for (std::size_t i = 0; i < ni; ++i) t.force_accel_flags.values[i * nv + j] = kBeyondPeakVelocity;
   t.force_decel_flags = t.force_accel_flags;
-  std::vector<char> settled(ni, 1);
-  parallel_for(ni, thread_count(0, ni), [&](std::size_t i) {
-    bool ok = false;
-    const Eigen::VectorXd f = steady_cycle_force(*model.family, model.at(t.current_a[i]), c, stroke, ok);
-    settled[i] = ok;
-    for (std::size_t j = 0; j < nv; ++j) {
-      t.force_accel_n.values[i * nv + j] = f[static_cast<Eigen::Index>(c.accel_index[j])];
-      t.force_decel_n.values[i * nv + j] = f[static_cast<Eigen::Index>(c.decel_index[j])];
-      if (c.clamped[j]) {
-        t.force_accel_flags.values[i * nv + j] = kBeyondPeakVelocity;
-        t.force_decel_flags.values[i * nv + j] = kBeyondPeakVelocity;
-      }
-    }
-  });
-  for (std::size_t i = 0; i < ni; ++i)
-    if (!settled[i]) {
-      t.warnings.push_back("the model's loop at " + std::to_string(t.current_a[i]) +
-                           " A did not settle within 512 cycles: its cells are the last cycle's");
-      break;
-    }
+  std::vector<std::vector<double>> thetas;
+  thetas.reserve(ni);
+  for (double I : t.current_a) thetas.push_back(model.at(I));
+  if (!model.family->exact_steady_branches(thetas, stroke, t.velocity_mm_s, t.force_accel_n.values,
+                                           t.force_decel_n.values))
+    simulate_forward(model, stroke, options, thetas, t);
   fill_inverse_from_forward(t, t.force_accel_n, t.current_accel_a, t.current_accel_saturation);
   fill_inverse_from_forward(t, t.force_decel_n, t.current_decel_a, t.current_decel_saturation);
   return t;

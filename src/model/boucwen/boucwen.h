@@ -14,6 +14,8 @@
 #include <cmath>
 #include <vector>
 
+#include "model/family/stroke.h"
+
 namespace mrid {
 
 struct BoucWenParams {
@@ -38,13 +40,6 @@ inline HysteresisShape shape_of(const BoucWenParams& p) { return {p.gamma, p.bet
 inline double z_saturation(const HysteresisShape& s) {
   return std::pow(s.A / (s.beta + s.gamma), 1.0 / s.n);
 }
-
-// The sinusoidal bench stroke x(t) = X·sin(2π f t).
-struct Stroke {
-  double frequency_hz = 4.0;
-  double amplitude_mm = 4.0;
-  double peak_velocity_mm_s() const { return 2.0 * M_PI * frequency_hz * amplitude_mm; }
-};
 
 inline double bouc_wen_force(const BoucWenParams& p, double x, double v, double z) {
   return p.c0 * v + p.k0 * x + p.alpha * z + p.f0;

@@ -26,6 +26,11 @@ struct BoucWenModel {
   static T force(const T* p, const T* s, double x, double v) {
     return p[2] * v + p[3] * x + p[4] * s[0] + p[5];
   }
+  static void steady_branches(const std::vector<std::vector<double>>& thetas, const Stroke& stroke,
+                              const std::vector<double>& velocities, std::vector<double>& accel,
+                              std::vector<double>& decel) {
+    saturation_steady_branches<BoucWenModel>(thetas, stroke, velocities, accel, decel);
+  }
 };
 
 }  // namespace

@@ -1,6 +1,7 @@
 // The Bouc-Wen hysteretic state in mrid's saturation gauge, shared by the
 // families built on it (boucwen, boucwen-tanh).
 #pragma once
+#include <algorithm>
 #include <vector>
 
 #include "model/boucwen/boucwen.h"
@@ -29,6 +30,34 @@ void boucwen_z_interval(const T& A, const T& r, T& z, const Interval& iv) {
   } else {
     boucwen_z_step(A, r, z, iv.x1_mm - iv.x0_mm);
   }
+}
+
+// The thesis model's hysteresis shape of (A, r): z saturates at 1.
+inline HysteresisShape saturation_shape(double A, double r) {
+  return {0.5 * A * (1.0 + r), 0.5 * A * (1.0 - r), A, 2.0};
+}
+
+// The steady loop of a saturation-gauge family M (θ[0] = A, θ[1] = r, z its
+// only state) at the stroke's branch points (Family::exact_steady_branches):
+// z from the thesis model's exact periodic branch states, F from M's force.
+template <class M>
+void saturation_steady_branches(const std::vector<std::vector<double>>& thetas, const Stroke& stroke,
+                                const std::vector<double>& velocities, std::vector<double>& accel,
+                                std::vector<double>& decel) {
+  std::vector<HysteresisShape> shapes;
+  shapes.reserve(thetas.size());
+  for (const auto& th : thetas) shapes.push_back(saturation_shape(th[0], th[1]));
+  const std::vector<BranchStates> s = steady_branch_states(shapes, stroke, velocities);
+  const double peak = stroke.peak_velocity_mm_s();
+  const std::size_t nv = velocities.size();
+  accel.resize(thetas.size() * nv);
+  decel.resize(thetas.size() * nv);
+  for (std::size_t i = 0; i < thetas.size(); ++i)
+    for (std::size_t j = 0; j < nv; ++j) {
+      const double v = std::clamp(velocities[j], -peak, peak);
+      accel[i * nv + j] = M::force(thetas[i].data(), &s[i].z_accel[j], s[i].x_accel_mm[j], v);
+      decel[i * nv + j] = M::force(thetas[i].data(), &s[i].z_decel[j], s[i].x_decel_mm[j], v);
+    }
 }
 
 // Specs of A (log link, cubic in I) and r (shared), the first two parameters

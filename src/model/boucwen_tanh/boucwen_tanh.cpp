@@ -26,6 +26,11 @@ struct BoucWenTanhModel {
     using std::tanh;
     return p[2] * v + p[3] * x + p[4] * s[0] + p[5] * tanh(v / p[6]) + p[7];
   }
+  static void steady_branches(const std::vector<std::vector<double>>& thetas, const Stroke& stroke,
+                              const std::vector<double>& velocities, std::vector<double>& accel,
+                              std::vector<double>& decel) {
+    saturation_steady_branches<BoucWenTanhModel>(thetas, stroke, velocities, accel, decel);
+  }
 };
 
 double peak_speed(const SamplePath& p) {

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "model/family/stroke.h"
+
 namespace mrid {
 
 struct ParameterSpec {
@@ -113,6 +115,20 @@ class Family {
   virtual bool cheap_jacobian() const { return false; }
   // The same for simulate_model's Jacobian (a varying current's).
   virtual bool cheap_model_jacobian() const { return cheap_jacobian(); }
+
+  // The periodic steady loop under the ideal stroke where it passes through
+  // each of `velocities` (clamped to the stroke's peak) on the accelerating
+  // branch (x < 0) and on the decelerating one, for each parameter vector:
+  // forces accel[i·nv + j] and decel[i·nv + j] for thetas[i], velocities[j].
+  // Families that know the loop in closed form fill them and return true:
+  // those without a state, and Bouc-Wen's z (rate-independent, its step
+  // exact, its periodic state a fixed point found directly). For the others
+  // the table builder simulates cycles until the loop repeats.
+  virtual bool exact_steady_branches(const std::vector<std::vector<double>>& /*thetas*/,
+                                     const Stroke& /*stroke*/, const std::vector<double>& /*velocities*/,
+                                     std::vector<double>& /*accel*/, std::vector<double>& /*decel*/) const {
+    return false;
+  }
 
   // How the family's gauge and identifiability are handled (README, report).
   virtual const std::string& gauge() const = 0;

@@ -6,6 +6,13 @@
 //   template <class T> static void step(const T* theta, T* state, const Interval&);
 //   template <class T> static T force(const T* theta, const T* state, double x, double v);
 //
+// and, when its steady loop under a sine stroke is known in closed form,
+//
+//   static void steady_branches(thetas, stroke, velocities, accel, decel);
+//
+// (Family::exact_steady_branches). A family without a state needs none: its
+// loop is its force along the stroke.
+//
 // written once for T = double and T = ceres::Jet (automatic differentiation
 // gives the exact Jacobian of the discrete simulation, which is what the
 // least-squares fit needs).
@@ -14,7 +21,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <functional>
+#include <limits>
 #include <vector>
 
 #include "model/family/family.h"
@@ -84,7 +93,44 @@ class StateSpaceFamily final : public Family {
     return starts_(*this, path, force, amplitude_mm);
   }
 
+  bool exact_steady_branches(const std::vector<std::vector<double>>& thetas, const Stroke& stroke,
+                             const std::vector<double>& velocities, std::vector<double>& accel,
+                             std::vector<double>& decel) const override {
+    if constexpr (M::kStates == 0) {
+      stateless_branches(thetas, stroke, velocities, accel, decel);
+      return true;
+    } else if constexpr (requires { M::steady_branches(thetas, stroke, velocities, accel, decel); }) {
+      M::steady_branches(thetas, stroke, velocities, accel, decel);
+      return true;
+    } else {
+      return false;
+    }
+  }
+
  private:
+  // x = ∓X·√(1 − (v/peak)²) on the two branches. At the peak velocity x is 0,
+  // where a sgn(x) in the force (Kwok's) would give neither branch's value:
+  // there x is the branch's own side of 0 by the least double, the limit of
+  // each branch's loop (X·sin φ's rounding residue had picked a side at
+  // random, the same for both branches).
+  static void stateless_branches(const std::vector<std::vector<double>>& thetas, const Stroke& stroke,
+                                 const std::vector<double>& velocities, std::vector<double>& accel,
+                                 std::vector<double>& decel) {
+    const double peak = stroke.peak_velocity_mm_s();
+    const std::size_t nv = velocities.size();
+    accel.resize(thetas.size() * nv);
+    decel.resize(thetas.size() * nv);
+    for (std::size_t j = 0; j < nv; ++j) {
+      const double v = std::clamp(velocities[j], -peak, peak), u = v / peak;
+      const double x = std::max(stroke.amplitude_mm * std::sqrt(std::max(0.0, 1.0 - u * u)),
+                                std::numeric_limits<double>::denorm_min());
+      for (std::size_t i = 0; i < thetas.size(); ++i) {
+        accel[i * nv + j] = M::template force<double>(thetas[i].data(), nullptr, -x, v);
+        decel[i * nv + j] = M::template force<double>(thetas[i].data(), nullptr, x, v);
+      }
+    }
+  }
+
   // theta(k, mid): the parameters at sample k, or over the interval into it.
   template <typename T, typename Theta, typename Sink>
   static void run(Theta&& theta, const SamplePath& p, Sink&& sink) {
