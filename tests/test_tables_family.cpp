@@ -142,3 +142,45 @@ TEST_CASE("a family with an internal state and no closed form says so") {
   const std::vector<double> theta(static_cast<std::size_t>(spencer->parameter_count()), 1.0);
   CHECK_FALSE(spencer->exact_steady_branches({theta}, Stroke{4.0, 4.0}, {0.0, 10.0}, accel, decel));
 }
+
+namespace {
+
+// Forces over the last of `cycles` stroke cycles from rest, N samples each.
+Eigen::VectorXd last_cycle(const Family& family, const std::vector<double>& theta, const Stroke& stroke,
+                           int N, int cycles) {
+  const double w = 2 * M_PI * stroke.frequency_hz;
+  std::vector<double> x, v;
+  for (int k = 0; k < cycles * N; ++k) {
+    const double phase = 2 * M_PI * (k % N) / N;
+    x.push_back(stroke.amplitude_mm * std::sin(phase));
+    v.push_back(stroke.amplitude_mm * w * std::cos(phase));
+  }
+  const SamplePath p{x.data(), v.data(), static_cast<Eigen::Index>(x.size()),
+                     static_cast<Eigen::Index>((cycles - 1) * N), 1.0 / (stroke.frequency_hz * N)};
+  return simulate_force(family, theta, p);
+}
+
+}  // namespace
+
+TEST_CASE("a slowly settling Spencer loop is simulated until it repeats") {
+  const Family* spencer = find_family("spencer");
+  REQUIRE(spencer);
+  // A, r, α, c0, c1, k0, k1, f0: the internal displacement relaxes with
+  // (c0 + c1)/k0 = 0.21 s against a 0.25 s cycle, so a transient from rest
+  // decays by only ~3× per cycle (the real fit's state repeats from cycle 2).
+  const std::vector<double> theta{1.3, 0.4, 150.0, 2.0, 8.0, 47.0, 0.5, -10.0};
+  const Stroke stroke{4.0, 4.0};
+  constexpr int N = 256;
+  bool settled = false;
+  const Eigen::VectorXd loop = family_steady_loop(*spencer, theta, stroke, N, &settled);
+  CHECK(settled);
+  const double scale = loop.cwiseAbs().maxCoeff();
+  // Cycles 2 and 3 still differ: three cycles alone would not have settled.
+  CHECK((last_cycle(*spencer, theta, stroke, N, 3) - last_cycle(*spencer, theta, stroke, N, 2)).cwiseAbs().maxCoeff() >
+        1e-6 * scale);
+  // 200 cycles leave 3^-200 of the transient: the steady loop to rounding.
+  // The settled loop stops once two cycles agree to 1e-9 of the force, which
+  // leaves at most ~1e-9·ρ/(1 − ρ) of it (ρ ≈ 1/3): 1e-8 of peak covers it.
+  const Eigen::VectorXd reference = last_cycle(*spencer, theta, stroke, N, 200);
+  CHECK((loop - reference).cwiseAbs().maxCoeff() < 1e-8 * scale);
+}

@@ -83,13 +83,17 @@ Eigen::VectorXd cycle_forces(const Family& family, const std::vector<double>& th
 }
 
 // The steady loop's forces at the cycle's phases: more cycles until two
-// successive ones agree to 1e-9 of the force (Bouc-Wen's z settles in a few
-// cycles; Spencer's internal displacement y may take many more).
+// successive ones agree to 1e-9 of the force. The first cycle carries the
+// transient from rest; at realistic parameters Spencer's stiff internal state
+// repeats itself from the second on (on the real sine campaign's fit cycles
+// 2 and 3 differ by 4e-12 N), so 3 cycles mostly settle — 8 took 470 of the
+// tables' 490 ms. Slower models (a long internal time constant (c0 + c1)/k0)
+// go on to more.
 Eigen::VectorXd steady_cycle_force(const Family& family, const std::vector<double>& theta,
                                    const CyclePath& c, const Stroke& stroke, bool& settled) {
   const auto m = static_cast<Eigen::Index>(c.x.size() - 1);
   Eigen::VectorXd f;
-  for (int cycles : {8, 32, 128, 512}) {
+  for (int cycles : {3, 8, 32, 128, 512}) {
     f = cycle_forces(family, theta, c, stroke, cycles, 2);
     const double change = (f.segment(m, m + 1) - f.head(m + 1)).cwiseAbs().maxCoeff();
     settled = std::isfinite(change) && change <= 1e-9 * std::max(1.0, f.cwiseAbs().maxCoeff());
