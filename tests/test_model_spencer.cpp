@@ -166,15 +166,16 @@ TEST_CASE("a step that overshoots z's invariant interval is projected back (r < 
     const Eigen::VectorXd Fr = cvodes_force(th, p);
     // Unprojected, these paths ran away: 5e4–3e5 N off against peaks of
     // 5 700–6 700 N. Projected, what is left is SDIRK's error at reversals of
-    // 2 m/s, where the 200-step cap per sample binds (A·Δx ≈ 0.2 per step):
-    // measured 3.4–4.4 % of peak at worst and 0.2–0.3 % RMS; 8 % and 1 %
-    // leave margin and still fail any runaway by two orders of magnitude.
+    // 2 m/s: measured 0.16–0.21 % of peak at worst and 0.014–0.016 % RMS
+    // (3.4–4.4 % and 0.2–0.3 % while a reversal's steps were counted by its
+    // net displacement: next test); 1 % and 0.1 % leave margin and still fail
+    // any runaway by three orders of magnitude.
     const auto rms = [](const Eigen::VectorXd& e) { return std::sqrt(e.squaredNorm() / e.size()); };
-    CHECK(max_abs(F - Fr) < 0.08 * max_abs(Fr));
-    CHECK(rms(F - Fr) < 0.01 * max_abs(Fr));
+    CHECK(max_abs(F - Fr) < 0.01 * max_abs(Fr));
+    CHECK(rms(F - Fr) < 0.001 * max_abs(Fr));
     spencer_family().simulate(th.data(), p, F.data(), J.data());  // the sensitivity path steps alike
-    CHECK(max_abs(F - Fr) < 0.08 * max_abs(Fr));
-    CHECK(rms(F - Fr) < 0.01 * max_abs(Fr));
+    CHECK(max_abs(F - Fr) < 0.01 * max_abs(Fr));
+    CHECK(rms(F - Fr) < 0.001 * max_abs(Fr));
   }
 }
 
@@ -256,4 +257,29 @@ TEST_CASE("a varying current's Jacobian on two threads is the one-thread Jacobia
   REQUIRE(J1.allFinite());
   CHECK((F1.array() == F2.array()).all());
   CHECK((J1.array() == J2.array()).all());
+}
+
+TEST_CASE("a velocity reversal inside a sample interval is stepped by the travel to the turn and back") {
+  // At 3 kHz a 2 m/s white-noise record reverses within one sample: the
+  // displacement nets ~0.001 mm of a 0.01–0.03 mm travel. Stepped by the net
+  // displacement, a sharp z (A ≈ 50 /mm, the published-1997 case) crossed
+  // its switch in one step, whose stage equations then had roots outside
+  // [−1, 1] only. Against CVODES at the samples right after a reversal:
+  const std::vector<double>& th = GENERATE(k1997, kNegativeR);
+  const Sine s = fast_reversals(71.0);
+  const SamplePath p = s.path();
+  Eigen::VectorXd F(p.outputs());
+  spencer_family().simulate(th.data(), p, F.data(), nullptr);
+  const Eigen::VectorXd Fr = cvodes_force(th, p);
+  double worst = 0.0;
+  int reversals = 0;
+  for (Eigen::Index k = 1; k < p.size; ++k)
+    if (s.v[k - 1] * s.v[k] < 0) {
+      ++reversals;
+      worst = std::max(worst, std::abs(F[k] - Fr[k]));
+    }
+  // Measured 0.07 % (1997) and 0.15 % (r < 0) of peak; by the net
+  // displacement 0.62 % and 3.4 %.
+  REQUIRE(reversals > 100);
+  CHECK(worst < 0.005 * max_abs(Fr));
 }

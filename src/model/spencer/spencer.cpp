@@ -104,13 +104,29 @@ void solve_stage(const T* p, const Coefficients& c, const T* base, double v, dou
 // the intervals need fewer than 28).
 constexpr int kMaxSubsteps = 200;
 
+//
+// The travel is the distance covered, not the net displacement: where the
+// velocity changes sign inside an interval (v linear in time) it is the way
+// to the turn and back, ½·dt·(v0² + v1²)/(|v0| + |v1|). |Δx| nets the two: a
+// reversal at 3 kHz from +70 to −64 mm/s nets 0.001 of 0.011 mm, and one
+// step across the switch of a sharp z (A = 52 /mm, the published-1997
+// white-noise case) gave its stage equations two roots outside [−1, 1] —
+// z = 1.23 or −2.63, projected to ±1 — between which θ's last digits chose:
+// the force there jumped by 1 600 N and the fit's cost by 0.15 %.
 struct StepRule {
   double mm, rate_hz, a_travel;
-  int count(double dt, double dx, double A) const {
+  int count(const SamplePath& path, Eigen::Index k, double A) const {
+    const double dt = path.step_s(k);
     double step = mm;
     if (a_travel > 0 && A > 0) step = step > 0 ? std::min(step, a_travel / A) : a_travel / A;
-    const double by_travel = step > 0 ? std::abs(dx) / step : 0.0;
+    const double by_travel = step > 0 ? travel_mm(path, k) / step : 0.0;
     return std::clamp(static_cast<int>(std::ceil(std::max(by_travel, rate_hz * dt) - 1e-9)), 1, kMaxSubsteps);
+  }
+  static double travel_mm(const SamplePath& path, Eigen::Index k) {
+    const double dx = std::abs(path.x_mm[k] - path.x_mm[k - 1]);
+    const double v0 = path.v_mm_s[k - 1], v1 = path.v_mm_s[k];
+    if (!(v0 * v1 < 0.0)) return dx;
+    return std::max(dx, 0.5 * path.step_s(k) * (v0 * v0 + v1 * v1) / (std::abs(v0) + std::abs(v1)));
   }
 };
 
@@ -195,7 +211,7 @@ void run_sdirk(Theta&& theta, const SamplePath& path, const StepRule& rule, Sink
       const T* p = theta(k, true);
       for (int i = 0; i < kParams; ++i) pv[i] = value_of(p[i]);
       step_interval(p, pv, s, rate, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                    rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], pv[kA]));
+                    rule.count(path, k, pv[kA]));
     }
     if (k < path.prelude) continue;
     const T* p = theta(k, false);
@@ -299,7 +315,7 @@ void run_sdirk_sensitivities(const double* p, const SamplePath& path, const Step
   for (Eigen::Index k = 0; k < path.size; ++k) {
     if (k > 0)
       sensitive_interval(p, c, s, w, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                         rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], p[kA]));
+                         rule.count(path, k, p[kA]));
     if (k < path.prelude) continue;
     const double v = path.v_mm_s[k], x = path.x_mm[k];
     const Linearization L = linearize(p, c, s.u, s.z, v);
@@ -439,7 +455,7 @@ void run_varying_sensitivities(const VaryingTheta& vt, const LaggedCurrent& coil
     if (k > 0) {
       const VaryingStep st{vt, vt.at(interval_mean(coil.u, k), interval_mean(coil.du_deta, k)), lo, hi};
       sensitive_interval_q(st.point.theta, st, s, w, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                           rule.count(path.step_s(k), path.x_mm[k] - path.x_mm[k - 1], st.point.theta[kA]),
+                           rule.count(path, k, st.point.theta[kA]),
                            source, stream);
     }
     if (k < path.prelude || source == StageSource::kSolveAndSend) continue;

@@ -17,8 +17,9 @@ struct SpencerIntegration {
   // coarse real-data sampling gets more of them). bench_spencer measured the
   // default against the CVODES reference.
   double substep_rate_hz = 0.0;
-  // … and at least |Δx| / substep_mm of them (the default rule), and
-  // A·|Δx| / substep_a_travel of them (sharp z transitions; 0 = off).
+  // … and at least travel / substep_mm of them (the default rule), and
+  // A·travel / substep_a_travel of them (sharp z transitions; 0 = off): the
+  // travel is |Δx|, or to the turn and back where the velocity changes sign.
   double substep_mm = 0.03;
   double substep_a_travel = 0.3;
   // The Jacobian from sensitivities carried in double (default) or from
