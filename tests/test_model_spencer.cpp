@@ -166,10 +166,10 @@ TEST_CASE("a step that overshoots z's invariant interval is projected back (r < 
     const Eigen::VectorXd Fr = cvodes_force(th, p);
     // Unprojected, these paths ran away: 5e4–3e5 N off against peaks of
     // 5 700–6 700 N. Projected, what is left is SDIRK's error at reversals of
-    // 2 m/s: measured 0.16–0.21 % of peak at worst and 0.014–0.016 % RMS
+    // 2 m/s: measured 0.42–0.65 % of peak at worst and 0.037–0.054 % RMS
     // (3.4–4.4 % and 0.2–0.3 % while a reversal's steps were counted by its
-    // net displacement: next test); 1 % and 0.1 % leave margin and still fail
-    // any runaway by three orders of magnitude.
+    // net displacement, at half the steps' A·Δx: next test); 1 % and 0.1 %
+    // leave margin and still fail any runaway by three orders of magnitude.
     const auto rms = [](const Eigen::VectorXd& e) { return std::sqrt(e.squaredNorm() / e.size()); };
     CHECK(max_abs(F - Fr) < 0.01 * max_abs(Fr));
     CHECK(rms(F - Fr) < 0.001 * max_abs(Fr));
@@ -278,8 +278,8 @@ TEST_CASE("a velocity reversal inside a sample interval is stepped by the travel
       ++reversals;
       worst = std::max(worst, std::abs(F[k] - Fr[k]));
     }
-  // Measured 0.07 % (1997) and 0.15 % (r < 0) of peak; by the net
-  // displacement 0.62 % and 3.4 %.
+  // Measured 0.29 % (1997) and 0.42 % (r < 0) of peak; by the net
+  // displacement (and A·Δx ≤ 0.3, half the steps' size now) 0.62 % and 3.4 %.
   REQUIRE(reversals > 100);
-  CHECK(worst < 0.005 * max_abs(Fr));
+  CHECK(worst < 0.01 * max_abs(Fr));
 }

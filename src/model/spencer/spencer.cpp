@@ -95,7 +95,12 @@ void solve_stage(const T* p, const Coefficients& c, const T* base, double v, dou
 // A = 47 /mm (Spencer et al.'s published z) 0.03 mm steps (A·Δx = 1.4) left
 // the stage Newton unconverged on fast reversals, and a fitted model
 // predicted 3 s of a record 47 % off that 0.005 mm steps predict within
-// 1.6 %; A·Δx ≤ `a_travel` (0.15: what 0.03 mm is at A = 5 /mm).
+// 1.6 %; A·Δx ≤ `a_travel`. That was with reversals' steps counted by their
+// net displacement (below), at 0.3; with the travel counted, 0.6 is 5× more
+// accurate than that was at fast reversals (against CVODES, 2.4 m/s: worst
+// 0.65 against 3.4–4.4 % of peak, RMS 0.05 against 0.2–0.3 %; 0.3 would give
+// 0.21 and 0.016 %) and fits the published-1997 white-noise case in half the
+// time, its held-out prediction the same to 0.001 % of peak.
 // At most 200 steps per sample: a model whose z switches within 1/60 of a
 // sample's travel (A·Δx > 60) is stepped more coarsely there. No record
 // resolves such a transition; it is where a solver's trial steps wander

@@ -21,7 +21,7 @@ struct SpencerIntegration {
   // A·travel / substep_a_travel of them (sharp z transitions; 0 = off): the
   // travel is |Δx|, or to the turn and back where the velocity changes sign.
   double substep_mm = 0.03;
-  double substep_a_travel = 0.3;
+  double substep_a_travel = 0.6;
   // The Jacobian from sensitivities carried in double (default) or from
   // ceres::Jet through the same steps: the same numbers, the first 4× faster.
   bool explicit_sensitivities = true;
