@@ -18,6 +18,7 @@
 #include "fit/bounded_solve.h"
 #include "fit/brief_table.h"
 #include "fit/head_prefit.h"
+#include "fit/noise_level_stop.h"
 #include "fit/numeric_util.h"
 #include "fit/residual.h"
 #include "model/boucwen/family.h"
@@ -147,6 +148,21 @@ void bound_entry(ceres::Problem& problem, double* block, int size, int index, st
   if (std::isfinite(lo) || std::isfinite(hi)) bounded.push_back({block, size, index, lo, hi});
 }
 
+// solve_holding_bounds with NoiseLevelStop: a solve it ends has converged.
+BoundedSolve solve_to_noise_level(ceres::Problem& problem, ceres::Solver::Options options,
+                                  const std::vector<BoundedEntry>& bounded) {
+  NoiseLevelStop stop(problem.NumResiduals(), problem.NumParameters());
+  options.callbacks.push_back(&stop);
+  BoundedSolve solved = solve_holding_bounds(problem, options, bounded);
+  if (stop.stopped() && solved.summary.termination_type == ceres::USER_SUCCESS) {
+    solved.summary.termination_type = ceres::CONVERGENCE;
+    solved.summary.message = "Noise level reached: two steps each lowered the cost by under " +
+                             std::to_string(NoiseLevelStop::kFraction) +
+                             " of the residual variance (a tenth of a standard error).";
+  }
+  return solved;
+}
+
 Solved solve_run(const Family& family, const RunPath& path, std::vector<double> start,
                  const FamilyFitOptions& o) {
   Solved s{std::move(start), {}};
@@ -156,7 +172,7 @@ Solved solve_run(const Family& family, const RunPath& path, std::vector<double> 
   std::vector<BoundedEntry> bounded;
   for (std::size_t i = 0; i < specs.size(); ++i)
     bound_entry(problem, s.theta.data(), family.parameter_count(), static_cast<int>(i), bounds_of(specs[i], o), bounded);
-  BoundedSolve solved = solve_holding_bounds(problem, solver_options(o.max_iterations, 1, o.function_tolerance), bounded);
+  BoundedSolve solved = solve_to_noise_level(problem, solver_options(o.max_iterations, 1, o.function_tolerance), bounded);
   s.summary = std::move(solved.summary);
   s.iterations = solved.iterations;
   return s;
@@ -689,7 +705,7 @@ FamilyJointFit fit_joint(const std::vector<ConditionedRun>& runs, const FamilyMo
   }
   ceres::Solver::Options so = solver_options(o.max_iterations, threads, o.function_tolerance);
   if (solve.callback) so.callbacks.push_back(solve.callback);
-  BoundedSolve solved = solve_holding_bounds(problem, so, bounded);
+  BoundedSolve solved = solve_to_noise_level(problem, so, bounded);
   const ceres::Solver::Summary& summary = solved.summary;
   j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
   j.termination = summary.message;

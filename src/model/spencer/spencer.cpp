@@ -110,28 +110,32 @@ void solve_stage(const T* p, const Coefficients& c, const T* base, double v, dou
 constexpr int kMaxSubsteps = 200;
 
 //
-// The travel is the distance covered, not the net displacement: where the
-// velocity changes sign inside an interval (v linear in time) it is the way
-// to the turn and back, ½·dt·(v0² + v1²)/(|v0| + |v1|). |Δx| nets the two: a
-// reversal at 3 kHz from +70 to −64 mm/s nets 0.001 of 0.011 mm, and one
-// step across the switch of a sharp z (A = 52 /mm, the published-1997
-// white-noise case) gave its stage equations two roots outside [−1, 1] —
-// z = 1.23 or −2.63, projected to ±1 — between which θ's last digits chose:
-// the force there jumped by 1 600 N and the fit's cost by 0.15 %.
+// The travel is the distance covered, not the net displacement, and no step
+// straddles a velocity reversal: where the velocity changes sign inside an
+// interval (v linear in time) the way to the turn and the way back are
+// stepped as two pieces, each by its own travel ½·|v|·t. Counted by the net
+// displacement in one piece, a reversal at 3 kHz from +70 to −64 mm/s (0.001
+// of a 0.011 mm travel) was one step across the switch of a sharp z
+// (A = 52 /mm, the published-1997 white-noise case), whose stage equations
+// then had roots outside [−1, 1] only — z = 1.23 or −2.63, projected to ±1 —
+// between which θ's last digits chose: the force there jumped by 1 600 N and
+// the fit's cost by 0.15 %.
 struct StepRule {
   double mm, rate_hz, a_travel;
-  int count(const SamplePath& path, Eigen::Index k, double A) const {
-    const double dt = path.step_s(k);
+  // step(dt, v0, v1, count) for each piece of interval k (into sample k).
+  template <class Step>
+  void pieces(const SamplePath& path, Eigen::Index k, double A, Step&& step) const {
+    const double dt = path.step_s(k), v0 = path.v_mm_s[k - 1], v1 = path.v_mm_s[k];
+    if (!(v0 * v1 < 0.0)) return step(dt, v0, v1, count(dt, std::abs(path.x_mm[k] - path.x_mm[k - 1]), A));
+    const double turn = v0 / (v0 - v1) * dt;
+    step(turn, v0, 0.0, count(turn, 0.5 * std::abs(v0) * turn, A));
+    step(dt - turn, 0.0, v1, count(dt - turn, 0.5 * std::abs(v1) * (dt - turn), A));
+  }
+  int count(double dt, double travel_mm, double A) const {
     double step = mm;
     if (a_travel > 0 && A > 0) step = step > 0 ? std::min(step, a_travel / A) : a_travel / A;
-    const double by_travel = step > 0 ? travel_mm(path, k) / step : 0.0;
+    const double by_travel = step > 0 ? travel_mm / step : 0.0;
     return std::clamp(static_cast<int>(std::ceil(std::max(by_travel, rate_hz * dt) - 1e-9)), 1, kMaxSubsteps);
-  }
-  static double travel_mm(const SamplePath& path, Eigen::Index k) {
-    const double dx = std::abs(path.x_mm[k] - path.x_mm[k - 1]);
-    const double v0 = path.v_mm_s[k - 1], v1 = path.v_mm_s[k];
-    if (!(v0 * v1 < 0.0)) return dx;
-    return std::max(dx, 0.5 * path.step_s(k) * (v0 * v0 + v1 * v1) / (std::abs(v0) + std::abs(v1)));
   }
 };
 
@@ -215,8 +219,9 @@ void run_sdirk(Theta&& theta, const SamplePath& path, const StepRule& rule, Sink
     if (k > 0) {
       const T* p = theta(k, true);
       for (int i = 0; i < kParams; ++i) pv[i] = value_of(p[i]);
-      step_interval(p, pv, s, rate, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                    rule.count(path, k, pv[kA]));
+      rule.pieces(path, k, pv[kA], [&](double dt, double v0, double v1, int count) {
+        step_interval(p, pv, s, rate, dt, v0, v1, count);
+      });
     }
     if (k < path.prelude) continue;
     const T* p = theta(k, false);
@@ -319,8 +324,9 @@ void run_sdirk_sensitivities(const double* p, const SamplePath& path, const Step
   const Eigen::Index n = path.outputs();
   for (Eigen::Index k = 0; k < path.size; ++k) {
     if (k > 0)
-      sensitive_interval(p, c, s, w, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                         rule.count(path, k, p[kA]));
+      rule.pieces(path, k, p[kA], [&](double dt, double v0, double v1, int count) {
+        sensitive_interval(p, c, s, w, dt, v0, v1, count);
+      });
     if (k < path.prelude) continue;
     const double v = path.v_mm_s[k], x = path.x_mm[k];
     const Linearization L = linearize(p, c, s.u, s.z, v);
@@ -459,9 +465,9 @@ void run_varying_sensitivities(const VaryingTheta& vt, const LaggedCurrent& coil
   for (Eigen::Index k = 0; k < path.size; ++k) {
     if (k > 0) {
       const VaryingStep st{vt, vt.at(interval_mean(coil.u, k), interval_mean(coil.du_deta, k)), lo, hi};
-      sensitive_interval_q(st.point.theta, st, s, w, path.step_s(k), path.v_mm_s[k - 1], path.v_mm_s[k],
-                           rule.count(path, k, st.point.theta[kA]),
-                           source, stream);
+      rule.pieces(path, k, st.point.theta[kA], [&](double dt, double v0, double v1, int count) {
+        sensitive_interval_q(st.point.theta, st, s, w, dt, v0, v1, count, source, stream);
+      });
     }
     if (k < path.prelude || source == StageSource::kSolveAndSend) continue;
     const VaryingTheta::Point at_k = vt.at(coil.u[k], coil.du_deta[k]);
