@@ -109,7 +109,6 @@ void solve_stage(const T* p, const Coefficients& c, const T* base, double v, dou
 // the intervals need fewer than 28).
 constexpr int kMaxSubsteps = 200;
 
-//
 // The travel is the distance covered, not the net displacement, and no step
 // straddles a velocity reversal: where the velocity changes sign inside an
 // interval (v linear in time) the way to the turn and the way back are
