@@ -156,9 +156,10 @@ BoundedSolve solve_to_noise_level(ceres::Problem& problem, ceres::Solver::Option
   BoundedSolve solved = solve_holding_bounds(problem, options, bounded);
   if (stop.stopped() && solved.summary.termination_type == ceres::USER_SUCCESS) {
     solved.summary.termination_type = ceres::CONVERGENCE;
-    solved.summary.message = "Noise level reached: two steps each lowered the cost by under " +
-                             std::to_string(NoiseLevelStop::kFraction) +
-                             " of the residual variance (a tenth of a standard error).";
+    static_assert(NoiseLevelStop::kFraction == 0.005, "the message below quotes it");
+    solved.summary.message =
+        "Noise level reached: two steps each lowered the cost by under 0.005 of the residual variance "
+        "(moved the parameters by under a tenth of a standard error).";
   }
   return solved;
 }
