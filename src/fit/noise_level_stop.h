@@ -4,10 +4,10 @@
 // noisy record is about N·σ²/2: at 1e-10 on 37 000 samples a step had to
 // lower it by under 2·10⁻⁶·σ², which moves the parameters by 0.002 of their
 // standard errors. Near such an optimum the fixed-step model's cost is not
-// smooth (a stage of Spencer's implicit step whose relative velocity changes
-// sign changes shape with θ's last digits: jumps of 0.25·σ² on the
-// published-1997 white-noise case), and the solver spent 30 of its 71
-// iterations there on trials a hundredth of a standard error long.
+// smooth (Spencer's sub-step count follows A: on the published-1997
+// white-noise case one interval's count switches between 2 and 1 from
+// A = 80.030 to 80.036 /mm, a jump of 0.25·σ²), and the solver spent 30 of
+// its 71 iterations there on trials a hundredth of a standard error long.
 //
 // So a solve also stops once two accepted steps in a row (rejected trials
 // between them aside) each lowered the cost by under kFraction·σ̂², with
