@@ -5,8 +5,8 @@
 // lower it by under 2·10⁻⁶·σ², which moves the parameters by 0.002 of their
 // standard errors. Near such an optimum the fixed-step model's cost is not
 // smooth (Spencer's sub-step count follows A: on the published-1997
-// white-noise case one interval's count switches between 2 and 1 from
-// A = 80.030 to 80.036 /mm, a jump of 0.25·σ²), and the solver spent 30 of
+// white-noise case one interval's count switches between 1 and 2 from
+// A = 80.036 to 80.043 /mm, a jump of 0.25·σ²), and the solver spent 30 of
 // its 71 iterations there on trials a hundredth of a standard error long.
 //
 // So a solve also stops once two accepted steps in a row (rejected trials
