@@ -6,16 +6,15 @@
 //   template <class T> static void step(const T* theta, T* state, const Interval&);
 //   template <class T> static T force(const T* theta, const T* state, double x, double v);
 //
-// and, when its steady loop under a sine stroke is known in closed form,
+// written once for T = double and T = ceres::Jet (automatic differentiation
+// gives the exact Jacobian of the discrete simulation, which is what the
+// least-squares fit needs); and, when its steady loop under a sine stroke is
+// known in closed form,
 //
 //   static void steady_branches(thetas, stroke, velocities, accel, decel);
 //
 // (Family::exact_steady_branches). A family without a state needs none: its
 // loop is its force along the stroke.
-//
-// written once for T = double and T = ceres::Jet (automatic differentiation
-// gives the exact Jacobian of the discrete simulation, which is what the
-// least-squares fit needs).
 #pragma once
 #include <ceres/jet.h>
 
