@@ -194,9 +194,13 @@ TEST_CASE("a head pre-fit that has not lowered the cost by a tenth after 8 itera
 
 namespace {
 
-ceres::IterationSummary lowered(int iteration, double cost, double change, bool accepted = true) {
+// An iteration at `cost` that lowered it by `change`, achieving `ratio` of
+// the decrease its linear model predicted.
+ceres::IterationSummary lowered(int iteration, double cost, double change, bool accepted = true,
+                                double ratio = 1.0) {
   ceres::IterationSummary s = step(iteration, cost, accepted);
   s.cost_change = change;
+  s.relative_decrease = ratio;
   return s;
 }
 
@@ -218,19 +222,28 @@ TEST_CASE("a solve stops once two accepted steps each lowered the cost by under 
   // 1002 residuals, 2 parameters: σ̂² = 2·cost/1000, so at cost 1000 the
   // threshold is 0.005·2 = 0.01.
   NoiseLevelStop stop(1002, 2);
-  CHECK(stop(lowered(0, 1000.0, 0.0)) == ceres::SOLVER_CONTINUE);
-  CHECK(stop(lowered(1, 1000.0, 50.0)) == ceres::SOLVER_CONTINUE);
-  CHECK(stop(lowered(2, 1000.0, 0.009)) == ceres::SOLVER_CONTINUE);          // one small step
-  CHECK(stop(lowered(3, 1000.5, -0.5, false)) == ceres::SOLVER_CONTINUE);    // a rejected trial: no reset
-  CHECK(stop(lowered(4, 1000.0, 0.02)) == ceres::SOLVER_CONTINUE);           // not small: reset
-  CHECK(stop(lowered(5, 1000.0, 0.009)) == ceres::SOLVER_CONTINUE);
+  const auto go_on = [&](const ceres::IterationSummary& s) { return stop(s) == ceres::SOLVER_CONTINUE; };
+  CHECK(go_on(lowered(0, 1000.0, 0.0)));
+  CHECK(go_on(lowered(1, 1000.0, 50.0)));
+  CHECK(go_on(lowered(2, 1000.0, 0.009)));  // one small step
+  CHECK(go_on(lowered(3, 1000.0, 0.02)));   // not small: the count starts again
+  CHECK(go_on(lowered(4, 1000.0, 0.009)));
+  CHECK(go_on(lowered(5, 1000.5, -0.5, false)));         // a rejected trial between: no reset
+  CHECK(go_on(lowered(6, 1000.0, 0.009, true, 0.1)));    // a crawl's step (a tenth of its prediction): neither
   CHECK_FALSE(stop.stopped());
-  CHECK(stop(lowered(6, 1000.0, 0.009)) == ceres::SOLVER_TERMINATE_SUCCESSFULLY);
+  CHECK(stop(lowered(7, 1000.0, 0.009)) == ceres::SOLVER_TERMINATE_SUCCESSFULLY);
   CHECK(stop.stopped());
   // A new solve starts afresh.
-  CHECK(stop(lowered(0, 1000.0, 0.0)) == ceres::SOLVER_CONTINUE);
+  CHECK(go_on(lowered(0, 1000.0, 0.0)));
   CHECK_FALSE(stop.stopped());
-  CHECK(stop(lowered(1, 1000.0, 0.009)) == ceres::SOLVER_CONTINUE);
+  CHECK(go_on(lowered(1, 1000.0, 0.009)));
+}
+
+TEST_CASE("a crawl of small steps that achieve under a quarter of their prediction is not the noise level") {
+  NoiseLevelStop stop(1002, 2);
+  stop(lowered(0, 1000.0, 0.0));
+  for (int k = 1; k <= 10; ++k) CHECK(stop(lowered(k, 1000.0, 0.001, true, 0.2)) == ceres::SOLVER_CONTINUE);
+  CHECK_FALSE(stop.stopped());
 }
 
 TEST_CASE("a solve stopped at the noise level is within a tenth of a standard error of the optimum") {

@@ -278,8 +278,9 @@ TEST_CASE("a velocity reversal inside a sample interval is stepped by the travel
       ++reversals;
       worst = std::max(worst, std::abs(F[k] - Fr[k]));
     }
-  // Measured 0.29 % (1997) and 0.42 % (r < 0) of peak; by the net
-  // displacement (and A·Δx ≤ 0.3, half the steps' size now) 0.62 % and 3.4 %.
+  // Measured 0.20 % (1997) and 0.42 % (r < 0) of peak; by the net
+  // displacement (and A·Δx ≤ 0.3, half the steps' size now) 0.62 % and 3.4 %:
+  // 0.5 % fails both.
   REQUIRE(reversals > 100);
-  CHECK(worst < 0.01 * max_abs(Fr));
+  CHECK(worst < 0.005 * max_abs(Fr));
 }

@@ -50,7 +50,8 @@ TEST_CASE("family tables of the thesis model equal the thesis model's own tables
   // Both read z from the same exact periodic branch states (the family's
   // closed form is the thesis model's; the next test holds it to a simulated
   // loop), through differently arranged force formulas (A, r and the
-  // polynomials in ln A vs γ, β): forces agree to rounding, 1e-9 N of ~300 N.
+  // polynomials in ln A vs γ, β): forces agree to rounding (measured
+  // 1.1e-13 N of ~300 N); 1e-9 N leaves room for another compiler's rounding.
   CHECK(max_abs_difference(a.force_accel_n, b.force_accel_n) < 1e-9);
   CHECK(max_abs_difference(a.force_decel_n, b.force_decel_n) < 1e-9);
   CHECK(a.force_accel_flags.values == b.force_accel_flags.values);
@@ -120,18 +121,33 @@ TEST_CASE("a family's closed-form steady branches equal its simulated steady loo
   constexpr int N = 64;
   const Eigen::VectorXd loop = family_steady_loop(*family, theta, stroke, N);
   // Velocities whose branch phases are loop phases: φ_k = 2πk/N decelerates
-  // (0 < φ < π), 2π − φ_k accelerates.
+  // (0 ≤ φ ≤ π), 2π − φ_k accelerates; then ±1.5 times the peak, held at the
+  // peak (φ = 0 and π). The ends (k = 0, N/2 and beyond the peak) are where
+  // x = 0: the stateless tanh holds each branch's own limit of sgn x there,
+  // the loop sgn 0 (the stateless test checks those cells).
+  const double peak = stroke.peak_velocity_mm_s();
   std::vector<double> velocities;
-  for (int k = 1; k < N / 2; ++k) velocities.push_back(stroke.peak_velocity_mm_s() * std::cos(2 * M_PI * k / N));
+  std::vector<int> phase;  // k of each velocity's decelerating phase
+  for (int k = 0; k <= N / 2; ++k) {
+    velocities.push_back(peak * std::cos(2 * M_PI * k / N));
+    phase.push_back(k);
+  }
+  velocities.push_back(1.5 * peak);
+  phase.push_back(0);
+  velocities.push_back(-1.5 * peak);
+  phase.push_back(N / 2);
   std::vector<double> accel, decel;
   REQUIRE(family->exact_steady_branches({theta}, stroke, velocities, accel, decel));
   REQUIRE(accel.size() == velocities.size());
   // Both step z exactly (Riccati) between the same displacements, so only the
-  // loop's settling (1e-9 of ~400 N) and the phases' rounding (acos of a
-  // cosine, ~1e-15 rad) separate them: 1e-6 N.
-  for (int k = 1; k < N / 2; ++k) {
-    CHECK(accel[k - 1] == Approx(loop[N - k]).margin(1e-6));
-    CHECK(decel[k - 1] == Approx(loop[k]).margin(1e-6));
+  // loop's settling (1e-9 of ~400 N: 4e-7 N) and the phases' rounding (acos
+  // of a cosine, ~1e-15 rad) separate them: 1e-6 N.
+  for (std::size_t j = 0; j < velocities.size(); ++j) {
+    const int k = phase[j];
+    if (name == "tanh" && (k == 0 || k == N / 2)) continue;
+    INFO("velocity " << velocities[j] << " mm/s, phase " << k << "/" << N);
+    CHECK(accel[j] == Approx(loop[(N - k) % N]).margin(1e-6));
+    CHECK(decel[j] == Approx(loop[k]).margin(1e-6));
   }
 }
 

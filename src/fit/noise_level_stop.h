@@ -11,7 +11,11 @@
 //
 // So a solve also stops once two accepted steps in a row (rejected trials
 // between them aside) each lowered the cost by under kFraction·σ̂², with
-// σ̂² = 2·cost/(N − p) the residual variance. With cost = ½‖r‖² and the
+// σ̂² = 2·cost/(N − p) the residual variance, and each achieved at least a
+// quarter of the decrease its linear model predicted: a step that achieved
+// less is not a Gauss-Newton step near an optimum (a crawl along a bound,
+// which solve_holding_bounds's own callback ends and answers by holding the
+// bound), so it neither counts nor resets the count. With cost = ½‖r‖² and the
 // parameters' covariance σ²(JᵀJ)⁻¹, a step of m standard errors (its
 // Mahalanobis length) lowers the cost by ½·σ²·m², so 0.005·σ² is a tenth of
 // a standard error; with the linear convergence of such a tail (successive
@@ -27,6 +31,7 @@ class NoiseLevelStop final : public ceres::IterationCallback {
  public:
   static constexpr double kFraction = 0.005;
   static constexpr int kSmallSteps = 2;
+  static constexpr double kTrustedRatio = 0.25;  // achieved / predicted decrease
 
   NoiseLevelStop(int residuals, int parameters) : dof_(std::max(1, residuals - parameters)) {}
 
@@ -36,7 +41,7 @@ class NoiseLevelStop final : public ceres::IterationCallback {
       stopped_ = false;
       return ceres::SOLVER_CONTINUE;
     }
-    if (!s.step_is_successful) return ceres::SOLVER_CONTINUE;
+    if (!s.step_is_successful || s.relative_decrease < kTrustedRatio) return ceres::SOLVER_CONTINUE;
     const double variance = 2.0 * s.cost / dof_;
     small_ = s.cost_change < kFraction * variance ? small_ + 1 : 0;
     if (small_ < kSmallSteps) return ceres::SOLVER_CONTINUE;

@@ -98,7 +98,9 @@ class StateSpaceFamily final : public Family {
     if constexpr (M::kStates == 0) {
       stateless_branches(thetas, stroke, velocities, accel, decel);
       return true;
-    } else if constexpr (requires { M::steady_branches(thetas, stroke, velocities, accel, decel); }) {
+    } else if constexpr (requires { &M::steady_branches; }) {
+      static_assert(requires { M::steady_branches(thetas, stroke, velocities, accel, decel); },
+                    "M::steady_branches(thetas, stroke, velocities, accel, decel) has the wrong signature");
       M::steady_branches(thetas, stroke, velocities, accel, decel);
       return true;
     } else {

@@ -101,7 +101,8 @@ void solve_stage(const T* p, const Coefficients& c, const T* base, double v, dou
 // 0.65 against 3.4–4.4 % of peak, RMS 0.05 against 0.2–0.3 %; 0.3 would give
 // 0.21 and 0.016 %) and fits the published-1997 white-noise case in half the
 // time, its held-out prediction the same to 0.001 % of peak.
-// At most 200 steps per sample: a model whose z switches within 1/60 of a
+// At most 200 steps per piece of a sample interval (one piece, or two where
+// the velocity reverses: below): a model whose z switches within 1/60 of a
 // sample's travel (A·Δx > 60) is stepped more coarsely there. No record
 // resolves such a transition; it is where a solver's trial steps wander
 // (A = 3·10⁵ /mm on a synthetic tanh campaign, 1000 steps per sample, one
@@ -125,8 +126,11 @@ struct StepRule {
   template <class Step>
   void pieces(const SamplePath& path, Eigen::Index k, double A, Step&& step) const {
     const double dt = path.step_s(k), v0 = path.v_mm_s[k - 1], v1 = path.v_mm_s[k];
-    if (!(v0 * v1 < 0.0)) return step(dt, v0, v1, count(dt, std::abs(path.x_mm[k] - path.x_mm[k - 1]), A));
-    const double turn = v0 / (v0 - v1) * dt;
+    const double turn = v0 * v1 < 0.0 ? v0 / (v0 - v1) * dt : 0.0;
+    // One piece also where the turn rounds onto an end (|v1| ≪ |v0|): a piece
+    // of zero length would divide by its zero step.
+    if (!(turn > 0.0 && turn < dt))
+      return step(dt, v0, v1, count(dt, std::abs(path.x_mm[k] - path.x_mm[k - 1]), A));
     step(turn, v0, 0.0, count(turn, 0.5 * std::abs(v0) * turn, A));
     step(dt - turn, 0.0, v1, count(dt - turn, 0.5 * std::abs(v1) * (dt - turn), A));
   }
