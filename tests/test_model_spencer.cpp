@@ -284,3 +284,21 @@ TEST_CASE("a velocity reversal inside a sample interval is stepped by the travel
   REQUIRE(reversals > 100);
   CHECK(worst < 0.005 * max_abs(Fr));
 }
+
+TEST_CASE("a reversal whose turn rounds onto an interval's end is stepped as one piece") {
+  // v from +100 to −1e-20 mm/s: v0/(v0 − v1) rounds to 1, so a second piece
+  // would have zero length (and a zero step to divide by).
+  const double fs = 3000.0;
+  Eigen::VectorXd x(4), v(4);
+  v << 100.0, -1e-20, -100.0, -100.0;
+  x << 0.0, 100.0 / (2 * fs), 100.0 / (2 * fs) - 100.0 / (2 * fs), -100.0 / fs;
+  const SamplePath p{x.data(), v.data(), x.size(), 0, 1.0 / fs};
+  for (const auto* th : {&k1997, &kNegativeR}) {
+    Eigen::VectorXd F(p.outputs()), J(p.outputs() * 8);
+    spencer_family().simulate(th->data(), p, F.data(), nullptr);
+    CHECK(F.allFinite());
+    spencer_family().simulate(th->data(), p, F.data(), J.data());
+    CHECK(F.allFinite());
+    CHECK(J.allFinite());
+  }
+}
