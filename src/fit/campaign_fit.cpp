@@ -160,8 +160,7 @@ JointFit joint_fit(const std::vector<ConditionedRun>& runs, const FitSummary& s,
   j.model.log_A.coefficients = padded(log_a);
   j.model.c0_poly.coefficients = padded(c0_poly);
   const double A0 = std::exp(log_a[0]), r = shared_shape[0];
-  j.model.shape = {0.5 * A0 * (1 + r), 0.5 * A0 * (1 - r), A0,
-                   coding.free_n ? shared_shape[1] : 2.0};
+  j.model.shape = saturation_shape(A0, r, coding.free_n ? shared_shape[1] : 2.0);
   j.model.c0 = c0_poly[0];
   j.model.f0 = f0;
   j.model.alpha.coefficients = padded(a_poly);

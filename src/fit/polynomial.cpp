@@ -76,7 +76,7 @@ HysteresisShape CurrentModel::shape_at(double current_a) const {
   if (!shape_varies()) return shape;
   const double A = std::exp(log_A(current_a));
   const double r = (shape.gamma - shape.beta) / shape.A;
-  return {0.5 * A * (1.0 + r), 0.5 * A * (1.0 - r), A, shape.n};
+  return saturation_shape(A, r, shape.n);
 }
 
 double CurrentModel::c0_at(double current_a) const {

@@ -57,7 +57,7 @@ std::vector<StartPoint> grid_start_points(const FitData& d, double amplitude,
     StartPoint best;
     best.ssr = HUGE_VAL;
     for (double r : ratios) {
-      const HysteresisShape s{0.5 * A * (1 + r), 0.5 * A * (1 - r), A, 2.0};
+      const HysteresisShape s = saturation_shape(A, r);
       const StartPoint p = linear_head_fit(w, s, rk4_substeps(s, w.dx_max));
       if (p.ssr < best.ssr) best = p;
     }

@@ -36,6 +36,12 @@ struct HysteresisShape {
 
 inline HysteresisShape shape_of(const BoucWenParams& p) { return {p.gamma, p.beta, p.A, p.n}; }
 
+// The shape of mrid's saturation gauge (A, r = (γ − β)/A): γ = A(1+r)/2,
+// β = A(1−r)/2, so z saturates at 1.
+inline HysteresisShape saturation_shape(double A, double r, double n = 2.0) {
+  return {0.5 * A * (1.0 + r), 0.5 * A * (1.0 - r), A, n};
+}
+
 // Saturation value of z on a monotone stroke: (A / (β + γ))^(1/n). Requires β + γ > 0.
 inline double z_saturation(const HysteresisShape& s) {
   return std::pow(s.A / (s.beta + s.gamma), 1.0 / s.n);

@@ -32,11 +32,6 @@ void boucwen_z_interval(const T& A, const T& r, T& z, const Interval& iv) {
   }
 }
 
-// The thesis model's hysteresis shape of (A, r): z saturates at 1.
-inline HysteresisShape saturation_shape(double A, double r) {
-  return {0.5 * A * (1.0 + r), 0.5 * A * (1.0 - r), A, 2.0};
-}
-
 // The steady loop of a saturation-gauge family M (θ[0] = A, θ[1] = r, z its
 // only state) at the stroke's branch points (Family::exact_steady_branches):
 // z from the thesis model's exact periodic branch states, F from M's force.
