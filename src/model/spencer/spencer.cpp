@@ -22,6 +22,7 @@
 
 #include "model/boucwen/family.h"
 #include "core/parallel.h"
+#include "model/family/interval.h"
 #include "model/family/shared_least_squares.h"
 #include "model/family/state_space.h"
 #include "model/family/varying.h"
@@ -126,7 +127,7 @@ struct StepRule {
   template <class Step>
   void pieces(const SamplePath& path, Eigen::Index k, double A, Step&& step) const {
     const double dt = path.step_s(k), v0 = path.v_mm_s[k - 1], v1 = path.v_mm_s[k];
-    const double turn = v0 * v1 < 0.0 ? v0 / (v0 - v1) * dt : 0.0;
+    const double turn = v0 * v1 < 0.0 ? turn_time(dt, v0, v1) : 0.0;
     // One piece also where the turn rounds onto an end (|v1| ≪ |v0|): a piece
     // of zero length would divide by its zero step.
     if (!(turn > 0.0 && turn < dt))
