@@ -15,11 +15,13 @@ struct CommandResult {
   std::string out, err;
 };
 
-// `args` is appended to the mrid binary path as shell words (quote paths).
-inline CommandResult run_mrid(const std::string& args) {
+// `args` is appended to the mrid binary path as shell words (quote paths);
+// `folder`, when given, is the folder mrid runs in (relative paths as a user types them).
+inline CommandResult run_mrid(const std::string& args, const std::filesystem::path& folder = {}) {
   TempDir capture;
   const auto out = capture / "stdout", err = capture / "stderr";
-  const std::string cmd = std::string("'") + MRID_BINARY + "' " + args + " >'" + out.string() +
+  const std::string cd = folder.empty() ? "" : "cd '" + folder.string() + "' && ";
+  const std::string cmd = cd + "'" + MRID_BINARY + "' " + args + " >'" + out.string() +
                           "' 2>'" + err.string() + "' </dev/null";
   const int status = std::system(cmd.c_str());
   CommandResult r;

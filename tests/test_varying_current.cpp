@@ -14,6 +14,7 @@
 #include "model/family/varying.h"
 #include "synthetic/family_synth.h"
 #include "synthetic/white_noise.h"
+#include "cli_support.h"
 #include "test_io_support.h"
 
 using namespace mrid;
@@ -285,6 +286,22 @@ TEST_CASE("a varying current in the thesis mode or in model auto is refused, nam
   automatic.fit.model = "auto";
   CHECK_THROWS_WITH(fit_campaign_record(load_campaign(dir / "campaign.toml"), automatic, "test"),
                     Catch::Contains("campaign.toml") && Catch::Contains("mrid validate"));
+}
+
+TEST_CASE("mrid fit run in the campaign's folder reports a white-noise run") {
+  // The report finds each fitted run in the campaign by its file name relative
+  // to the campaign's folder; the parent of a bare "campaign.toml" is "", and
+  // a varying-current run has no constant current to fall back on.
+  testing::TempDir dir;
+  WhiteNoiseOptions wn;
+  wn.duration_s = 2.0;
+  wn.fit_until_s = 1.5;
+  write_white_noise_campaign(default_family_truth(boucwen_family()), wn, SynthOptions{}, dir.path());
+  const auto r = testing::run_mrid("fit campaign.toml --model boucwen -o out", dir.path());
+  INFO(r.err);
+  CHECK(r.exit_code == 0);
+  CHECK(std::filesystem::exists(dir / "out" / "report.html"));
+  CHECK(read_fit_json(dir / "out" / "fit.json").family->varying.at(0).file == "white-noise.csv");
 }
 
 TEST_CASE("a campaign may mix constant-current sine runs with a white-noise run") {

@@ -37,13 +37,7 @@ fs::path campaign_path(const FitRecord& record, const fs::path& fit_json,
 
 // The run's file as fit.json records it: relative to the campaign's folder.
 std::string recorded_name(const RunTrace& run, const Campaign& c) {
-  const fs::path base = fs::is_directory(c.source) ? c.source : c.source.parent_path();
-  fs::path rel = run.file.lexically_relative(base);
-  if (rel.empty()) {  // one path absolute, the other relative
-    std::error_code ec;
-    rel = fs::weakly_canonical(run.file, ec).lexically_relative(fs::weakly_canonical(base, ec));
-  }
-  return (rel.empty() ? run.file : rel).string();
+  return campaign_relative_name(run.file.string(), c.source);
 }
 
 template <class Fit>
