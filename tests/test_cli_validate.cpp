@@ -259,7 +259,7 @@ TEST_CASE("mrid validate predicts a chirp record (no stroke) over the whole reco
     INFO(run.dump());
     // Not a stroke: no frequency invented, the whole record scored (minus
     // the filter-edge margins, a few tens of samples of 20 000).
-    CHECK(run["stroke"]["frequency_hz"] == 0.0);
+    CHECK(run["stroke"].is_null());
     CHECK(run["window"]["source"] == "whole record");
     CHECK(run["window"]["count"].get<int>() > 19800);
     // 3 N of noise on a 400–800 N peak is 0.4–0.8 %; the bench fit's joint

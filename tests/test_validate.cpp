@@ -73,11 +73,13 @@ TEST_CASE("scores of a constant force offset, in closed form") {
   CHECK(s.nrmse == Approx(offset / peak).epsilon(1e-12));
   CHECK(s.nrmse_offset_free == Approx(0.0).margin(1e-12));
   CHECK(s.r2 == Approx(1.0 - offset * offset / (amplitude * amplitude / 2)).epsilon(1e-9));
+  CHECK(s.nrmse_sd == Approx(offset / (amplitude / std::sqrt(2.0))).epsilon(1e-9));  // SD = amplitude/√2
 
   // An exact prediction, and a sign flip: R² = 1 − 4·SST/SST = −3.
   CHECK(score_prediction(measured, measured).nrmse == 0.0);
   const Eigen::VectorXd flipped = 2 * mean - measured.array();
   CHECK(score_prediction(measured, flipped).r2 == Approx(-3.0).epsilon(1e-9));
+  CHECK(score_prediction(measured, flipped).nrmse_sd == Approx(2.0).epsilon(1e-9));
   CHECK_THROWS_AS(score_prediction(measured, measured.head(10)), mrid::Error);
 }
 

@@ -288,7 +288,7 @@ TEST_CASE("a varying current in the thesis mode or in model auto is refused, nam
                     Catch::Contains("campaign.toml") && Catch::Contains("mrid validate"));
 }
 
-TEST_CASE("mrid fit run in the campaign's folder reports a white-noise run") {
+TEST_CASE("mrid fit and validate run in the campaign's folder on a white-noise record") {
   // The report finds each fitted run in the campaign by its file name relative
   // to the campaign's folder; the parent of a bare "campaign.toml" is "", and
   // a varying-current run has no constant current to fall back on.
@@ -302,6 +302,22 @@ TEST_CASE("mrid fit run in the campaign's folder reports a white-noise run") {
   CHECK(r.exit_code == 0);
   CHECK(std::filesystem::exists(dir / "out" / "report.html"));
   CHECK(read_fit_json(dir / "out" / "fit.json").family->varying.at(0).file == "white-noise.csv");
+  // The later window, scored as white-noise tests are (RMSE / SD), with no stroke invented.
+  std::string later = testing::read_file(dir / "campaign.toml");
+  const auto at_window = later.find("window_s");
+  REQUIRE(at_window != std::string::npos);
+  later = later.substr(0, at_window) + "window_s = [1.5, 2.0]\n";
+  testing::write_file(dir / "later.toml", later);
+  const auto v = testing::run_mrid("validate out/fit.json later.toml -o val", dir.path());
+  INFO(v.err);
+  REQUIRE(v.exit_code == 0);
+  CHECK_THAT(v.out, Catch::Contains("rms/sd%"));
+  const auto j = nlohmann::json::parse(testing::read_file(dir / "val" / "validation.json"));
+  const auto& run = j["runs"].at(0);
+  CHECK(run["stroke"].is_null());
+  CHECK(run["window"]["t0_s"].get<double>() == Approx(1.5).margin(1e-6));
+  const double r2 = run["r2"].get<double>();
+  CHECK(run["nrmse_sd"].get<double>() == Approx(std::sqrt(1.0 - r2)).epsilon(1e-9));
 }
 
 TEST_CASE("a campaign may mix constant-current sine runs with a white-noise run") {

@@ -34,6 +34,7 @@ PredictionScores score_prediction(const Eigen::VectorXd& measured_n,
   s.nrmse = s.rmse_n / peak;
   s.nrmse_offset_free = std::sqrt((e - e.mean()).square().sum() / n) / peak;
   s.r2 = 1.0 - sse / sst;
+  s.nrmse_sd = std::sqrt(sse / sst);
   return s;
 }
 
@@ -70,6 +71,7 @@ RunValidation score_run(const ConditionedRun& run, Eigen::VectorXd predicted, in
   v.sample_rate_hz = run.sample_rate_hz;
   v.x_offset_mm = run.x_offset_mm;
   v.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
+  v.has_stroke = run.has_stroke;
   v.substeps = substeps;
   v.predicted_n = std::move(predicted);
   const Eigen::Index first = run.span.first, count = run.span.count;
@@ -112,14 +114,14 @@ std::string ValidationSummary::BriefReport() const {
   std::ostringstream o;
   char line[512];
   const int width = brief_name_width(runs, 20);
-  std::snprintf(line, sizeof line, "%-*s %7s %9s %8s %8s %9s\n", width, "file", "I [A]", "rmse N",
-                "nrmse%", "offfree%", "R2");
+  std::snprintf(line, sizeof line, "%-*s %7s %9s %8s %8s %9s %8s\n", width, "file", "I [A]", "rmse N",
+                "nrmse%", "offfree%", "R2", "rms/sd%");
   o << line;
   for (const RunValidation& r : runs) {
     const std::string name = brief_run_name(r.file, r.segment);
-    std::snprintf(line, sizeof line, "%-*s %7.3f %9.3f %8.3f %8.3f %9.5f\n", width, name.c_str(),
+    std::snprintf(line, sizeof line, "%-*s %7.3f %9.3f %8.3f %8.3f %9.5f %8.3f\n", width, name.c_str(),
                   r.current_a, r.scores.rmse_n, 100 * r.scores.nrmse,
-                  100 * r.scores.nrmse_offset_free, r.scores.r2);
+                  100 * r.scores.nrmse_offset_free, r.scores.r2, 100 * r.scores.nrmse_sd);
     o << line;
   }
   std::snprintf(line, sizeof line, "worst nrmse %.3f %%, offset-free %.3f %% (%zu runs, %.1f ms)\n",

@@ -27,6 +27,9 @@ struct PredictionScores {
   double nrmse_offset_free = 0.0;  // RMS of (error − mean error) / peak |measured|: a load
                                    // cell's zero moves between sessions
   double r2 = 0.0;                 // 1 − SSE/SST (SST about the measured mean)
+  double nrmse_sd = 0.0;           // rmse / standard deviation of measured: the score of
+                                   // white-noise tests (Spencer et al. 1997), whose peak is
+                                   // one rare excursion; √(1 − r2)
   Eigen::Index samples = 0;
 };
 
@@ -51,7 +54,8 @@ struct RunValidation {
   SpanSource window_source = SpanSource::kSteady;
   double sample_rate_hz = 0.0;
   double x_offset_mm = 0.0;    // removed from the displacement before predicting
-  Stroke stroke;               // as measured over the window
+  Stroke stroke;               // as measured over the window (none: a record without a stroke)
+  bool has_stroke = true;
   int substeps = 1;
   Eigen::VectorXd predicted_n; // whole record
 };

@@ -33,12 +33,14 @@ json run_json(const RunValidation& r) {
             {"nrmse", number(r.scores.nrmse)},
             {"nrmse_offset_free", number(r.scores.nrmse_offset_free)},
             {"r2", number(r.scores.r2)},
+            {"nrmse_sd", number(r.scores.nrmse_sd)},
             {"samples", r.scores.samples},
             {"window", window_json(r)},
             {"sample_rate_hz", r.sample_rate_hz},
             {"x_offset_mm", r.x_offset_mm},
-            {"stroke", {{"frequency_hz", r.stroke.frequency_hz},
-                        {"amplitude_mm", r.stroke.amplitude_mm}}},
+            {"stroke", r.has_stroke ? json{{"frequency_hz", r.stroke.frequency_hz},
+                                           {"amplitude_mm", r.stroke.amplitude_mm}}
+                                    : json(nullptr)},
             {"substeps", r.substeps}};
   if (r.segment) j["segment"] = *r.segment;
   return j;

@@ -117,7 +117,7 @@ void warnings(std::ostream& o, const ValidationSummary& s) {
 void score_table(std::ostream& o, const ValidationSummary& s) {
   o << "<h2 id=\"scores\">Scores</h2>\n<div class=\"scroll\"><table>\n<tr><th class=\"l\">file</th>"
     << "<th>I [A]</th><th>RMSE [N]</th><th>NRMSE [%]</th><th>offset-free NRMSE [%]</th>"
-    << "<th>R²</th><th>samples</th><th>window [s]</th><th class=\"l\">window</th></tr>\n";
+    << "<th>R²</th><th>RMSE / SD [%]</th><th>samples</th><th>window [s]</th><th class=\"l\">window</th></tr>\n";
   for (const RunValidation& r : s.runs) {
     const double t0 = static_cast<double>(r.window.first) / r.sample_rate_hz;
     const double t1 = static_cast<double>(r.window.first + r.window.count) / r.sample_rate_hz;
@@ -125,13 +125,15 @@ void score_table(std::ostream& o, const ValidationSummary& s) {
       << fmt("%.3g", r.current_a) << "</td><td>" << fmt("%.3f", r.scores.rmse_n) << "</td><td>"
       << fmt("%.3f", 100 * r.scores.nrmse) << "</td><td>"
       << fmt("%.3f", 100 * r.scores.nrmse_offset_free) << "</td><td>" << fmt("%.5f", r.scores.r2)
-      << "</td><td>" << r.scores.samples << "</td><td>" << fmt("%.3f", t0) << " – "
+      << "</td><td>" << fmt("%.3f", 100 * r.scores.nrmse_sd) << "</td><td>" << r.scores.samples << "</td><td>" << fmt("%.3f", t0) << " – "
       << fmt("%.3f", t1) << "</td><td class=\"l\">" << to_string(r.window_source)
       << "</td></tr>\n";
   }
   o << "</table></div>\n<p class=\"se\">Against the calibrated, unfiltered force over each run's "
        "window. NRMSE = RMSE / peak |measured force| in the window; the offset-free NRMSE "
-       "removes the mean error first (a load cell's zero moves between sessions). Worst NRMSE "
+       "removes the mean error first (a load cell's zero moves between sessions); RMSE / SD "
+       "divides by the measured force's standard deviation, the score of white-noise tests, "
+       "whose peak is one rare excursion. Worst NRMSE "
     << fmt("%.3f", 100 * s.worst_nrmse()) << " %, offset-free "
     << fmt("%.3f", 100 * s.worst_nrmse_offset_free()) << " %.</p>\n";
 }
