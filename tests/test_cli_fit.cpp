@@ -46,6 +46,29 @@ TEST_CASE("mrid fit on the bench folder writes fit.json in the documented layout
   CHECK(f.worst_abs_amplitude_error < 0.02);
 }
 
+TEST_CASE("tables, validate and compare take the fit's output folder for its fit.json") {
+  TempDir out;
+  const std::string bench = quoted(source_path("fixtures/bench"));
+  REQUIRE(run_mrid("fit " + bench + " -o " + quoted(out / "fit") + " --no-report").exit_code == 0);
+  const auto tables = run_mrid("tables " + quoted(out / "fit") + " -o " + quoted(out / "tables"));
+  INFO(tables.err);
+  CHECK(tables.exit_code == 0);
+  CHECK(std::filesystem::exists(out / "tables" / "tables.json"));
+  const auto validate = run_mrid("validate " + quoted(out / "fit") + " " + bench + " -o " +
+                                 quoted(out / "val") + " -q");
+  INFO(validate.err);
+  CHECK(validate.exit_code == 0);
+  const auto compare = run_mrid("compare " + quoted(out / "fit") + " " +
+                                quoted(source_path("fixtures/bench/truth.json")));
+  CHECK(compare.exit_code == 0);
+  // A folder without a fit.json is named, and nothing is written.
+  std::filesystem::create_directories(out / "empty");
+  const auto empty = run_mrid("tables " + quoted(out / "empty") + " -o " + quoted(out / "t2"));
+  CHECK(empty.exit_code != 0);
+  CHECK_THAT(empty.err, Catch::Contains((out / "empty").string()) && Catch::Contains("without fit.json"));
+  CHECK_FALSE(std::filesystem::exists(out / "t2"));
+}
+
 TEST_CASE("mrid fit reads a campaign.toml with its own calibration and rate") {
   TempDir out;
   const auto r = run_mrid("fit " + quoted(source_path("fixtures/csv/campaign.toml")) + " -o " +

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/fit_json_arg.h"
 #include "report/truth_compare.h"
 
 namespace mrid::cli {
@@ -16,7 +17,9 @@ void add_compare_command(CLI::App& app) {
   auto a = std::make_shared<Args>();
   auto* cmd = app.add_subcommand(
       "compare", "Compare a fit.json with a truth.json (steady-state loop error per current)");
-  cmd->add_option("fit", a->fit, "fit.json")->required()->check(CLI::ExistingFile);
+  cmd->add_option("fit", a->fit, "fit.json, or the output folder of `mrid fit`")
+      ->required()
+      ->transform(fit_json_path());
   cmd->add_option("truth", a->truth, "truth.json (as written by mrid synth)")
       ->required()
       ->check(CLI::ExistingFile);

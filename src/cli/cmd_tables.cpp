@@ -3,6 +3,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/fit_json_arg.h"
 #include "cli/stroke_flag.h"
 #include "core/error.h"
 #include "fit/fit_json.h"
@@ -61,9 +62,9 @@ void add_tables_command(CLI::App& app) {
   auto args = std::make_shared<TablesArgs>();
   CLI::App* cmd = app.add_subcommand(
       "tables", "Forward F(I, v) and inverse I(v, F) lookup tables from a fit.json");
-  cmd->add_option("FIT_JSON", args->fit_json, "fit.json written by `mrid fit`")
+  cmd->add_option("FIT_JSON", args->fit_json, "fit.json written by `mrid fit`, or its output folder")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->transform(fit_json_path());
   cmd->add_option("-o,--output", args->out_dir, "output folder")->required();
   add_axis_flags(cmd, "v", "velocity", "mm/s", args->options.velocity_mm_s);
   add_axis_flags(cmd, "i", "current", "A", args->options.current_a);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/fit_json_arg.h"
 #include "cli/output_folder.h"
 #include "cli/settings_flags.h"
 #include "core/atomic_file.h"
@@ -58,7 +59,9 @@ void add_validate_command(CLI::App& app) {
   auto a = std::make_shared<ValidateArgs>();
   auto* cmd = app.add_subcommand(
       "validate", "Predict a campaign with a fit's joint model (no refit) and score it");
-  cmd->add_option("fit_json", a->fit_json, "fit.json written by `mrid fit`")->required();
+  cmd->add_option("fit_json", a->fit_json, "fit.json written by `mrid fit`, or its output folder")
+      ->required()
+      ->transform(fit_json_path());
   cmd->add_option("campaign", a->campaign,
                   "Campaign to predict: folder of bench .mat files, folder with campaign.toml, "
                   "or a campaign.toml")
