@@ -97,6 +97,8 @@ int main(int argc, char** argv) {
       const fs::path dir = root / (name + "-" + std::to_string(seed));
       SynthOptions synth;
       synth.seed = static_cast<std::uint64_t>(seed);
+      // 4 mm RMS peaks near ±16 mm: a 2 mm/V LVDT keeps them inside the ±10 V ADC.
+      if (published) synth.mm_per_volt = 2.0;
       write_white_noise_campaign(truth, wn, synth, dir);
       CampaignSettings cli;
       cli.threads = threads;

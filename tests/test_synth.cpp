@@ -190,6 +190,16 @@ TEST_CASE("unusable synth options are rejected with the offending option named")
   options = {};
   options.truth.beta = -3.0;  // β + γ < 0: z never saturates
   REQUIRE_THROWS_WITH(mrid::generate_synthetic_campaign(options), Catch::Contains("beta + gamma"));
+  // A stroke beyond the ADC's ±10 V would be clipped in the record: refused, not written.
+  options = {};
+  options.stroke.amplitude_mm = 12.0;  // at 1 mm/V
+  REQUIRE_THROWS_WITH(mrid::generate_synthetic_campaign(options),
+                      Catch::Contains("displacement reaches") && Catch::Contains("beyond the ADC"));
+  options.mm_per_volt = 2.0;
+  CHECK_NOTHROW(mrid::generate_synthetic_campaign(options));
+  options = {};
+  options.newton_per_volt = 50.0;  // the thesis force (~1 kN) at 50 N/V is 20 V
+  REQUIRE_THROWS_WITH(mrid::generate_synthetic_campaign(options), Catch::Contains("force reaches"));
 }
 
 TEST_CASE("written campaigns load back through load_campaign with their calibration") {
