@@ -522,3 +522,69 @@ TEST_CASE("condition_run detects a force channel clipped at a rail", "[signal][c
                           Contains("1600 samples"));
   }
 }
+
+namespace {
+
+// Displacement through a 16-bit ADC over ±10 V at 1 mm/V (0.3 µm steps).
+Eigen::VectorXd quantise_mm(const Eigen::VectorXd& x) {
+  const double lsb = 20.0 / 65536.0;
+  return (x / lsb).array().round() * lsb;
+}
+
+bool warns_of_clipping(const mrid::ConditionedRun& c) {
+  for (const std::string& w : c.warnings)
+    if (w.find("displacement channel clipped") != std::string::npos) return true;
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("condition_run warns of a displacement channel clipped inside the span", "[signal][condition]") {
+  mrid::RunTrace run = synthetic_run(2400);  // 1 mm ± 4 mm, 4 Hz, 12 cycles
+  const Eigen::VectorXd x = quantise_mm(run.displacement_mm);
+  SECTION("quantised, noise-free: flat tops of one or two samples, no clip") {
+    run.displacement_mm = x;
+    CHECK_FALSE(warns_of_clipping(mrid::condition_run(run, {})));
+  }
+  SECTION("a slow stroke's long flat tops are entered by one ADC step: no clip") {
+    // 0.2 Hz at 800 Hz: the top stays within one 0.3 µm step for ~14 samples.
+    run = synthetic_run(16000, 0.2);
+    run.displacement_mm = quantise_mm(run.displacement_mm);
+    const double top = run.displacement_mm.maxCoeff();
+    Eigen::Index flat = 0, longest = 0;
+    for (double v : run.displacement_mm) longest = std::max(longest, flat = v == top ? flat + 1 : 0);
+    REQUIRE(longest >= 5);  // as long as a clip's run: only the entering step tells them apart
+    CHECK_FALSE(warns_of_clipping(mrid::condition_run(run, {})));
+  }
+  SECTION("an actuator resting at the bottom of its travel before the test: no clip") {
+    run.displacement_mm = x;
+    const double bottom = x.minCoeff();
+    Eigen::VectorXd rest(3000);
+    rest.setConstant(bottom);
+    Eigen::VectorXd with_rest(rest.size() + x.size());
+    with_rest << rest, x;
+    run.displacement_mm = with_rest;
+    run.force_n.conservativeResize(with_rest.size());
+    run.force_n.tail(x.size()) = run.force_n.head(x.size()).eval();
+    for (Eigen::Index k = 0; k < rest.size(); ++k) run.force_n[k] = 0.5 * std::sin(0.37 * k);
+    CHECK_FALSE(warns_of_clipping(mrid::condition_run(run, {})));
+  }
+  SECTION("an LVDT at its rail: warned, naming the file and the way out") {
+    run.displacement_mm = x.cwiseMin(quantise_mm(Eigen::VectorXd::Constant(1, 3.5))[0]);
+    const mrid::ConditionedRun c = mrid::condition_run(run, {});
+    REQUIRE(warns_of_clipping(c));
+    CHECK_THAT(c.warnings.back(), Contains(kFile) && Contains("3.5") && Contains("window_s"));
+  }
+  SECTION("clips outside an explicit span are not counted") {
+    // Strokes to 3.75 mm, then 2 cycles to 5 mm that a rail at 4.5 mm clips.
+    run.displacement_mm = quantise_mm(0.75 * run.displacement_mm);
+    run.displacement_mm.tail(400) = x.tail(400).cwiseMin(4.5);
+    mrid::ConditionOptions before;
+    before.span.first_sample = 0;
+    before.span.last_sample = 1999;
+    CHECK_FALSE(warns_of_clipping(mrid::condition_run(run, before)));
+    mrid::ConditionOptions all;
+    all.span.first_sample = 0;
+    CHECK(warns_of_clipping(mrid::condition_run(run, all)));
+  }
+}

@@ -5,6 +5,8 @@
 // campaign, joint fit with η, held-out prediction — against known truth.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <sstream>
+#include <algorithm>
 
 #include "fit/fit_json.h"
 #include "fit/pipeline.h"
@@ -318,6 +320,41 @@ TEST_CASE("mrid fit and validate run in the campaign's folder on a white-noise r
   CHECK(run["window"]["t0_s"].get<double>() == Approx(1.5).margin(1e-6));
   const double r2 = run["r2"].get<double>();
   CHECK(run["nrmse_sd"].get<double>() == Approx(std::sqrt(1.0 - r2)).epsilon(1e-9));
+}
+
+TEST_CASE("a white-noise record with its LVDT at a rail is fitted with a warning on stderr and in the report") {
+  testing::TempDir dir;
+  WhiteNoiseOptions wn;
+  wn.duration_s = 2.0;
+  wn.fit_until_s = 1.5;
+  write_white_noise_campaign(default_family_truth(boucwen_family()), wn, SynthOptions{}, dir.path());
+  // Clip C1V (the second column) at 60 % of its largest excursion.
+  std::istringstream in(testing::read_file(dir / "white-noise.csv"));
+  std::string line, out;
+  std::getline(in, line);
+  out = line + "\n";
+  std::vector<std::vector<std::string>> rows;
+  double peak = 0.0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    peak = std::max(peak, std::abs(std::stod(cells.at(1))));
+    rows.push_back(cells);
+  }
+  for (auto& cells : rows) {
+    const double rail = 0.6 * peak;
+    char v[64];
+    std::snprintf(v, sizeof v, "%.10g", std::clamp(std::stod(cells[1]), -rail, rail));
+    cells[1] = v;
+    out += cells[0] + "," + cells[1] + "," + cells[2] + "," + cells[3] + "\n";
+  }
+  testing::write_file(dir / "white-noise.csv", out);
+  const auto r = testing::run_mrid("fit campaign.toml --model boucwen -o out", dir.path());
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.err, Catch::Contains("white-noise.csv: displacement channel clipped"));
+  CHECK_THAT(testing::read_file(dir / "out" / "report.html"), Catch::Contains("displacement channel clipped"));
 }
 
 TEST_CASE("a campaign may mix constant-current sine runs with a white-noise run") {

@@ -78,6 +78,9 @@ template <class Runs, class Joint>
 void finish_fit(const FitArgs& a, const FitRecord& record, const Campaign* traces, const Runs& runs,
                 const Joint& joint, const std::string& header, const std::string& brief) {
   warn_runs(runs);
+  if (record.family)  // runs with a current channel: conditioning warnings (no per-run fit)
+    for (const FamilyVaryingRun& v : record.family->varying)
+      for (const std::string& w : v.warnings) std::cerr << "mrid: warning: " << w << "\n";
   warn_joint(joint);
   const std::filesystem::path out(a.out);
   create_output_folder(out);

@@ -136,6 +136,8 @@ void banners_for(std::ostream& o, const Page& p, const Runs& runs, const Joint& 
   }
   std::vector<std::string> notes = p.campaign.warnings;
   for (const auto& r : runs) notes.insert(notes.end(), r.warnings.begin(), r.warnings.end());
+  if (p.record.family)
+    for (const FamilyVaryingRun& v : p.record.family->varying) notes.insert(notes.end(), v.warnings.begin(), v.warnings.end());
   if (p.tables) notes.insert(notes.end(), p.tables->warnings.begin(), p.tables->warnings.end());
   if (!p.tables_error.empty()) notes.push_back(p.tables_error);
   if (notes.empty()) return;

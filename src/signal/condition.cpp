@@ -126,6 +126,44 @@ void require_force_not_clipped(const Eigen::VectorXd& force_n, const std::string
   }
 }
 
+// The LVDT (or its ADC) at a rail inside the fitted span: runs of at least
+// kClipRunSamples samples at the record's extreme, entered by a step of over
+// four ADC steps (the smallest step the channel takes). A sine's flat top is
+// entered by one step; an actuator resting at an end of its travel before or
+// after the test touches the record's ends and is not counted. A warning, not
+// an error: the span may be narrowed to avoid the clips (window_s).
+std::string displacement_clip_warning(const Eigen::VectorXd& x, Span span, double sample_rate_hz,
+                                      const std::string& file) {
+  const Eigen::Index n = x.size();
+  double resolution = INFINITY;
+  for (Eigen::Index k = 1; k < n; ++k)
+    if (x[k] != x[k - 1]) resolution = std::min(resolution, std::abs(x[k] - x[k - 1]));
+  if (!std::isfinite(resolution)) return {};
+  Eigen::Index runs = 0, longest = 0, first_clip = -1;
+  double rail_mm = 0.0;
+  for (const double rail : {x.maxCoeff(), x.minCoeff()}) {
+    for (Eigen::Index k = 1; k < n;) {
+      if (x[k] != rail || x[k - 1] == rail) { ++k; continue; }
+      Eigen::Index end = k;
+      while (end < n && x[end] == rail) ++end;
+      const bool inside = end > span.first && k < span.first + span.count && end < n;
+      const bool entered_fast = k >= 1 && std::abs(x[k] - x[k - 1]) > 4.0 * resolution;
+      if (end - k >= kClipRunSamples && inside && entered_fast) {
+        ++runs;
+        if (end - k > longest) longest = end - k, rail_mm = rail;
+        if (first_clip < 0 || k < first_clip) first_clip = k;
+      }
+      k = end;
+    }
+  }
+  if (runs == 0) return {};
+  return file + ": displacement channel clipped at " + str(rail_mm) + " mm inside the fitted span (" +
+         str(runs) + " runs at the rail, the longest " + str(longest) + " samples, the first at " +
+         str(static_cast<double>(first_clip) / sample_rate_hz) +
+         " s): the model sees the actuator standing there; re-record with a larger range, or fit a "
+         "window without the clips (window_s)";
+}
+
 void validate_run(const RunTrace& run, const std::string& file) {
   require_sample_rate(run.sample_rate_hz, file);
   if (run.displacement_mm.size() != run.force_n.size()) {
@@ -480,6 +518,9 @@ ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& option
   } else {
     automatic_span(out, options, period_s, file);
   }
+  if (std::string clip = displacement_clip_warning(run.displacement_mm, out.span, run.sample_rate_hz, file);
+      !clip.empty())
+    out.warnings.push_back(std::move(clip));
   const Eigen::VectorXd x_span = out.x_mm.segment(out.span.first, out.span.count);
   // Without a stroke: the amplitude of a sine with the same RMS (what start
   // grids scale with), not the half range of the random signal's extremes.
