@@ -14,6 +14,7 @@
 #include "model/boucwen/family.h"
 #include "model/family/family.h"
 #include "model/family/varying.h"
+#include "report/truth_compare.h"
 #include "synthetic/family_synth.h"
 #include "synthetic/white_noise.h"
 #include "cli_support.h"
@@ -355,6 +356,45 @@ TEST_CASE("a white-noise record with its LVDT at a rail is fitted with a warning
   REQUIRE(r.exit_code == 0);
   CHECK_THAT(r.err, Catch::Contains("white-noise.csv: displacement channel clipped"));
   CHECK_THAT(testing::read_file(dir / "out" / "report.html"), Catch::Contains("displacement channel clipped"));
+}
+
+TEST_CASE("mrid compare scores a white-noise fit against its truth: parameters, eta, loops at a stroke") {
+  testing::TempDir dir;
+  WhiteNoiseOptions wn;
+  wn.duration_s = 3.0;
+  wn.fit_until_s = 2.5;
+  const FamilyModel truth = default_family_truth(boucwen_family());
+  write_white_noise_campaign(truth, wn, SynthOptions{}, dir.path());
+  REQUIRE(testing::run_mrid("fit campaign.toml --model boucwen -o out --no-report", dir.path()).exit_code == 0);
+
+  // The truth's own model scores zero everywhere: the comparison is of like with like.
+  const auto white_noise = read_white_noise_truth(dir / "truth.json");
+  REQUIRE(white_noise);
+  CHECK(white_noise->eta_per_s == wn.eta_per_s);
+  CHECK(white_noise->levels_a.size() == static_cast<std::size_t>(wn.levels));
+  FitRecord exact = read_fit_json(dir / "out" / "fit.json");
+  exact.family->joint.model.coefficients = truth.coefficients;
+  exact.family->joint.eta_per_s = wn.eta_per_s;
+  const WhiteNoiseFidelity self = compare_with_white_noise_truth(exact, *white_noise, Stroke{2.0, 3.0});
+  for (const auto& level : self.levels) {
+    for (double e : level.error) CHECK(e == 0.0);
+    CHECK(level.loop_error == Approx(0.0).margin(1e-12));
+  }
+  CHECK_THROWS_WITH(read_truth_json(dir / "truth.json"), Catch::Contains("runs"));  // not a sine truth
+
+  // The fit, from the command line.
+  const auto plain = testing::run_mrid("compare out truth.json", dir.path());
+  INFO(plain.err);
+  CHECK(plain.exit_code == 0);
+  CHECK_THAT(plain.out, Catch::Contains("white-noise truth (boucwen)") && Catch::Contains("pass --stroke"));
+  const auto loops = testing::run_mrid("compare out truth.json --stroke 2,3 --max-loop-error 1", dir.path());
+  INFO(loops.err);
+  CHECK(loops.exit_code == 0);  // within 1 % of peak: the issue's synthetic targets are tighter
+  CHECK_THAT(loops.out, Catch::Contains("worst steady-loop error"));
+  CHECK(testing::run_mrid("compare out truth.json --stroke 2,3 --max-loop-error 1e-9", dir.path()).exit_code == 5);
+  const auto no_stroke = testing::run_mrid("compare out truth.json --max-loop-error 1", dir.path());
+  CHECK(no_stroke.exit_code == 2);
+  CHECK_THAT(no_stroke.err, Catch::Contains("truth.json") && Catch::Contains("needs --stroke"));
 }
 
 TEST_CASE("a campaign may mix constant-current sine runs with a white-noise run") {

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "report/html.h"
 #include "model/synth.h"
 #include "tables/tables.h"
 
@@ -165,6 +166,97 @@ Fidelity compare_with_truth(const FitRecord& fit, const std::vector<TruthRun>& t
     add(f, rf);
   }
   return f;
+}
+
+std::optional<WhiteNoiseTruth> read_white_noise_truth(const std::filesystem::path& file) {
+  const nlohmann::json j = parse_json_file(file);
+  if (!j.contains("current_lag") || !j.contains("truth")) return std::nullopt;
+  WhiteNoiseTruth t;
+  try {
+    const std::string name = j.at("model_family").get<std::string>();
+    t.model.family = find_family(name);
+    if (!t.model.family) throw Error(file.string() + ": model_family '" + name + "' is not one of " + family_names());
+    for (const ParameterSpec& p : t.model.family->parameters()) {
+      const nlohmann::json& poly = j.at("truth").at(p.name);
+      t.model.coefficients.push_back(poly.at("coefficients").get<std::vector<double>>());
+      t.model.log_link.push_back(poly.value("link", "identity") == "log");
+    }
+    for (const nlohmann::json& level : j.at("levels")) t.levels_a.push_back(level.at("current_a").get<double>());
+    t.eta_per_s = j.at("current_lag").at("eta_per_s").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(file.string() + ": white-noise truth incomplete (" + e.what() + ")");
+  }
+  return t;
+}
+
+WhiteNoiseFidelity compare_with_white_noise_truth(const FitRecord& fit, const WhiteNoiseTruth& truth,
+                                                  const std::optional<Stroke>& stroke) {
+  const Family& family = *truth.model.family;
+  if (!fit.family || fit.family->family != &family)
+    throw Error("the truth is a white-noise test of the '" + family.name() + "' family; the fit is of '" +
+                (fit.family ? fit.family->family->name() : std::string("boucwen")) + "' (no family fit to compare)");
+  if (fit.family->varying.empty())
+    throw Error("the truth is a white-noise test; the fit has no run with a current channel");
+  WhiteNoiseFidelity f;
+  f.family = &family;
+  f.eta_per_s = fit.family->joint.eta_per_s;
+  f.eta_truth_per_s = truth.eta_per_s;
+  f.stroke = stroke;
+  f.worst_loop_error = stroke ? 0.0 : NAN;
+  for (double current : truth.levels_a) {
+    WhiteNoiseFidelity::Level l;
+    l.current_a = current;
+    l.value = fit.family->joint.model.at(current);
+    l.truth = truth.model.at(current);
+    for (std::size_t k = 0; k < l.value.size(); ++k)
+      l.error.push_back(l.truth[k] != 0.0 ? l.value[k] / l.truth[k] - 1.0 : l.value[k] - l.truth[k]);
+    if (stroke) {
+      l.loop_error = rms_fraction(family_steady_loop(family, l.truth, *stroke, kLoopSamples),
+                                  family_steady_loop(family, l.value, *stroke, kLoopSamples));
+      f.worst_loop_error = worse(f.worst_loop_error, l.loop_error);
+    }
+    f.levels.push_back(std::move(l));
+  }
+  return f;
+}
+
+std::string WhiteNoiseFidelity::Report() const {
+  using report_internal::fmt;
+  std::ostringstream o;
+  char cell[64];
+  o << "white-noise truth (" << family->name() << "): eta " << fmt("%.4g", eta_per_s) << " 1/s, truth "
+    << fmt("%.4g", eta_truth_per_s) << " (";
+  std::snprintf(cell, sizeof cell, "%+.2f %%", 100 * (eta_per_s / eta_truth_per_s - 1));
+  o << cell << ")\n";
+  o << "parameter errors in % of the truth (absolute where the truth is 0), joint model at each level:\n";
+  std::snprintf(cell, sizeof cell, "%7s", "I [A]");
+  o << cell;
+  for (const ParameterSpec& p : family->parameters()) {
+    std::snprintf(cell, sizeof cell, " %9s", p.name.c_str());
+    o << cell;
+  }
+  o << (stroke ? "   loop err%" : "") << "\n";
+  for (const Level& l : levels) {
+    std::snprintf(cell, sizeof cell, "%7.3f", l.current_a);
+    o << cell;
+    for (std::size_t k = 0; k < l.error.size(); ++k) {
+      std::snprintf(cell, sizeof cell, " %+9.3f", l.truth[k] != 0.0 ? 100 * l.error[k] : l.error[k]);
+      o << cell;
+    }
+    if (stroke) {
+      std::snprintf(cell, sizeof cell, " %11.4f", 100 * l.loop_error);
+      o << cell;
+    }
+    o << "\n";
+  }
+  if (stroke) {
+    std::snprintf(cell, sizeof cell, "%.4f", 100 * worst_loop_error);
+    o << "worst steady-loop error " << cell << " % of peak at the stroke " << fmt("%.4g", stroke->frequency_hz)
+      << " Hz, " << fmt("%.4g", stroke->amplitude_mm) << " mm\n";
+  } else {
+    o << "(steady loops need a stroke: white noise has none; pass --stroke F,X)\n";
+  }
+  return o.str();
 }
 
 std::string Fidelity::Report() const {

@@ -4,6 +4,7 @@
 // and `mrid compare`.
 #pragma once
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -54,5 +55,38 @@ struct Fidelity {
 // current has no truth. Any fit (the thesis model's or a family's) against
 // any truth: each loop under its own model, at the run's stroke.
 Fidelity compare_with_truth(const FitRecord& fit, const std::vector<TruthRun>& truth);
+
+// truth.json of a synthetic white-noise test (`mrid synth --white-noise`):
+// the generating family's current-dependent model, the current levels the
+// record switches between and the coil's lag. nullopt for a sine truth.
+// Throws mrid::Error naming the file.
+struct WhiteNoiseTruth {
+  FamilyModel model;
+  std::vector<double> levels_a;
+  double eta_per_s = 0.0;
+};
+std::optional<WhiteNoiseTruth> read_white_noise_truth(const std::filesystem::path& file);
+
+// A fit of such a record (its joint model and η; no per-run fits) against it:
+// each parameter at each level, and, given a stroke (white noise has none),
+// the joint model's steady loop against the truth's there.
+struct WhiteNoiseFidelity {
+  struct Level {
+    double current_a = 0.0;
+    std::vector<double> value, truth;  // θ of the joint model and of the truth
+    std::vector<double> error;         // value/truth − 1 (value − truth where the truth is 0)
+    double loop_error = NAN;           // fraction of peak; NaN without a stroke
+  };
+  const Family* family = nullptr;
+  std::vector<Level> levels;
+  double eta_per_s = 0.0, eta_truth_per_s = 0.0;
+  std::optional<Stroke> stroke;
+  double worst_loop_error = NAN;
+  std::string Report() const;
+};
+
+// Throws mrid::Error unless `fit` is of the truth's family with a fitted lag.
+WhiteNoiseFidelity compare_with_white_noise_truth(const FitRecord& fit, const WhiteNoiseTruth& truth,
+                                                  const std::optional<Stroke>& stroke);
 
 }  // namespace mrid
