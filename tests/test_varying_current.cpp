@@ -199,6 +199,15 @@ void check_joint_uncertainty(const FamilyJointFit& j, double true_eta) {
   CHECK(std::abs(j.eta_per_s - true_eta) < 4.0 * j.eta_std_error);
 }
 
+// A short white-noise record of the thesis model (the boucwen family's
+// default truth) with its campaign.toml, for tests of the commands around it.
+void write_short_white_noise(const testing::TempDir& dir, double duration_s, double fit_until_s) {
+  WhiteNoiseOptions wn;
+  wn.duration_s = duration_s;
+  wn.fit_until_s = fit_until_s;
+  write_white_noise_campaign(default_family_truth(boucwen_family()), wn, SynthOptions{}, dir.path());
+}
+
 }  // namespace
 
 TEST_CASE("a synthetic white-noise test of the thesis model: eta, parameters and a held-out 10 s") {
@@ -277,10 +286,7 @@ TEST_CASE("a synthetic white-noise test of the Spencer model: eta, parameters an
 
 TEST_CASE("a varying current in the thesis mode or in model auto is refused, naming the campaign") {
   testing::TempDir dir;
-  WhiteNoiseOptions wn;
-  wn.duration_s = 2.0;
-  wn.fit_until_s = 1.0;
-  write_white_noise_campaign(default_family_truth(boucwen_family()), wn, SynthOptions{}, dir.path());
+  write_short_white_noise(dir, 2.0, 1.0);
   CampaignSettings thesis;
   thesis.thesis = true;
   CHECK_THROWS_WITH(fit_campaign_record(load_campaign(dir / "campaign.toml"), thesis, "test"),
@@ -296,10 +302,7 @@ TEST_CASE("mrid fit and validate run in the campaign's folder on a white-noise r
   // to the campaign's folder; the parent of a bare "campaign.toml" is "", and
   // a varying-current run has no constant current to fall back on.
   testing::TempDir dir;
-  WhiteNoiseOptions wn;
-  wn.duration_s = 2.0;
-  wn.fit_until_s = 1.5;
-  write_white_noise_campaign(default_family_truth(boucwen_family()), wn, SynthOptions{}, dir.path());
+  write_short_white_noise(dir, 2.0, 1.5);
   const auto r = testing::run_mrid("fit campaign.toml --model boucwen -o out", dir.path());
   INFO(r.err);
   CHECK(r.exit_code == 0);
@@ -325,10 +328,7 @@ TEST_CASE("mrid fit and validate run in the campaign's folder on a white-noise r
 
 TEST_CASE("a white-noise record with its LVDT at a rail is fitted with a warning on stderr and in the report") {
   testing::TempDir dir;
-  WhiteNoiseOptions wn;
-  wn.duration_s = 2.0;
-  wn.fit_until_s = 1.5;
-  write_white_noise_campaign(default_family_truth(boucwen_family()), wn, SynthOptions{}, dir.path());
+  write_short_white_noise(dir, 2.0, 1.5);
   // Clip C1V (the second column) at 60 % of its largest excursion.
   std::istringstream in(testing::read_file(dir / "white-noise.csv"));
   std::string line, out;
