@@ -542,6 +542,11 @@ bool warns_of_clipping(const mrid::ConditionedRun& c) {
 TEST_CASE("condition_run warns of a displacement channel clipped inside the span", "[signal][condition]") {
   mrid::RunTrace run = synthetic_run(2400);  // 1 mm ± 4 mm, 4 Hz, 12 cycles
   const Eigen::VectorXd x = quantise_mm(run.displacement_mm);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> lsb_noise(0.0, 2.0 * 20.0 / 65536.0);  // 2 ADC steps
+  Eigen::VectorXd noisy(x.size());
+  for (Eigen::Index k = 0; k < x.size(); ++k) noisy[k] = run.displacement_mm[k] + lsb_noise(rng);
+  noisy = quantise_mm(noisy);
   SECTION("quantised, noise-free: flat tops of one or two samples, no clip") {
     run.displacement_mm = x;
     CHECK_FALSE(warns_of_clipping(mrid::condition_run(run, {})));
@@ -556,29 +561,54 @@ TEST_CASE("condition_run warns of a displacement channel clipped inside the span
     REQUIRE(longest >= 5);  // as long as a clip's run: only the entering step tells them apart
     CHECK_FALSE(warns_of_clipping(mrid::condition_run(run, {})));
   }
-  SECTION("an actuator resting at the bottom of its travel before the test: no clip") {
-    run.displacement_mm = x;
-    const double bottom = x.minCoeff();
-    Eigen::VectorXd rest(3000);
-    rest.setConstant(bottom);
-    Eigen::VectorXd with_rest(rest.size() + x.size());
-    with_rest << rest, x;
-    run.displacement_mm = with_rest;
-    run.force_n.conservativeResize(with_rest.size());
-    run.force_n.tail(x.size()) = run.force_n.head(x.size()).eval();
-    for (Eigen::Index k = 0; k < rest.size(); ++k) run.force_n[k] = 0.5 * std::sin(0.37 * k);
+  SECTION("4 significant digits: 0.01 mm steps above 10 mm, 0.001 mm below; no clip") {
+    run = synthetic_run(16000, 0.5);
+    for (Eigen::Index k = 0; k < run.displacement_mm.size(); ++k) {
+      char text[32];
+      std::snprintf(text, sizeof text, "%.4g", 5.0 + 2.0 * (run.displacement_mm[k] - 1.0));  // 5 ± 8 mm
+      run.displacement_mm[k] = std::stod(text);
+    }
     CHECK_FALSE(warns_of_clipping(mrid::condition_run(run, {})));
   }
-  SECTION("an LVDT at its rail: warned, naming the file and the way out") {
-    run.displacement_mm = x.cwiseMin(quantise_mm(Eigen::VectorXd::Constant(1, 3.5))[0]);
+  SECTION("an actuator at rest at the bottom of its travel before and after the test: no clip") {
+    // Whole cycles from the bottom (phase −π/2) back to it, the rests at the same ADC code.
+    const Eigen::VectorXd cycles = quantise_mm(stroke(2400, kStrokeHz, kFs, 1.0, -kPi / 2));
+    Eigen::VectorXd rest = Eigen::VectorXd::Constant(1600, cycles[0]);
+    Eigen::VectorXd with_rests(rest.size() * 2 + cycles.size());
+    with_rests << rest, cycles, rest;
+    run.displacement_mm = with_rests;
+    const Eigen::VectorXd force = run.force_n;
+    run.force_n.resize(with_rests.size());
+    for (Eigen::Index k = 0; k < with_rests.size(); ++k) run.force_n[k] = force[k % force.size()];
+    mrid::ConditionOptions all;
+    all.span.first_sample = 0;
+    CHECK_FALSE(warns_of_clipping(mrid::condition_run(run, all)));
+  }
+  SECTION("an LVDT at its rails, both ends of the stroke clipped: warned, naming the file and the way out") {
+    run.displacement_mm = noisy.cwiseMin(4.0).cwiseMax(-2.0);
     const mrid::ConditionedRun c = mrid::condition_run(run, {});
     REQUIRE(warns_of_clipping(c));
-    CHECK_THAT(c.warnings.back(), Contains(kFile) && Contains("3.5") && Contains("window_s"));
+    CHECK_THAT(c.warnings.back(), Contains(kFile) && Contains("window_s"));
+  }
+  SECTION("one rail, and a record that stops while clipped") {
+    run.displacement_mm = noisy.cwiseMin(3.5);
+    CHECK(warns_of_clipping(mrid::condition_run(run, {})));
+    // Smaller strokes, then a last one to 5 mm clipped at 3.5 mm, the record cut inside the clip.
+    Eigen::Index top;
+    noisy.tail(200).maxCoeff(&top);
+    top += noisy.size() - 200;
+    const Eigen::Index n = top + 6;
+    run.displacement_mm = quantise_mm(0.6 * noisy.head(n));
+    run.displacement_mm.tail(40) = noisy.segment(n - 40, 40).cwiseMin(3.5);
+    run.force_n.conservativeResize(n);
+    mrid::ConditionOptions all;
+    all.span.first_sample = 0;
+    CHECK(warns_of_clipping(mrid::condition_run(run, all)));
   }
   SECTION("clips outside an explicit span are not counted") {
     // Strokes to 3.75 mm, then 2 cycles to 5 mm that a rail at 4.5 mm clips.
-    run.displacement_mm = quantise_mm(0.75 * run.displacement_mm);
-    run.displacement_mm.tail(400) = x.tail(400).cwiseMin(4.5);
+    run.displacement_mm = quantise_mm(0.75 * noisy);
+    run.displacement_mm.tail(400) = noisy.tail(400).cwiseMin(4.5);
     mrid::ConditionOptions before;
     before.span.first_sample = 0;
     before.span.last_sample = 1999;

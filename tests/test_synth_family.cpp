@@ -106,3 +106,14 @@ TEST_CASE("model auto picks the family a synthetic campaign was made with") {
     }
   }
 }
+
+TEST_CASE("a family campaign whose force would clip the ADC is refused, and nothing is written") {
+  testing::TempDir dir;
+  SynthOptions o;
+  o.newton_per_volt = 20.0;  // the top currents' ~1 kN forces are 50 V: clipped
+  const auto folder = dir / "campaign";
+  CHECK_THROWS_WITH(write_family_campaign(default_family_truth(*find_family("tanh")), o, folder),
+                    Catch::Contains("force reaches") && Catch::Contains(" A)") &&
+                        Catch::Contains("newton_per_volt"));
+  CHECK_FALSE(std::filesystem::exists(folder));
+}

@@ -322,8 +322,20 @@ TEST_CASE("mrid fit and validate run in the campaign's folder on a white-noise r
   const auto& run = j["runs"].at(0);
   CHECK(run["stroke"].is_null());
   CHECK(run["window"]["t0_s"].get<double>() == Approx(1.5).margin(1e-6));
-  const double r2 = run["r2"].get<double>();
-  CHECK(run["nrmse_sd"].get<double>() == Approx(std::sqrt(1.0 - r2)).epsilon(1e-9));
+  // RMSE / SD with the SD taken here from the CSV's force over the window
+  // (samples 4500 … 5999 at 3 kHz; 1000 N/V, SynthOptions' calibration).
+  std::istringstream csv(testing::read_file(dir / "white-noise.csv"));
+  std::string row;
+  std::getline(csv, row);
+  std::vector<double> force;
+  for (int k = 0; std::getline(csv, row); ++k)
+    if (k >= 4500) force.push_back(1000.0 * std::stod(row.substr(row.find(',', row.find(',') + 1) + 1)));
+  REQUIRE(force.size() == 1500);
+  double mean = 0.0, ss = 0.0;
+  for (double f : force) mean += f / static_cast<double>(force.size());
+  for (double f : force) ss += (f - mean) * (f - mean);
+  const double sd = std::sqrt(ss / static_cast<double>(force.size()));
+  CHECK(run["nrmse_sd"].get<double>() == Approx(run["rmse_n"].get<double>() / sd).epsilon(1e-6));
 }
 
 TEST_CASE("a white-noise record with its LVDT at a rail is fitted with a warning on stderr and in the report") {
@@ -395,6 +407,12 @@ TEST_CASE("mrid compare scores a white-noise fit against its truth: parameters, 
   const auto no_stroke = testing::run_mrid("compare out truth.json --max-loop-error 1", dir.path());
   CHECK(no_stroke.exit_code == 2);
   CHECK_THAT(no_stroke.err, Catch::Contains("truth.json") && Catch::Contains("needs --stroke"));
+  // A fit of other runs (the thesis model on the bench) is refused, naming both files.
+  const std::string bench = testing::quoted(std::filesystem::path(MRID_SOURCE_DIR) / "fixtures/bench");
+  REQUIRE(testing::run_mrid("fit " + bench + " -o bench-fit --no-report", dir.path()).exit_code == 0);
+  const auto other = testing::run_mrid("compare bench-fit truth.json", dir.path());
+  CHECK(other.exit_code == 2);
+  CHECK_THAT(other.err, Catch::Contains("bench-fit/fit.json against truth.json") && Catch::Contains("'boucwen' family"));
 }
 
 TEST_CASE("a campaign may mix constant-current sine runs with a white-noise run") {

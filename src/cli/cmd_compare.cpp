@@ -33,7 +33,13 @@ void compare_white_noise(const CompareArgs& a, const WhiteNoiseTruth& truth) {
   else if (fit.stroke.frequency_hz > 0) stroke = fit.stroke;  // a campaign with sine runs too
   if (a.max_loop_error_percent > 0 && !stroke)
     throw Error(a.truth + ": --max-loop-error on a white-noise truth needs --stroke F,X (the record has no stroke)");
-  const WhiteNoiseFidelity f = compare_with_white_noise_truth(fit, truth, stroke);
+  const WhiteNoiseFidelity f = [&] {
+    try {
+      return compare_with_white_noise_truth(fit, truth, stroke);
+    } catch (const Error& e) {
+      throw Error(a.fit + " against " + a.truth + ": " + e.what());
+    }
+  }();
   std::cout << f.Report();
   const double worst = 100 * f.worst_loop_error;
   if (a.max_loop_error_percent > 0 && !(worst <= a.max_loop_error_percent)) fail_over(worst, a.max_loop_error_percent);

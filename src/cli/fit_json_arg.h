@@ -12,15 +12,17 @@ inline CLI::Validator fit_json_path() {
       [](std::string& arg) -> std::string {
         namespace fs = std::filesystem;
         std::error_code ec;
-        if (fs::is_directory(arg, ec)) {
+        const fs::file_status st = fs::status(arg, ec);
+        if (fs::is_directory(st)) {
           const fs::path inside = fs::path(arg) / "fit.json";
-          if (!fs::is_regular_file(inside, ec))
-            return arg + ": a folder without fit.json (name fit.json, or the output folder of `mrid fit`)";
+          if (!fs::exists(inside, ec))
+            return arg + ": a folder without fit.json (run `mrid fit` first, or name the file)";
           arg = inside.string();
           return {};
         }
-        if (!fs::is_regular_file(arg, ec)) return arg + ": no such fit.json";
-        return {};
+        if (fs::exists(st)) return {};  // a file (or a pipe): read_fit_json reports what it holds
+        if (ec && ec != std::errc::no_such_file_or_directory) return arg + ": " + ec.message();
+        return arg + ": no fit record here (run `mrid fit` first)";
       },
       "FIT_JSON (or the folder of `mrid fit` holding it)");
 }

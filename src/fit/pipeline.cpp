@@ -352,9 +352,15 @@ std::string campaign_relative_name(const std::string& file,
                                    const std::filesystem::path& campaign_source) {
   namespace fs = std::filesystem;
   // Absolute first: the parent of a bare "campaign.toml" is "", not the current folder.
-  const fs::path source = fs::absolute(campaign_source);
-  const fs::path base = fs::weakly_canonical(fs::is_directory(source) ? source : source.parent_path());
-  const fs::path rel = fs::weakly_canonical(file).lexically_relative(base);
+  // A path the file system cannot resolve keeps its name as given (error_code: no throw).
+  std::error_code ec;
+  const fs::path source = fs::absolute(campaign_source, ec);
+  if (ec) return file;
+  const fs::path base = fs::weakly_canonical(fs::is_directory(source, ec) ? source : source.parent_path(), ec);
+  if (ec) return file;
+  const fs::path canonical = fs::weakly_canonical(file, ec);
+  if (ec) return file;
+  const fs::path rel = canonical.lexically_relative(base);
   return rel.empty() ? file : rel.string();
 }
 

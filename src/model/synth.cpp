@@ -172,19 +172,23 @@ void record_noisy_run(const SynthOptions& o, std::size_t run_index, SynthRun& ru
   run.C2V.resize(n);
   // A generator that clips its own channels hides that from every fit of the
   // record (a clipped LVDT is a path the model never saw): refuse instead.
-  const auto within_range = [&](double volts, const char* channel, double value, const char* unit, double per_volt) {
+  const auto within_range = [&](double volts, const char* channel, double value, const char* unit, double per_volt,
+                                  const char* remedy) {
     if (std::abs(volts) <= o.noise.adc_range_v) return;
-    throw Error("synthetic record: the " + std::string(channel) + " reaches " + std::to_string(value) + " " + unit +
-                " = " + std::to_string(volts) + " V, beyond the ADC's ±" + std::to_string(o.noise.adc_range_v) +
-                " V at " + std::to_string(per_volt) + " " + unit + "/V: raise the calibration so the record does not clip");
+    throw Error("synthetic record " + std::to_string(run_index) + " (" + std::to_string(run.current_a) +
+                " A): the " + channel + " reaches " + std::to_string(value) + " " + unit + " = " +
+                std::to_string(volts) + " V, beyond the ADC's ±" + std::to_string(o.noise.adc_range_v) + " V at " +
+                std::to_string(per_volt) + " " + unit + "/V; it would be clipped: " + remedy);
   };
   for (Eigen::Index i = 0; i < n; ++i) {
     const auto [lvdt_noise, loadcell_noise] = noise.normal_pair();
     const double x_meas = run.displacement_mm[i] + o.noise.lvdt_sigma_mm * lvdt_noise;
     const double f_meas = run.force_n[i] + o.noise.loadcell_sigma_n * loadcell_noise +
                           o.noise.hum_amplitude_n * std::sin(hum_w * run.t_s[i] + run.hum_phase_rad);
-    within_range(x_meas / o.mm_per_volt, "displacement", x_meas, "mm", o.mm_per_volt);
-    within_range(f_meas / o.newton_per_volt, "force", f_meas, "N", o.newton_per_volt);
+    within_range(x_meas / o.mm_per_volt, "displacement", x_meas, "mm", o.mm_per_volt,
+                 "a smaller stroke (--amplitude) or a larger SynthOptions::mm_per_volt");
+    within_range(f_meas / o.newton_per_volt, "force", f_meas, "N", o.newton_per_volt,
+                 "a smaller stroke or a larger SynthOptions::newton_per_volt");
     run.C1V[i] = quantise(x_meas / o.mm_per_volt, o.noise);
     run.C2V[i] = quantise(f_meas / o.newton_per_volt, o.noise);
   }

@@ -48,9 +48,12 @@ bool same_current(const RunTrace& run, const Fit& fit) {
 template <class Fit>
 const RunTrace& find_run(const Campaign& c, const Fit& fit, const fs::path& fit_json) {
   if (!fit.file.empty()) {
+    // The cheap tests first: a recorded name ends in the file's name, and
+    // recorded_name resolves paths on the file system.
+    const fs::path recorded(fit.file);
     for (const RunTrace& run : c.runs)
-      if ((recorded_name(run, c) == fit.file || run.file == fs::path(fit.file)) &&
-          run.segment == fit.segment)
+      if (run.segment == fit.segment && run.file.filename() == recorded.filename() &&
+          (run.file == recorded || recorded_name(run, c) == fit.file))
         return run;
     // Older records hold other path forms; the file name and current still identify the run.
     for (const RunTrace& run : c.runs)

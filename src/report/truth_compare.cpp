@@ -186,15 +186,19 @@ std::optional<WhiteNoiseTruth> read_white_noise_truth(const std::filesystem::pat
   } catch (const nlohmann::json::exception& e) {
     throw Error(file.string() + ": white-noise truth incomplete (" + e.what() + ")");
   }
+  if (t.levels_a.empty()) throw Error(file.string() + ": white-noise truth lists no current levels");
   return t;
 }
 
 WhiteNoiseFidelity compare_with_white_noise_truth(const FitRecord& fit, const WhiteNoiseTruth& truth,
                                                   const std::optional<Stroke>& stroke) {
   const Family& family = *truth.model.family;
-  if (!fit.family || fit.family->family != &family)
+  if (!fit.family)
+    throw Error("the truth is a white-noise test of the '" + family.name() +
+                "' family; the fit is the thesis model's of sine runs (fit the white-noise record to compare)");
+  if (fit.family->family != &family)
     throw Error("the truth is a white-noise test of the '" + family.name() + "' family; the fit is of '" +
-                (fit.family ? fit.family->family->name() : std::string("boucwen")) + "' (no family fit to compare)");
+                fit.family->family->name() + "'");
   if (fit.family->varying.empty())
     throw Error("the truth is a white-noise test; the fit has no run with a current channel");
   WhiteNoiseFidelity f;

@@ -126,28 +126,47 @@ void require_force_not_clipped(const Eigen::VectorXd& force_n, const std::string
   }
 }
 
+// The channel's step near `rail`: the smallest gap between its distinct
+// values within 2 % of the range of the rail, the rail itself left out. Near
+// the rail, because a record written with 4 significant digits steps by
+// 0.01 mm above 10 mm and by 0.001 mm below; between values, because the
+// steps into a clip are all the samples of a twice-clipped stroke take there.
+// The whole record's smallest step where fewer than two values are that near.
+double step_near(const Eigen::VectorXd& x, double rail) {
+  const double band = 0.02 * (x.maxCoeff() - x.minCoeff());
+  std::vector<double> near;
+  for (const double v : x)
+    if (v != rail && std::abs(v - rail) <= band) near.push_back(v);
+  std::sort(near.begin(), near.end());
+  near.erase(std::unique(near.begin(), near.end()), near.end());
+  double step = INFINITY;
+  for (std::size_t i = 1; i < near.size(); ++i) step = std::min(step, near[i] - near[i - 1]);
+  if (std::isfinite(step)) return step;
+  for (Eigen::Index k = 1; k < x.size(); ++k)
+    if (x[k] != x[k - 1]) step = std::min(step, std::abs(x[k] - x[k - 1]));
+  return step;
+}
+
 // The LVDT (or its ADC) at a rail inside the fitted span: runs of at least
-// kClipRunSamples samples at the record's extreme, entered by a step of over
-// four ADC steps (the smallest step the channel takes). A sine's flat top is
-// entered by one step; an actuator resting at an end of its travel before or
-// after the test touches the record's ends and is not counted. A warning, not
-// an error: the span may be narrowed to avoid the clips (window_s).
+// kClipRunSamples samples at the record's extreme, entered by more than four
+// of the channel's steps there (step_near). A sine's flat top is entered by
+// one step; an actuator at rest from the record's first sample is not entered
+// at all, and one coming to rest decelerates into it. A warning, not an
+// error: the span may be narrowed to avoid the clips (window_s).
 std::string displacement_clip_warning(const Eigen::VectorXd& x, Span span, double sample_rate_hz,
                                       const std::string& file) {
   const Eigen::Index n = x.size();
-  double resolution = INFINITY;
-  for (Eigen::Index k = 1; k < n; ++k)
-    if (x[k] != x[k - 1]) resolution = std::min(resolution, std::abs(x[k] - x[k - 1]));
-  if (!std::isfinite(resolution)) return {};
+  if (n < 2 || x.maxCoeff() == x.minCoeff()) return {};
   Eigen::Index runs = 0, longest = 0, first_clip = -1;
   double rail_mm = 0.0;
   for (const double rail : {x.maxCoeff(), x.minCoeff()}) {
+    const double step = step_near(x, rail);
     for (Eigen::Index k = 1; k < n;) {
       if (x[k] != rail || x[k - 1] == rail) { ++k; continue; }
       Eigen::Index end = k;
       while (end < n && x[end] == rail) ++end;
-      const bool inside = end > span.first && k < span.first + span.count && end < n;
-      const bool entered_fast = k >= 1 && std::abs(x[k] - x[k - 1]) > 4.0 * resolution;
+      const bool inside = end > span.first && k < span.first + span.count;
+      const bool entered_fast = std::abs(x[k] - x[k - 1]) > 4.0 * step;
       if (end - k >= kClipRunSamples && inside && entered_fast) {
         ++runs;
         if (end - k > longest) longest = end - k, rail_mm = rail;
@@ -158,8 +177,8 @@ std::string displacement_clip_warning(const Eigen::VectorXd& x, Span span, doubl
   }
   if (runs == 0) return {};
   return file + ": displacement channel clipped at " + str(rail_mm) + " mm inside the fitted span (" +
-         str(runs) + " runs at the rail, the longest " + str(longest) + " samples, the first at " +
-         str(static_cast<double>(first_clip) / sample_rate_hz) +
+         str(static_cast<double>(runs)) + " runs at the rail, the longest " + str(static_cast<double>(longest)) +
+         " samples, the first at " + str(static_cast<double>(first_clip) / sample_rate_hz) +
          " s): the model sees the actuator standing there; re-record with a larger range, or fit a "
          "window without the clips (window_s)";
 }

@@ -85,11 +85,10 @@ void write_family_campaign(const FamilyModel& truth, const SynthOptions& o, cons
   if (o.currents_a.empty()) throw Error("synthetic campaign: no currents given");
   if (!(o.sample_rate_hz > 0) || !(o.duration_s > 0) || !(o.stroke.frequency_hz > 0) || !(o.stroke.amplitude_mm > 0))
     throw Error("synthetic campaign: sample rate, duration, stroke frequency and amplitude must be positive");
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) throw Error(dir.string() + ": cannot create folder: " + ec.message());
   const Family& family = *truth.family;
-  nlohmann::ordered_json runs = nlohmann::ordered_json::array();
+  // Every run is recorded before any is written: a run that cannot be (its
+  // channel would clip) leaves no partial campaign behind.
+  std::vector<SynthRun> recorded;
   for (std::size_t i = 0; i < o.currents_a.size(); ++i) {
     SynthRun run;
     run.current_a = o.currents_a[i];
@@ -99,6 +98,13 @@ void write_family_campaign(const FamilyModel& truth, const SynthOptions& o, cons
     run.displacement_mm = o.stroke.amplitude_mm * (w * run.t_s.array()).sin();
     run.force_n = family_truth_force(truth, run.current_a, o);
     record_noisy_run(o, i, run);
+    recorded.push_back(std::move(run));
+  }
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw Error(dir.string() + ": cannot create folder: " + ec.message());
+  nlohmann::ordered_json runs = nlohmann::ordered_json::array();
+  for (const SynthRun& run : recorded) {
     const std::string file = bench_file_name(run.current_a, o.stroke.frequency_hz);
     write_mat(dir / file, {{"C1V", run.C1V}, {"C2V", run.C2V}}, MatVersion::v5);
     const nlohmann::ordered_json params = named_parameters_json(family, truth.at(run.current_a));
