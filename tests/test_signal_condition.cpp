@@ -618,3 +618,18 @@ TEST_CASE("condition_run warns of a displacement channel clipped inside the span
     CHECK(warns_of_clipping(mrid::condition_run(run, all)));
   }
 }
+
+TEST_CASE("condition_run warns when force and velocity are anti-correlated (a reversed sign)", "[signal][condition]") {
+  mrid::RunTrace run = synthetic_run(2400);  // a damper: r(F, v) ≈ 1
+  const auto sign_warning = [](const mrid::ConditionedRun& c) {
+    for (const std::string& w : c.warnings)
+      if (w.find("anti-correlated") != std::string::npos) return w;
+    return std::string();
+  };
+  CHECK(sign_warning(mrid::condition_run(run, {})).empty());
+  run.force_n = -run.force_n;  // a load cell read the other way round
+  const std::string w = sign_warning(mrid::condition_run(run, {}));
+  CHECK_THAT(w, Contains(kFile) && Contains("r = -0.9") && Contains("force_n_per_volt"));
+  run.displacement_mm = -run.displacement_mm;  // both reversed: a damper again
+  CHECK(sign_warning(mrid::condition_run(run, {})).empty());
+}

@@ -183,6 +183,24 @@ std::string displacement_clip_warning(const Eigen::VectorXd& x, Span span, doubl
          "window without the clips (window_s)";
 }
 
+// A damper dissipates: over the span its force and velocity correlate
+// positively (r = 0.93–0.98 over the bench and CSV fixtures, the 15 real
+// sine runs and synthetic white noise). Clearly negative, one channel's sign is reversed against the
+// other's (a load cell read in compression, an LVDT mounted the other way),
+// and every model would be fitted to a damper that generates power.
+constexpr double kReversedSignCorrelation = -0.2;
+
+std::string reversed_sign_warning(const ConditionedRun& run, const std::string& file) {
+  const Eigen::ArrayXd f = run.force_n.segment(run.span.first, run.span.count).array();
+  const Eigen::ArrayXd v = run.v_mm_s.segment(run.span.first, run.span.count).array();
+  const Eigen::ArrayXd fc = f - f.mean(), vc = v - v.mean();
+  const double r = (fc * vc).sum() / std::sqrt(fc.square().sum() * vc.square().sum());
+  if (!(r < kReversedSignCorrelation)) return {};
+  return file + ": force and velocity are anti-correlated over the fitted span (r = " + str(r) +
+         "): the damper would be generating power. Is the load cell's or the LVDT's sign reversed? "
+         "A negative force_n_per_volt (or displacement_mm_per_volt) in [calibration] flips it";
+}
+
 void validate_run(const RunTrace& run, const std::string& file) {
   require_sample_rate(run.sample_rate_hz, file);
   if (run.displacement_mm.size() != run.force_n.size()) {
@@ -540,6 +558,7 @@ ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& option
   if (std::string clip = displacement_clip_warning(run.displacement_mm, out.span, run.sample_rate_hz, file);
       !clip.empty())
     out.warnings.push_back(std::move(clip));
+  if (std::string sign = reversed_sign_warning(out, file); !sign.empty()) out.warnings.push_back(std::move(sign));
   const Eigen::VectorXd x_span = out.x_mm.segment(out.span.first, out.span.count);
   // Without a stroke: the amplitude of a sine with the same RMS (what start
   // grids scale with), not the half range of the random signal's extremes.
