@@ -5,6 +5,7 @@
 // campaign, joint fit with η, held-out prediction — against known truth.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <random>
 #include <sstream>
 #include <algorithm>
 
@@ -413,6 +414,30 @@ TEST_CASE("mrid compare scores a white-noise fit against its truth: parameters, 
   const auto other = testing::run_mrid("compare bench-fit truth.json", dir.path());
   CHECK(other.exit_code == 2);
   CHECK_THAT(other.err, Catch::Contains("bench-fit/fit.json against truth.json") && Catch::Contains("'boucwen' family"));
+}
+
+TEST_CASE("the current levels of a noisy switching command are its settings, not its noise") {
+  // A 0 / 2.25 V command through a DAQ: 3 mV of noise would spread the 0 V
+  // setting over the 10 mA bins -0.01, 0 and +0.01 (10 % of its samples
+  // beyond ±5 mV), each dwelt in for well over 0.5 % of the record.
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.003);
+  const Eigen::Index n = 30000;
+  ConditionedRun run;
+  run.current_series_a.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) run.current_series_a[k] = ((k / 300) % 2 ? 2.25 : 0.0) + noise(rng);
+  const std::vector<double> levels = current_levels({run});
+  REQUIRE(levels.size() == 2);
+  CHECK(levels[0] == Approx(0.0).margin(1e-3));  // the mean of 15 000 samples of 3 mV noise: ±0.03 mV
+  CHECK(levels[1] == Approx(2.25).margin(1e-3));
+  // The width follows the noise (6σ = 18 mV), and is 10 mA without noise.
+  CHECK(level_bin_width(run.current_series_a) == Approx(0.018).epsilon(0.1));
+  for (Eigen::Index k = 0; k < n; ++k) run.current_series_a[k] = (k / 300) % 2 ? 2.25 : 0.0;
+  CHECK(level_bin_width(run.current_series_a) == 0.01);
+  CHECK(current_levels({run}).size() == 2);
+  // A slow ramp 0 → 1 A visits many levels (10 mA bins: its steps are 33 µA).
+  for (Eigen::Index k = 0; k < n; ++k) run.current_series_a[k] = static_cast<double>(k) / (n - 1);
+  CHECK(current_levels({run}).size() > 90);
 }
 
 TEST_CASE("a campaign may mix constant-current sine runs with a white-noise run") {

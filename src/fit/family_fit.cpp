@@ -15,6 +15,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/statistics.h"
 #include "fit/bounded_solve.h"
 #include "fit/brief_table.h"
 #include "fit/head_prefit.h"
@@ -254,6 +255,31 @@ RunPath make_run_path(const ConditionedRun& run, int prelude_cycles) {
 
 bool has_varying_current(const ConditionedRun& run) { return run.current_series_a.size() > 0; }
 
+namespace {
+
+// The channel's noise: the median absolute difference of consecutive samples
+// (switches are rare), as a standard deviation.
+double current_noise_sigma(const Eigen::VectorXd& current_a) {
+  const Eigen::Index n = current_a.size();
+  if (n < 2) return 0.0;
+  std::vector<double> steps(static_cast<std::size_t>(n - 1));
+  for (Eigen::Index k = 1; k < n; ++k) steps[static_cast<std::size_t>(k - 1)] = std::abs(current_a[k] - current_a[k - 1]);
+  return median(std::move(steps)) / 0.6745 / std::sqrt(2.0);
+}
+
+struct LevelCell {
+  long count = 0;
+  double sum = 0.0, sum_sq = 0.0;
+  double mean() const { return sum / static_cast<double>(count); }
+  double sd() const { return std::sqrt(std::max(0.0, sum_sq / static_cast<double>(count) - mean() * mean())); }
+};
+
+}  // namespace
+
+double level_bin_width(const Eigen::VectorXd& current_a) {
+  return std::max(0.01, 6.0 * current_noise_sigma(current_a));
+}
+
 std::vector<double> current_levels(const std::vector<ConditionedRun>& runs) {
   std::vector<double> levels;
   for (const auto& r : runs) {
@@ -261,14 +287,34 @@ std::vector<double> current_levels(const std::vector<ConditionedRun>& runs) {
       levels.push_back(r.current_a);
       continue;
     }
-    // 10 mA bins the current dwells in for at least 0.5 % of the record: a
-    // current switching between two settings visits two (its lag's
-    // transitions pass through the others briefly), a slow ramp many.
-    std::map<long, long> bins;
-    for (double i : r.current_series_a) ++bins[std::lround(i / 0.01)];
-    const auto n = static_cast<double>(r.current_series_a.size());
-    for (const auto& [bin, count] : bins)
-      if (static_cast<double>(count) >= 0.005 * n) levels.push_back(0.01 * static_cast<double>(bin));
+    // Bins the current dwells in for at least 0.5 % of the record: a current
+    // switching between two settings visits two (its lag's transitions pass
+    // through the others briefly), a slow ramp many. A setting whose noise
+    // straddles a bin edge fills two neighbouring bins whose samples scatter
+    // as its noise does (≤ 2σ): those are one level. Each level is the mean
+    // of its samples.
+    const double width = level_bin_width(r.current_series_a), sigma = current_noise_sigma(r.current_series_a);
+    std::map<long, LevelCell> bins;
+    for (double i : r.current_series_a) {
+      LevelCell& c = bins[std::lround(i / width)];
+      ++c.count, c.sum += i, c.sum_sq += i * i;
+    }
+    const double least = 0.005 * static_cast<double>(r.current_series_a.size());
+    std::optional<std::pair<long, LevelCell>> open;  // the last bin and its level so far
+    for (const auto& [bin, cell] : bins) {
+      if (static_cast<double>(cell.count) < least) continue;
+      if (open && open->first == bin - 1) {
+        LevelCell merged = open->second;
+        merged.count += cell.count, merged.sum += cell.sum, merged.sum_sq += cell.sum_sq;
+        if (merged.sd() <= 2.0 * sigma) {
+          open = std::pair{bin, merged};
+          continue;
+        }
+      }
+      if (open) levels.push_back(open->second.mean());
+      open = std::pair{bin, cell};
+    }
+    if (open) levels.push_back(open->second.mean());
   }
   return levels;
 }

@@ -136,9 +136,15 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
 std::vector<double> currents_of(const std::vector<ConditionedRun>& runs);
 
 // The current levels the runs visit: each constant run's current, and the
-// levels a varying current dwells at (held for ≥ 2 % of its record, to
-// 10 mA) — what bounds the polynomial degrees.
+// levels a varying current dwells at (held for ≥ 0.5 % of its record, in
+// bins of level_bin_width) — what bounds the polynomial degrees.
 std::vector<double> current_levels(const std::vector<ConditionedRun>& runs);
+
+// 10 mA, or six standard deviations of the channel's own noise where that is
+// wider: a DAQ's command channel with 3 mV of noise around 0 V would spread
+// one setting over three 10 mA bins. The noise is read from the median
+// absolute difference of consecutive samples (switches are rare).
+double level_bin_width(const Eigen::VectorXd& current_a);
 
 bool has_varying_current(const ConditionedRun& run);
 
