@@ -367,6 +367,35 @@ TEST_CASE("bad runs in a manifest campaign are reported naming the run file", "[
   for (const auto& part : expected) CHECK_THAT(message, Contains(part));
 }
 
+TEST_CASE("a time column printed to 0.1 ms gives a 3 kHz record's rate, and a dropped sample is still found", "[io][campaign]") {
+  // 0.3 or 0.4 ms between rows: the steps differ from the median by one unit
+  // of the printed resolution, which is rounding, not a gap.
+  TempDir dir;
+  const auto v = synthetic_volts(0.0, 3000.0, 9000);
+  const auto write = [&](const Eigen::VectorXd& t, const Eigen::VectorXd& x, const Eigen::VectorXd& f) {
+    std::string text = "time,C1V,C2V\n";
+    for (Eigen::Index k = 0; k < t.size(); ++k) {
+      char row[96];
+      std::snprintf(row, sizeof row, "%.4f,%.6f,%.6f\n", t[k], x[k], f[k]);
+      text += row;
+    }
+    write_file(dir / "r.csv", text);
+    write_file(dir / "campaign.toml", "[columns]\ntime = \"time\"\n[[run]]\nfile = \"r.csv\"\ncurrent_a = 0\n");
+  };
+  write(v.time_s, v.c1v, v.c2v);
+  const auto campaign = mrid::load_campaign(dir.path());
+  // The endpoints' rounding (±0.05 ms over 3 s) bounds the rate's error: 2e-5.
+  CHECK(campaign.runs.at(0).sample_rate_hz == Approx(3000.0).epsilon(2e-5));
+  // Sample 4000 dropped: one step of 0.7 ms among 0.3 and 0.4 ms.
+  Eigen::VectorXd t(8999), x(8999), f(8999);
+  t << v.time_s.head(4000), v.time_s.tail(4999);
+  x << v.c1v.head(4000), v.c1v.tail(4999);
+  f << v.c2v.head(4000), v.c2v.tail(4999);
+  write(t, x, f);
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains("r.csv:4002: time step 0.0007") && Contains("printed resolution 0.0001"));
+}
+
 TEST_CASE("a MAT run's time variable is checked like a CSV time column", "[io][campaign]") {
   TempDir dir;
   const auto v = synthetic_volts(0.0, 1000.0, 10);

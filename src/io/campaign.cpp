@@ -69,11 +69,29 @@ void check_channels(const RunTrace& run, const std::string& displacement_label,
                 " samples; at least 2 are needed");
 }
 
+// The resolution the time column was printed at: the largest 10^-d (d ≤ 15)
+// that every value (of the first 4096) is a multiple of. An export that
+// prints a 3 kHz record's time to 0.1 ms steps by 0.3 or 0.4 ms.
+double printed_resolution(const Eigen::VectorXd& t) {
+  const Eigen::Index n = std::min<Eigen::Index>(t.size(), 4096);
+  for (int d = 0; d <= 15; ++d) {
+    const double scale = std::pow(10.0, d);
+    bool multiple = true;
+    for (Eigen::Index k = 0; k < n && multiple; ++k) {
+      const double units = t[k] * scale;
+      multiple = std::abs(units - std::round(units)) <= 1e-6;  // parsing's rounding, far below a unit
+    }
+    if (multiple) return 1.0 / scale;
+  }
+  return 0.0;
+}
+
 // Sample rate from a time channel [s]. Every step must be within 1 % of the
-// median step: the model integrates on a uniform grid, and a rig that drops or
-// duplicates samples would silently distort the fit. The median (not the mean)
-// is the reference so that the one odd step is the one reported. `where(i)`
-// names sample i.
+// median step, give or take one unit of the column's printed resolution: the
+// model integrates on a uniform grid, and a rig that drops or duplicates
+// samples would silently distort the fit. The median (not the mean) is the
+// reference so that the one odd step is the one reported. `where(i)` names
+// sample i.
 template <typename Where>
 double sample_rate_from_time(const Eigen::VectorXd& t, const std::string& file, Where where) {
   if (t.size() < 2)
@@ -87,11 +105,17 @@ double sample_rate_from_time(const Eigen::VectorXd& t, const std::string& file, 
   if (!(median_step > 0))
     throw Error(file + ": time channel does not increase (first " + number_text(t[0]) +
                 " s, last " + number_text(t[t.size() - 1]) + " s)");
+  const double resolution = printed_resolution(t);
+  // A resolution as coarse as the step cannot tell a dropped sample from rounding.
+  const double rounding = resolution < 0.5 * median_step ? resolution : 0.0;
   for (size_t i = 0; i < steps.size(); ++i) {
-    if (std::abs(steps[i] - median_step) > 0.01 * median_step)
+    if (std::abs(steps[i] - median_step) > 0.01 * median_step + 1.001 * rounding)
       throw Error(where(static_cast<Eigen::Index>(i + 1)) + ": time step " + number_text(steps[i]) +
                   " s (from the previous sample) differs from the typical step " +
-                  number_text(median_step) + " s by more than 1 %; traces must be uniformly sampled");
+                  number_text(median_step) + " s by more than 1 %" +
+                  (rounding > 0 ? " and the time column's printed resolution " + number_text(rounding) + " s"
+                                : std::string()) +
+                  "; traces must be uniformly sampled");
   }
   // All steps agree to 1 %, so the mean step is the best estimate of the period.
   const double mean_step = (t[t.size() - 1] - t[0]) / static_cast<double>(t.size() - 1);
