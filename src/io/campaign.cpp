@@ -115,7 +115,8 @@ double sample_rate_from_time(const Eigen::VectorXd& t, const std::string& file, 
                   number_text(median_step) + " s by more than 1 %" +
                   (rounding > 0 ? " and the time column's printed resolution " + number_text(rounding) + " s"
                                 : std::string()) +
-                  "; traces must be uniformly sampled");
+                  "; traces must be uniformly sampled (a time column with jitter from a uniformly "
+                  "sampling DAQ: leave it out of [columns] and set sample_rate_hz)");
   }
   // All steps agree to 1 %, so the mean step is the best estimate of the period.
   const double mean_step = (t[t.size() - 1] - t[0]) / static_cast<double>(t.size() - 1);
