@@ -267,6 +267,8 @@ double current_noise_sigma(const Eigen::VectorXd& current_a) {
   return median(std::move(steps)) / 0.6745 / std::sqrt(2.0);
 }
 
+double bin_width_for_noise(double sigma) { return std::max(0.01, 6.0 * sigma); }
+
 struct LevelCell {
   long count = 0;
   double sum = 0.0, sum_sq = 0.0;
@@ -277,7 +279,7 @@ struct LevelCell {
 }  // namespace
 
 double level_bin_width(const Eigen::VectorXd& current_a) {
-  return std::max(0.01, 6.0 * current_noise_sigma(current_a));
+  return bin_width_for_noise(current_noise_sigma(current_a));
 }
 
 std::vector<double> current_levels(const std::vector<ConditionedRun>& runs) {
@@ -293,7 +295,7 @@ std::vector<double> current_levels(const std::vector<ConditionedRun>& runs) {
     // straddles a bin edge fills two neighbouring bins whose samples scatter
     // as its noise does (≤ 2σ): those are one level. Each level is the mean
     // of its samples.
-    const double width = level_bin_width(r.current_series_a), sigma = current_noise_sigma(r.current_series_a);
+    const double sigma = current_noise_sigma(r.current_series_a), width = bin_width_for_noise(sigma);
     std::map<long, LevelCell> bins;
     for (double i : r.current_series_a) {
       LevelCell& c = bins[std::lround(i / width)];
@@ -941,9 +943,10 @@ FamilyJointFit fit_family_joint_stage(const Family& family, const std::vector<Co
   // visits. The start is the nested family's joint model when there is one;
   // otherwise polynomials through constant fits of every run (a varying run
   // at its mean current: a rough start the joint fit moves from).
-  const std::vector<int> degrees = joint_degrees(family, o, current_levels(runs));
+  const std::vector<double> levels = current_levels(runs);
+  const std::vector<int> degrees = joint_degrees(family, o, levels);
   if (nested_joint && family.nested()) {
-    const FamilyModel embedded = embed_model(family, *nested_joint, current_levels(runs), degrees);
+    const FamilyModel embedded = embed_model(family, *nested_joint, levels, degrees);
     const JointStart start = fitted_on_heads(runs, {best_varying_start(runs, embedded, o, nested_eta), nested_eta}, o);
     FamilyJointFit joint = fit_family_joint(runs, start.model, o, start.eta);
     joint.iterations += start.head_iterations;
