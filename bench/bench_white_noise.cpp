@@ -26,6 +26,7 @@
 #include "core/heap.h"
 #include "fit/pipeline.h"
 #include "fit/validate.h"
+#include "report/truth_compare.h"
 #include "synthetic/family_synth.h"
 #include "synthetic/white_noise.h"
 
@@ -112,13 +113,13 @@ int main(int argc, char** argv) {
                   (seeds > 1 ? name + " #" + std::to_string(seed) : name).c_str(),
                   record.family->varying[0].span_count, seconds, joint.eta_per_s,
                   100 * (joint.eta_per_s / wn.eta_per_s - 1), 100 * held.runs[0].scores.nrmse, joint.iterations);
-      if (seeds > 1 && !joint.levels.empty()) {
-        const auto& top = *std::max_element(joint.levels.begin(), joint.levels.end(),
-                                            [](const auto& a, const auto& b) { return a.current_a < b.current_a; });
-        const std::vector<double> exact = truth.at(top.current_a);
+      if (seeds > 1) {  // as `mrid compare` scores it, at the truth's highest level
+        const WhiteNoiseFidelity fidelity =
+            compare_with_white_noise_truth(record, *read_white_noise_truth(dir / "truth.json"), std::nullopt);
+        const WhiteNoiseFidelity::Level& top = fidelity.levels.back();
         std::vector<double> e;
-        for (std::size_t k = 0; k < exact.size(); ++k)
-          e.push_back(exact[k] != 0.0 ? 100 * (top.value[k] / exact[k] - 1) : top.value[k] - exact[k]);
+        for (std::size_t k = 0; k < top.error.size(); ++k)
+          e.push_back(top.truth[k] != 0.0 ? 100 * top.error[k] : top.error[k]);
         errors.push_back(e);
       }
     }
