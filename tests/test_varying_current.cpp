@@ -200,6 +200,19 @@ void check_joint_uncertainty(const FamilyJointFit& j, double true_eta) {
   CHECK(std::abs(j.eta_per_s - true_eta) < 4.0 * j.eta_std_error);
 }
 
+// The cells of a CSV as mrid writes it (no quoting), header row first.
+std::vector<std::vector<std::string>> csv_cells(const std::filesystem::path& file) {
+  std::istringstream in(testing::read_file(file));
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    rows.push_back(std::move(cells));
+  }
+  return rows;
+}
+
 // A short white-noise record of the thesis model (the boucwen family's
 // default truth) with its campaign.toml, for tests of the commands around it.
 void write_short_white_noise(const testing::TempDir& dir, double duration_s, double fit_until_s) {
@@ -325,12 +338,9 @@ TEST_CASE("mrid fit and validate run in the campaign's folder on a white-noise r
   CHECK(run["window"]["t0_s"].get<double>() == Approx(1.5).margin(1e-6));
   // RMSE / SD with the SD taken here from the CSV's force over the window
   // (samples 4500 … 5999 at 3 kHz; 1000 N/V, SynthOptions' calibration).
-  std::istringstream csv(testing::read_file(dir / "white-noise.csv"));
-  std::string row;
-  std::getline(csv, row);
+  const auto rows = csv_cells(dir / "white-noise.csv");  // time_s, C1V, C2V, command_v
   std::vector<double> force;
-  for (int k = 0; std::getline(csv, row); ++k)
-    if (k >= 4500) force.push_back(1000.0 * std::stod(row.substr(row.find(',', row.find(',') + 1) + 1)));
+  for (std::size_t k = 1 + 4500; k < rows.size(); ++k) force.push_back(1000.0 * std::stod(rows[k].at(2)));
   REQUIRE(force.size() == 1500);
   double mean = 0.0, ss = 0.0;
   for (double f : force) mean += f / static_cast<double>(force.size());
@@ -343,25 +353,17 @@ TEST_CASE("a white-noise record with its LVDT at a rail is fitted with a warning
   testing::TempDir dir;
   write_short_white_noise(dir, 2.0, 1.5);
   // Clip C1V (the second column) at 60 % of its largest excursion.
-  std::istringstream in(testing::read_file(dir / "white-noise.csv"));
-  std::string line, out;
-  std::getline(in, line);
-  out = line + "\n";
-  std::vector<std::vector<std::string>> rows;
+  auto rows = csv_cells(dir / "white-noise.csv");
   double peak = 0.0;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream cs(line);
-    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
-    peak = std::max(peak, std::abs(std::stod(cells.at(1))));
-    rows.push_back(cells);
-  }
-  for (auto& cells : rows) {
-    const double rail = 0.6 * peak;
-    char v[64];
-    std::snprintf(v, sizeof v, "%.10g", std::clamp(std::stod(cells[1]), -rail, rail));
-    cells[1] = v;
-    out += cells[0] + "," + cells[1] + "," + cells[2] + "," + cells[3] + "\n";
+  for (std::size_t k = 1; k < rows.size(); ++k) peak = std::max(peak, std::abs(std::stod(rows[k].at(1))));
+  std::string out;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    if (k > 0) {
+      char v[64];
+      std::snprintf(v, sizeof v, "%.10g", std::clamp(std::stod(rows[k][1]), -0.6 * peak, 0.6 * peak));
+      rows[k][1] = v;
+    }
+    out += rows[k][0] + "," + rows[k][1] + "," + rows[k][2] + "," + rows[k][3] + "\n";
   }
   testing::write_file(dir / "white-noise.csv", out);
   const auto r = testing::run_mrid("fit campaign.toml --model boucwen -o out", dir.path());
