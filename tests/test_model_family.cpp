@@ -39,6 +39,7 @@ SamplePath path_of(const Sine& s, Eigen::Index prelude = 0) {
 std::vector<double> typical(const Family& f) {
   if (f.name() == "boucwen") return {1.2, 0.3, 2.3, 1.5, 150.0, -20.0};
   if (f.name() == "boucwen-tanh") return {1.2, 0.3, 1.5, 1.5, 120.0, 60.0, 8.0, -20.0};
+  if (f.name() == "boucwen-power") return {1.2, 0.3, 1.5, 0.6, 1.5, 120.0, 60.0, 8.0, -20.0};
   if (f.name() == "tanh") return {1.8, 1.2, 180.0, 0.08, 0.4, -15.0};
   // Spencer et al. 1997 at 1 V in mrid's units and gauge, with a wider z
   // transition (A 5 /mm instead of 47) so the 4 mm bench stroke shows it.
@@ -86,6 +87,32 @@ TEST_CASE("the tanh family is the closed-form Kwok model") {
     const double sx = s.x[k] > 0 ? 1.0 : (s.x[k] < 0 ? -1.0 : 0.0);
     const double ref = th[0] * s.v[k] + th[1] * s.x[k] + th[2] * std::tanh(th[3] * s.v[k] + th[4] * sx) + th[5];
     CHECK(F[k] == Approx(ref).margin(1e-9));
+  }
+}
+
+TEST_CASE("boucwen-power is boucwen-tanh at m = 1 and bends only its viscous term otherwise") {
+  const Family* power = find_family("boucwen-power");
+  const Family* tanh = find_family("boucwen-tanh");
+  REQUIRE(power);
+  REQUIRE(tanh);
+  REQUIRE(power->nested() == tanh);
+  const Sine s = sine(500.0, 1.0);
+  const std::vector<double> th = typical(*tanh);
+  const std::vector<double> embedded = power->embed(th);
+  REQUIRE(static_cast<int>(embedded.size()) == power->parameter_count());
+  const Eigen::VectorXd F_tanh = simulate_force(*tanh, th, path_of(s));
+  const Eigen::VectorXd F_one = simulate_force(*power, embedded, path_of(s));
+  CHECK((F_one - F_tanh).cwiseAbs().maxCoeff() < 1e-9 * F_tanh.cwiseAbs().maxCoeff());
+  // m ≠ 1 changes the force by the viscous term alone (z does not depend on
+  // it): c0·ẋ·((ẋ² + v0²)/100²)^((m−1)/2) in place of c0·ẋ.
+  std::vector<double> bent = embedded;
+  bent[3] = 0.6;
+  const Eigen::VectorXd F_bent = simulate_force(*power, bent, path_of(s));
+  const double c0 = th[2], v0 = th[6];
+  for (Eigen::Index k = 0; k < s.x.size(); ++k) {
+    const double v = s.v[k];
+    const double viscous = c0 * v * std::pow((v * v + v0 * v0) / 1e4, -0.2);
+    CHECK(F_bent[k] - F_tanh[k] == Approx(viscous - c0 * v).margin(1e-9));
   }
 }
 

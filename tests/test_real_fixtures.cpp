@@ -4,9 +4,11 @@
 // explained where the bound is set.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
+#include "fit/folds.h"
 #include "fit/pipeline.h"
 #include "fit/validate.h"
 #include "signal/steady.h"
@@ -139,4 +141,44 @@ TEST_CASE("real sine recordings: the joint model predicts every run of the campa
                                                                      : 0.11;
     CHECK(v.scores.nrmse <= bound);
   }
+}
+
+TEST_CASE("real sine recordings: a shear-thinning viscous term predicts the fastest stroke from the slower ones",
+          "[real][validate]") {
+  // Fitted to the 25 mm / 0.25 Hz and 2 mm / 5 Hz strokes (up to 63 mm/s),
+  // each family's joint model (its default degrees) predicts the 10 mm / 2 Hz
+  // stroke (126 mm/s). boucwen-tanh's post-yield force rises linearly with
+  // speed, at the slope of the slow strokes: at 1 A it overshoots (measured
+  // 21.0 % of peak). boucwen-power's c0·ẋ·(ẋ²+v0²)^((m−1)/2) bends it
+  // (m = 0.32 fitted): 9.2 % at 1 A, 10.2 % at worst (0.25 A). The bounds sit
+  // 2–3 points from both, far enough for other machines' rounding and too
+  // close for a linear slope to pass.
+  const RealFit& f = real_fit();
+  const std::vector<mrid::Fold> folds = mrid::stroke_folds(f.runs);
+  const auto fast = std::find_if(folds.begin(), folds.end(), [](const mrid::Fold& fold) {
+    return is_file(fold.test.front(), "raw_sine_ME10mm2Hz.txt");
+  });
+  REQUIRE(fast != folds.end());
+  REQUIRE(fast->test.size() == 5);
+  const mrid::Family& linear = *mrid::find_family("boucwen-tanh");
+  const mrid::Family& thinning = *mrid::find_family("boucwen-power");
+  const mrid::FamilyFitOptions o;
+  std::vector<mrid::FamilyRunFit> linear_fits, thinning_fits;
+  for (const mrid::ConditionedRun& run : fast->train) {
+    linear_fits.push_back(mrid::fit_family_run(linear, run, o));
+    thinning_fits.push_back(mrid::fit_family_run(thinning, run, o, &linear_fits.back()));
+  }
+  const mrid::FoldResult tanh = mrid::fit_fold(linear, *fast, linear_fits, o, nullptr);
+  const mrid::FoldResult power = mrid::fit_fold(thinning, *fast, thinning_fits, o, &tanh.model);
+  REQUIRE(tanh.converged);
+  REQUIRE(power.converged);
+  const double m = power.model.at(1.0)[3];
+  INFO("boucwen-tanh at 1 A " << 100 * tanh.nrmse.back() << " %; boucwen-power at 1 A "
+                              << 100 * power.nrmse.back() << " %, worst " << 100 * mrid::worst_of(power.nrmse)
+                              << " %, m = " << m);
+  CHECK(fast->test.back().current_a == 1.0);
+  CHECK(tanh.nrmse.back() > 0.18);
+  CHECK(power.nrmse.back() < 0.12);
+  CHECK(mrid::worst_of(power.nrmse) < 0.13);
+  CHECK(m < 0.8);  // shear thinning, not the linear slope (m = 1) it started from
 }

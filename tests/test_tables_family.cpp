@@ -113,6 +113,7 @@ TEST_CASE("a family's closed-form steady branches equal its simulated steady loo
       {"boucwen", {1.3, 0.4, 2.3, 1.9, 190.0, -29.5}},
       {"boucwen-tanh", {1.3, 0.4, 2.3, 1.9, 190.0, 40.0, 8.0, -29.5}},
       {"boucwen-tanh", {0.2, -0.3, 0.8, -0.5, 60.0, 150.0, 3.0, 12.0}},
+      {"boucwen-power", {1.3, 0.4, 2.3, 0.6, 1.9, 190.0, 40.0, 8.0, -29.5}},
       {"tanh", {1.8, 1.2, 180.0, 0.08, 0.4, -15.0}},
   }));
   const Family* family = find_family(name);

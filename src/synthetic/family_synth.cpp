@@ -29,6 +29,11 @@ FamilyModel default_family_truth(const Family& family) {
   } else if (name == "boucwen-tanh") {
     m.coefficients = {{std::log(7.3), -0.1}, {1.5}, {1.6, 0.3}, {1.9, -1.4, 0.16}, {150.0, 60.0, 15.0},
                       {40.0, 30.0}, {std::log(8.0)}, {-29.5}};
+  } else if (name == "boucwen-power") {
+    // boucwen-tanh's truth with a shear-thinning viscous term (m = 0.6: the
+    // real damper of fixtures/real gives 0.53–0.80), c0 the slope at 100 mm/s.
+    m.coefficients = {{std::log(7.3), -0.1}, {1.5}, {1.6, 0.3}, {0.6}, {1.9, -1.4, 0.16}, {150.0, 60.0, 15.0},
+                      {40.0, 30.0}, {std::log(8.0)}, {-29.5}};
   } else if (name == "tanh") {
     m.coefficients = {{2.26, 0.1}, {1.49, -1.28, 0.3}, {197.0, 37.0, 23.0}, {std::log(0.075)}, {1.65}, {-29.5}};
   } else if (name == "spencer") {

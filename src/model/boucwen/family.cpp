@@ -13,23 +13,11 @@ namespace mrid {
 
 namespace {
 
-struct BoucWenModel {
+struct BoucWenModel : SaturationZ<BoucWenModel> {
   static constexpr int kParams = 6;  // A, r, c0, k0, alpha, f0
-  static constexpr int kStates = 1;
-  template <class T>
-  static void rest(const T*, T* s) { s[0] = T(0.0); }
-  template <class T>
-  static void step(const T* p, T* s, const Interval& iv) {
-    boucwen_z_interval(p[0], p[1], s[0], iv);
-  }
   template <class T>
   static T force(const T* p, const T* s, double x, double v) {
     return p[2] * v + p[3] * x + p[4] * s[0] + p[5];
-  }
-  static void steady_branches(const std::vector<std::vector<double>>& thetas, const Stroke& stroke,
-                              const std::vector<double>& velocities, std::vector<double>& accel,
-                              std::vector<double>& decel) {
-    saturation_steady_branches<BoucWenModel>(thetas, stroke, velocities, accel, decel);
   }
 };
 

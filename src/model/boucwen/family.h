@@ -55,6 +55,26 @@ void saturation_steady_branches(const std::vector<std::vector<double>>& thetas, 
     }
 }
 
+// The state of a saturation-gauge family M (θ[0] = A, θ[1] = r): z from
+// rest, stepped exactly, and its steady loop in closed form. M derives from
+// SaturationZ<M> and adds kParams and its force.
+template <class M>
+struct SaturationZ {
+  static constexpr int kStates = 1;
+  static constexpr int kStateParams = 2;  // z depends on A and r alone
+  template <class T>
+  static void rest(const T*, T* s) { s[0] = T(0.0); }
+  template <class T>
+  static void step(const T* p, T* s, const Interval& iv) {
+    boucwen_z_interval(p[0], p[1], s[0], iv);
+  }
+  static void steady_branches(const std::vector<std::vector<double>>& thetas, const Stroke& stroke,
+                              const std::vector<double>& velocities, std::vector<double>& accel,
+                              std::vector<double>& decel) {
+    saturation_steady_branches<M>(thetas, stroke, velocities, accel, decel);
+  }
+};
+
 // Specs of A (log link, cubic in I) and r (shared), the first two parameters
 // of every saturation-gauge family.
 std::vector<ParameterSpec> saturation_shape_specs();

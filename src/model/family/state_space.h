@@ -37,19 +37,30 @@ class StateSpaceFamily final : public Family {
  public:
   using StartFunction = std::function<std::vector<std::vector<double>>(
       const Family&, const SamplePath&, const double*, double)>;
+  // A simpler family this one contains as a limit, and the map of its
+  // parameters into this family's (Family::nested, Family::embed).
+  struct Extends {
+    const Family* family = nullptr;
+    std::function<std::vector<double>(const std::vector<double>&)> embed;
+  };
 
   StateSpaceFamily(std::string name, std::string summary, std::string gauge,
-                   std::vector<ParameterSpec> parameters, StartFunction starts)
+                   std::vector<ParameterSpec> parameters, StartFunction starts, Extends extends = {})
       : name_(std::move(name)),
         summary_(std::move(summary)),
         gauge_(std::move(gauge)),
         parameters_(std::move(parameters)),
-        starts_(std::move(starts)) {}
+        starts_(std::move(starts)),
+        extends_(std::move(extends)) {}
 
   const std::string& name() const override { return name_; }
   const std::string& summary() const override { return summary_; }
   const std::string& gauge() const override { return gauge_; }
   const std::vector<ParameterSpec>& parameters() const override { return parameters_; }
+  const Family* nested() const override { return extends_.family; }
+  std::vector<double> embed(const std::vector<double>& inner) const override {
+    return extends_.embed ? extends_.embed(inner) : std::vector<double>{};
+  }
 
   void simulate(const double* theta, const SamplePath& path, double* force,
                 double* jacobian) const override {
@@ -57,13 +68,18 @@ class StateSpaceFamily final : public Family {
     if (!jacobian)
       return run<double>(fixed(theta), path, [&](Eigen::Index k, const double& f) { force[k] = f; });
     using J = ceres::Jet<double, M::kParams>;
-    std::array<J, M::kParams> th;
-    for (int i = 0; i < M::kParams; ++i) th[i] = J(theta[i], i);
     const Eigen::Index n = path.outputs();
-    run<J>(fixed(th.data()), path, [&](Eigen::Index k, const J& f) {
+    const auto sink = [&](Eigen::Index k, const J& f) {
       force[k] = f.a;
       for (int i = 0; i < M::kParams; ++i) jacobian[i * n + k] = f.v[i];
-    });
+    };
+    if constexpr (requires { M::kStateParams; }) {
+      run_narrow_state(theta, path, sink);
+    } else {
+      std::array<J, M::kParams> th;
+      for (int i = 0; i < M::kParams; ++i) th[i] = J(theta[i], i);
+      run<J>(fixed(th.data()), path, sink);
+    }
   }
 
   // θ(u) per sample (and at each interval's midpoint for the step).
@@ -145,6 +161,37 @@ class StateSpaceFamily final : public Family {
     }
   }
 
+  // A state that depends on the first M::kStateParams parameters only (the
+  // Bouc-Wen z on A and r) is stepped in Jets of that width, and widened for
+  // the force: the same derivatives as full-width Jets (the other
+  // components are zeros), for a quarter of the step's work in a 9-parameter
+  // family. M::rest and M::step then read only those parameters.
+  template <typename Sink>
+  static void run_narrow_state(const double* theta, const SamplePath& p, Sink&& sink) {
+    constexpr int S = M::kStateParams, P = M::kParams, kStateRows = std::max(1, M::kStates);
+    static_assert(S <= P);
+    using JS = ceres::Jet<double, S>;
+    using J = ceres::Jet<double, P>;
+    std::array<JS, S> narrow;
+    for (int i = 0; i < S; ++i) narrow[i] = JS(theta[i], i);
+    std::array<J, P> th;
+    for (int i = 0; i < P; ++i) th[i] = J(theta[i], i);
+    std::array<JS, kStateRows> s;
+    std::array<J, kStateRows> wide;
+    M::rest(narrow.data(), s.data());
+    for (Eigen::Index k = 0; k < p.size; ++k) {
+      if (k > 0)
+        M::step(narrow.data(), s.data(),
+                Interval{p.step_s(k), p.x_mm[k - 1], p.x_mm[k], p.v_mm_s[k - 1], p.v_mm_s[k]});
+      if (k < p.prelude) continue;
+      for (int r = 0; r < M::kStates; ++r) {
+        wide[r] = J(s[r].a);
+        for (int i = 0; i < S; ++i) wide[r].v[i] = s[r].v[i];
+      }
+      sink(k - p.prelude, M::force(th.data(), wide.data(), p.x_mm[k], p.v_mm_s[k]));
+    }
+  }
+
   // The Jacobian of a varying current's simulation by explicit sensitivities:
   // each step's (and force's) own derivatives in a small Jet over (state, θ),
   // the columns (coefficients and η, often 15–20 of them) carried forward by
@@ -209,6 +256,7 @@ class StateSpaceFamily final : public Family {
   std::string name_, summary_, gauge_;
   std::vector<ParameterSpec> parameters_;
   StartFunction starts_;
+  Extends extends_;
 };
 
 // Start values for families whose force is linear in some parameters with a
