@@ -107,6 +107,31 @@ TEST_CASE("model auto picks the family a synthetic campaign was made with") {
   }
 }
 
+TEST_CASE("a joint fit with each run's residuals compressed by QR takes the same steps as one with them all") {
+  // The compression keeps the cost, gradient and normal equations at every
+  // Jacobian point, so Levenberg-Marquardt's path is the same up to rounding
+  // in the order of sums (≈ 1e-12 relative per iteration, amplified by the
+  // conditioning of the cubic-in-I coefficients: 1e-6 relative is far above
+  // that and far below any change a different path would make).
+  const Family& f = *find_family("boucwen-power");
+  SynthOptions o;
+  o.currents_a = {0.0, 0.2, 0.4, 0.6, 0.8, 1.0};
+  mrid::testing::TempDir dir;
+  write_family_campaign(default_family_truth(f), o, dir.path() / "c");
+  const std::vector<ConditionedRun> runs = condition_campaign(load_campaign(dir.path() / "c"), condition_options({}));
+  FamilyFitOptions full;
+  full.compress_joint_residuals = false;
+  const FamilyFitSummary a = fit_family_campaign(f, runs, FamilyFitOptions{});
+  const FamilyFitSummary b = fit_family_campaign(f, runs, full);
+  REQUIRE(a.joint.converged);
+  REQUIRE(b.joint.converged);
+  CHECK(a.joint.iterations == b.joint.iterations);
+  CHECK(a.joint.rmse_n == Approx(b.joint.rmse_n).epsilon(1e-9));
+  const std::vector<double> ca = a.joint.model.flat(), cb = b.joint.model.flat();
+  REQUIRE(ca.size() == cb.size());
+  for (std::size_t k = 0; k < ca.size(); ++k) CHECK(ca[k] == Approx(cb[k]).epsilon(1e-6).margin(1e-9));
+}
+
 TEST_CASE("a family campaign whose force would clip the ADC is refused, and nothing is written") {
   testing::TempDir dir;
   SynthOptions o;

@@ -150,9 +150,11 @@ void bound_entry(ceres::Problem& problem, double* block, int size, int index, st
 }
 
 // solve_holding_bounds with NoiseLevelStop: a solve it ends has converged.
+// `samples`: the measured samples the cost sums (a compressed joint cost
+// hands Ceres fewer residuals than that).
 BoundedSolve solve_to_noise_level(ceres::Problem& problem, ceres::Solver::Options options,
-                                  const std::vector<BoundedEntry>& bounded) {
-  NoiseLevelStop stop(problem.NumResiduals(), problem.NumParameters());
+                                  const std::vector<BoundedEntry>& bounded, int samples) {
+  NoiseLevelStop stop(samples, problem.NumParameters());
   options.callbacks.push_back(&stop);
   BoundedSolve solved = solve_holding_bounds(problem, options, bounded);
   if (stop.stopped() && solved.summary.termination_type == ceres::USER_SUCCESS) {
@@ -174,7 +176,8 @@ Solved solve_run(const Family& family, const RunPath& path, std::vector<double> 
   std::vector<BoundedEntry> bounded;
   for (std::size_t i = 0; i < specs.size(); ++i)
     bound_entry(problem, s.theta.data(), family.parameter_count(), static_cast<int>(i), bounds_of(specs[i], o), bounded);
-  BoundedSolve solved = solve_to_noise_level(problem, solver_options(o.max_iterations, 1, o.function_tolerance), bounded);
+  BoundedSolve solved = solve_to_noise_level(problem, solver_options(o.max_iterations, 1, o.function_tolerance), bounded,
+                                             static_cast<int>(path.force_n.size()));
   s.summary = std::move(solved.summary);
   s.iterations = solved.iterations;
   return s;
@@ -529,11 +532,27 @@ namespace {
 
 // One run's residuals under the joint model: θ_j = link⁻¹(Σ_k c_jk I^k) at the
 // run's current, so ∂r/∂c_jk = ∂r/∂θ_j · (θ_j or 1) · I^k.
+//
+// Compressed (when the solve needs no per-sample residuals: no HAC
+// covariance), the run's n residuals are handed to Ceres as p + 1: with
+// J_θ = QR at the point where the Jacobian was last evaluated, c = [Qᵀr;
+// ‖(I − QQᵀ)r‖] and ∂c/∂θ = [R; 0]. ‖c‖ = ‖r‖ at every point (Q is
+// orthogonal), and at the Jacobian's point cᵀ∂c = rᵀJ and ∂cᵀ∂c = JᵀJ
+// (the last row's gradient, Jᵀ(I − QQᵀ)r/‖·‖, is zero there): Levenberg-
+// Marquardt sees the same costs, gradient, normal equations and column
+// scales, so it takes the same steps. Ceres then works on (p + 1) rows per
+// run instead of thousands (fixtures/real, 45 000 samples and 24 columns
+// per fold: its dense Jacobian, JᵀJ and validity checks were a quarter of
+// `--model auto`'s time).
 class FamilyJointCost final : public ceres::CostFunction {
  public:
-  FamilyJointCost(const FamilyModel& layout, const RunPath& path, double current_a)
-      : layout_(layout), path_(path), current_(current_a) {
-    set_num_residuals(static_cast<int>(path.force_n.size()));
+  FamilyJointCost(const FamilyModel& layout, const RunPath& path, double current_a, bool compress)
+      : layout_(layout),
+        path_(path),
+        current_(current_a),
+        compress_(compress && path.force_n.size() > 2 * (layout.family->parameter_count() + 1)) {
+    const int p = layout.family->parameter_count();
+    set_num_residuals(compress_ ? p + 1 : static_cast<int>(path.force_n.size()));
     for (const auto& c : layout.coefficients) mutable_parameter_block_sizes()->push_back(static_cast<int>(c.size()));
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
@@ -552,25 +571,58 @@ class FamilyJointCost final : public ceres::CostFunction {
     const Eigen::VectorXd& r =
         trial_.residuals(parameters, parameter_block_sizes(), any, family.cheap_jacobian(), path_.force_n, p,
                          [&](double* force, double* J) { family.simulate(theta.data(), path_.view(), force, J); });
-    Eigen::Map<Eigen::VectorXd>(residuals, n) = r;
     if (!r.allFinite()) return false;
+    if (any && compress_) {
+      qr_.compute(trial_.jacobian());
+      has_qr_ = true;
+    }
+    if (compress_) {
+      compressed_residuals(r, p, residuals);
+    } else {
+      Eigen::Map<Eigen::VectorXd>(residuals, n) = r;
+    }
     if (!any) return true;
     const Eigen::MatrixXd& jac = trial_.jacobian();
     for (int j = 0; j < p; ++j) {
       if (!jacobians[j]) continue;
       const int deg = static_cast<int>(layout_.coefficients[static_cast<std::size_t>(j)].size());
-      RowMajorMap out(jacobians[j], n, deg);
       double power = dlink[static_cast<std::size_t>(j)];
-      for (int k = 0; k < deg; ++k, power *= current_) out.col(k) = power * jac.col(j);
+      if (compress_) {
+        RowMajorMap out(jacobians[j], p + 1, deg);
+        out.setZero();
+        const auto R = qr_.matrixQR().topRows(p).template triangularView<Eigen::Upper>();
+        const Eigen::VectorXd column = R * Eigen::VectorXd::Unit(p, j);
+        for (int k = 0; k < deg; ++k, power *= current_) out.col(k).head(p) = power * column;
+      } else {
+        RowMajorMap out(jacobians[j], n, deg);
+        for (int k = 0; k < deg; ++k, power *= current_) out.col(k) = power * jac.col(j);
+      }
     }
     return true;
   }
 
  private:
+  // [Qᵀr; ‖rest‖] with the last Jacobian's Q; before any, all of ‖r‖ in
+  // the last entry (the cost is what a trial point needs).
+  void compressed_residuals(const Eigen::VectorXd& r, int p, double* out) const {
+    Eigen::Map<Eigen::VectorXd> c(out, p + 1);
+    if (!has_qr_) {
+      c.setZero();
+      c[p] = r.norm();
+      return;
+    }
+    const Eigen::VectorXd qtr = qr_.householderQ().adjoint() * r;
+    c.head(p) = qtr.head(p);
+    c[p] = qtr.tail(qtr.size() - p).norm();
+  }
+
   const FamilyModel& layout_;
   const RunPath& path_;
   double current_;
+  bool compress_;
   mutable TrialCache trial_;
+  mutable Eigen::HouseholderQR<Eigen::MatrixXd> qr_;
+  mutable bool has_qr_ = false;
 };
 
 // A run with a current channel: the same coefficient blocks, then η.
@@ -736,7 +788,7 @@ FamilyJointFit fit_joint(const std::vector<ConditionedRun>& runs, const FamilyMo
     if (paths[i].current_a.size())
       problem.AddResidualBlock(new FamilyVaryingCost(j.model, paths[i], inner_threads), nullptr, with_eta);
     else
-      problem.AddResidualBlock(new FamilyJointCost(j.model, paths[i], I[i]), nullptr, blocks);
+      problem.AddResidualBlock(new FamilyJointCost(j.model, paths[i], I[i], o.compress_joint_residuals && !varying), nullptr, blocks);
   }
   // Shared identity-link parameters keep their physical bounds.
   std::vector<BoundedEntry> bounded;
@@ -754,7 +806,9 @@ FamilyJointFit fit_joint(const std::vector<ConditionedRun>& runs, const FamilyMo
   }
   ceres::Solver::Options so = solver_options(o.max_iterations, threads, o.function_tolerance);
   if (solve.callback) so.callbacks.push_back(solve.callback);
-  BoundedSolve solved = solve_to_noise_level(problem, so, bounded);
+  std::size_t total = 0;
+  for (const auto& p : paths) total += static_cast<std::size_t>(p.force_n.size());
+  BoundedSolve solved = solve_to_noise_level(problem, so, bounded, static_cast<int>(total));
   const ceres::Solver::Summary& summary = solved.summary;
   j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
   j.termination = summary.message;
@@ -766,8 +820,6 @@ FamilyJointFit fit_joint(const std::vector<ConditionedRun>& runs, const FamilyMo
     describe_joint_uncertainty(j, joint_covariance(problem, j.eta_fixed ? blocks : with_eta),
                                distinct_currents(current_levels(runs)));
   }
-  std::size_t total = 0;
-  for (const auto& p : paths) total += static_cast<std::size_t>(p.force_n.size());
   j.rmse_n = std::sqrt(2.0 * summary.final_cost / static_cast<double>(total));
   j.seconds = seconds_since(t0);
   return j;

@@ -32,6 +32,11 @@ struct FamilyFitOptions {
   // Runs with a current channel: the coil's lag behind the driver as a corner
   // frequency η/2π ([model] current_lag_hz); unset = fitted.
   std::optional<double> current_lag_hz;
+  // Joint fits of constant-current runs hand Ceres each run's residuals
+  // compressed to p + 1 by a QR of its Jacobian (FamilyJointCost in
+  // family_fit.cpp: the same steps, far less linear algebra). Off: the
+  // per-sample residuals, as the tests compare.
+  bool compress_joint_residuals = true;
 };
 
 // A run's path as the family fits see it: prelude then span (displacement
