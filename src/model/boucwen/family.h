@@ -1,5 +1,5 @@
 // The Bouc-Wen hysteretic state in mrid's saturation gauge, shared by the
-// families built on it (boucwen, boucwen-tanh).
+// families built on it (boucwen, boucwen-tanh, boucwen-power).
 #pragma once
 #include <algorithm>
 #include <vector>
