@@ -72,7 +72,10 @@ TEST_CASE("each family's synthetic campaign is recovered by its own fit") {
 TEST_CASE("model auto picks the family a synthetic campaign was made with") {
   // Six currents keep the four families' fits and cross-validation short; the
   // held-out half of every run's cycles is predicted by each joint model.
-  for (const char* name : {"tanh"}) {  // (boucwen-tanh is picked on its own too: README)
+  // boucwen-power extends boucwen-tanh by one parameter (m, 0.6 in its
+  // truth): the choice must see the bend, and not just take the larger model
+  // (on boucwen-tanh's own campaign it ties, and the fewer coefficients win).
+  for (const char* name : {"tanh", "boucwen-tanh", "boucwen-power"}) {
     INFO(name);
     const Family* f = find_family(name);
     REQUIRE(f);
@@ -96,7 +99,9 @@ TEST_CASE("model auto picks the family a synthetic campaign was made with") {
     REQUIRE(r.selection->degrees);
     const DegreeSearch& d = *r.selection->degrees;
     CHECK(d.chosen.at("alpha") >= 1);
-    CHECK(d.coefficients < d.start_coefficients);  // measured 15 → 10: the truth's c, k, α are of degree 1, 2, 2
+    // Measured: tanh 15 → 10 (the truth's c, k, α are of degree 1, 2, 2),
+    // boucwen-power 24 → 15.
+    CHECK(d.coefficients < d.start_coefficients);
     const FamilyModel truth = default_family_truth(*f);
     for (const FamilyRunFit& run : r.family->runs) {
       const Eigen::VectorXd loop_truth = steady_loop(*f, truth.at(run.current_a));
