@@ -70,7 +70,7 @@ TEST_CASE("each family's synthetic campaign is recovered by its own fit") {
 }
 
 TEST_CASE("model auto picks the family a synthetic campaign was made with") {
-  // Six currents keep the four families' fits and cross-validation short; the
+  // Six currents keep the five families' fits and cross-validation short; the
   // held-out half of every run's cycles is predicted by each joint model.
   // boucwen-power extends boucwen-tanh by one parameter (m, 0.6 in its
   // truth): the choice must see the bend, and not just take the larger model
