@@ -269,3 +269,48 @@ TEST_CASE("mrid validate predicts a chirp record (no stroke) over the whole reco
     CHECK(run["nrmse"].get<double>() < 0.015);
   }
 }
+
+TEST_CASE("mrid validate --traces writes each run's measured and predicted force, scored where the score was") {
+  TempDir fit, out;
+  fit_bench(fit);
+  const auto r = run_mrid("validate " + quoted(fit / "fit.json") + " " + quoted(source_path("fixtures/csv")) +
+                          " -o " + quoted(out / "val") + " --traces");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("12 traces in"));
+  const auto j = nlohmann::json::parse(read_file(out / "val" / "validation.json"));
+  REQUIRE(j["runs"].size() == 12);
+  const std::vector<std::string> names = files_in(out / "val" / "traces");
+  REQUIRE(names.size() == 12);
+  CHECK(names.front() == "01_" + fs::path(j["runs"][0]["file"].get<std::string>()).stem().string() + ".csv");
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const auto& run = j["runs"][i];
+    INFO(names[i]);
+    const auto rows = csv_cells(out / "val" / "traces" / names[i]);
+    REQUIRE(rows.size() > 1);
+    CHECK(rows[0] == std::vector<std::string>{"t_s", "x_mm", "v_mm_s", "current_a", "force_measured_n",
+                                              "force_predicted_n", "scored"});
+    // The score recomputed from the trace's scored rows is validation.json's.
+    double ss = 0.0, peak = 0.0;
+    long scored = 0, first = -1, other_current = 0, short_rows = 0;
+    for (std::size_t k = 1; k < rows.size(); ++k) {
+      if (rows[k].size() != 7) {
+        ++short_rows;
+        continue;
+      }
+      other_current += std::stod(rows[k][3]) != run["current_a"].get<double>();
+      if (rows[k][6] != "1") continue;
+      if (first < 0) first = static_cast<long>(k) - 1;
+      const double measured = std::stod(rows[k][4]), predicted = std::stod(rows[k][5]);
+      ss += (predicted - measured) * (predicted - measured);
+      peak = std::max(peak, std::abs(measured));
+      ++scored;
+    }
+    CHECK(short_rows == 0);
+    CHECK(other_current == 0);
+    CHECK(scored == run["samples"].get<long>());
+    CHECK(first == run["window"]["first_sample"].get<long>());
+    // Shortest round-trip text: the recomputation agrees to rounding.
+    CHECK(std::sqrt(ss / static_cast<double>(scored)) / peak == Approx(run["nrmse"].get<double>()).epsilon(1e-9));
+  }
+}

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <functional>
 #include <random>
+#include <sstream>
 #include <string>
 #include <vector>
 #include <unistd.h>
@@ -46,6 +47,19 @@ inline void write_file(const std::filesystem::path& file, const std::string& con
 inline std::string read_file(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The comma-separated cells of every line of a small CSV file.
+inline std::vector<std::vector<std::string>> csv_cells(const std::filesystem::path& file) {
+  std::istringstream in(read_file(file));
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    rows.push_back(std::move(cells));
+  }
+  return rows;
 }
 
 // The mrid::Error message `action` throws; "<no error>" when it does not throw,

@@ -200,19 +200,6 @@ void check_joint_uncertainty(const FamilyJointFit& j, double true_eta) {
   CHECK(std::abs(j.eta_per_s - true_eta) < 4.0 * j.eta_std_error);
 }
 
-// The cells of a CSV as mrid writes it (no quoting), header row first.
-std::vector<std::vector<std::string>> csv_cells(const std::filesystem::path& file) {
-  std::istringstream in(testing::read_file(file));
-  std::vector<std::vector<std::string>> rows;
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cells;
-    std::stringstream cs(line);
-    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
-    rows.push_back(std::move(cells));
-  }
-  return rows;
-}
-
 // A short white-noise record of the thesis model (the boucwen family's
 // default truth) with its campaign.toml, for tests of the commands around it.
 void write_short_white_noise(const testing::TempDir& dir, double duration_s, double fit_until_s) {
@@ -338,7 +325,7 @@ TEST_CASE("mrid fit and validate run in the campaign's folder on a white-noise r
   CHECK(run["window"]["t0_s"].get<double>() == Approx(1.5).margin(1e-6));
   // RMSE / SD with the SD taken here from the CSV's force over the window
   // (samples 4500 … 5999 at 3 kHz; 1000 N/V, SynthOptions' calibration).
-  const auto rows = csv_cells(dir / "white-noise.csv");  // time_s, C1V, C2V, command_v
+  const auto rows = testing::csv_cells(dir / "white-noise.csv");  // time_s, C1V, C2V, command_v
   std::vector<double> force;
   for (std::size_t k = 1 + 4500; k < rows.size(); ++k) force.push_back(1000.0 * std::stod(rows[k].at(2)));
   REQUIRE(force.size() == 1500);
@@ -353,7 +340,7 @@ TEST_CASE("a white-noise record with its LVDT at a rail is fitted with a warning
   testing::TempDir dir;
   write_short_white_noise(dir, 2.0, 1.5);
   // Clip C1V (the second column) at 60 % of its largest excursion.
-  auto rows = csv_cells(dir / "white-noise.csv");
+  auto rows = testing::csv_cells(dir / "white-noise.csv");
   double peak = 0.0;
   for (std::size_t k = 1; k < rows.size(); ++k) peak = std::max(peak, std::abs(std::stod(rows[k].at(1))));
   std::string out;

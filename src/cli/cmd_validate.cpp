@@ -1,7 +1,8 @@
 // mrid validate FIT.json CAMPAIGN -o DIR: predicts every run of CAMPAIGN with
 // the joint current-dependent model of FIT.json (no refit), scores the
 // predictions over each run's window and writes DIR/validation.json and
-// DIR/validation.html.
+// DIR/validation.html (and, with --traces, each run's prediction as a CSV in
+// DIR/traces/).
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -14,6 +15,7 @@
 #include "core/atomic_file.h"
 #include "fit/validate_json.h"
 #include "report/validation_page.h"
+#include "report/validation_traces.h"
 
 namespace mrid::cli {
 
@@ -27,6 +29,7 @@ struct ValidateArgs {
   bool causal = false;
   ValidationPageOptions page;
   bool quiet = false;
+  bool traces = false;
 };
 
 void run_validate(ValidateArgs& a) {
@@ -46,11 +49,15 @@ void run_validate(ValidateArgs& a) {
   create_output_folder(out);
   write_validation_json(out / "validation.json", summary);
   write_text_atomically(out / "validation.html", [&html](std::ostream& o) { o << html; });
-  if (!a.quiet)
+  const std::size_t traces = a.traces ? write_validation_traces(summary, out / "traces").size() : 0;
+  if (!a.quiet) {
     std::cout << "campaign " << summary.campaign_name << " predicted by the joint model of "
               << a.fit_json << "\n"
               << summary.BriefReport() << "wrote " << (out / "validation.json").string()
-              << " and validation.html\n";
+              << " and validation.html";
+    if (a.traces) std::cout << ", and " << traces << " traces in " << (out / "traces").string();
+    std::cout << "\n";
+  }
 }
 
 }  // namespace
@@ -82,6 +89,8 @@ void add_validate_command(CLI::App& app) {
                   "Most samples drawn per curve and plot")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--traces", a->traces,
+                "Also write each run's measured and predicted force as a CSV (DIR/traces/NN_<file>.csv)");
   cmd->add_flag("-q,--quiet", a->quiet, "No score table");
   cmd->callback([a] { run_validate(*a); });
 }

@@ -1,0 +1,70 @@
+#include "report/validation_traces.h"
+
+#include <cstdio>
+#include <string>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/number_text.h"
+
+namespace mrid {
+
+namespace fs = std::filesystem;
+
+std::string trace_file_name(const ValidationSummary& summary, std::size_t index) {
+  const RunValidation& run = summary.runs.at(index);
+  char prefix[32];
+  std::snprintf(prefix, sizeof prefix, "%02zu_", index + 1);
+  std::string name = prefix + fs::path(run.file).stem().string();
+  if (run.segment) name += "_seg" + std::to_string(*run.segment);
+  return name + ".csv";
+}
+
+namespace {
+
+void append_row(std::string& line, const ConditionedRun& c, const RunValidation& v, Eigen::Index k) {
+  const auto number = [&line](double x) {
+    append_json_number(line, x);
+    line += ',';
+  };
+  number(static_cast<double>(k) / c.sample_rate_hz);
+  number(c.x_mm[k]);
+  number(c.v_mm_s[k]);
+  number(c.current_series_a.size() ? c.current_series_a[k] : c.current_a);
+  number(c.force_raw_n[k]);
+  number(v.predicted_n[k]);
+  line += (k >= v.window.first && k < v.window.first + v.window.count) ? "1\n" : "0\n";
+}
+
+}  // namespace
+
+std::vector<fs::path> write_validation_traces(const ValidationSummary& summary, const fs::path& folder) {
+  if (summary.conditioned.size() != summary.runs.size())
+    throw Error("validation traces: " + std::to_string(summary.runs.size()) + " runs scored but " +
+                std::to_string(summary.conditioned.size()) + " conditioned");
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (ec) throw Error(folder.string() + ": cannot create the traces folder: " + ec.message());
+  std::vector<fs::path> written;
+  for (std::size_t i = 0; i < summary.runs.size(); ++i) {
+    const ConditionedRun& c = summary.conditioned[i];
+    const RunValidation& v = summary.runs[i];
+    if (v.predicted_n.size() != c.x_mm.size())
+      throw Error(c.file + ": the prediction has " + std::to_string(v.predicted_n.size()) +
+                  " samples, the record " + std::to_string(c.x_mm.size()));
+    const fs::path target = folder / trace_file_name(summary, i);
+    write_text_atomically(target, [&](std::ostream& out) {
+      out << "t_s,x_mm,v_mm_s,current_a,force_measured_n,force_predicted_n,scored\n";
+      std::string line;
+      for (Eigen::Index k = 0; k < c.x_mm.size(); ++k) {
+        line.clear();
+        append_row(line, c, v, k);
+        out << line;
+      }
+    });
+    written.push_back(target);
+  }
+  return written;
+}
+
+}  // namespace mrid

@@ -1,0 +1,24 @@
+// `mrid validate --traces`: each predicted run as a CSV, for plotting the
+// prediction against the measurement in the user's own tools.
+#pragma once
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "fit/validate.h"
+
+namespace mrid {
+
+// The CSV file name of summary.runs[index] inside the traces folder:
+// "NN_<file stem>[_seg<K>].csv", NN the run's position (names stay unique
+// when two folders hold files of the same name).
+std::string trace_file_name(const ValidationSummary& summary, std::size_t index);
+
+// Writes one CSV per run into `folder` (created if missing), each atomically:
+// t_s, x_mm (filtered, centred: what the model was driven with), v_mm_s,
+// current_a, force_measured_n (calibrated, unfiltered), force_predicted_n,
+// scored (1 inside the scoring window). Returns the paths written.
+std::vector<std::filesystem::path> write_validation_traces(const ValidationSummary& summary,
+                                                           const std::filesystem::path& folder);
+
+}  // namespace mrid
