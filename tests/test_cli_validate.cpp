@@ -45,6 +45,8 @@ TEST_CASE("mrid validate writes validation.json and a self-contained validation.
                         Catch::Contains("worst nrmse"));
   CHECK(files_below(out / "val") ==
         std::vector<std::string>{"validation.html", "validation.json"});
+  // The same stroke as the fit's: no extrapolation to warn of.
+  CHECK_THAT(r.err, !Catch::Contains("beyond the motion"));
 
   const auto j = nlohmann::json::parse(read_file(out / "val" / "validation.json"));
   CHECK(j["tool"]["name"] == "mrid");
@@ -253,10 +255,19 @@ TEST_CASE("mrid validate predicts a chirp record (no stroke) over the whole reco
                           quoted(out / "val") + " -q");
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
+  // 2 mm at up to 15 Hz is 188 mm/s; the bench fit's stroke (4 mm, 4 Hz)
+  // reached 100 mm/s: each run is said to extrapolate in speed, none in
+  // displacement.
+  CHECK(count(r.err, "extrapolates the model beyond the motion it was fitted to") == 3);
+  CHECK(count(r.err, "1.9× the fastest fitted stroke's 100") == 3);  // 187.9 / 100.6 (as measured)
+  CHECK_THAT(r.err, !Catch::Contains("displacement ±"));
   const auto j = nlohmann::json::parse(read_file(out / "val" / "validation.json"));
   REQUIRE(j["runs"].size() == 3);
+  CHECK(j["warnings"].size() >= 3);
   for (const auto& run : j["runs"]) {
     INFO(run.dump());
+    CHECK(run["peak_speed_mm_s"].get<double>() == Approx(2 * M_PI * 15 * 2).epsilon(0.02));
+    CHECK(run["reach_mm"].get<double>() == Approx(2.0).epsilon(0.02));
     // Not a stroke: no frequency invented, the whole record scored (minus
     // the filter-edge margins, a few tens of samples of 20 000).
     CHECK(run["stroke"].is_null());

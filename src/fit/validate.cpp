@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/number_text.h"
 #include "core/statistics.h"
 #include "fit/brief_table.h"
 
@@ -77,6 +78,8 @@ RunValidation score_run(const ConditionedRun& run, Eigen::VectorXd predicted, in
   const Eigen::Index first = run.span.first, count = run.span.count;
   v.scores = score_prediction(run.force_raw_n.segment(first, count),
                               v.predicted_n.segment(first, count));
+  v.reach_mm = run.x_mm.segment(first, count).cwiseAbs().maxCoeff();
+  v.peak_speed_mm_s = run.v_mm_s.segment(first, count).cwiseAbs().maxCoeff();
   return v;
 }
 
@@ -227,6 +230,48 @@ void warn_beyond_fitted_currents(const FitRecord& record, ValidationSummary& s) 
   }
 }
 
+// A prediction beyond the fitted motion extrapolates the model in velocity
+// (fixtures/real: boucwen-tanh fitted up to 53 mm/s predicted the 123 mm/s
+// stroke 21 % off) or in displacement (fitted on the 1.6 mm stroke, it
+// predicted the 25 mm one up to 166 % off). The fitted motion: the strokes of fit.json
+// (amplitude, 2πfX); runs without a stroke record no such range, so a fit
+// with any is not checked. A validated run: its largest |x| and |ẋ| over the
+// scoring window, beyond the fitted ones by more than the 10 % that filtering
+// and a sine's measured amplitude differ by.
+void warn_beyond_fitted_motion(const FitRecord& record, ValidationSummary& s) {
+  if (record.family)
+    for (const auto& run : record.family->varying)
+      if (!run.has_stroke) return;
+  std::vector<Stroke> strokes = record.strokes;
+  if (strokes.empty() && record.stroke.frequency_hz > 0) strokes.push_back(record.stroke);
+  if (strokes.empty()) return;
+  double reach = 0.0, speed = 0.0;
+  for (const Stroke& k : strokes) {
+    reach = std::max(reach, k.amplitude_mm);
+    speed = std::max(speed, k.peak_velocity_mm_s());
+  }
+  constexpr double kMargin = 1.1;
+  for (std::size_t i = 0; i < s.runs.size(); ++i) {
+    const RunValidation& v = s.runs[i];
+    std::string beyond;
+    char text[200];
+    if (v.peak_speed_mm_s > kMargin * speed) {
+      std::snprintf(text, sizeof text, "speed %.4g mm/s, %.2g× the fastest fitted stroke's %.4g mm/s", v.peak_speed_mm_s,
+                    v.peak_speed_mm_s / speed, speed);
+      beyond = text;
+    }
+    if (v.reach_mm > kMargin * reach) {
+      std::snprintf(text, sizeof text, "displacement ±%.4g mm, %.2g× the largest fitted stroke's %.4g mm", v.reach_mm,
+                    v.reach_mm / reach, reach);
+      beyond += (beyond.empty() ? "" : "; ") + std::string(text);
+    }
+    if (beyond.empty()) continue;
+    s.warnings.push_back(campaign_relative_name(s.conditioned[i].file, s.campaign_source) + " (" +
+                         general_text(v.current_a, 4) + " A): " + beyond +
+                         ": the prediction extrapolates the model beyond the motion it was fitted to");
+  }
+}
+
 }  // namespace
 
 ValidationSummary validate(const ValidateOptions& options) {
@@ -239,6 +284,7 @@ ValidationSummary validate(const ValidateOptions& options) {
       record.family ? validate_campaign(record.family->joint, load_campaign(options.campaign), options.settings)
                     : validate_campaign(record.summary.joint, load_campaign(options.campaign), options.settings);
   warn_beyond_fitted_currents(record, s);
+  warn_beyond_fitted_motion(record, s);
   s.tool_version = options.tool_version;
   s.fit_json = options.fit_json;
   return s;

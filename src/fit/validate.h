@@ -56,6 +56,10 @@ struct RunValidation {
   double x_offset_mm = 0.0;    // removed from the displacement before predicting
   Stroke stroke;               // as measured over the window (none: a record without a stroke)
   bool has_stroke = true;
+  // The largest |x| (centred) and |ẋ| over the window (filtered): the motion
+  // the prediction covers, against the fitted strokes' (`mrid validate` warns
+  // beyond them).
+  double reach_mm = 0.0, peak_speed_mm_s = 0.0;
   int substeps = 1;
   Eigen::VectorXd predicted_n; // whole record
 };

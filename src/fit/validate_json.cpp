@@ -38,6 +38,8 @@ json run_json(const RunValidation& r) {
             {"window", window_json(r)},
             {"sample_rate_hz", r.sample_rate_hz},
             {"x_offset_mm", r.x_offset_mm},
+            {"reach_mm", r.reach_mm},
+            {"peak_speed_mm_s", r.peak_speed_mm_s},
             {"stroke", r.has_stroke ? json{{"frequency_hz", r.stroke.frequency_hz},
                                            {"amplitude_mm", r.stroke.amplitude_mm}}
                                     : json(nullptr)},
