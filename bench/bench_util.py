@@ -68,3 +68,21 @@ def markdown_table(header, rows):
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
+
+
+def build_mrid(repo, build_dir):
+    """Configures (once) and builds the mrid CLI in Release; returns its path.
+    Compiler output is shown only if the build fails."""
+    steps = [["cmake", "--build", build_dir, "--target", "mrid", "-j2"]]
+    if not os.path.exists(os.path.join(build_dir, "CMakeCache.txt")):
+        steps.insert(0, ["cmake", "-S", repo, "-B", build_dir, "-DCMAKE_BUILD_TYPE=Release"])
+    print(f"building mrid (Release) in {build_dir} ...", flush=True)
+    for step in steps:
+        done = subprocess.run(step, capture_output=True, text=True)
+        if done.returncode != 0:
+            sys.exit(f"bench: `{' '.join(step)}` failed (exit {done.returncode}):\n"
+                     f"{(done.stdout + done.stderr)[-6000:]}")
+    exe = os.path.join(build_dir, "src", "mrid")
+    if not os.access(exe, os.X_OK):
+        sys.exit(f"bench: built, but {exe} is not there")
+    return exe
