@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -319,9 +320,74 @@ TEST_CASE("mrid validate --traces writes each run's measured and predicted force
     }
     CHECK(short_rows == 0);
     CHECK(other_current == 0);
+    // t = k / fs; x is the centred stroke the model was driven with.
+    const double fs_hz = run["sample_rate_hz"].get<double>();
+    const std::size_t last = rows.size() - 1;
+    CHECK(std::stod(rows[1][0]) == 0.0);
+    CHECK(std::stod(rows[last][0]) == Approx(static_cast<double>(last - 1) / fs_hz).epsilon(1e-12));
+    double x_sum = 0.0, x_peak = 0.0;
+    for (std::size_t k = 1; k < rows.size(); ++k)
+      if (rows[k].size() == 7 && rows[k][6] == "1") {
+        x_sum += std::stod(rows[k][1]);
+        x_peak = std::max(x_peak, std::abs(std::stod(rows[k][1])));
+      }
+    CHECK(std::abs(x_sum / static_cast<double>(scored)) < 0.01 * x_peak);
+    CHECK(x_peak == Approx(run["stroke"]["amplitude_mm"].get<double>()).epsilon(0.02));
     CHECK(scored == run["samples"].get<long>());
     CHECK(first == run["window"]["first_sample"].get<long>());
     // Shortest round-trip text: the recomputation agrees to rounding.
     CHECK(std::sqrt(ss / static_cast<double>(scored)) / peak == Approx(run["nrmse"].get<double>()).epsilon(1e-9));
   }
+}
+
+TEST_CASE("a fit with a run without a stroke records no motion range: validate does not warn of extrapolation") {
+  // fit.json's runs without a stroke (white noise, chirps) say "stroke":
+  // null; their motion is not summarised, so no range is claimed.
+  TempDir fit, data, out;
+  fit_bench(fit);
+  auto j = nlohmann::json::parse(read_file(fit / "fit.json"));
+  j["runs"][3]["stroke"] = nullptr;
+  write_file(fit / "edited.json", j.dump());
+  std::ofstream toml(data / "campaign.toml");
+  toml << "name = \"chirp\"\nsample_rate_hz = 1000.0\n"
+          "[calibration]\ndisplacement_mm_per_volt = 1.0\nforce_n_per_volt = 1.0\n"
+          "[columns]\ntime = \"time_s\"\ndisplacement = \"x_mm\"\nforce = \"force_n\"\n"
+          "[[run]]\nfile = \"chirp.csv\"\ncurrent_a = 0.5\n";
+  toml.close();
+  write_chirp_csv(data / "chirp.csv", mrid::default_family_truth(mrid::boucwen_family()).at(0.5), 7);
+  for (const char* record : {"fit.json", "edited.json"}) {
+    INFO(record);
+    const auto r = run_mrid("validate " + quoted(fit / record) + " " + quoted(data.path()) + " -o " +
+                            quoted(out / record) + " -q");
+    REQUIRE(r.exit_code == 0);
+    CHECK(count(r.err, "beyond the motion it was fitted to") == (std::string(record) == "fit.json" ? 1 : 0));
+  }
+}
+
+TEST_CASE("mrid validate --traces replaces an earlier set whole, and a run without it removes the set") {
+  TempDir fit, out;
+  fit_bench(fit);
+  fs::create_directories(out / "val" / "traces");
+  write_file(out / "val" / "traces" / "99_stale.csv", "t_s\n");
+  const std::string cmd = "validate " + quoted(fit / "fit.json") + " " + quoted(source_path("fixtures/csv")) +
+                          " -o " + quoted(out / "val") + " -q";
+  auto r = run_mrid(cmd + " --traces");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  std::vector<std::string> names = files_in(out / "val" / "traces");
+  CHECK(names.size() == 12);
+  CHECK(std::find(names.begin(), names.end(), "99_stale.csv") == names.end());
+  CHECK(files_in(out / "val") == std::vector<std::string>{"traces", "validation.html", "validation.json"});
+  r = run_mrid(cmd);
+  REQUIRE(r.exit_code == 0);
+  CHECK(!fs::exists(out / "val" / "traces"));
+  // A traces folder holding a user's own file is not touched, and nothing is written.
+  fs::create_directories(out / "mine" / "traces");
+  write_file(out / "mine" / "traces" / "notes.txt", "mine");
+  r = run_mrid("validate " + quoted(fit / "fit.json") + " " + quoted(source_path("fixtures/csv")) + " -o " +
+               quoted(out / "mine") + " -q --traces");
+  CHECK(r.exit_code != 0);
+  CHECK_THAT(r.err, Catch::Contains("traces") && Catch::Contains("holds other files"));
+  CHECK(files_in(out / "mine") == std::vector<std::string>{"traces"});
+  CHECK(files_in(out / "mine" / "traces") == std::vector<std::string>{"notes.txt"});
 }

@@ -145,9 +145,9 @@ TEST_CASE("real sine recordings: the joint model predicts every run of the campa
 
 TEST_CASE("real sine recordings: a shear-thinning viscous term predicts the fastest stroke from the slower ones",
           "[real][validate]") {
-  // Fitted to the 25 mm / 0.25 Hz and 2 mm / 5 Hz strokes (up to 63 mm/s),
+  // Fitted to the 25 mm / 0.25 Hz and 2 mm / 5 Hz strokes (up to 53 mm/s as measured; 63 nominal),
   // each family's joint model (its default degrees) predicts the 10 mm / 2 Hz
-  // stroke (126 mm/s). boucwen-tanh's post-yield force rises linearly with
+  // stroke (123 mm/s). boucwen-tanh's post-yield force rises linearly with
   // speed, at the slope of the slow strokes: at 1 A it overshoots (measured
   // 21.0 % of peak). boucwen-power's c0·ẋ·(ẋ²+v0²)^((m−1)/2) bends it
   // (m = 0.32 fitted): 9.2 % at 1 A, 10.2 % at worst (0.25 A). The bounds sit

@@ -130,6 +130,11 @@ TEST_CASE("a joint fit with each run's residuals compressed by QR takes the same
   const FamilyFitSummary b = fit_family_campaign(f, runs, full);
   REQUIRE(a.joint.converged);
   REQUIRE(b.joint.converged);
+  // The compression did happen: p + 1 residuals per run, against every sample.
+  long samples = 0;
+  for (const ConditionedRun& run : runs) samples += static_cast<long>(run.span.count);
+  CHECK(a.joint.solver_residuals == static_cast<long>(runs.size()) * (f.parameter_count() + 1));
+  CHECK(b.joint.solver_residuals == samples);
   CHECK(a.joint.iterations == b.joint.iterations);
   CHECK(a.joint.rmse_n == Approx(b.joint.rmse_n).epsilon(1e-9));
   const std::vector<double> ca = a.joint.model.flat(), cb = b.joint.model.flat();

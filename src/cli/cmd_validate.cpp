@@ -34,6 +34,7 @@ struct ValidateArgs {
 
 void run_validate(ValidateArgs& a) {
   check_output_folder(a.out);
+  if (a.traces) check_traces_folder(std::filesystem::path(a.out) / "traces");
   if (a.causal) a.settings.filter.zero_phase = false;
   ValidateOptions vo;
   vo.fit_json = a.fit_json;
@@ -50,6 +51,7 @@ void run_validate(ValidateArgs& a) {
   write_validation_json(out / "validation.json", summary);
   write_text_atomically(out / "validation.html", [&html](std::ostream& o) { o << html; });
   const std::size_t traces = a.traces ? write_validation_traces(summary, out / "traces").size() : 0;
+  if (!a.traces) remove_traces(out / "traces");
   if (!a.quiet) {
     std::cout << "campaign " << summary.campaign_name << " predicted by the joint model of "
               << a.fit_json << "\n"

@@ -808,6 +808,7 @@ FamilyJointFit fit_joint(const std::vector<ConditionedRun>& runs, const FamilyMo
   if (solve.callback) so.callbacks.push_back(solve.callback);
   std::size_t total = 0;
   for (const auto& p : paths) total += static_cast<std::size_t>(p.force_n.size());
+  j.solver_residuals = problem.NumResiduals();
   BoundedSolve solved = solve_to_noise_level(problem, so, bounded, static_cast<int>(total));
   const ceres::Solver::Summary& summary = solved.summary;
   j.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
@@ -817,6 +818,10 @@ FamilyJointFit fit_joint(const std::vector<ConditionedRun>& runs, const FamilyMo
   if (varying && solve.uncertainty) {
     // η held fixed has no variance: its column is left out of the covariance.
     // Each level once, ascending, however many runs visit it.
+    // HAC needs every sample's residual: no run may have been compressed.
+    if (j.solver_residuals != static_cast<long>(total))
+      throw Error("internal: the joint covariance needs per-sample residuals, the solver has " +
+                  std::to_string(j.solver_residuals) + " for " + std::to_string(total) + " samples");
     describe_joint_uncertainty(j, joint_covariance(problem, j.eta_fixed ? blocks : with_eta),
                                distinct_currents(current_levels(runs)));
   }

@@ -121,6 +121,9 @@ struct FamilyJointFit {
   int iterations = 0;
   double seconds = 0.0;
   double rmse_n = 0.0;  // over all runs' spans
+  // The residuals the solver was handed: the samples, or p + 1 per
+  // compressed run (FamilyFitOptions::compress_joint_residuals).
+  long solver_residuals = 0;
 };
 
 struct FamilyFitSummary {

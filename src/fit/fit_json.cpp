@@ -153,6 +153,8 @@ void read_run_meta(const Reader& rd, const json& jr, const std::string& where, F
   if (jr.contains("segment") && jr["segment"].is_number_integer()) f.segment = jr["segment"].get<int>();
   if (jr.contains("stroke") && jr["stroke"].is_object())
     f.stroke = {jr["stroke"].value("frequency_hz", 0.0), jr["stroke"].value("amplitude_mm", 0.0)};
+  else
+    f.stroke = {0.0, 0.0};  // null: the record has no stroke (Stroke's default is the bench's)
   if (jr.contains("identifiability")) f.identifiability = identifiability_from_json(jr["identifiability"]);
   f.warnings = jr.value("warnings", std::vector<std::string>{});
 }

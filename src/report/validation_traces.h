@@ -14,11 +14,21 @@ namespace mrid {
 // when two folders hold files of the same name).
 std::string trace_file_name(const ValidationSummary& summary, std::size_t index);
 
-// Writes one CSV per run into `folder` (created if missing), each atomically:
+// Writes one CSV per run into `folder`, replacing the set a previous
+// validation left there as a whole (a folder holding anything but traces is
+// refused):
 // t_s, x_mm (filtered, centred: what the model was driven with), v_mm_s,
 // current_a, force_measured_n (calibrated, unfiltered), force_predicted_n,
 // scored (1 inside the scoring window). Returns the paths written.
 std::vector<std::filesystem::path> write_validation_traces(const ValidationSummary& summary,
                                                            const std::filesystem::path& folder);
+
+// Throws when `folder` exists holding anything but traces (checked before
+// any output is written).
+void check_traces_folder(const std::filesystem::path& folder);
+
+// Removes `folder` if it holds only traces (a validation without --traces
+// must not leave an earlier validation's beside its own validation.json).
+void remove_traces(const std::filesystem::path& folder);
 
 }  // namespace mrid

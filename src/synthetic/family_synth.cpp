@@ -31,7 +31,8 @@ FamilyModel default_family_truth(const Family& family) {
                       {40.0, 30.0}, {std::log(8.0)}, {-29.5}};
   } else if (name == "boucwen-power") {
     // boucwen-tanh's truth with a shear-thinning viscous term (m = 0.6: the
-    // real damper of fixtures/real gives 0.53–0.80), c0 the slope at 100 mm/s.
+    // real damper of fixtures/real gives 0.32–0.67), c0 the viscous force / ẋ
+    // at 100 mm/s.
     m.coefficients = {{std::log(7.3), -0.1}, {1.5}, {1.6, 0.3}, {0.6}, {1.9, -1.4, 0.16}, {150.0, 60.0, 15.0},
                       {40.0, 30.0}, {std::log(8.0)}, {-29.5}};
   } else if (name == "tanh") {

@@ -6,9 +6,10 @@
 // real damper's force grows less than linearly with speed. Fitted on the
 // real strokes of fixtures/real, boucwen-tanh's linear c0 took the slope of
 // the slow strokes (c0 ≈ 11 N·s/mm at 1 A up to 39 mm/s, 3 at up to
-// 126 mm/s) and predicted the fast stroke 21 % of peak off; the power law
-// fitted there has m = 0.53–0.80 whichever two strokes it is fitted to.
-// Below v0 the term is linear (slope c0·(v0/v_ref)^(m−1)), so the force
+// 123 mm/s) and predicted the fast stroke 21 % of peak off; fitted to two
+// strokes at a time, this family's m is 0.32, 0.58 and 0.67 (0.65 on all
+// three). c0 is the viscous force over ẋ at 100 mm/s (its tangent slope
+// there is about m·c0). Below v0 the term is linear, so the force
 // stays smooth through reversal; m = 1 is boucwen-tanh, the family it
 // extends (its fit is a start point, so this family fits at least as well).
 #include "model/boucwen_power/boucwen_power.h"
@@ -25,7 +26,7 @@ namespace {
 
 struct BoucWenPowerModel : SaturationZ<BoucWenPowerModel> {
   static constexpr int kParams = 9;  // A, r, c0, m, k0, alpha, c2, v0, f0
-  static constexpr double kReferenceSpeed = 100.0;  // mm/s: c0 is the slope near there
+  static constexpr double kReferenceSpeed = 100.0;  // mm/s: c0 is the force / ẋ there
   template <class T>
   static T force(const T* p, const T* s, double x, double v) {
     using std::pow;
@@ -48,7 +49,7 @@ const Family& boucwen_power_family() {
       "other (the correlation matrix shows it) and m = 1 (boucwen-tanh) is as good",
       [] {
         auto specs = boucwen_tanh_family().parameters();
-        specs[2].description = "viscous damping (the slope near 100 mm/s)";
+        specs[2].description = "viscous damping: the viscous force / ẋ at 100 mm/s (tangent slope ≈ m·c0)";
         specs.insert(specs.begin() + 3,
                      ParameterSpec{"m", "-", 0.05, 3.0, 0, false, true,
                                    "power of the viscous term in the speed (1: linear, < 1: shear thinning)"});
