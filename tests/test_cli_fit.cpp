@@ -69,6 +69,26 @@ TEST_CASE("tables, validate and compare take the fit's output folder for its fit
   CHECK_FALSE(std::filesystem::exists(out / "t2"));
 }
 
+TEST_CASE("tables of a stroke beyond the fitted ones say they extrapolate, the fitted stroke's do not") {
+  TempDir out;
+  REQUIRE(run_mrid("fit " + quoted(source_path("fixtures/bench")) + " -o " + quoted(out / "fit") + " --no-report -q")
+              .exit_code == 0);
+  const auto own = run_mrid("tables " + quoted(out / "fit") + " -o " + quoted(out / "t1"));
+  REQUIRE(own.exit_code == 0);
+  CHECK_THAT(own.err, !Catch::Contains("extrapolate the model"));
+  // The bench's stroke is 4 mm at 4 Hz (100.5 mm/s): 8 Hz is twice as fast, 10 mm is larger.
+  const auto fast = run_mrid("tables " + quoted(out / "fit") + " -o " + quoted(out / "t2") + " --stroke 8,4");
+  REQUIRE(fast.exit_code == 0);
+  CHECK_THAT(fast.err, Catch::Contains("is faster than any fitted stroke") && Catch::Contains("extrapolate the model"));
+  const auto large = run_mrid("tables " + quoted(out / "fit") + " -o " + quoted(out / "t3") + " --stroke 1,10");
+  REQUIRE(large.exit_code == 0);
+  CHECK_THAT(large.err, Catch::Contains("is larger than any fitted stroke"));
+  const auto j = nlohmann::json::parse(read_file(out / "t2" / "tables.json"));
+  bool listed = false;
+  for (const auto& w : j["warnings"]) listed = listed || w.get<std::string>().find("faster than any fitted") != std::string::npos;
+  CHECK(listed);
+}
+
 TEST_CASE("mrid fit reads a campaign.toml with its own calibration and rate") {
   TempDir out;
   const auto r = run_mrid("fit " + quoted(source_path("fixtures/csv/campaign.toml")) + " -o " +

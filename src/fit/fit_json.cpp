@@ -610,4 +610,26 @@ FitRecord read_fit_json(const std::filesystem::path& file) {
   }
 }
 
+std::optional<MotionRange> fitted_motion(const FitRecord& record) {
+  const auto no_stroke = [](const Stroke& k) { return !(k.frequency_hz > 0 && k.amplitude_mm > 0); };
+  if (record.family) {
+    for (const auto& run : record.family->varying)
+      if (!run.has_stroke) return std::nullopt;
+    for (const auto& run : record.family->runs)
+      if (no_stroke(run.stroke)) return std::nullopt;
+  } else {
+    for (const auto& run : record.summary.runs)
+      if (no_stroke(run.stroke)) return std::nullopt;
+  }
+  std::vector<Stroke> strokes = record.strokes;
+  if (strokes.empty()) strokes.push_back(record.stroke);
+  MotionRange m;
+  for (const Stroke& k : strokes) {
+    if (no_stroke(k)) return std::nullopt;  // an older fit.json without its strokes
+    m.amplitude_mm = std::max(m.amplitude_mm, k.amplitude_mm);
+    m.peak_speed_mm_s = std::max(m.peak_speed_mm_s, k.peak_velocity_mm_s());
+  }
+  return m;
+}
+
 }  // namespace mrid

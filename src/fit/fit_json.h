@@ -3,6 +3,7 @@
 #pragma once
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "fit/family_fit.h"
@@ -30,6 +31,16 @@ struct FitRecord {
   bool all_converged() const { return family ? family->all_converged() : summary.all_converged(); }
   bool has_single_stroke() const { return strokes.size() <= 1 && stroke.frequency_hz > 0; }
 };
+
+// The motion a fit saw: its largest stroke amplitude and fastest stroke's
+// peak speed (2πfX). None when any run had no stroke (white noise, a chirp:
+// their range is not recorded) or the record lists none. Predictions and
+// tables beyond it extrapolate the model.
+struct MotionRange {
+  double amplitude_mm = 0.0;
+  double peak_speed_mm_s = 0.0;
+};
+std::optional<MotionRange> fitted_motion(const FitRecord& record);
 
 nlohmann::json to_json(const FitRecord& record);
 

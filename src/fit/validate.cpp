@@ -234,30 +234,14 @@ void warn_beyond_fitted_currents(const FitRecord& record, ValidationSummary& s) 
 // (fixtures/real: boucwen-tanh fitted to strokes of up to 53 mm/s, as
 // measured, predicted the 123 mm/s stroke 21 % off) or in displacement
 // (fitted on the 1.6 mm stroke, it predicted the 25 mm one up to 166 % off).
-// The fitted motion: the strokes of fit.json (amplitude, 2πfX); runs without
-// a stroke (white noise, chirps) record no such range, so a fit with any is
-// not checked. A validated run: its largest |x| and |ẋ| over the
+// The fitted motion: fitted_motion (fit.json's strokes; a fit with any run
+// without a stroke is not checked). A validated run: its largest |x| and |ẋ| over the
 // scoring window, beyond the fitted ones by more than the 10 % that filtering
 // and a sine's measured amplitude differ by.
 void warn_beyond_fitted_motion(const FitRecord& record, ValidationSummary& s) {
-  const auto no_stroke = [](const Stroke& k) { return !(k.frequency_hz > 0 && k.amplitude_mm > 0); };
-  if (record.family) {
-    for (const auto& run : record.family->varying)
-      if (!run.has_stroke) return;
-    for (const auto& run : record.family->runs)
-      if (no_stroke(run.stroke)) return;
-  } else {
-    for (const auto& run : record.summary.runs)
-      if (no_stroke(run.stroke)) return;
-  }
-  std::vector<Stroke> strokes = record.strokes;
-  if (strokes.empty()) strokes.push_back(record.stroke);
-  double reach = 0.0, speed = 0.0;
-  for (const Stroke& k : strokes) {
-    if (no_stroke(k)) return;  // an older fit.json without its strokes
-    reach = std::max(reach, k.amplitude_mm);
-    speed = std::max(speed, k.peak_velocity_mm_s());
-  }
+  const std::optional<MotionRange> fitted = fitted_motion(record);
+  if (!fitted) return;
+  const double reach = fitted->amplitude_mm, speed = fitted->peak_speed_mm_s;
   constexpr double kMargin = 1.1;
   for (std::size_t i = 0; i < s.runs.size(); ++i) {
     const RunValidation& v = s.runs[i];

@@ -218,6 +218,26 @@ void check_axes_cover(TableSet& t) {
   }
 }
 
+// Tables of a stroke faster or larger than any the model was fitted to
+// (by the 10 % validate allows) are the model's extrapolation: on
+// fixtures/real that is where held-out strokes were predicted worst.
+void check_stroke_within_fit(TableSet& t, const FitRecord& record, const Stroke& stroke) {
+  const std::optional<MotionRange> fitted = fitted_motion(record);
+  if (!fitted) return;
+  constexpr double kMargin = 1.1;
+  const bool faster = stroke.peak_velocity_mm_s() > kMargin * fitted->peak_speed_mm_s;
+  const bool larger = stroke.amplitude_mm > kMargin * fitted->amplitude_mm;
+  if (!faster && !larger) return;
+  char text[360];
+  std::snprintf(text, sizeof text,
+                "the tables' stroke (%.4g Hz, %.4g mm: %.4g mm/s) is %s than any fitted stroke (at most %.4g mm, "
+                "%.4g mm/s): its loops extrapolate the model",
+                stroke.frequency_hz, stroke.amplitude_mm, stroke.peak_velocity_mm_s(),
+                faster && larger ? "faster and larger" : (faster ? "faster" : "larger"), fitted->amplitude_mm,
+                fitted->peak_speed_mm_s);
+  warn(t, text);
+}
+
 // "F,X; F,X" as --stroke takes them.
 std::string stroke_list(const std::vector<Stroke>& strokes) {
   std::string list;
@@ -276,6 +296,7 @@ TableSet build_tables(const FitRecord& record, const TableOptions& options) {
   else
     for (const auto& r : record.summary.runs) currents.push_back(r.current_a);
   check_current_range(t, currents, "fitted runs' currents");
+  check_stroke_within_fit(t, record, stroke);
   check_axes_cover(t);
   return t;
 }
