@@ -583,6 +583,8 @@ class FamilyJointCost final : public ceres::CostFunction {
     }
     if (!any) return true;
     const Eigen::MatrixXd& jac = trial_.jacobian();
+    Eigen::MatrixXd R;
+    if (compress_) R = qr_.matrixQR().topRows(p).template triangularView<Eigen::Upper>();
     for (int j = 0; j < p; ++j) {
       if (!jacobians[j]) continue;
       const int deg = static_cast<int>(layout_.coefficients[static_cast<std::size_t>(j)].size());
@@ -590,9 +592,7 @@ class FamilyJointCost final : public ceres::CostFunction {
       if (compress_) {
         RowMajorMap out(jacobians[j], p + 1, deg);
         out.setZero();
-        const auto R = qr_.matrixQR().topRows(p).template triangularView<Eigen::Upper>();
-        const Eigen::VectorXd column = R * Eigen::VectorXd::Unit(p, j);
-        for (int k = 0; k < deg; ++k, power *= current_) out.col(k).head(p) = power * column;
+        for (int k = 0; k < deg; ++k, power *= current_) out.col(k).head(p) = power * R.col(j);
       } else {
         RowMajorMap out(jacobians[j], n, deg);
         for (int k = 0; k < deg; ++k, power *= current_) out.col(k) = power * jac.col(j);

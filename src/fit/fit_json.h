@@ -39,6 +39,11 @@ struct FitRecord {
 struct MotionRange {
   double amplitude_mm = 0.0;
   double peak_speed_mm_s = 0.0;
+  // Beyond it by more than the 10 % that filtering and a sine's measured
+  // amplitude differ by.
+  static constexpr double kMargin = 1.1;
+  bool faster(double speed_mm_s) const { return speed_mm_s > kMargin * peak_speed_mm_s; }
+  bool larger(double amplitude) const { return amplitude > kMargin * amplitude_mm; }
 };
 std::optional<MotionRange> fitted_motion(const FitRecord& record);
 

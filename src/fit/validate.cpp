@@ -236,23 +236,21 @@ void warn_beyond_fitted_currents(const FitRecord& record, ValidationSummary& s) 
 // (fitted on the 1.6 mm stroke, it predicted the 25 mm one up to 166 % off).
 // The fitted motion: fitted_motion (fit.json's strokes; a fit with any run
 // without a stroke is not checked). A validated run: its largest |x| and |ẋ| over the
-// scoring window, beyond the fitted ones by more than the 10 % that filtering
-// and a sine's measured amplitude differ by.
+// scoring window, beyond the fitted ones by more than MotionRange's margin.
 void warn_beyond_fitted_motion(const FitRecord& record, ValidationSummary& s) {
   const std::optional<MotionRange> fitted = fitted_motion(record);
   if (!fitted) return;
   const double reach = fitted->amplitude_mm, speed = fitted->peak_speed_mm_s;
-  constexpr double kMargin = 1.1;
   for (std::size_t i = 0; i < s.runs.size(); ++i) {
     const RunValidation& v = s.runs[i];
     std::string beyond;
     char text[200];
-    if (v.peak_speed_mm_s > kMargin * speed) {
+    if (fitted->faster(v.peak_speed_mm_s)) {
       std::snprintf(text, sizeof text, "speed %.4g mm/s, %.2g× the fastest fitted stroke's %.4g mm/s", v.peak_speed_mm_s,
                     v.peak_speed_mm_s / speed, speed);
       beyond = text;
     }
-    if (v.reach_mm > kMargin * reach) {
+    if (fitted->larger(v.reach_mm)) {
       std::snprintf(text, sizeof text, "displacement ±%.4g mm, %.2g× the largest fitted stroke's %.4g mm", v.reach_mm,
                     v.reach_mm / reach, reach);
       beyond += (beyond.empty() ? "" : "; ") + std::string(text);

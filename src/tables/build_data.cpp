@@ -219,14 +219,13 @@ void check_axes_cover(TableSet& t) {
 }
 
 // Tables of a stroke faster or larger than any the model was fitted to
-// (by the 10 % validate allows) are the model's extrapolation: on
+// (by MotionRange's margin, as validate) are the model's extrapolation: on
 // fixtures/real that is where held-out strokes were predicted worst.
 void check_stroke_within_fit(TableSet& t, const FitRecord& record, const Stroke& stroke) {
   const std::optional<MotionRange> fitted = fitted_motion(record);
   if (!fitted) return;
-  constexpr double kMargin = 1.1;
-  const bool faster = stroke.peak_velocity_mm_s() > kMargin * fitted->peak_speed_mm_s;
-  const bool larger = stroke.amplitude_mm > kMargin * fitted->amplitude_mm;
+  const bool faster = fitted->faster(stroke.peak_velocity_mm_s());
+  const bool larger = fitted->larger(stroke.amplitude_mm);
   if (!faster && !larger) return;
   char text[360];
   std::snprintf(text, sizeof text,
