@@ -294,13 +294,23 @@ TEST_CASE("a TOML syntax error is reported with its line") {
   require_rejected(manifest, {"campaign.toml:7"});
 }
 
-TEST_CASE("unknown manifest keys are warnings: the campaign still fits") {
+// A key mrid does not know is refused by default (a misspelt key would keep
+// a default and fit the wrong thing with exit 0); --lenient reads such a
+// manifest (notes of the lab's own) with a warning for each key.
+TEST_CASE("unknown manifest keys are errors, and --lenient fits with a warning") {
   CampaignCopy campaign("csv");
   const fs::path manifest = campaign / "campaign.toml";
   replace_in_file(manifest, "[calibration]\n", "operator = \"J. Doe\"\n\n[calibration]\n");
   replace_in_file(manifest, "amplitude_mm = 4.0\n", "amplitude_mm = 4.0\nphase_deg = 90\n");
   TempDir out;
-  const auto r = run_mrid("fit " + quoted(manifest) + " -o " + quoted(out.path()) + " -q --no-report");
+  const std::string command = "fit " + quoted(manifest) + " -o " + quoted(out.path()) + " -q --no-report";
+  const auto strict = run_mrid(command);
+  INFO("stderr: " << strict.err);
+  CHECK(strict.exit_code == 2);
+  CHECK_THAT(strict.err, Catch::StartsWith("mrid: error: ") && Catch::Contains("campaign.toml:") &&
+                             Catch::Contains("unknown key 'operator'") && Catch::Contains("--lenient"));
+  CHECK_FALSE(fs::exists(out / "fit.json"));
+  const auto r = run_mrid(command + " --lenient");
   INFO("stderr: " << r.err);
   CHECK(r.exit_code == 0);
   CHECK_THAT(r.err, Catch::Contains("mrid: warning: ") && Catch::Contains("campaign.toml") &&
@@ -356,23 +366,42 @@ TEST_CASE("an output folder that is a file is refused before any fit, by fit and
 }
 
 // A near miss of a key mrid knows is most likely a typo whose intended key
-// would change the fit (the run's segment, a calibration factor): its
-// warning (unknown keys are warnings, issue 6) names the key it was meant to be.
-TEST_CASE("a misspelt manifest key's warning names the key it was meant to be") {
+// would change the fit (the run's segment, a calibration factor): the error
+// names the key it was meant to be, and nothing is fitted.
+TEST_CASE("a misspelt manifest key is an error naming the key it was meant to be") {
   for (const auto& [from, to, expected] : std::vector<std::array<std::string, 3>>{
-           {"[calibration]\n", "[calibraton]\n", "unknown key 'calibraton' (ignored) — did you mean 'calibration'?"},
+           {"[calibration]\n", "[calibraton]\n", "unknown key 'calibraton' — did you mean 'calibration'?"},
            {"force_n_per_volt", "force_n_per_v",
-            "'calibration.force_n_per_v' (ignored) — did you mean 'calibration.force_n_per_volt'?"},
+            "'calibration.force_n_per_v' — did you mean 'calibration.force_n_per_volt'?"},
            {"current_a = 0.5\n", "current_a = 0.5\nsegmnet = 1\n", "did you mean 'run[6].segment'?"},
-           {"name = ", "date = \"2026-12-17\"\nname = ", "unknown key 'date' (ignored)\n"}}) {
+           {"name = ", "date = \"2026-12-17\"\nname = ", "unknown key 'date' (see"}}) {
     CampaignCopy campaign("csv");
     replace_in_file(campaign / "campaign.toml", from, to);
     TempDir out;
     const auto r = run_mrid("fit " + quoted(campaign / "campaign.toml") + " -o " + quoted(out.path()) +
                             " -q --no-report --max-iterations 1 --allow-unconverged");
     INFO(to << "\nstderr: " << r.err);
-    CHECK_THAT(r.err, Catch::Contains("mrid: warning: ") && Catch::Contains("campaign.toml:") &&
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Catch::StartsWith("mrid: error: ") && Catch::Contains("campaign.toml:") &&
                           Catch::Contains(expected));
+    CHECK_FALSE(fs::exists(out / "fit.json"));
+  }
+}
+
+// Degree names are the chosen family's parameters, checked when the family is known.
+TEST_CASE("a misspelt family parameter in [model.degrees] or [fit.start] is an error naming it") {
+  for (const auto& [section, key] : std::vector<std::array<std::string, 2>>{
+           {"[model.degrees]", "c_0 = 1"}, {"[fit.start]", "alpah = 10.0"}}) {
+    CampaignCopy campaign("csv");
+    replace_in_file(campaign / "campaign.toml", "[calibration]\n",
+                    "[model]\nfamily = \"boucwen-tanh\"\n" + section + "\n" + key + "\n\n[calibration]\n");
+    TempDir out;
+    const auto r = run_mrid("fit " + quoted(campaign / "campaign.toml") + " -o " + quoted(out.path()) +
+                            " -q --no-report --max-iterations 1 --allow-unconverged");
+    INFO(key << "\nstderr: " << r.err);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Catch::StartsWith("mrid: error: ") && Catch::Contains(key.substr(0, key.find(' '))));
+    CHECK_FALSE(fs::exists(out / "fit.json"));
   }
 }
 

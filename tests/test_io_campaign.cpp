@@ -197,7 +197,9 @@ current_a = 0.2
 )");
   // Both the folder and the manifest itself are accepted.
   const bool via_folder = GENERATE(true, false);
-  const auto campaign = mrid::load_campaign(via_folder ? dir.path() : dir / "campaign.toml");
+  const auto source = via_folder ? dir.path() : dir / "campaign.toml";
+  CHECK_THROWS_WITH(mrid::load_campaign(source), Contains("unknown key 'junk'"));
+  const auto campaign = mrid::load_campaign(source, {.lenient = true});
   CHECK(campaign.source == dir / "campaign.toml");
   CHECK(campaign.name == "rig B");
   CHECK(campaign.stroke_frequency_hz == 4.0);

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include <array>
+#include <sstream>
 
 #include "io/manifest.h"
 #include "test_io_support.h"
@@ -23,6 +24,7 @@ struct ManifestFolder {
     write_file(manifest, toml);
   }
   mrid::Manifest parse() const { return mrid::parse_manifest(manifest); }
+  mrid::Manifest parse_lenient() const { return mrid::parse_manifest(manifest, {.lenient = true}); }
   std::string error() const {
     return error_of([&] { mrid::parse_manifest(manifest); });
   }
@@ -160,7 +162,7 @@ current_a = 1
   CHECK(m.runs[1].file.is_absolute());
 }
 
-TEST_CASE("unknown keys are warnings naming the key, not errors", "[io][manifest]") {
+TEST_CASE("leniently read, unknown keys are warnings naming the key", "[io][manifest]") {
   ManifestFolder folder(R"(sample_rate_hz = 800
 samplerate = 900
 [filtr]
@@ -174,7 +176,7 @@ file = "a.csv"
 current_a = 0.0
 comment = "warm-up run"
 )");
-  const auto m = folder.parse();
+  const auto m = folder.parse_lenient();
   REQUIRE(m.warnings.size() == 5);
   const auto has = [&](const std::string& text) {
     return std::any_of(m.warnings.begin(), m.warnings.end(), [&](const std::string& w) {
@@ -525,7 +527,7 @@ TEST_CASE("invalid DAQ keys are errors naming the file and the key", "[io][manif
   for (const auto& part : expected) CHECK_THAT(message, Contains(part));
 }
 
-TEST_CASE("unknown keys in [csv] and a run's columns are warnings", "[io][manifest]") {
+TEST_CASE("leniently read, unknown keys in [csv] and a run's columns are warnings", "[io][manifest]") {
   ManifestFolder folder(R"(sample_rate_hz = 800
 [csv]
 header_line = 3
@@ -534,8 +536,108 @@ file = "a.csv"
 current_a = 0
 columns = { forse = "f" }
 )");
-  const auto m = folder.parse();
+  const auto m = folder.parse_lenient();
   REQUIRE(m.warnings.size() == 2);
   CHECK_THAT(m.warnings[0], Contains(":3: unknown key 'csv.header_line' (ignored)"));
   CHECK_THAT(m.warnings[1], Contains(":7: unknown key 'run[1].columns.forse' (ignored)"));
+}
+
+// The reference's every key, each in a section of its own so that one
+// misspelling at a time can be made by editing a single line.
+const std::string kEveryKey = R"(name = "damper-42"
+sample_rate_hz = 1000.0
+[calibration]
+displacement_mm_per_volt = 2.0
+force_n_per_volt = 500.0
+current_a_per_volt = 0.4
+[columns]
+displacement = "lvdt_V"
+force = "loadcell_V"
+time = "time_s"
+events = "Events"
+current = "command_V"
+[csv]
+header_row = 7
+[stroke]
+frequency_hz = 4.0
+amplitude_mm = 4.0
+[filter]
+cutoff_hz = 36.0
+zero_phase = true
+[span]
+first_sample = 200
+last_sample = 1799
+cycles = 6
+skip_cycles = 1.0
+[fit]
+free_n = false
+multistart = 1
+max_iterations = 200
+[fit.start]
+c0 = 2.3
+[fit.lower]
+k0 = 0.0
+[fit.upper]
+alpha = 1000.0
+[model]
+family = "boucwen"
+current_lag_hz = 30.0
+[model.degrees]
+c0 = 1
+[[run]]
+file = "a.csv"
+current_a = 0.0
+segment = 2
+sample_rate_hz = 200.0
+window_s = [4.0, 9.0]
+columns = { displacement = "CHANNEL1", force = "CHANNEL0" }
+)";
+
+// A misspelt key would keep the default it was meant to override: a fit of
+// the wrong acquisition, or at the wrong calibration, that exits 0. Each key
+// of the reference, misspelt once (its last two letters swapped, or a letter
+// dropped where that reads the same), must be refused, naming it.
+TEST_CASE("every key of the reference, misspelt once, is an error naming it", "[io][manifest]") {
+  REQUIRE_NOTHROW(ManifestFolder(kEveryKey).parse());
+  const auto misspelt = [](const std::string& key) {
+    std::string typo = key;
+    std::swap(typo[typo.size() - 1], typo[typo.size() - 2]);
+    return typo == key ? key + "x" : typo;
+  };
+  std::istringstream lines(kEveryKey);
+  std::string current_section;
+  int checked = 0;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.empty()) continue;
+    if (line == "[[run]]") {
+      current_section = "run";
+      continue;
+    }
+    const bool section = line.front() == '[';
+    const std::string key = section ? line.substr(1, line.size() - 2) : line.substr(0, line.find(' '));
+    if (section) current_section = key;
+    // Degrees are named by the family's parameters, which the fit checks
+    // against the family (the CLI test of misspelt keys).
+    if (!section && current_section == "model.degrees") continue;
+    const bool parameter = !section && current_section.rfind("fit.", 0) == 0;
+    std::string text = kEveryKey;
+    std::string typo;
+    if (section) {
+      // [fit.start] -> [fit.sttra]: only the last part of a dotted section is misspelt.
+      const auto dot = key.rfind('.');
+      typo = dot == std::string::npos ? misspelt(key) : key.substr(0, dot + 1) + misspelt(key.substr(dot + 1));
+      text.replace(text.find(line), line.size(), "[" + typo + "]");
+    } else {
+      typo = misspelt(key);
+      text.replace(text.find(line), key.size(), typo);
+    }
+    ManifestFolder folder(text);
+    const std::string message = folder.error();
+    INFO(line << " -> " << typo << "\n" << message);
+    CHECK_THAT(message, Contains(folder.manifest.string() + ":") &&
+                            Contains(typo.substr(typo.rfind('.') + 1) + "'"));
+    CHECK_THAT(message, Contains(parameter ? "unknown parameter" : "did you mean"));
+    ++checked;
+  }
+  CHECK(checked == 45);  // every line of kEveryKey but [[run]] and the degree
 }

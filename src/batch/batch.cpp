@@ -279,7 +279,8 @@ std::vector<fs::path> campaign_input_files(const BatchCampaign& c) {
   std::vector<fs::path> files;
   if (c.manifest) {
     files.push_back(c.source);
-    for (const ManifestRun& run : parse_manifest(c.source).runs) files.push_back(run.file);
+    // Only the run files are listed here; the fit itself judges the manifest's keys.
+    for (const ManifestRun& run : parse_manifest(c.source, {.lenient = true}).runs) files.push_back(run.file);
   } else {
     for (const auto& e : fs::directory_iterator(c.source))
       if (e.is_regular_file() && e.path().extension() == ".mat" &&
@@ -477,7 +478,7 @@ struct Fitted {
 
 // Fit, fit.json, tables, report (as the policy says); the stamp is the caller's.
 Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOptions& o, CampaignOutcome& c) {
-  Campaign campaign = load_campaign(bc.source);
+  Campaign campaign = load_campaign(bc.source, o.settings.manifest);
   check_stop(o);
   const CampaignSettings effective = merge_settings(o.settings, campaign);
   // The fit consumes its traces; a report draws them (reading them again cost
@@ -542,7 +543,7 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
 // An up-to-date campaign under --report all: its report redrawn from its fit.json.
 void redraw_report(const BatchCampaign& bc, const fs::path& out_dir, const std::string& inputs,
                    const nlohmann::json& config, CampaignOutcome& c, const BatchOptions& o) {
-  const Campaign campaign = load_campaign(bc.source);
+  const Campaign campaign = load_campaign(bc.source, o.settings.manifest);
   const CampaignSettings effective = merge_settings(o.settings, campaign);
   draw_report(bc, out_dir, effective, o, nullptr, nullptr, &campaign);
   c.report_drawn = c.has_report = true;

@@ -116,7 +116,7 @@ void run_fit(FitArgs& a) {
   a.settings.fit.lower = parse_assignments(a.lower, "--lower");
   a.settings.fit.upper = parse_assignments(a.upper, "--upper");
   a.settings.fit.degrees = parse_degrees(a.degrees);
-  Campaign campaign = load_campaign(a.campaign);
+  Campaign campaign = load_campaign(a.campaign, a.settings.manifest);
   for (const std::string& w : campaign.warnings) std::cerr << "mrid: warning: " << w << "\n";
   const std::string name = campaign.name;
   const std::size_t run_count = campaign.runs.size();

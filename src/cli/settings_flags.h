@@ -16,6 +16,8 @@ inline void add_settings_flags(CLI::App& cmd, CampaignSettings& s, bool& causal)
   cmd.add_option("--cutoff-hz", s.filter.cutoff_hz,
                  "Low-pass cut-off [Hz] (default 9 x stroke frequency)")
       ->check(CLI::PositiveNumber);
+  cmd.add_flag("--lenient", s.manifest.lenient,
+               "Unknown keys in campaign.toml are warnings (default: errors, a misspelt key keeps a default)");
   cmd.add_flag("--causal", causal, "Causal filter (the seed's filter) instead of zero-phase");
   // The same ranges as the manifest's keys (io/manifest.cpp).
   cmd.add_option("--cycles", s.span.cycles, "Whole stroke cycles to fit (default: all)")

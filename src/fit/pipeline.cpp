@@ -262,7 +262,7 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
                 "parameters differ between families (fit one family with --model NAME to set them)");
   FamilyFitOptions family_options;
   if (automatic) {
-    family_options = family_fit_options(CampaignSettings{s.filter, s.span, {}, false, s.threads}, *family, "");
+    family_options = family_fit_options(CampaignSettings{s.filter, s.span, {}, false, s.threads, s.manifest}, *family, "");
     family_options.degrees = s.fit.degrees;  // each family takes the names it has
     if (s.fit.max_iterations) family_options.max_iterations = *s.fit.max_iterations;
   } else if (family) {

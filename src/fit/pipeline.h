@@ -19,6 +19,7 @@ struct CampaignSettings {
   FitSettings fit;
   bool thesis = false;
   int threads = 0;  // 0 = all cores
+  ManifestOptions manifest;  // how campaign.toml is read (--lenient)
 };
 
 // `top` over `base`: set optionals and start/bound entries of `top` win;

@@ -271,8 +271,8 @@ ValidationSummary validate(const ValidateOptions& options) {
   if (!fs::exists(options.campaign))
     throw Error(options.campaign.string() + ": the campaign to validate on does not exist");
   ValidationSummary s =
-      record.family ? validate_campaign(record.family->joint, load_campaign(options.campaign), options.settings)
-                    : validate_campaign(record.summary.joint, load_campaign(options.campaign), options.settings);
+      record.family ? validate_campaign(record.family->joint, load_campaign(options.campaign, options.settings.manifest), options.settings)
+                    : validate_campaign(record.summary.joint, load_campaign(options.campaign, options.settings.manifest), options.settings);
   warn_beyond_fitted_currents(record, s);
   warn_beyond_fitted_motion(record, s);
   s.tool_version = options.tool_version;

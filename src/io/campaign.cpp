@@ -337,8 +337,8 @@ std::string folder_name(const fs::path& folder) {
   return fs::weakly_canonical(fs::absolute(folder)).filename().string();
 }
 
-Campaign load_manifest_campaign(const fs::path& manifest_file) {
-  const Manifest m = parse_manifest(manifest_file);
+Campaign load_manifest_campaign(const fs::path& manifest_file, const ManifestOptions& options) {
+  const Manifest m = parse_manifest(manifest_file, options);
   Campaign campaign;
   campaign.source = manifest_file;
   campaign.name = m.name ? *m.name : folder_name(fs::absolute(manifest_file).parent_path());
@@ -493,17 +493,17 @@ std::string bench_file_name(double current_a, double frequency_hz) {
   return num2str(current_a) + "A" + num2str(frequency_hz) + "Hz.mat";
 }
 
-Campaign load_campaign(const std::filesystem::path& path) {
+Campaign load_campaign(const std::filesystem::path& path, const ManifestOptions& options) {
   std::error_code ec;
   const auto status = fs::status(path, ec);
   if (!fs::exists(status)) throw Error(path.string() + ": no such file or folder");
   Campaign campaign;
   if (fs::is_directory(status)) {
     const fs::path manifest = path / "campaign.toml";
-    campaign = fs::is_regular_file(manifest, ec) ? load_manifest_campaign(manifest)
+    campaign = fs::is_regular_file(manifest, ec) ? load_manifest_campaign(manifest, options)
                                                  : load_bench_folder(path);
   } else if (has_extension(path, ".toml")) {
-    campaign = load_manifest_campaign(path);
+    campaign = load_manifest_campaign(path, options);
   } else {
     throw Error(path.string() +
                 ": expected a folder (of bench .mat files, or with a campaign.toml) or a .toml "

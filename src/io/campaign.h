@@ -58,6 +58,6 @@ std::vector<Acquisition> split_acquisitions(const std::vector<std::string>& even
 
 // `path` is a folder (containing campaign.toml, or bench .mat files) or a
 // manifest file. Throws mrid::Error naming the offending file.
-Campaign load_campaign(const std::filesystem::path& path);
+Campaign load_campaign(const std::filesystem::path& path, const ManifestOptions& options = {});
 
 }  // namespace mrid

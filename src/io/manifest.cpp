@@ -21,6 +21,7 @@ namespace {
 struct Context {
   std::filesystem::path file;
   std::vector<std::string>* warnings;
+  bool lenient = false;  // unknown keys are warnings instead of errors
 };
 
 std::string prefix(const Context& ctx, const toml::node* node) {
@@ -74,11 +75,12 @@ std::optional<std::string> near_miss(std::string_view key, const std::set<std::s
   return best;
 }
 
-// Keys mrid does not know are warnings, and the run goes ahead (notes, an
-// operator's name). A near miss of a known key ("segmnet") is most likely a
-// typo whose intended key would change the analysis (a run's segment, a
-// calibration factor): its warning names the key it was meant to be.
-void warn_unknown_keys(const Context& ctx, const toml::table& table, const std::string& parent,
+// A key mrid does not know is an error: a misspelt key ("segmnet",
+// "[calibraton]") would otherwise be ignored and the run fitted with the
+// default it was meant to override, a wrong fit that exits 0. The message
+// names the near miss of a known key, if any. Lenient reading (--lenient)
+// makes them warnings again, for manifests that carry notes of their own.
+void check_unknown_keys(const Context& ctx, const toml::table& table, const std::string& parent,
                        const std::set<std::string, std::less<>>& known) {
   for (auto&& [key, node] : table) {
     if (known.count(key.str())) continue;
@@ -86,8 +88,11 @@ void warn_unknown_keys(const Context& ctx, const toml::table& table, const std::
     if (key.source().begin.line > 0) where.append(":").append(std::to_string(key.source().begin.line));
     const std::string name = joined_key(parent, key.str());
     const auto meant = near_miss(key.str(), known);
-    ctx.warnings->push_back(where + ": unknown key '" + name + "' (ignored)" +
-                            (meant ? " — did you mean '" + joined_key(parent, *meant) + "'?" : std::string()));
+    const std::string hint = meant ? " — did you mean '" + joined_key(parent, *meant) + "'?" : std::string();
+    if (!ctx.lenient)
+      throw Error(where + ": unknown key '" + name + "'" + hint +
+                  " (see the campaign.toml reference; --lenient ignores unknown keys with a warning)");
+    ctx.warnings->push_back(where + ": unknown key '" + name + "' (ignored)" + hint);
   }
 }
 
@@ -155,7 +160,7 @@ std::optional<double> positive(const Context& ctx, const toml::table& table, std
 }
 
 void read_top_level(const Context& ctx, const toml::table& root, Manifest& m) {
-  warn_unknown_keys(ctx, root, "",
+  check_unknown_keys(ctx, root, "",
                     {"sample_rate_hz", "name", "calibration", "columns", "csv", "stroke", "filter",
                      "span", "fit", "model", "run"});
   m.sample_rate_hz = positive(ctx, root, "sample_rate_hz", "sample_rate_hz");
@@ -165,7 +170,7 @@ void read_top_level(const Context& ctx, const toml::table& root, Manifest& m) {
 void read_calibration(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "calibration");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "calibration",
+  check_unknown_keys(ctx, *t, "calibration",
                     {"displacement_mm_per_volt", "force_n_per_volt", "current_a_per_volt"});
   // A negative factor is a legitimate sign flip (load cell mounted the other
   // way round); zero would erase the channel.
@@ -209,7 +214,7 @@ void check_distinct_columns(const Context& ctx, const toml::table& t, const std:
 // displacement/force/time/events/current from `t` over `base`.
 RunColumns read_column_names(const Context& ctx, const toml::table& t, const std::string& prefix,
                              RunColumns base) {
-  warn_unknown_keys(ctx, t, prefix, {"displacement", "force", "time", "events", "current"});
+  check_unknown_keys(ctx, t, prefix, {"displacement", "force", "time", "events", "current"});
   if (auto d = text(ctx, t, "displacement", prefix + ".displacement")) base.displacement = *d;
   if (auto f = text(ctx, t, "force", prefix + ".force")) base.force = *f;
   if (auto time = text(ctx, t, "time", prefix + ".time")) base.time = time;
@@ -237,7 +242,7 @@ void read_columns(const Context& ctx, const toml::table& root, Manifest& m) {
 void read_csv_section(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "csv");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "csv", {"header_row"});
+  check_unknown_keys(ctx, *t, "csv", {"header_row"});
   const auto row = integer(ctx, *t, "header_row", "csv.header_row");
   check(ctx, *t, "header_row", "csv.header_row", row,
         [](auto v) { return v >= 1 && v <= 1000000000; }, "must be a file line number >= 1");
@@ -247,7 +252,7 @@ void read_csv_section(const Context& ctx, const toml::table& root, Manifest& m) 
 void read_stroke(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "stroke");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "stroke", {"frequency_hz", "amplitude_mm"});
+  check_unknown_keys(ctx, *t, "stroke", {"frequency_hz", "amplitude_mm"});
   m.stroke_frequency_hz = positive(ctx, *t, "frequency_hz", "stroke.frequency_hz");
   m.stroke_amplitude_mm = positive(ctx, *t, "amplitude_mm", "stroke.amplitude_mm");
 }
@@ -255,7 +260,7 @@ void read_stroke(const Context& ctx, const toml::table& root, Manifest& m) {
 void read_filter(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "filter");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "filter", {"cutoff_hz", "zero_phase"});
+  check_unknown_keys(ctx, *t, "filter", {"cutoff_hz", "zero_phase"});
   m.filter.cutoff_hz = positive(ctx, *t, "cutoff_hz", "filter.cutoff_hz");
   m.filter.zero_phase = boolean(ctx, *t, "zero_phase", "filter.zero_phase");
   if (m.filter.cutoff_hz && m.sample_rate_hz && *m.filter.cutoff_hz >= *m.sample_rate_hz / 2)
@@ -267,7 +272,7 @@ void read_filter(const Context& ctx, const toml::table& root, Manifest& m) {
 void read_span(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "span");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "span", {"first_sample", "last_sample", "cycles", "skip_cycles"});
+  check_unknown_keys(ctx, *t, "span", {"first_sample", "last_sample", "cycles", "skip_cycles"});
   const auto first = integer(ctx, *t, "first_sample", "span.first_sample");
   check(ctx, *t, "first_sample", "span.first_sample", first, [](auto v) { return v >= 0; },
         "must be >= 0");
@@ -333,7 +338,7 @@ void check_bounds(const Context& ctx, const toml::table& fit, const FitSettings&
 void read_fit(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "fit");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "fit",
+  check_unknown_keys(ctx, *t, "fit",
                     {"free_n", "multistart", "max_iterations", "start", "lower", "upper"});
   m.fit.free_n = boolean(ctx, *t, "free_n", "fit.free_n");
   const auto multistart = integer(ctx, *t, "multistart", "fit.multistart");
@@ -354,7 +359,7 @@ void read_fit(const Context& ctx, const toml::table& root, Manifest& m) {
 void read_model(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "model");
   if (!t) return;
-  warn_unknown_keys(ctx, *t, "model", {"family", "degrees", "current_lag_hz"});
+  check_unknown_keys(ctx, *t, "model", {"family", "degrees", "current_lag_hz"});
   m.fit.model = text(ctx, *t, "family", "model.family");
   m.fit.current_lag_hz = positive(ctx, *t, "current_lag_hz", "model.current_lag_hz");
   const toml::node* node = t->get("degrees");
@@ -442,7 +447,7 @@ std::optional<std::array<double, 2>> read_window(const Context& ctx, const toml:
 
 ManifestRun read_run(const Context& ctx, const toml::table& run, const std::string& key,
                      const Manifest& m) {
-  warn_unknown_keys(ctx, run, key,
+  check_unknown_keys(ctx, run, key,
                     {"file", "current_a", "segment", "sample_rate_hz", "window_s", "columns"});
   ManifestRun r;
   r.where = prefix(ctx, &run) + " (" + key + ")";
@@ -528,11 +533,11 @@ toml::table parse_toml(const std::filesystem::path& file) {
 
 }  // namespace
 
-Manifest parse_manifest(const std::filesystem::path& file) {
+Manifest parse_manifest(const std::filesystem::path& file, const ManifestOptions& options) {
   Manifest m;
   m.file = file;
   const toml::table root = parse_toml(file);
-  const Context ctx{file, &m.warnings};
+  const Context ctx{file, &m.warnings, options.lenient};
   read_top_level(ctx, root, m);
   read_calibration(ctx, root, m);
   read_columns(ctx, root, m);

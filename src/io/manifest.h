@@ -76,10 +76,17 @@ struct Manifest {
   std::vector<std::string> warnings;         // unknown keys etc., "file: key: why"
 };
 
+struct ManifestOptions {
+  // Unknown keys and sections are warnings (in Manifest::warnings) instead of
+  // errors. Off by default: a misspelt key silently keeps a default.
+  bool lenient = false;
+};
+
 // Parses and validates a manifest. Throws mrid::Error naming the file and the
 // key (or the line for TOML syntax errors): missing run files, the same file
-// (and segment) listed twice, non-positive sample rate, wrong types. Unknown
-// keys are warnings. Several runs may share a current (different strokes).
-Manifest parse_manifest(const std::filesystem::path& file);
+// (and segment) listed twice, non-positive sample rate, wrong types, unknown
+// keys (with the known key it most likely misspells). Several runs may share
+// a current (different strokes).
+Manifest parse_manifest(const std::filesystem::path& file, const ManifestOptions& options = {});
 
 }  // namespace mrid

@@ -202,7 +202,8 @@ RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_js
                                  const std::optional<CampaignSettings>& settings, const Campaign* loaded) {
   std::optional<Campaign> read;
   const Campaign& campaign =
-      loaded ? *loaded : read.emplace(load_campaign(campaign_path(record, fit_json, campaign_override)));
+      loaded ? *loaded : read.emplace(load_campaign(campaign_path(record, fit_json, campaign_override),
+                                              {.lenient = true}));  // accepted by the fit
   ConditionOptions options = conditioning_as_fitted(record, campaign, settings);
   RebuiltCampaign out;
   out.warnings = campaign.warnings;

@@ -266,7 +266,8 @@ Stroke table_stroke(const FitRecord& record, const TableOptions& options,
 TableSet build_tables(const FitRecord& record, const TableOptions& options) {
   const Stroke stroke = table_stroke(record, options, record.campaign_source.string());
   if (options.from_data) {
-    const Campaign campaign = load_campaign(record.campaign_source);
+    // The fit accepted this manifest; reading it back is no place to refuse its notes.
+    const Campaign campaign = load_campaign(record.campaign_source, {.lenient = true});
     ConditionOptions cond;
     cond.cutoff_hz = record.cutoff_hz;
     cond.zero_phase = record.zero_phase;
