@@ -661,3 +661,37 @@ TEST_CASE("the shipped real DAQ exports load as 15 acquisitions", "[io][campaign
     }
   }
 }
+
+// [[file]] is short for one [[run]] per acquisition of a DAQ export, and the
+// rate its preamble states needs no sample_rate_hz.
+TEST_CASE("a file block is one run per acquisition at the rate the export states", "[io][campaign]") {
+  TempDir dir;
+  write_file(dir / "raw.txt", daq_export(12, {{1, "DAQ Start"}, {4, "DAQ Pause"}, {6, "DAQ Resume"},
+                                              {9, "DAQ Pause"}, {12, "DAQ Pause"}}, 500));
+  std::string head = kDaqManifestHead;
+  head.erase(0, head.find('\n') + 1);  // no sample_rate_hz
+  write_file(dir / "campaign.toml", head + "[[file]]\nfile = \"raw.txt\"\ncurrents_a = [0, 0.5, 1]\n");
+  const auto campaign = mrid::load_campaign(dir.path());
+  REQUIRE(campaign.runs.size() == 3);
+  for (int k = 0; k < 3; ++k) {
+    CHECK(campaign.runs[k].segment == k);
+    CHECK(campaign.runs[k].current_a == 0.5 * k);
+    CHECK(campaign.runs[k].sample_rate_hz == 500.0);  // "Sampling Rate:  500"
+  }
+  CHECK(campaign.runs[1].displacement_mm.size() == 4);  // rows 6-9
+  // One current fewer than the file's acquisitions: both counts are named.
+  write_file(dir / "campaign.toml", head + "[[file]]\nfile = \"raw.txt\"\ncurrents_a = [0, 0.5]\n");
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains((dir / "raw.txt").string() + ": holds 3 acquisitions") && Contains("lists 2 currents"));
+  // No events column: nothing to split the file at.
+  write_file(dir / "campaign.toml", "[columns]\ndisplacement = \"CHANNEL0\"\nforce = \"CHANNEL1\"\n"
+                                    "[[file]]\nfile = \"raw.txt\"\ncurrents_a = [0]\n");
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }), Contains("file[1]") && Contains("events"));
+  // A file that states no rate still needs one.
+  std::string bare = daq_export(12, {{4, "DAQ Pause"}});
+  bare.erase(bare.find("Sampling Rate:"), bare.find("Sample Count") - bare.find("Sampling Rate:"));
+  write_file(dir / "raw.txt", bare);
+  write_file(dir / "campaign.toml", head + "[[file]]\nfile = \"raw.txt\"\ncurrents_a = [0, 1]\n");
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains("raw.txt: no sample rate") && Contains("sample_rate_hz"));
+}

@@ -11,6 +11,7 @@ struct ExitCode {
   int code;
 };
 
+void add_init_command(CLI::App& app);
 void add_fit_command(CLI::App& app);
 void add_tables_command(CLI::App& app);
 void add_report_command(CLI::App& app);

@@ -180,6 +180,11 @@ Acquisition csv_rows(const CsvTable& table, const ManifestRun& entry) {
   const auto& events = table.text_column(*entry.columns.events, entry.file);
   const auto acquisitions = split_acquisitions(events);
   const auto k = static_cast<size_t>(*entry.segment);
+  if (entry.file_acquisitions && *entry.file_acquisitions != acquisitions.size())
+    throw Error(entry.file.string() + ": holds " + std::to_string(acquisitions.size()) +
+                " acquisitions (split at the pause/stop events of column '" + *entry.columns.events +
+                "') but " + entry.where + " lists " + std::to_string(*entry.file_acquisitions) +
+                " currents; list one current per acquisition");
   if (k >= acquisitions.size())
     throw Error(entry.file.string() + ": segment " + std::to_string(k) + " does not exist: " +
                 (acquisitions.empty()
@@ -257,8 +262,13 @@ RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry, CsvCache& cac
     };
     run.sample_rate_hz = reconcile_sample_rate(
         m, entry, sample_rate_from_time(rows_of(table.columns[2], rows), name, where), name);
+  } else if (const auto rate = manifest_rate(m, entry)) {
+    run.sample_rate_hz = *rate;
+  } else if (table.stated_sample_rate_hz) {
+    run.sample_rate_hz = *table.stated_sample_rate_hz;  // nothing to check it against
   } else {
-    run.sample_rate_hz = *manifest_rate(m, entry);
+    throw Error(entry.file.string() + ": no sample rate: the file's header states none ('Sampling Rate: …') and " +
+                m.file.string() + " sets neither sample_rate_hz nor [columns] time for " + entry.where);
   }
   // A rate the file's own preamble states and the run's disagree: every
   // frequency, velocity and stroke would be off by their ratio.

@@ -162,7 +162,7 @@ std::optional<double> positive(const Context& ctx, const toml::table& table, std
 void read_top_level(const Context& ctx, const toml::table& root, Manifest& m) {
   check_unknown_keys(ctx, root, "",
                     {"sample_rate_hz", "name", "calibration", "columns", "csv", "stroke", "filter",
-                     "span", "fit", "model", "run"});
+                     "span", "fit", "model", "run", "file"});
   m.sample_rate_hz = positive(ctx, root, "sample_rate_hz", "sample_rate_hz");
   m.name = text(ctx, root, "name", "name");
 }
@@ -481,12 +481,18 @@ void check_not_listed_twice(const Context& ctx, const toml::table& run, const st
                "]; list each acquisition once (segment = k picks one of several in a file)");
 }
 
-// Every run needs a sample rate: its own, the top-level one or a time column;
-// and the filter must stay below every run's Nyquist frequency.
+bool may_state_its_rate(const std::filesystem::path& file) {
+  const auto ext = file.extension().string();
+  return ext == ".csv" || ext == ".txt" || ext == ".CSV" || ext == ".TXT";
+}
+
+// Every run needs a sample rate: its own, the top-level one, a time column,
+// or (a CSV export, checked when it is read) the rate its header states; and
+// the filter must stay below every run's Nyquist frequency.
 void check_run_sample_rate(const Context& ctx, const toml::table& root, const toml::table& run,
                            const std::string& key, const Manifest& m, const ManifestRun& r) {
   const auto rate = r.sample_rate_hz ? r.sample_rate_hz : m.sample_rate_hz;
-  if (!rate && !r.columns.time)
+  if (!rate && !r.columns.time && !may_state_its_rate(r.file))
     throw Error(ctx.file.string() + ": neither 'sample_rate_hz' nor '[columns] time' is set for " +
                 key + " (" + run_name(r) + "); one is needed to know the sample rate (or set " +
                 key + ".sample_rate_hz)");
@@ -498,11 +504,72 @@ void check_run_sample_rate(const Context& ctx, const toml::table& root, const to
   }
 }
 
+// currents_a = [0, 0.25, …]: one non-negative current per acquisition.
+std::vector<double> read_currents(const Context& ctx, const toml::table& block, const std::string& key) {
+  const std::string k = key + ".currents_a";
+  const toml::node* node = block.get("currents_a");
+  if (!node) fail(ctx, &block, k, "missing (each [[file]] lists currents_a = [I0, I1, …], one per acquisition)");
+  const toml::array* array = node->as_array();
+  if (!array || array->empty())
+    fail(ctx, node, k, "expected [I0, I1, …] A, one per acquisition of the file, got " +
+                           (array ? std::string("an empty array") : type_name(*node)));
+  std::vector<double> currents;
+  for (const toml::node& element : *array) {
+    double value = 0;
+    if (const auto* n = element.as_integer()) value = static_cast<double>(n->get());
+    else if (const auto* f = element.as_floating_point()) value = f->get();
+    else fail(ctx, &element, k, "expected numbers of amperes, got " + type_name(element));
+    if (!std::isfinite(value) || value < 0) fail(ctx, &element, k, "must be >= 0 A, got " + general_text(value));
+    currents.push_back(value);
+  }
+  return currents;
+}
+
+// [[file]] file = "…", currents_a = [I0, I1, …]: a DAQ export holding one
+// acquisition per current, in order; short for one [[run]] per acquisition
+// (segment k at currents_a[k]). That the file holds exactly that many
+// acquisitions is checked when it is read.
+void read_file_blocks(const Context& ctx, const toml::table& root, Manifest& m) {
+  const toml::node* node = root.get("file");
+  if (!node) return;
+  const toml::array* blocks = node->as_array();
+  if (!blocks)
+    fail(ctx, node, "file", "expected [[file]] blocks (an array of tables), got " + type_name(*node));
+  for (size_t i = 0; i < blocks->size(); ++i) {
+    const std::string key = "file[" + std::to_string(i + 1) + "]";
+    const toml::node& entry = *blocks->get(i);
+    const toml::table* block = entry.as_table();
+    if (!block) fail(ctx, &entry, key, "expected a table, got " + type_name(entry));
+    check_unknown_keys(ctx, *block, key, {"file", "currents_a", "sample_rate_hz", "columns"});
+    ManifestRun r;
+    r.file = resolve_run_file(ctx, *block, key + ".file");
+    r.columns = read_run_columns(ctx, *block, key, m);
+    if (!r.columns.events)
+      fail(ctx, block, key, "needs [columns] events = \"…\" (the text column of DAQ Pause/Resume events the file "
+                            "is split at into its acquisitions)");
+    r.sample_rate_hz = positive(ctx, *block, "sample_rate_hz", key + ".sample_rate_hz");
+    const std::vector<double> currents = read_currents(ctx, *block, key);
+    r.file_acquisitions = currents.size();
+    for (size_t k = 0; k < currents.size(); ++k) {
+      ManifestRun run = r;
+      run.current_a = currents[k];
+      run.segment = static_cast<int>(k);
+      run.where = prefix(ctx, block) + " (" + key + ", acquisition " + std::to_string(k) + ")";
+      check_not_listed_twice(ctx, *block, key, m, run);
+      check_run_sample_rate(ctx, root, *block, key, m, run);
+      m.runs.push_back(std::move(run));
+    }
+  }
+}
+
 void read_runs(const Context& ctx, const toml::table& root, Manifest& m) {
+  read_file_blocks(ctx, root, m);
   const toml::node* node = root.get("run");
+  if (!node && !m.runs.empty()) return;
   if (!node)
     throw Error(ctx.file.string() +
-                ": no runs; add one [[run]] block per coil current (file = \"…\", current_a = …)");
+                ": no runs; add one [[run]] block per coil current (file = \"…\", current_a = …), or a "
+                "[[file]] block per DAQ export (file = \"…\", currents_a = [I0, I1, …])");
   const toml::array* runs = node->as_array();
   if (!runs)
     fail(ctx, node, "run", "expected [[run]] blocks (an array of tables), got " + type_name(*node));

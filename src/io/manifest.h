@@ -25,8 +25,12 @@ struct ManifestRun {
   std::optional<double> current_a;  // required unless the run has a current channel
   std::optional<int> segment;                     // k-th acquisition of the file (0-based)
   std::optional<double> sample_rate_hz;           // the run's own; overrides the top-level one
+                                                  // (neither: a CSV export's stated rate)
   std::optional<std::array<double, 2>> window_s;  // [t0, t1] s from the run's first sample
   RunColumns columns;                             // resolved: never empty
+  // A [[file]] block's run: the number of currents it lists, which must be
+  // the file's number of acquisitions.
+  std::optional<std::size_t> file_acquisitions;
   std::string where;  // "campaign.toml:36 (run[6])": for errors found in the run's file
 };
 
