@@ -266,7 +266,7 @@ TEST_CASE("invalid values are errors naming the file and the key", "[io][manifes
     expected = {"key 'columns.force': names the same column as columns.displacement ('x')"};
   }
   SECTION("neither sample rate nor time column") {
-    toml = kRuns;
+    toml = "[[run]]\nfile = \"c.mat\"\ncurrent_a = 0.0\n";  // a CSV export may state its rate
     expected = {"neither 'sample_rate_hz' nor '[columns] time'"};
   }
   SECTION("no runs") {
@@ -470,8 +470,9 @@ TEST_CASE("invalid DAQ keys are errors naming the file and the key", "[io][manif
     expected = {"key 'run[1].sample_rate_hz': must be > 0, got 0"};
   }
   SECTION("a run without any sample rate") {
-    toml = run + "sample_rate_hz = 200\n[[run]]\nfile = \"b.csv\"\ncurrent_a = 1\n";
-    expected = {"neither 'sample_rate_hz' nor '[columns] time' is set for run[2] (b.csv)"};
+    // A .mat file states no rate (a CSV export's header may: checked when it is read).
+    toml = run + "sample_rate_hz = 200\n[[run]]\nfile = \"c.mat\"\ncurrent_a = 1\n";
+    expected = {"neither 'sample_rate_hz' nor '[columns] time' is set for run[2] (c.mat)"};
   }
   SECTION("cutoff above a run's Nyquist frequency") {
     toml = "sample_rate_hz = 1000\n[filter]\ncutoff_hz = 150\n" + run + "sample_rate_hz = 200\n";
