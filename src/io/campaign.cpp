@@ -509,6 +509,7 @@ Campaign load_campaign(const std::filesystem::path& path) {
                 ": expected a folder (of bench .mat files, or with a campaign.toml) or a .toml "
                 "manifest");
   }
+  for (std::size_t i = 0; i < campaign.runs.size(); ++i) campaign.runs[i].number = static_cast<int>(i + 1);
   std::stable_sort(campaign.runs.begin(), campaign.runs.end(),
                    [](const RunTrace& a, const RunTrace& b) { return a.current_a < b.current_a; });
   return campaign;

@@ -17,6 +17,11 @@ struct RunTrace {
                                       // channel in a white-noise test); empty: current_a throughout
   std::optional<int> segment;         // which acquisition of `file` (manifest `segment`), if split
   std::optional<std::array<double, 2>> window_s;  // manifest `window_s`: [t0, t1] s from sample 0
+  // 1-based place in the campaign as its user counts runs: a manifest's
+  // [[run]] order (its messages' run[k]), a bench folder's ascending current.
+  // Campaigns are sorted by current afterwards, so the place is kept here.
+  // 0: not loaded by load_campaign (the run's position stands in).
+  int number = 0;
 };
 
 }  // namespace mrid
