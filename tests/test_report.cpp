@@ -564,3 +564,39 @@ TEST_CASE("loops that do not retrace one another are all drawn") {
   const auto [xs, fs] = loop_samples(1, 60, 0.0);
   CHECK(kept_count(report_internal::visible_polylines(xs, fs, 400, 300)) == 60);
 }
+
+// The cut-off is chosen per run (9 × its stroke frequency) and the sample
+// rate is each file's: the header may state one value only when every run
+// has it, and the runs table states each run's.
+TEST_CASE("the report states each run's cut-off and sample rate, the header a value only all runs share") {
+  PrivateTmp tmp;
+  const FitRecord& bench = bench_record();
+  const std::string cutoff = fmt("%.4g", bench.summary.runs[0].cutoff_hz);
+  {
+    TempDir out;
+    write_fit(out.path);
+    write_report(out.path);
+    const std::string html = read_text(out.path / "report.html");
+    CHECK(count(html, "Butterworth low-pass at " + cutoff + " Hz, zero-phase") == 1);
+    CHECK(count(html, "<td>Sample rate</td><td>800 Hz</td>") == 1);
+    CHECK(count(html, "differs per run") == 0);
+    CHECK(count(html, "<th>sample rate [Hz]</th><th>cut-off [Hz]</th>") == 1);
+    CHECK(count(html, "<td>800</td><td>" + cutoff + "</td>") == kBenchRuns);
+    CHECK(count(html, "<th>segment</th>") == 0);  // no run is one of several acquisitions
+  }
+  // As a fit of several strokes (or rigs) records them.
+  FitRecord record = bench;
+  for (std::size_t i = 0; i < 4; ++i) record.summary.runs[i].cutoff_hz = 18.25;
+  record.summary.runs[11].sample_rate_hz = 1000;
+  TempDir out;
+  write_fit(out.path, record);
+  write_report(out.path);
+  const std::string html = read_text(out.path / "report.html");
+  CHECK(count(html, "Butterworth low-pass at") == 0);
+  CHECK(count(html, "Butterworth low-pass, cut-off 18.25 … " + cutoff +
+                        " Hz, differs per run (see <a href=\"#windows\">Fitted windows</a>)") == 1);
+  CHECK(count(html, "<td>Sample rate</td><td>800 … 1000 Hz, differs per run") == 1);
+  CHECK(count(html, "<td>800</td><td>18.25</td>") == 4);
+  CHECK(count(html, "<td>800</td><td>" + cutoff + "</td>") == kBenchRuns - 5);
+  CHECK(count(html, "<td>1000</td><td>" + cutoff + "</td>") == 1);
+}

@@ -2,11 +2,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -67,6 +69,89 @@ std::string stroke_text(const Stroke& s) {
   return fmt("%.4g", s.frequency_hz) + " Hz, amplitude " + fmt("%.4g", s.amplitude_mm) + " mm";
 }
 
+// What one fitted run was conditioned and fitted over: the settings that
+// are chosen per run (the automatic cut-off follows each run's stroke, the
+// sample rate each file's rig, the window each record), for the runs table
+// and for the header, which may state one value only if every run shares it.
+struct RunConditioning {
+  std::string current;  // "0.5", or "0 … 1" for a run with a current channel
+  std::string file;
+  std::optional<int> segment;
+  std::string stroke;   // "none" for a record without a periodic stroke
+  std::string window;   // how the span was chosen
+  double t0_s = NAN, t1_s = NAN;
+  std::string cycles;
+  double sample_rate_hz = 0.0, cutoff_hz = 0.0, x_offset_mm = 0.0;
+};
+
+// `record_cutoff_hz`: records from before per-run cut-offs hold the first run's only.
+template <class Fit>
+RunConditioning conditioning_of(const Fit& r, const std::string& file, double record_cutoff_hz) {
+  RunConditioning c;
+  c.file = file;
+  c.segment = r.segment;
+  c.window = r.span_source;
+  const double fs = r.sample_rate_hz > 0 ? r.sample_rate_hz : NAN;
+  c.t0_s = r.span_first / fs;
+  c.t1_s = (r.span_first + r.span_count) / fs;
+  c.sample_rate_hz = r.sample_rate_hz;
+  c.cutoff_hz = r.cutoff_hz > 0 ? r.cutoff_hz : record_cutoff_hz;
+  c.x_offset_mm = r.x_offset_mm;
+  return c;
+}
+
+template <class Fit>
+RunConditioning fitted_run_conditioning(const Fit& r, const std::string& file, double record_cutoff_hz) {
+  RunConditioning c = conditioning_of(r, file, record_cutoff_hz);
+  c.current = fmt("%.3g", r.current_a);
+  c.stroke = stroke_text(r.stroke);
+  c.cycles = std::to_string(r.span_cycles);
+  return c;
+}
+
+// In the page's run order (p.campaign.runs): per-run fits, then runs with a current channel.
+std::vector<RunConditioning> run_conditioning(const Page& p) {
+  std::vector<RunConditioning> out;
+  const auto file = [&p](std::size_t i) { return p.campaign.runs[i].file; };
+  const double cutoff = p.record.cutoff_hz;
+  if (!p.record.family) {
+    for (const RunFit& r : p.record.summary.runs) out.push_back(fitted_run_conditioning(r, file(out.size()), cutoff));
+    return out;
+  }
+  for (const FamilyRunFit& r : p.record.family->runs)
+    out.push_back(fitted_run_conditioning(r, file(out.size()), cutoff));
+  for (const FamilyVaryingRun& r : p.record.family->varying) {
+    RunConditioning c = conditioning_of(r, file(out.size()), cutoff);
+    c.current = fmt("%.3g", r.current_min_a) + " … " + fmt("%.3g", r.current_max_a);
+    c.stroke = r.has_stroke ? stroke_text(r.stroke) : "none";
+    c.cycles = "—";
+    out.push_back(c);
+  }
+  return out;
+}
+
+// The one value every run shares, as the page prints it (`format`), or
+// nothing when they differ at that precision.
+std::optional<std::string> shared_value(const std::vector<RunConditioning>& runs,
+                                        double RunConditioning::*field, const char* format) {
+  std::optional<std::string> shared;
+  for (const RunConditioning& r : runs) {
+    const std::string text = fmt(format, r.*field);
+    if (shared && *shared != text) return std::nullopt;
+    shared = text;
+  }
+  return shared;
+}
+
+// "2.3 … 45.9 Hz, differs per run (see Fitted windows)".
+std::string per_run_range(const std::vector<RunConditioning>& runs, double RunConditioning::*field,
+                          const char* unit) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (const RunConditioning& r : runs) lo = std::min(lo, r.*field), hi = std::max(hi, r.*field);
+  return fmt("%.4g", lo) + " … " + fmt("%.4g", hi) + " " + unit +
+         ", differs per run (see <a href=\"#windows\">Fitted windows</a>)";
+}
+
 void header(std::ostream& o, const Page& p) {
   const FitRecord& r = p.record;
   const auto row = [&o](const std::string& k, const std::string& v) {
@@ -80,10 +165,19 @@ void header(std::ostream& o, const Page& p) {
   if (!p.options.tool_version.empty())
     row("Report by", "mrid " + html_escape(p.options.tool_version));
   row("Method", r.thesis ? "thesis mode (the seed's procedure)" : "mrid method");
-  std::string cond = "2nd-order Butterworth low-pass at " + fmt("%.4g", r.cutoff_hz) + " Hz, " +
-                     (r.zero_phase ? "zero-phase (forward-backward)" : "causal (the seed's filter)");
+  const std::vector<RunConditioning> runs = run_conditioning(p);
+  // A record without runs has only the record's own value to state.
+  const std::optional<std::string> cutoff =
+      runs.empty() ? fmt("%.4g", r.cutoff_hz) : shared_value(runs, &RunConditioning::cutoff_hz, "%.4g");
+  std::string cond = "2nd-order Butterworth low-pass" +
+                     (cutoff ? " at " + *cutoff + " Hz" : ", cut-off " + per_run_range(runs, &RunConditioning::cutoff_hz, "Hz")) +
+                     ", " + (r.zero_phase ? "zero-phase (forward-backward)" : "causal (the seed's filter)");
   cond += r.thesis ? "; velocity by backward differences" : "; velocity by central differences";
   row("Conditioning", cond);
+  if (!runs.empty()) {
+    const std::optional<std::string> rate = shared_value(runs, &RunConditioning::sample_rate_hz, "%.4g");
+    row("Sample rate", rate ? *rate + " Hz" : per_run_range(runs, &RunConditioning::sample_rate_hz, "Hz"));
+  }
   if (r.family)
     row("Model", html_escape(r.family->family->name()) + ": " + html_escape(r.family->family->summary()));
   row("Gauge", r.family ? html_escape(r.family->family->gauge())
@@ -220,30 +314,26 @@ void parameter_table(std::ostream& o, const Page& p) {
     << "NRMSE = RMSE / peak |measured force|.</p>\n";
 }
 
-template <class Runs>
-void window_table_for(std::ostream& o, const Page& p, const Runs& runs) {
+void window_table(std::ostream& o, const Page& p) {
+  const std::vector<RunConditioning> runs = run_conditioning(p);
+  const bool segments = std::any_of(runs.begin(), runs.end(), [](const RunConditioning& r) { return r.segment.has_value(); });
   o << "<h2 id=\"windows\">Fitted windows</h2>\n<div class=\"scroll\"><table>\n<tr>"
-    << "<th>I [A]</th><th class=\"l\">file</th><th>stroke</th><th class=\"l\">window</th>"
+    << "<th>I [A]</th><th class=\"l\">file</th>" << (segments ? "<th>segment</th>" : "")
+    << "<th>stroke</th><th>sample rate [Hz]</th><th>cut-off [Hz]</th><th class=\"l\">window</th>"
     << "<th>t0 [s]</th><th>t1 [s]</th><th>cycles</th><th>offset removed [mm]</th></tr>\n";
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    const auto& r = runs[i];
-    const double fs = r.sample_rate_hz > 0 ? r.sample_rate_hz : NAN;
-    o << "<tr><td>" << fmt("%.3g", r.current_a) << "</td><td class=\"l\">"
-      << html_escape(p.campaign.runs[i].file) << "</td><td>" << stroke_text(r.stroke)
-      << "</td><td class=\"l\">" << html_escape(r.span_source) << "</td><td>"
-      << fmt("%.3f", r.span_first / fs) << "</td><td>"
-      << fmt("%.3f", (r.span_first + r.span_count) / fs) << "</td><td>" << r.span_cycles
+  for (const RunConditioning& r : runs) {
+    o << "<tr><td>" << r.current << "</td><td class=\"l\">" << html_escape(r.file) << "</td>";
+    if (segments) o << "<td>" << (r.segment ? std::to_string(*r.segment) : "—") << "</td>";
+    o << "<td>" << r.stroke << "</td><td>" << fmt("%.4g", r.sample_rate_hz) << "</td><td>"
+      << fmt("%.4g", r.cutoff_hz) << "</td><td class=\"l\">" << html_escape(r.window) << "</td><td>"
+      << fmt("%.3f", r.t0_s) << "</td><td>" << fmt("%.3f", r.t1_s) << "</td><td>" << r.cycles
       << "</td><td>" << fmt("%.4g", r.x_offset_mm) << "</td></tr>\n";
   }
   o << "</table></div>\n<p class=\"se\">The window is the run's steady stroke cycles found "
        "in the displacement envelope (lead-in, amplitude ramps and pauses left out), unless "
        "set explicitly; it is shaded in the displacement plots below. The displacement is "
-       "centred on its mean over the window before fitting.</p>\n";
-}
-
-void window_table(std::ostream& o, const Page& p) {
-  if (p.record.family) return window_table_for(o, p, p.record.family->runs);
-  window_table_for(o, p, p.record.summary.runs);
+       "centred on its mean over the window before fitting. The low-pass cut-off is the run's "
+       "own: unless set, 9 × its stroke frequency.</p>\n";
 }
 
 void family_joint_model(std::ostream& o, const Page& p) {
