@@ -391,3 +391,56 @@ TEST_CASE("mrid validate --traces replaces an earlier set whole, and a run witho
   CHECK(files_in(out / "mine") == std::vector<std::string>{"traces"});
   CHECK(files_in(out / "mine" / "traces") == std::vector<std::string>{"notes.txt"});
 }
+
+// Holding runs out without editing the campaign: fit some, predict the rest.
+TEST_CASE("--runs / --exclude: a fit of some runs, its report and tables, and validate of the held-out run") {
+  TempDir work;
+  const std::string bench = quoted(source_path("fixtures/bench"));
+  // Runs 1-6 are 0 … 0.5 A; 0.3 A (run 4, 0.3A4Hz.mat) is held out.
+  const auto fit = run_mrid("fit " + bench + " --runs 1-6 --exclude 0.3A4Hz.mat -o " + quoted(work / "fit"));
+  INFO(fit.err);
+  REQUIRE(fit.exit_code == 0);
+  CHECK_THAT(fit.out, Catch::Contains("(5 of 12 runs"));
+  const auto j = nlohmann::json::parse(read_file(work / "fit" / "fit.json"));
+  std::vector<std::string> files;
+  for (const auto& run : j["runs"]) files.push_back(run["file"]);
+  CHECK(files == std::vector<std::string>{"0A4Hz.mat", "0.1A4Hz.mat", "0.2A4Hz.mat", "0.4A4Hz.mat", "0.5A4Hz.mat"});
+  // The record still names the whole campaign: report and tables reload it and find the fitted runs.
+  CHECK(j["campaign"]["source"] == fs::weakly_canonical(source_path("fixtures/bench")).string());
+  const std::string report = read_file(work / "fit" / "report.html");
+  CHECK(count(report, "0.3A4Hz.mat") == 0);
+  CHECK(count(report, "0.4A4Hz.mat") >= 1);
+  CHECK(count(report, "<td>Runs</td><td>5 of the campaign's 12 (selected by --runs / --exclude)</td>") == 1);
+  const auto tables = run_mrid("tables " + quoted(work / "fit") + " -o " + quoted(work / "fit"));
+  INFO(tables.err);
+  CHECK(tables.exit_code == 0);
+  const auto redrawn = run_mrid("report " + quoted(work / "fit"));
+  INFO(redrawn.err);
+  CHECK(redrawn.exit_code == 0);
+  CHECK_THAT(redrawn.err, !Catch::Contains("differ from the fit's"));
+  CHECK(read_file(work / "fit" / "report.html").find("5 of the campaign's 12") != std::string::npos);
+
+  const auto held_out = run_mrid("validate " + quoted(work / "fit") + " " + bench +
+                                 " --runs 0.3A4Hz.mat -o " + quoted(work / "val") + " -q");
+  INFO(held_out.err);
+  REQUIRE(held_out.exit_code == 0);
+  CHECK_THAT(held_out.err, !Catch::Contains("beyond the fitted runs' currents"));  // 0.3 A lies inside
+  const auto v = nlohmann::json::parse(read_file(work / "val" / "validation.json"));
+  REQUIRE(v["runs"].size() == 1);
+  CHECK(v["runs"][0]["file"] == "0.3A4Hz.mat");
+  CHECK(v["runs"][0]["current_a"] == 0.3);
+  // The same truth throughout: an unfitted current inside the range is predicted near the noise floor.
+  CHECK(v["runs"][0]["nrmse"].get<double>() < 0.02);
+
+  // A selector that matches nothing is named, and nothing is written.
+  const auto typo = run_mrid("validate " + quoted(work / "fit") + " " + bench + " --runs 0.3A4Hz.mat,13 -o " +
+                             quoted(work / "val2"));
+  CHECK(typo.exit_code == 2);
+  CHECK_THAT(typo.err, Catch::Contains("mrid: error: --runs '13'") && Catch::Contains("has 12 runs"));
+  // Each flag takes one value: the campaign may follow it.
+  const auto none = run_mrid("fit --runs 0.3A --exclude 4 " + bench + " -o " + quoted(work / "fit2"));
+  CHECK(none.exit_code == 2);
+  CHECK_THAT(none.err, Catch::Contains("mrid: error: ") && Catch::Contains("leave none of its 12 runs"));
+  CHECK(files_below(work / "val2").empty());
+  CHECK(files_below(work / "fit2").empty());
+}

@@ -10,6 +10,7 @@
 
 #include "cli/commands.h"
 #include "cli/output_folder.h"
+#include "cli/selection_flags.h"
 #include "cli/settings_flags.h"
 #include "core/error.h"
 #include "fit/pipeline.h"
@@ -24,6 +25,7 @@ struct FitArgs {
   std::string campaign;
   std::string out;
   CampaignSettings settings;
+  RunSelection selection;
   bool causal = false;
   bool allow_unconverged = false;
   bool no_report = false;
@@ -117,16 +119,20 @@ void run_fit(FitArgs& a) {
   a.settings.fit.upper = parse_assignments(a.upper, "--upper");
   a.settings.fit.degrees = parse_degrees(a.degrees);
   Campaign campaign = load_campaign(a.campaign);
+  // The fit consumes its traces; the report draws them, and counts the
+  // campaign's runs as `mrid report` does, from the whole campaign.
+  std::optional<Campaign> for_report;
+  if (!a.no_report) for_report = campaign;
+  const std::size_t campaign_runs = campaign.runs.size();
+  select_runs(campaign, a.selection);
   for (const std::string& w : campaign.warnings) std::cerr << "mrid: warning: " << w << "\n";
   const std::string name = campaign.name;
   const std::size_t run_count = campaign.runs.size();
-  // The fit consumes its traces; the report draws them.
-  std::optional<Campaign> for_report;
-  if (!a.no_report) for_report = campaign;
   const FitRecord record = fit_campaign_record(std::move(campaign), a.settings, MRID_VERSION);
   const Campaign* traces = for_report ? &*for_report : nullptr;
   if (record.selection && !a.quiet) std::cout << record.selection->BriefReport();
-  const std::string header = "campaign " + name + " (" + std::to_string(run_count) + " runs" +
+  const std::string of = run_count < campaign_runs ? " of " + std::to_string(campaign_runs) : "";
+  const std::string header = "campaign " + name + " (" + std::to_string(run_count) + of + " runs" +
                              (record.family ? "" : record.thesis ? ", thesis mode" : ", mrid method") + ")\n";
   if (record.family)
     finish_fit(a, record, traces, record.family->runs, record.family->joint, header,
@@ -146,6 +152,7 @@ void add_fit_command(CLI::App& app) {
       ->required();
   cmd->add_option("-o,--out", args->out, "Output folder")->required();
   add_settings_flags(*cmd, args->settings, args->causal);
+  add_selection_flags(*cmd, args->selection);
   cmd->add_option("--first-sample", args->settings.span.first_sample, "First sample of the span (0-based)");
   cmd->add_option("--last-sample", args->settings.span.last_sample, "Last sample of the span (inclusive)");
   cmd->add_option("--start", args->start, "Start value NAME=VALUE (repeatable)");

@@ -11,6 +11,7 @@
 #include "cli/commands.h"
 #include "cli/fit_json_arg.h"
 #include "cli/output_folder.h"
+#include "cli/selection_flags.h"
 #include "cli/settings_flags.h"
 #include "core/atomic_file.h"
 #include "fit/validate_json.h"
@@ -26,6 +27,7 @@ struct ValidateArgs {
   std::string campaign;
   std::string out;
   CampaignSettings settings;
+  RunSelection selection;
   bool causal = false;
   ValidationPageOptions page;
   bool quiet = false;
@@ -40,6 +42,7 @@ void run_validate(ValidateArgs& a) {
   vo.fit_json = a.fit_json;
   vo.campaign = a.campaign;
   vo.settings = a.settings;
+  vo.selection = a.selection;
   vo.tool_version = MRID_VERSION;
   const ValidationSummary summary = validate(vo);
   for (const std::string& w : summary.warnings) std::cerr << "mrid: warning: " << w << "\n";
@@ -78,6 +81,7 @@ void add_validate_command(CLI::App& app) {
   cmd->add_option("-o,--out", a->out, "Output folder (validation.json, validation.html)")
       ->required();
   add_settings_flags(*cmd, a->settings, a->causal);
+  add_selection_flags(*cmd, a->selection);
   cmd->add_option("--first-sample", a->settings.span.first_sample,
                   "First sample of the scoring window (0-based)");
   cmd->add_option("--last-sample", a->settings.span.last_sample,

@@ -270,9 +270,10 @@ ValidationSummary validate(const ValidateOptions& options) {
   const FitRecord record = read_fit_json(options.fit_json);
   if (!fs::exists(options.campaign))
     throw Error(options.campaign.string() + ": the campaign to validate on does not exist");
-  ValidationSummary s =
-      record.family ? validate_campaign(record.family->joint, load_campaign(options.campaign), options.settings)
-                    : validate_campaign(record.summary.joint, load_campaign(options.campaign), options.settings);
+  Campaign campaign = load_campaign(options.campaign);
+  select_runs(campaign, options.selection);
+  ValidationSummary s = record.family ? validate_campaign(record.family->joint, campaign, options.settings)
+                                      : validate_campaign(record.summary.joint, campaign, options.settings);
   warn_beyond_fitted_currents(record, s);
   warn_beyond_fitted_motion(record, s);
   s.tool_version = options.tool_version;

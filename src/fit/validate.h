@@ -17,6 +17,7 @@
 
 #include "fit/fit_json.h"
 #include "fit/pipeline.h"
+#include "io/run_selection.h"
 
 namespace mrid {
 
@@ -96,6 +97,7 @@ struct ValidateOptions {
   std::filesystem::path fit_json;   // a fit.json written by `mrid fit`
   std::filesystem::path campaign;   // folder or campaign.toml to predict
   CampaignSettings settings;        // conditioning from the command line (over the manifest)
+  RunSelection selection;           // --runs / --exclude: the runs to predict (empty: all)
   std::string tool_version;
 };
 
@@ -106,7 +108,7 @@ ValidationSummary validate_campaign(const JointFit& joint, const Campaign& campa
 ValidationSummary validate_campaign(const FamilyJointFit& joint, const Campaign& campaign,
                                     const CampaignSettings& cli);
 
-// Reads options.fit_json, loads options.campaign and validates. Throws
+// Reads options.fit_json, loads options.campaign, selects its runs and validates. Throws
 // mrid::Error naming the fit record or the campaign when either is missing
 // or invalid.
 ValidationSummary validate(const ValidateOptions& options);

@@ -195,7 +195,10 @@ void header(std::ostream& o, const Page& p) {
   }
   row("Fit time", fmt("%.3f", r.family ? r.family->seconds : r.summary.seconds) +
                       " s (fit.json written " + fit_json_time(p.fit_json) + ")");
-  row("Runs", std::to_string(r.family ? r.family->runs.size() : r.summary.runs.size()));
+  row("Runs", std::to_string(runs.size()) +
+                  (runs.size() < p.campaign.campaign_runs
+                       ? " of the campaign's " + std::to_string(p.campaign.campaign_runs) + " (selected by --runs / --exclude)"
+                       : ""));
   o << "</table>\n";
 }
 

@@ -206,6 +206,7 @@ RebuiltCampaign rebuild_campaign(const FitRecord& record, const fs::path& fit_js
   ConditionOptions options = conditioning_as_fitted(record, campaign, settings);
   RebuiltCampaign out;
   out.warnings = campaign.warnings;
+  out.campaign_runs = campaign.runs.size();
   if (record.family) {
     rebuild_runs(record, record.family->runs, campaign, options, fit_json, out);
     rebuild_runs(record, record.family->varying, campaign, options, fit_json, out);

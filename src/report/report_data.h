@@ -34,6 +34,7 @@ struct RebuiltCampaign {
   std::vector<RunCurves> runs;        // in the order of record.summary.runs (or of the family's
                                       // runs, then its varying-current runs)
   std::vector<std::string> warnings;  // e.g. reconstructed residuals differ from the fit's
+  std::size_t campaign_runs = 0;      // all the campaign's runs: a fit of some (--runs) has fewer
 };
 
 // Loads the campaign (`campaign_override`, else record.campaign_source),
