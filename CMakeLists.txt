@@ -56,12 +56,14 @@ find_package(SUNDIALS REQUIRED COMPONENTS cvodes nvecserial)
 # MAT v7 files' compressed variables (io/mat_v5.cpp).
 find_package(ZLIB REQUIRED)
 include(cmake/static_deps.cmake)
-if(MRID_STATIC_DEPS AND NOT MRID_SANITIZE)
+if(MRID_STATIC_DEPS AND NOT MRID_SANITIZE AND NOT MRID_FUZZ)
   # libstdc++ and libgcc's unwinder from their archives too: the dynamic
   # loader bound ~1 800 of libstdc++'s symbols at every start (1.2 ms of
   # `mrid --version`'s 6.6). No other C++ shared library is linked (toml++ is
-  # compiled in, below), so there is one libstdc++. The sanitizers need theirs
-  # shared.
+  # compiled in, below), so there is one libstdc++. The sanitizers, and the
+  # fuzz targets (sanitized too), need theirs shared: an exception thrown in a
+  # shared C++ library is otherwise raised by the binary's own unwinder into
+  # frames whose personality routine is libgcc_s's, which aborts.
   add_link_options($<$<LINK_LANGUAGE:CXX>:-static-libstdc++> $<$<LINK_LANGUAGE:CXX>:-static-libgcc>)
 endif()
 find_package(tomlplusplus REQUIRED)

@@ -17,7 +17,13 @@ target_include_directories(mrid_io_fuzz SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS})
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/../src/io/matio_api.cpp PROPERTIES
                             COMPILE_DEFINITIONS MRID_MATIO_SONAME="${MRID_MATIO_SONAME}")
 target_link_libraries(mrid_io_fuzz PUBLIC Eigen3::Eigen Threads::Threads ${CMAKE_DL_LIBS}
-                      tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json ZLIB::ZLIB)
+                      nlohmann_json::nlohmann_json ZLIB::ZLIB)
+# toml++ header-only, as mrid_io compiles it (src/CMakeLists.txt), not
+# Debian's libtomlplusplus.so that tomlplusplus::tomlplusplus links (with
+# -DTOML_HEADER_ONLY=0): the fuzzed parser is the one mrid runs, and no
+# g++-built C++ library's frames are unwound by the fuzz binary's runtime.
+target_include_directories(mrid_io_fuzz SYSTEM PRIVATE
+                           $<TARGET_PROPERTY:tomlplusplus::tomlplusplus,INTERFACE_INCLUDE_DIRECTORIES>)
 
 function(mrid_fuzz_target target source)
   add_executable(${target} ${source})

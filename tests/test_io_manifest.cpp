@@ -195,6 +195,17 @@ TEST_CASE("TOML syntax errors name the line and column", "[io][manifest]") {
   CHECK_THAT(message, Contains(folder.manifest.string() + ":2:") && Contains("TOML syntax error"));
 }
 
+// toml++ 3.3.0 reaches __builtin_unreachable() asking whether "§" (U+00A7)
+// is whitespace; the sanitized build (scripts/test-sanitized) stops here
+// without io/tomlpp.h's fix.
+TEST_CASE("a non-ASCII character where whitespace may stand is parsed, not undefined behaviour",
+          "[io][manifest]") {
+  ManifestFolder folder("sample_rate_hz = 800\nname = \"\"\"\\\n\u00a7 shaker\"\"\"\n" + kRuns);
+  CHECK(folder.parse().name == "\u00a7 shaker");
+  ManifestFolder header("sample_rate_hz = 800\n[[ru\u0262]]\n" + kRuns);
+  CHECK_THAT(header.error(), Contains(header.manifest.string() + ":2:") && Contains("TOML syntax error"));
+}
+
 TEST_CASE("invalid values are errors naming the file and the key", "[io][manifest]") {
   std::string toml;
   std::vector<std::string> expected;

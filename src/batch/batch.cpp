@@ -14,13 +14,13 @@
 #include <optional>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "io/campaign.h"
 #include "io/manifest.h"
 #include "io/mat.h"
+#include "io/tomlpp.h"
 #include "report/report.h"
 
 namespace mrid {

@@ -8,10 +8,10 @@
 #include <set>
 #include <string_view>
 #include <vector>
-#include <toml++/toml.h>
 
 #include "core/error.h"
 #include "core/number_text.h"
+#include "io/tomlpp.h"
 
 namespace mrid {
 namespace {
