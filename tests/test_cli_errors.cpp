@@ -10,7 +10,11 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <limits>
+#include <nlohmann/json.hpp>
+#include <random>
 #include <regex>
 
 #include "cli_support.h"
@@ -397,5 +401,110 @@ TEST_CASE("mrid tables with a current range beyond the fitted runs refuses or wa
   } else {
     CHECK_THAT(r.err, Catch::Contains("mrid: warning: ") && Catch::Contains("current") &&
                           Catch::Contains("2 A") && Catch::Contains("1.1 A"));
+  }
+}
+
+// ---------------------------------------------------------------- fit.json as tables, validate and compare read it
+
+namespace {
+
+// tests/data's fit.json of the bench campaign (the joint model), edited and
+// written to `file`; `raw` replaces the text "RAW" in the dump, for numbers
+// JSON libraries do not write (1e999).
+void write_edited_fit_json(const fs::path& file, const std::function<void(nlohmann::json&)>& edit,
+                           const std::string& raw = "") {
+  nlohmann::json j = nlohmann::json::parse(read_file(source_path("tests/data/golden_tables/joint/fit.json")));
+  edit(j);
+  std::string text = j.dump(2);
+  if (!raw.empty()) {
+    const auto at = text.find("\"RAW\"");
+    REQUIRE(at != std::string::npos);
+    text.replace(at, 5, raw);
+  }
+  write_file(file, text);
+}
+
+std::string this_version() {
+  const auto r = run_mrid("--version");
+  REQUIRE(r.out.rfind("mrid ", 0) == 0);
+  std::string v = r.out.substr(5);
+  while (!v.empty() && std::isspace(static_cast<unsigned char>(v.back()))) v.pop_back();
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("a fit.json holding null, a string or an infinite number is refused naming the file and the key") {
+  struct Case {
+    std::function<void(nlohmann::json&)> edit;
+    std::string raw, expected;
+  };
+  const std::vector<Case> cases = {
+      {[](nlohmann::json& j) { j["runs"][3]["params"]["alpha"] = nullptr; }, "",
+       "runs[3].params.alpha: expected a number, got null"},
+      {[](nlohmann::json& j) { j["model"]["gamma"] = nullptr; }, "", "model.gamma: expected a number, got null"},
+      {[](nlohmann::json& j) { j["model"]["alpha_poly"][1] = "203.8"; }, "",
+       "model.alpha_poly[1]: expected a number, got a string"},
+      {[](nlohmann::json& j) { j["runs"][0]["current_a"] = true; }, "", "runs[0].current_a: expected a number, got true"},
+      // Beyond the double range: refused while parsing, which cannot say where.
+      {[](nlohmann::json& j) { j["conditioning"]["cutoff_hz"] = "RAW"; }, "1e999",
+       "not valid JSON ([json.exception.out_of_range.406] number overflow parsing '1e999')"},
+      {[](nlohmann::json& j) { j["runs"][2]["stroke"]["amplitude_mm"] = nullptr; }, "",
+       "runs[2].stroke.amplitude_mm: expected a number, got null"},
+      {[](nlohmann::json& j) { j["runs"][5]["span"]["count"] = 2.5; }, "",
+       "runs[5].span.count: expected an integer, got the number 2.5"},
+  };
+  for (const Case& c : cases) {
+    TempDir work;
+    const fs::path fit_json = work / "fit.json";
+    write_edited_fit_json(fit_json, c.edit, c.raw);
+    for (const std::string& command :
+         {"tables " + quoted(fit_json) + " -o " + quoted(work / "out"),
+          "validate " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench")) + " -o " + quoted(work / "out") +
+              " -q",
+          "compare " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench/truth.json"))}) {
+      const auto r = run_mrid(command);
+      INFO(command << "\nstderr: " << r.err);
+      CHECK(r.exit_code == 2);
+      CHECK_THAT(r.err, Catch::StartsWith("mrid: error: " + fit_json.string() + ": " + c.expected));
+      CHECK(files_below(work / "out").empty());
+    }
+  }
+}
+
+TEST_CASE("a truth.json holding null is refused naming the file and the key") {
+  TempDir work;
+  nlohmann::json truth = nlohmann::json::parse(read_file(source_path("fixtures/bench/truth.json")));
+  truth["runs"][2]["alpha"] = nullptr;
+  write_file(work / "truth.json", truth.dump());
+  const auto r = run_mrid("compare " + quoted(source_path("tests/data/golden_tables/joint/fit.json")) + " " +
+                          quoted(work / "truth.json"));
+  INFO("stderr: " << r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Catch::StartsWith("mrid: error: " + (work / "truth.json").string() +
+                                      ": runs[2].alpha: expected a number, got null"));
+}
+
+TEST_CASE("a fit.json written by a newer mrid is read with a warning naming the file and both versions") {
+  const std::string version = this_version();
+  TempDir work;
+  const fs::path fit_json = work / "fit.json";
+  for (const std::string& written : {std::string("99.0.0"), version}) {
+    write_edited_fit_json(fit_json, [&](nlohmann::json& j) { j["tool"]["version"] = written; });
+    const std::string warning = "mrid: warning: " + fit_json.string() + " was written by mrid " + written +
+                                ", newer than this mrid " + version;
+    for (const std::string& command :
+         {"tables " + quoted(fit_json) + " -o " + quoted(work / "tables"),
+          "compare " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench/truth.json")),
+          "validate " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench")) + " -o " +
+              quoted(work / "validation") + " -q"}) {
+      const auto r = run_mrid(command);
+      INFO(command << "\nstderr: " << r.err);
+      CHECK(r.exit_code == 0);
+      if (written == version)
+        CHECK_THAT(r.err, !Catch::Contains("newer than this mrid"));
+      else
+        CHECK_THAT(r.err, Catch::Contains(warning));
+    }
   }
 }

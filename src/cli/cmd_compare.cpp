@@ -27,7 +27,7 @@ void fail_over(double worst_percent, double limit_percent) {
 
 // A white-noise truth: parameters and η at the truth's levels, loops at --stroke.
 void compare_white_noise(const CompareArgs& a, const WhiteNoiseTruth& truth) {
-  const FitRecord fit = read_fit_json(a.fit);
+  const FitRecord fit = read_fit_record(a.fit);
   std::optional<Stroke> stroke;
   if (!a.stroke.empty()) stroke = parse_stroke(a.stroke);
   else if (fit.stroke.frequency_hz > 0) stroke = fit.stroke;  // a campaign with sine runs too
@@ -49,7 +49,7 @@ void compare(const CompareArgs& a) {
   if (const auto white_noise = read_white_noise_truth(a.truth)) return compare_white_noise(a, *white_noise);
   if (!a.stroke.empty())
     throw Error("--stroke is for white-noise truths; the loops of " + a.truth + " are at each run's stroke");
-  const Fidelity f = compare_with_truth(read_fit_json(a.fit), read_truth_json(a.truth));
+  const Fidelity f = compare_with_truth(read_fit_record(a.fit), read_truth_json(a.truth));
   std::cout << f.Report();
   const double worst = 100 * std::max(f.worst_run_loop_error, f.worst_joint_loop_error);
   if (a.max_loop_error_percent > 0 && f.runs.empty()) {

@@ -3,9 +3,11 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "cli/commands.h"
+#include "cli/fit_json_arg.h"
 #include "report/report.h"
 
 namespace mrid::cli {
@@ -39,6 +41,11 @@ void add_report_command(CLI::App& app) {
     a->options.tool_version = MRID_VERSION;
     if (!a->fit_json.empty()) a->options.fit_json = a->fit_json;
     if (!a->campaign.empty()) a->options.campaign = a->campaign;
+    // Read here for the version warning; a missing one is write_report's to name.
+    const std::filesystem::path fit_json =
+        a->options.fit_json.empty() ? std::filesystem::path(a->out) / "fit.json" : a->options.fit_json;
+    std::optional<FitRecord> record;
+    if (std::filesystem::exists(fit_json)) a->options.record = &record.emplace(read_fit_record(fit_json.string()));
     write_report(a->out, a->options);
     if (!a->quiet) {
       const std::filesystem::path page = std::filesystem::path(a->out) / "report.html";

@@ -39,7 +39,7 @@ std::size_t count_saturated(const FlagGrid<std::uint8_t>& g) {
 
 void run_tables(TablesArgs args) {
   if (!args.stroke.empty()) args.options.stroke = parse_stroke(args.stroke);
-  const FitRecord record = read_fit_json(args.fit_json);
+  const FitRecord record = read_fit_record(args.fit_json);
   args.options.stroke = table_stroke(record, args.options, args.fit_json);
   const TableSet tables = build_tables(record, args.options);
   TableProvenance provenance;

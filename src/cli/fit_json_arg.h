@@ -3,7 +3,10 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <filesystem>
+#include <iostream>
 #include <string>
+
+#include "fit/fit_json.h"
 
 namespace mrid::cli {
 
@@ -25,6 +28,13 @@ inline CLI::Validator fit_json_path() {
         return arg + ": no fit record here (run `mrid fit` first)";
       },
       "FIT_JSON (or the folder of `mrid fit` holding it)");
+}
+
+// read_fit_json, warning when a newer mrid wrote the record.
+inline FitRecord read_fit_record(const std::string& file) {
+  FitRecord record = read_fit_json(file);
+  if (const auto w = newer_writer_warning(record, file, MRID_VERSION)) std::cerr << "mrid: warning: " << *w << "\n";
+  return record;
 }
 
 }  // namespace mrid::cli

@@ -1,6 +1,7 @@
 #include "fit/fit_json.h"
 
 #include <algorithm>
+#include <array>
 
 #include <cmath>
 #include <fstream>
@@ -8,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "fit/json_reader.h"
 
 namespace mrid {
 
@@ -48,17 +50,23 @@ json identifiability_json(const Identifiability& id) {
           {"parameters", id.names}, {"correlation", corr}};
 }
 
-Identifiability identifiability_from_json(const json& j) {
+// Correlations that could not be computed are null (NaN).
+Identifiability identifiability_from_json(const JsonReader& rd, const json& j, const std::string& where) {
   Identifiability id;
-  if (!j.is_object()) return id;
-  id.names = j.value("parameters", std::vector<std::string>{});
-  id.problems = j.value("problems", std::vector<std::string>{});
+  rd.require_object(j, where);
+  id.names = rd.texts_or(j, "parameters", where);
+  id.problems = rd.texts_or(j, "problems", where);
   const auto p = static_cast<Eigen::Index>(id.names.size());
   id.correlation = Eigen::MatrixXd::Constant(p, p, NAN);
-  if (j.contains("correlation") && j["correlation"].is_array())
-    for (Eigen::Index i = 0; i < p && i < static_cast<Eigen::Index>(j["correlation"].size()); ++i)
-      for (Eigen::Index k = 0; k < p && k < static_cast<Eigen::Index>(j["correlation"][i].size()); ++k)
-        if (j["correlation"][i][k].is_number()) id.correlation(i, k) = j["correlation"][i][k].get<double>();
+  if (!rd.has(j, "correlation", where)) return id;
+  const json& corr = j["correlation"];
+  rd.require_array(corr, where + "correlation");
+  for (std::size_t i = 0; i < corr.size(); ++i) {
+    const std::vector<double> row = rd.numbers(corr[i], where + "correlation[" + std::to_string(i) + "]", true);
+    for (std::size_t k = 0; k < row.size(); ++k)
+      if (static_cast<Eigen::Index>(i) < p && static_cast<Eigen::Index>(k) < p)
+        id.correlation(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = row[k];
+  }
   return id;
 }
 
@@ -98,65 +106,54 @@ json run_meta_json(const Fit& f) {
   return j;
 }
 
-struct Reader {
-  const std::string& file;
+// Fitted parameters are required numbers; their standard errors are null
+// when they could not be computed.
+BoucWenParams params_from_json(const JsonReader& rd, const json& j, const std::string& where, bool errors) {
+  const auto v = [&](const char* key) { return errors ? rd.nullable(j, key, where) : rd.num(j, key, where); };
+  rd.require_object(j, where);
+  return {v("gamma"), v("beta"), v("A"), v("c0"), v("k0"), v("alpha"), v("f0"), v("n")};
+}
 
-  const json& at(const json& j, const std::string& key, const std::string& where) const {
-    if (!j.is_object() || !j.contains(key))
-      throw Error(file + ": missing key '" + where + key + "'");
-    return j.at(key);
-  }
-  double num(const json& j, const std::string& key, const std::string& where = "") const {
-    const json& v = at(j, key, where);
-    if (v.is_null()) return NAN;
-    if (!v.is_number()) throw Error(file + ": key '" + where + key + "' is not a number");
-    return v.get<double>();
-  }
-  std::vector<double> nums(const json& j, const std::string& key, const std::string& where) const {
-    const json& v = at(j, key, where);
-    if (!v.is_array()) throw Error(file + ": key '" + where + key + "' is not an array");
-    std::vector<double> out;
-    for (const json& e : v) {
-      if (!e.is_number()) throw Error(file + ": key '" + where + key + "' holds a non-number");
-      out.push_back(e.get<double>());
-    }
-    return out;
-  }
-  BoucWenParams params(const json& j, const std::string& where) const {
-    return {num(j, "gamma", where), num(j, "beta", where), num(j, "A", where),
-            num(j, "c0", where),    num(j, "k0", where),   num(j, "alpha", where),
-            num(j, "f0", where),    num(j, "n", where)};
-  }
-};
+// {"frequency_hz", "amplitude_mm"}, or null: no stroke.
+std::optional<Stroke> stroke_from_json(const JsonReader& rd, const json& j, const std::string& where) {
+  if (j.is_null()) return std::nullopt;
+  return Stroke{rd.num(j, "frequency_hz", where), rd.num(j, "amplitude_mm", where)};
+}
+
+// A fitted window's first sample and length; `where` names the span object.
+template <class Fit>
+void read_span(const JsonReader& rd, const json& span, const std::string& where, Fit& f) {
+  f.span_first = rd.long_or(span, "first_sample", where, 0, 0);
+  f.span_count = rd.long_or(span, "count", where, 0, 0);
+  f.span_source = rd.text_or(span, "source", where, "");
+}
 
 template <class Fit>
-void read_run_meta(const Reader& rd, const json& jr, const std::string& where, Fit& f) {
+void read_run_meta(const JsonReader& rd, const json& jr, const std::string& where, Fit& f) {
   f.current_a = rd.num(jr, "current_a", where);
-  f.file = jr.value("file", "");
-  f.rmse_n = jr.contains("rmse_n") ? rd.num(jr, "rmse_n", where) : NAN;
-  f.nrmse = jr.contains("nrmse") ? rd.num(jr, "nrmse", where) : NAN;
-  f.r2 = jr.contains("r2") ? rd.num(jr, "r2", where) : NAN;
-  f.converged = jr.value("converged", false);
-  f.termination = jr.value("termination", "");
-  f.iterations = jr.value("iterations", 0);
-  f.seconds = jr.value("seconds", 0.0);
-  f.prelude_cycles = jr.value("prelude_cycles", 0);
-  if (jr.contains("span") && jr["span"].is_object()) {
-    f.span_first = jr["span"].value("first_sample", 0L);
-    f.span_count = jr["span"].value("count", 0L);
-    f.span_cycles = jr["span"].value("cycles", 0);
-    f.span_source = jr["span"].value("source", "");
+  f.file = rd.text_or(jr, "file", where, "");
+  f.rmse_n = rd.nullable(jr, "rmse_n", where);
+  f.nrmse = rd.nullable(jr, "nrmse", where);
+  f.r2 = rd.nullable(jr, "r2", where);
+  f.converged = rd.boolean_or(jr, "converged", where, false);
+  f.termination = rd.text_or(jr, "termination", where, "");
+  f.iterations = rd.int_or(jr, "iterations", where, 0, 0);
+  f.seconds = rd.num_or(jr, "seconds", where, 0.0);
+  f.prelude_cycles = rd.int_or(jr, "prelude_cycles", where, 0, 0);
+  if (rd.has(jr, "span", where)) {
+    read_span(rd, jr["span"], where + "span.", f);
+    f.span_cycles = rd.int_or(jr["span"], "cycles", where + "span.", 0, 0);
   }
-  f.sample_rate_hz = jr.value("sample_rate_hz", 0.0);
-  f.cutoff_hz = jr.value("cutoff_hz", 0.0);
-  f.x_offset_mm = jr.value("x_offset_mm", 0.0);
-  if (jr.contains("segment") && jr["segment"].is_number_integer()) f.segment = jr["segment"].get<int>();
-  if (jr.contains("stroke") && jr["stroke"].is_object())
-    f.stroke = {jr["stroke"].value("frequency_hz", 0.0), jr["stroke"].value("amplitude_mm", 0.0)};
-  else
-    f.stroke = {0.0, 0.0};  // null: the record has no stroke (Stroke's default is the bench's)
-  if (jr.contains("identifiability")) f.identifiability = identifiability_from_json(jr["identifiability"]);
-  f.warnings = jr.value("warnings", std::vector<std::string>{});
+  f.sample_rate_hz = rd.num_or(jr, "sample_rate_hz", where, 0.0);
+  f.cutoff_hz = rd.num_or(jr, "cutoff_hz", where, 0.0);
+  f.x_offset_mm = rd.num_or(jr, "x_offset_mm", where, 0.0);
+  if (rd.has(jr, "segment", where)) f.segment = rd.int_or(jr, "segment", where, 0, 0);
+  // null or absent: the record has no stroke (Stroke's default is the bench's).
+  f.stroke = rd.has(jr, "stroke", where) ? stroke_from_json(rd, jr["stroke"], where + "stroke.").value_or(Stroke{0.0, 0.0})
+                                         : Stroke{0.0, 0.0};
+  if (rd.has(jr, "identifiability", where))
+    f.identifiability = identifiability_from_json(rd, jr["identifiability"], where + "identifiability.");
+  f.warnings = rd.texts_or(jr, "warnings", where);
 }
 
 }  // namespace
@@ -208,8 +205,8 @@ json to_json(const FamilyJointFit& joint) {
 }
 
 FamilyJointFit family_joint_from_json(const json& m, const std::string& file) {
-  const Reader rd{file};
-  const std::string name = rd.at(m, "family", "model.").get<std::string>();
+  const JsonReader rd{file};
+  const std::string name = rd.text(m, "family", "model.");
   const Family* f = find_family(name);
   if (!f) throw Error(file + ": model.family '" + name + "' is not a model family (" + family_names() + ")");
   FamilyJointFit j;
@@ -219,41 +216,45 @@ FamilyJointFit family_joint_from_json(const json& m, const std::string& file) {
     const std::string where = "model.parameters." + spec.name + ".";
     const json& p = rd.at(params, spec.name, "model.parameters.");
     j.model.coefficients.push_back(rd.nums(p, "coefficients", where));
-    if (j.model.coefficients.back().empty()) throw Error(file + ": key '" + where + "coefficients' is empty");
-    j.model.log_link.push_back(p.value("link", "identity") == "log");
-    if (p.contains("std_errors")) {
-      j.std_errors.emplace_back();
-      for (const json& se : p["std_errors"]) j.std_errors.back().push_back(se.is_number() ? se.get<double>() : NAN);
-    }
+    if (j.model.coefficients.back().empty()) rd.fail(where + "coefficients", "is empty");
+    const std::string link = rd.text_or(p, "link", where, "identity");
+    if (link != "log" && link != "identity") rd.fail(where + "link", "expected \"log\" or \"identity\", got \"" + link + "\"");
+    j.model.log_link.push_back(link == "log");
+    if (rd.has(p, "std_errors", where)) j.std_errors.push_back(rd.nullable_nums(p, "std_errors", where));
   }
   if (j.std_errors.size() != j.model.coefficients.size()) j.std_errors.clear();
-  if (m.contains("identifiability")) j.identifiability = identifiability_from_json(m["identifiability"]);
-  if (m.contains("levels") && m["levels"].is_array())
-    for (const json& l : m["levels"]) {
+  if (rd.has(m, "identifiability", "model."))
+    j.identifiability = identifiability_from_json(rd, m["identifiability"], "model.identifiability.");
+  if (rd.has(m, "levels", "model.")) {
+    rd.require_array(m["levels"], "model.levels");
+    for (std::size_t i = 0; i < m["levels"].size(); ++i) {
+      const json& l = m["levels"][i];
+      const std::string where = "model.levels[" + std::to_string(i) + "].";
       FamilyJointFit::Level level;
-      level.current_a = rd.num(l, "current_a", "model.levels[].");
+      level.current_a = rd.num(l, "current_a", where);
+      // The parameters at a level and their standard errors: null when
+      // they could not be computed.
+      const auto value_of = [&](const char* key, const std::string& name) {
+        return rd.has(l, key, where) ? rd.nullable(l[key], name, where + key + ".") : NAN;
+      };
       for (const ParameterSpec& spec : f->parameters()) {
-        const auto value_of = [&](const char* key) {
-          return l.contains(key) && l[key].contains(spec.name) && l[key][spec.name].is_number()
-                     ? l[key][spec.name].get<double>() : NAN;
-        };
-        level.value.push_back(value_of("values"));
-        level.std_error.push_back(value_of("std_errors"));
+        level.value.push_back(value_of("values", spec.name));
+        level.std_error.push_back(value_of("std_errors", spec.name));
       }
       j.levels.push_back(std::move(level));
     }
-  j.converged = m.value("converged", true);
-  j.termination = m.value("termination", "");
-  j.iterations = m.value("iterations", 0);
-  j.rmse_n = m.contains("rmse_n") ? rd.num(m, "rmse_n", "model.") : NAN;
-  j.seconds = m.value("seconds", 0.0);
-  if (m.contains("current_lag")) {
+  }
+  j.converged = rd.boolean_or(m, "converged", "model.", true);
+  j.termination = rd.text_or(m, "termination", "model.", "");
+  j.iterations = rd.int_or(m, "iterations", "model.", 0, 0);
+  j.rmse_n = rd.nullable(m, "rmse_n", "model.");
+  j.seconds = rd.num_or(m, "seconds", "model.", 0.0);
+  if (rd.has(m, "current_lag", "model.")) {
     const json& lag = m["current_lag"];
     j.eta_per_s = rd.num(lag, "eta_per_s", "model.current_lag.");
-    if (!(j.eta_per_s > 0)) throw Error(file + ": key 'model.current_lag.eta_per_s' must be > 0");
-    j.eta_std_error = lag.contains("std_error_per_s") && lag["std_error_per_s"].is_number()
-                          ? lag["std_error_per_s"].get<double>() : NAN;
-    j.eta_fixed = lag.value("fixed", false);
+    if (!(j.eta_per_s > 0)) rd.fail("model.current_lag.eta_per_s", "must be > 0");
+    j.eta_std_error = rd.nullable(lag, "std_error_per_s", "model.current_lag.");
+    j.eta_fixed = rd.boolean_or(lag, "fixed", "model.current_lag.", false);
   }
   return j;
 }
@@ -313,55 +314,54 @@ void write_family(json& j, const FamilyFitSummary& s) {
   j["seconds"] = s.seconds;
 }
 
-FamilyFitSummary read_family(const Reader& rd, const json& j) {
+FamilyFitSummary read_family(const JsonReader& rd, const json& j) {
   FamilyFitSummary s;
   s.joint = family_joint_from_json(rd.at(j, "model", ""), rd.file);
   s.family = s.joint.model.family;
   const json& runs = rd.at(j, "runs", "");
-  if (!runs.is_array()) throw Error(rd.file + ": key 'runs' is not an array");
+  rd.require_array(runs, "runs");
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const std::string where = "runs[" + std::to_string(i) + "].";
     FamilyRunFit r;
     read_run_meta(rd, runs[i], where, r);
     const json& params = rd.at(runs[i], "params", where);
+    const bool errors = rd.has(runs[i], "std_error", where);
     for (const ParameterSpec& p : s.family->parameters()) {
       r.value.push_back(rd.num(params, p.name, where + "params."));
-      r.std_error.push_back(runs[i].contains("std_error") && runs[i]["std_error"].contains(p.name)
-                                ? rd.num(runs[i]["std_error"], p.name, where + "std_error.")
-                                : NAN);
+      r.std_error.push_back(errors ? rd.nullable(runs[i]["std_error"], p.name, where + "std_error.") : NAN);
     }
     s.runs.push_back(std::move(r));
   }
-  if (j.contains("varying_current_runs") && j["varying_current_runs"].is_array()) {
+  if (rd.has(j, "varying_current_runs", "")) {
     const json& vr = j["varying_current_runs"];
+    rd.require_array(vr, "varying_current_runs");
     for (std::size_t i = 0; i < vr.size(); ++i) {
       const std::string where = "varying_current_runs[" + std::to_string(i) + "].";
       const json& e = vr[i];
       FamilyVaryingRun v;
-      v.file = rd.at(e, "file", where).get<std::string>();
-      if (e.contains("segment")) v.segment = e["segment"].get<int>();
+      v.file = rd.text(e, "file", where);
+      if (rd.has(e, "segment", where)) v.segment = rd.int_or(e, "segment", where, 0, 0);
       const json& c = rd.at(e, "current", where);
       v.current_min_a = rd.num(c, "min_a", where + "current.");
       v.current_max_a = rd.num(c, "max_a", where + "current.");
       v.current_a = rd.num(c, "mean_a", where + "current.");
-      v.has_stroke = e.contains("stroke") && e["stroke"].is_object();
-      if (v.has_stroke) v.stroke = {rd.num(e["stroke"], "frequency_hz", where + "stroke."),
-                                    rd.num(e["stroke"], "amplitude_mm", where + "stroke.")};
-      const json& span = rd.at(e, "span", where);
-      v.span_first = span.value("first_sample", 0L);
-      v.span_count = span.value("count", 0L);
-      v.span_source = span.value("source", "");
+      if (const auto stroke = rd.has(e, "stroke", where) ? stroke_from_json(rd, e["stroke"], where + "stroke.")
+                                                         : std::nullopt) {
+        v.has_stroke = true;
+        v.stroke = *stroke;
+      }
+      read_span(rd, rd.at(e, "span", where), where + "span.", v);
       v.sample_rate_hz = rd.num(e, "sample_rate_hz", where);
       v.cutoff_hz = rd.num(e, "cutoff_hz", where);
-      v.x_offset_mm = e.value("x_offset_mm", 0.0);
-      v.rmse_n = e.contains("rmse_n") && e["rmse_n"].is_number() ? e["rmse_n"].get<double>() : NAN;
-      v.nrmse = e.contains("nrmse") && e["nrmse"].is_number() ? e["nrmse"].get<double>() : NAN;
-      v.r2 = e.contains("r2") && e["r2"].is_number() ? e["r2"].get<double>() : NAN;
-      if (e.contains("warnings")) v.warnings = e["warnings"].get<std::vector<std::string>>();
+      v.x_offset_mm = rd.num_or(e, "x_offset_mm", where, 0.0);
+      v.rmse_n = rd.nullable(e, "rmse_n", where);
+      v.nrmse = rd.nullable(e, "nrmse", where);
+      v.r2 = rd.nullable(e, "r2", where);
+      v.warnings = rd.texts_or(e, "warnings", where);
       s.varying.push_back(std::move(v));
     }
   }
-  s.seconds = j.value("seconds", 0.0);
+  s.seconds = rd.num_or(j, "seconds", "", 0.0);
   return s;
 }
 
@@ -383,52 +383,51 @@ json degree_search_json(const DegreeSearch& d) {
           {"trials", trials}, {"seconds", d.seconds}, {"note", d.note}};
 }
 
-std::map<std::string, int> degree_map(const Reader& rd, const json& j, const std::string& key, const std::string& where) {
+std::map<std::string, int> degree_map(const JsonReader& rd, const json& j, const std::string& key, const std::string& where) {
   const json& m = rd.at(j, key, where);
-  if (!m.is_object()) throw Error(rd.file + ": key '" + where + key + "' is not an object");
+  rd.require_object(m, where + key + ".");
   std::map<std::string, int> out;
-  for (const auto& [name, v] : m.items()) {
-    if (!v.is_number_integer()) throw Error(rd.file + ": key '" + where + key + "." + name + "' is not an integer");
-    out[name] = v.get<int>();
-  }
+  for (const auto& [name, v] : m.items())
+    out[name] = static_cast<int>(rd.integer(v, where + key + "." + name, 0, INT_MAX));
   return out;
 }
 
-DegreeSearch degree_search_from_json(const Reader& rd, const json& j) {
+// Scores of layouts whose fit failed are null.
+DegreeSearch degree_search_from_json(const JsonReader& rd, const json& j) {
   const std::string where = "model_selection.degrees.";
   DegreeSearch d;
   d.start = degree_map(rd, j, "start", where);
   d.chosen = degree_map(rd, j, "chosen", where);
-  if (j.contains("fixed_by_user")) {
-    if (!j["fixed_by_user"].is_array()) throw Error(rd.file + ": key '" + where + "fixed_by_user' is not an array");
-    for (const json& name : j["fixed_by_user"]) {
-      if (!name.is_string()) throw Error(rd.file + ": key '" + where + "fixed_by_user' holds a non-string");
-      d.fixed.push_back(name.get<std::string>());
-    }
-  }
-  d.note = j.value("note", "");
-  d.start_coefficients = j.value("start_joint_coefficients", 0);
-  d.coefficients = j.value("joint_coefficients", 0);
-  d.start_cv_nrmse = rd.num(j, "start_cv_nrmse_mean", where);
-  d.start_cv_nrmse_worst = rd.num(j, "start_cv_nrmse_worst", where);
-  d.cv_nrmse = rd.num(j, "cv_nrmse_mean", where);
-  d.cv_nrmse_worst = rd.num(j, "cv_nrmse_worst", where);
-  d.seconds = j.value("seconds", 0.0);
-  if (j.contains("trials") && j["trials"].is_array())
+  d.fixed = rd.texts_or(j, "fixed_by_user", where);
+  d.note = rd.text_or(j, "note", where, "");
+  d.start_coefficients = rd.int_or(j, "start_joint_coefficients", where, 0, 0);
+  d.coefficients = rd.int_or(j, "joint_coefficients", where, 0, 0);
+  const auto score = [&](const json& o, const char* key, const std::string& w) {
+    rd.at(o, key, w);
+    return rd.nullable(o, key, w);
+  };
+  d.start_cv_nrmse = score(j, "start_cv_nrmse_mean", where);
+  d.start_cv_nrmse_worst = score(j, "start_cv_nrmse_worst", where);
+  d.cv_nrmse = score(j, "cv_nrmse_mean", where);
+  d.cv_nrmse_worst = score(j, "cv_nrmse_worst", where);
+  d.seconds = rd.num_or(j, "seconds", where, 0.0);
+  if (rd.has(j, "trials", where)) {
+    rd.require_array(j["trials"], where + "trials");
     for (std::size_t i = 0; i < j["trials"].size(); ++i) {
       const json& e = j["trials"][i];
       const std::string w = where + "trials[" + std::to_string(i) + "].";
       DegreeTrial t;
-      t.round = e.value("round", 0);
-      t.parameter = rd.at(e, "parameter", w).get<std::string>();
-      t.degree = e.value("degree", 0);
-      t.coefficients = e.value("joint_coefficients", 0);
-      t.cv_nrmse = rd.num(e, "cv_nrmse_mean", w);
-      t.cv_nrmse_worst = rd.num(e, "cv_nrmse_worst", w);
-      t.accepted = e.value("accepted", false);
-      t.error = e.value("error", "");
+      t.round = rd.int_or(e, "round", w, 0, 0);
+      t.parameter = rd.text(e, "parameter", w);
+      t.degree = rd.int_or(e, "degree", w, 0, 0);
+      t.coefficients = rd.int_or(e, "joint_coefficients", w, 0, 0);
+      t.cv_nrmse = score(e, "cv_nrmse_mean", w);
+      t.cv_nrmse_worst = score(e, "cv_nrmse_worst", w);
+      t.accepted = rd.boolean_or(e, "accepted", w, false);
+      t.error = rd.text_or(e, "error", w, "");
       d.trials.push_back(std::move(t));
     }
+  }
   return d;
 }
 
@@ -449,30 +448,38 @@ json selection_json(const ModelSelection& m) {
   return j;
 }
 
-ModelSelection selection_from_json(const Reader& rd, const json& j) {
+// Scores of families whose fit failed are null.
+ModelSelection selection_from_json(const JsonReader& rd, const json& j) {
+  const std::string where = "model_selection.";
   ModelSelection m;
-  m.method = j.value("method", "");
-  m.folds = j.value("folds", 0);
-  m.seconds = j.value("seconds", 0.0);
-  m.chosen = rd.at(j, "chosen", "model_selection.").get<std::string>();
-  if (j.contains("families") && j["families"].is_array())
+  m.method = rd.text_or(j, "method", where, "");
+  m.folds = rd.int_or(j, "folds", where, 0, 0);
+  m.seconds = rd.num_or(j, "seconds", where, 0.0);
+  m.chosen = rd.text(j, "chosen", where);
+  if (rd.has(j, "families", where)) {
+    rd.require_array(j["families"], where + "families");
     for (std::size_t i = 0; i < j["families"].size(); ++i) {
       const json& f = j["families"][i];
-      const std::string where = "model_selection.families[" + std::to_string(i) + "].";
+      const std::string w = where + "families[" + std::to_string(i) + "].";
+      const auto score = [&](const char* key) {
+        rd.at(f, key, w);
+        return rd.nullable(f, key, w);
+      };
       FamilyScore s;
-      s.family = rd.at(f, "family", where).get<std::string>();
-      s.parameters = f.value("parameters", 0);
-      s.coefficients = f.value("joint_coefficients", 0);
-      s.fit_rmse_n = rd.num(f, "fit_rmse_n", where);
-      s.fit_nrmse = rd.num(f, "fit_nrmse_mean", where);
-      s.cv_nrmse = rd.num(f, "cv_nrmse_mean", where);
-      s.cv_nrmse_worst = rd.num(f, "cv_nrmse_worst", where);
-      s.converged = f.value("converged", false);
-      s.seconds = f.value("seconds", 0.0);
-      s.error = f.value("error", "");
+      s.family = rd.text(f, "family", w);
+      s.parameters = rd.int_or(f, "parameters", w, 0, 0);
+      s.coefficients = rd.int_or(f, "joint_coefficients", w, 0, 0);
+      s.fit_rmse_n = score("fit_rmse_n");
+      s.fit_nrmse = score("fit_nrmse_mean");
+      s.cv_nrmse = score("cv_nrmse_mean");
+      s.cv_nrmse_worst = score("cv_nrmse_worst");
+      s.converged = rd.boolean_or(f, "converged", w, false);
+      s.seconds = rd.num_or(f, "seconds", w, 0.0);
+      s.error = rd.text_or(f, "error", w, "");
       m.scores.push_back(std::move(s));
     }
-  if (j.contains("degrees")) m.degrees = degree_search_from_json(rd, j["degrees"]);  // absent in older fit.json files
+  }
+  if (rd.has(j, "degrees", where)) m.degrees = degree_search_from_json(rd, j["degrees"]);  // absent in older fit.json files
   return m;
 }
 
@@ -517,23 +524,21 @@ json to_json(const FitRecord& r) {
 }
 
 FitRecord fit_record_from_json(const json& j, const std::string& file) {
-  const Reader rd{file};
+  const JsonReader rd{file};
   FitRecord r;
-  r.tool_version = rd.at(rd.at(j, "tool", ""), "version", "tool.").get<std::string>();
-  if (j.contains("campaign")) {
-    r.campaign_name = j["campaign"].value("name", "");
-    r.campaign_source = j["campaign"].value("source", "");
+  r.tool_version = rd.text(rd.at(j, "tool", ""), "version", "tool.");
+  if (rd.has(j, "campaign", "")) {
+    r.campaign_name = rd.text_or(j["campaign"], "name", "campaign.", "");
+    r.campaign_source = rd.text_or(j["campaign"], "source", "campaign.", "");
   }
   const json& cond = rd.at(j, "conditioning", "");
   r.cutoff_hz = rd.num(cond, "cutoff_hz", "conditioning.");
-  r.zero_phase = cond.value("zero_phase", true);
-  r.thesis = cond.value("thesis", false);
-  const json& stroke = rd.at(j, "stroke", "");
-  if (stroke.is_null())
-    r.stroke = {0.0, 0.0};  // several strokes
-  else
-    r.stroke = {rd.num(stroke, "frequency_hz", "stroke."), rd.num(stroke, "amplitude_mm", "stroke.")};
-  if (j.contains("strokes") && j["strokes"].is_array()) {
+  r.zero_phase = rd.boolean_or(cond, "zero_phase", "conditioning.", true);
+  r.thesis = rd.boolean_or(cond, "thesis", "conditioning.", false);
+  // null: several strokes.
+  r.stroke = stroke_from_json(rd, rd.at(j, "stroke", ""), "stroke.").value_or(Stroke{0.0, 0.0});
+  if (rd.has(j, "strokes", "")) {
+    rd.require_array(j["strokes"], "strokes");
     for (std::size_t i = 0; i < j["strokes"].size(); ++i) {
       const std::string where = "strokes[" + std::to_string(i) + "].";
       r.strokes.push_back({rd.num(j["strokes"][i], "frequency_hz", where),
@@ -542,31 +547,33 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
   } else {
     r.strokes = {r.stroke};  // written before campaigns could hold several strokes
   }
-  if (j.contains("model_selection")) r.selection = selection_from_json(rd, j["model_selection"]);
+  if (rd.has(j, "model_selection", "")) r.selection = selection_from_json(rd, j["model_selection"]);
   // The boucwen family's record (runs with a current channel or without a
   // stroke) has its "family" block, the thesis fitter's has not.
-  if (j.value("model_family", "boucwen") != "boucwen" || j.contains("family")) {
+  if (rd.text_or(j, "model_family", "", "boucwen") != "boucwen" || j.contains("family")) {
     r.family = read_family(rd, j);
     return r;
   }
   const json& runs = rd.at(j, "runs", "");
-  if (!runs.is_array()) throw Error(file + ": key 'runs' is not an array");
+  rd.require_array(runs, "runs");
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const std::string where = "runs[" + std::to_string(i) + "].";
     const json& jr = runs[i];
     RunFit f;
     read_run_meta(rd, jr, where, f);
-    f.params.value = rd.params(rd.at(jr, "params", where), where + "params.");
-    if (jr.contains("std_error"))
-      f.params.std_error = rd.params(jr["std_error"], where + "std_error.");
+    f.params.value = params_from_json(rd, rd.at(jr, "params", where), where + "params.", false);
+    if (rd.has(jr, "std_error", where))
+      f.params.std_error = params_from_json(rd, jr["std_error"], where + "std_error.", true);
     r.summary.runs.push_back(f);
   }
-  if (j.contains("polynomials")) {
+  if (rd.has(j, "polynomials", "")) {
     const json& p = j["polynomials"];
-    r.summary.alpha_poly.poly.coefficients = rd.nums(p["alpha"], "coefficients", "polynomials.alpha.");
-    r.summary.alpha_poly.residuals = rd.nums(p["alpha"], "residuals", "polynomials.alpha.");
-    r.summary.k0_poly.poly.coefficients = rd.nums(p["k0"], "coefficients", "polynomials.k0.");
-    r.summary.k0_poly.residuals = rd.nums(p["k0"], "residuals", "polynomials.k0.");
+    const json& alpha = rd.at(p, "alpha", "polynomials.");
+    const json& k0 = rd.at(p, "k0", "polynomials.");
+    r.summary.alpha_poly.poly.coefficients = rd.nums(alpha, "coefficients", "polynomials.alpha.");
+    r.summary.alpha_poly.residuals = rd.nums(alpha, "residuals", "polynomials.alpha.");
+    r.summary.k0_poly.poly.coefficients = rd.nums(k0, "coefficients", "polynomials.k0.");
+    r.summary.k0_poly.residuals = rd.nums(k0, "residuals", "polynomials.k0.");
   }
   const json& m = rd.at(j, "model", "");
   CurrentModel& cm = r.summary.joint.model;
@@ -577,14 +584,14 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
   cm.alpha.coefficients = rd.nums(m, "alpha_poly", "model.");
   cm.k0.coefficients = rd.nums(m, "k0_poly", "model.");
   // Absent (records of the thesis mode, or from before): shape and c0 shared.
-  if (m.contains("log_A_poly")) cm.log_A.coefficients = rd.nums(m, "log_A_poly", "model.");
-  if (m.contains("c0_poly")) cm.c0_poly.coefficients = rd.nums(m, "c0_poly", "model.");
-  r.summary.joint.converged = m.value("converged", true);
-  r.summary.joint.termination = m.value("termination", "");
-  r.summary.joint.iterations = m.value("iterations", 0);
-  r.summary.joint.rmse_n = m.contains("rmse_n") ? rd.num(m, "rmse_n", "model.") : NAN;
-  r.summary.joint.seconds = m.value("seconds", 0.0);
-  r.summary.seconds = j.value("seconds", 0.0);
+  if (rd.has(m, "log_A_poly", "model.")) cm.log_A.coefficients = rd.nums(m, "log_A_poly", "model.");
+  if (rd.has(m, "c0_poly", "model.")) cm.c0_poly.coefficients = rd.nums(m, "c0_poly", "model.");
+  r.summary.joint.converged = rd.boolean_or(m, "converged", "model.", true);
+  r.summary.joint.termination = rd.text_or(m, "termination", "model.", "");
+  r.summary.joint.iterations = rd.int_or(m, "iterations", "model.", 0, 0);
+  r.summary.joint.rmse_n = rd.nullable(m, "rmse_n", "model.");
+  r.summary.joint.seconds = rd.num_or(m, "seconds", "model.", 0.0);
+  r.summary.seconds = rd.num_or(j, "seconds", "", 0.0);
   return r;
 }
 
@@ -599,7 +606,7 @@ FitRecord read_fit_json(const std::filesystem::path& file) {
   json j;
   try {
     j = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // a syntax error, or a number beyond the double range (1e999)
     throw Error(file.string() + ": not valid JSON (" + e.what() + ")");
   }
   try {
@@ -608,6 +615,36 @@ FitRecord read_fit_json(const std::filesystem::path& file) {
     // A value of the wrong type where the reader did not check it itself.
     throw Error(file.string() + ": not a fit record mrid can read (" + e.what() + ")");
   }
+}
+
+namespace {
+
+// "0.2.1" → {0, 2, 1}; a suffix ("0.2.1-dev") is dropped.
+std::optional<std::array<long, 3>> version_numbers(const std::string& text) {
+  std::array<long, 3> v{};
+  std::size_t at = 0;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    const std::size_t end = text.find_first_not_of("0123456789", at);
+    const std::size_t stop = end == std::string::npos ? text.size() : end;
+    if (stop == at || stop - at > 9) return std::nullopt;
+    v[k] = std::stol(text.substr(at, stop - at));
+    if (k + 1 < v.size()) {
+      if (stop >= text.size() || text[stop] != '.') return std::nullopt;
+      at = stop + 1;
+    }
+  }
+  return v;
+}
+
+}  // namespace
+
+std::optional<std::string> newer_writer_warning(const FitRecord& record, const std::string& file,
+                                                const std::string& this_version) {
+  const auto written = version_numbers(record.tool_version), here = version_numbers(this_version);
+  if (!written || !here || *written <= *here) return std::nullopt;
+  return file + " was written by mrid " + record.tool_version + ", newer than this mrid " + this_version +
+         ": what that version added to fit.json is ignored here and what it changed may be misread; "
+         "read it with mrid " + record.tool_version + " or later";
 }
 
 std::optional<MotionRange> fitted_motion(const FitRecord& record) {

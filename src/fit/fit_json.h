@@ -64,4 +64,11 @@ FitRecord fit_record_from_json(const nlohmann::json& j, const std::string& file)
 void write_fit_json(const std::filesystem::path& file, const FitRecord& record);
 FitRecord read_fit_json(const std::filesystem::path& file);
 
+// A warning naming `file` and both versions when the record's tool.version
+// (MAJOR.MINOR.PATCH) is newer than `this_version`: what a newer mrid added
+// to fit.json is ignored here, and what it changed may be misread. None for
+// the same or an older version, or a version that is not MAJOR.MINOR.PATCH.
+std::optional<std::string> newer_writer_warning(const FitRecord& record, const std::string& file,
+                                                const std::string& this_version);
+
 }  // namespace mrid

@@ -275,6 +275,8 @@ ValidationSummary validate(const ValidateOptions& options) {
                     : validate_campaign(record.summary.joint, load_campaign(options.campaign), options.settings);
   warn_beyond_fitted_currents(record, s);
   warn_beyond_fitted_motion(record, s);
+  if (auto w = newer_writer_warning(record, options.fit_json.string(), options.tool_version))
+    s.warnings.insert(s.warnings.begin(), std::move(*w));
   s.tool_version = options.tool_version;
   s.fit_json = options.fit_json;
   return s;

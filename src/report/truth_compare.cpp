@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "fit/json_reader.h"
 #include "report/html.h"
 #include "model/synth.h"
 #include "tables/tables.h"
@@ -35,20 +36,18 @@ nlohmann::json parse_json_file(const std::filesystem::path& file) {
   }
 }
 
-TruthRun thesis_truth_run(const nlohmann::json& r) {
-  return {r.at("current_a").get<double>(),
-          {r.at("gamma").get<double>(), r.at("beta").get<double>(), r.at("A").get<double>(),
-           r.at("c0").get<double>(), r.at("k0").get<double>(), r.at("alpha").get<double>(),
-           r.at("f0").get<double>(), r.at("n").get<double>()},
-          nullptr,
-          {}};
+// A truth is exact: every value it holds is a finite number.
+TruthRun thesis_truth_run(const JsonReader& rd, const nlohmann::json& r, const std::string& w) {
+  const auto v = [&](const char* key) { return rd.num(r, key, w); };
+  return {v("current_a"), {v("gamma"), v("beta"), v("A"), v("c0"), v("k0"), v("alpha"), v("f0"), v("n")}, nullptr, {}};
 }
 
-TruthRun family_truth_run(const Family& family, const nlohmann::json& r) {
+TruthRun family_truth_run(const JsonReader& rd, const Family& family, const nlohmann::json& r, const std::string& w) {
   TruthRun t;
-  t.current_a = r.at("current_a").get<double>();
+  t.current_a = rd.num(r, "current_a", w);
   t.family = &family;
-  for (const ParameterSpec& p : family.parameters()) t.theta.push_back(r.at("params").at(p.name).get<double>());
+  const nlohmann::json& params = rd.at(r, "params", w);
+  for (const ParameterSpec& p : family.parameters()) t.theta.push_back(rd.num(params, p.name, w + "params."));
   return t;
 }
 
@@ -66,13 +65,11 @@ std::vector<TruthRun> read_truth_json(const std::filesystem::path& file) {
     family = find_family(name);
     if (!family) throw Error(file.string() + ": model_family '" + name + "' is not one of " + family_names());
   }
+  const JsonReader rd{file.string()};
   std::vector<TruthRun> out;
   for (std::size_t i = 0; i < j["runs"].size(); ++i) {
-    try {
-      out.push_back(family ? family_truth_run(*family, j["runs"][i]) : thesis_truth_run(j["runs"][i]));
-    } catch (const nlohmann::json::exception& e) {
-      throw Error(file.string() + ": runs[" + std::to_string(i) + "] incomplete (" + e.what() + ")");
-    }
+    const std::string w = "runs[" + std::to_string(i) + "].";
+    out.push_back(family ? family_truth_run(rd, *family, j["runs"][i], w) : thesis_truth_run(rd, j["runs"][i], w));
   }
   return out;
 }
@@ -171,21 +168,23 @@ Fidelity compare_with_truth(const FitRecord& fit, const std::vector<TruthRun>& t
 std::optional<WhiteNoiseTruth> read_white_noise_truth(const std::filesystem::path& file) {
   const nlohmann::json j = parse_json_file(file);
   if (!j.contains("current_lag") || !j.contains("truth")) return std::nullopt;
+  const JsonReader rd{file.string()};
   WhiteNoiseTruth t;
-  try {
-    const std::string name = j.at("model_family").get<std::string>();
-    t.model.family = find_family(name);
-    if (!t.model.family) throw Error(file.string() + ": model_family '" + name + "' is not one of " + family_names());
-    for (const ParameterSpec& p : t.model.family->parameters()) {
-      const nlohmann::json& poly = j.at("truth").at(p.name);
-      t.model.coefficients.push_back(poly.at("coefficients").get<std::vector<double>>());
-      t.model.log_link.push_back(poly.value("link", "identity") == "log");
-    }
-    for (const nlohmann::json& level : j.at("levels")) t.levels_a.push_back(level.at("current_a").get<double>());
-    t.eta_per_s = j.at("current_lag").at("eta_per_s").get<double>();
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(file.string() + ": white-noise truth incomplete (" + e.what() + ")");
+  const std::string name = rd.text(j, "model_family", "");
+  t.model.family = find_family(name);
+  if (!t.model.family) throw Error(file.string() + ": model_family '" + name + "' is not one of " + family_names());
+  const nlohmann::json& truth = rd.at(j, "truth", "");
+  for (const ParameterSpec& p : t.model.family->parameters()) {
+    const std::string w = "truth." + p.name + ".";
+    const nlohmann::json& poly = rd.at(truth, p.name, "truth.");
+    t.model.coefficients.push_back(rd.nums(poly, "coefficients", w));
+    t.model.log_link.push_back(rd.text_or(poly, "link", w, "identity") == "log");
   }
+  const nlohmann::json& levels = rd.at(j, "levels", "");
+  rd.require_array(levels, "levels");
+  for (std::size_t i = 0; i < levels.size(); ++i)
+    t.levels_a.push_back(rd.num(levels[i], "current_a", "levels[" + std::to_string(i) + "]."));
+  t.eta_per_s = rd.num(rd.at(j, "current_lag", ""), "eta_per_s", "current_lag.");
   if (t.levels_a.empty()) throw Error(file.string() + ": white-noise truth lists no current levels");
   return t;
 }
