@@ -200,6 +200,82 @@ TEST_CASE("a run without excitation (constant displacement) is rejected") {
   require_rejected(bench.root(), {"0A4Hz.mat", "no excitation"});
 }
 
+// ---------------------------------------------------------------- an actuator at rest
+
+namespace {
+
+// A displacement channel with the actuator at rest: 1.5 V and about one count
+// of a 16-bit ±10 V ADC's noise, as fixtures/real's LVDT reads between strokes.
+Eigen::VectorXd at_rest_volts(Eigen::Index n) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.6);
+  const double count = 20.0 / 65536.0;
+  Eigen::VectorXd v(n);
+  for (Eigen::Index k = 0; k < n; ++k) v[k] = count * std::round(1.5 / count + noise(rng));
+  return v;
+}
+
+std::string volts_text(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9f", v);
+  return text;
+}
+
+}  // namespace
+
+// Its noise passes the peak-to-peak test above; without the noise test it
+// was fitted as a record without a stroke (R² ≈ 0) and entered the joint model.
+TEST_CASE("a bench run with the actuator at rest (only ADC noise) is rejected") {
+  BenchWithBadRun bench;
+  const Eigen::VectorXd f = bench.channel("C2V");
+  bench.replace({{"C1V", at_rest_volts(f.size())}, {"C2V", f}});
+  require_rejected(bench.root(), {"0A4Hz.mat", "no excitation", "sensor noise", "the actuator did not move"});
+}
+
+TEST_CASE("a manifest's CSV run with the actuator at rest is rejected") {
+  CampaignCopy campaign("csv");
+  const Eigen::VectorXd x = at_rest_volts(2500);
+  edit_csv(campaign / "run_300mA.csv", [&](long n, const std::string& line) {
+    if (n == 1) return line;  // time_s,lvdt_V,loadcell_V
+    return line.substr(0, line.find(',') + 1) + volts_text(x[n - 2]) + line.substr(line.rfind(','));
+  });
+  require_rejected(campaign / "campaign.toml", {"run_300mA.csv", "no excitation", "did not move"});
+}
+
+TEST_CASE("a manifest's .mat run with the actuator at rest is rejected") {
+  BenchWithBadRun bench;
+  const Eigen::VectorXd f = bench.channel("C2V");
+  bench.replace({{"C1V", at_rest_volts(f.size())}, {"C2V", f}});
+  write_file(bench / "campaign.toml",
+             "sample_rate_hz = 800\n[calibration]\ndisplacement_mm_per_volt = 1.0\nforce_n_per_volt = 1000.0\n"
+             "[[run]]\nfile = \"0.1A4Hz.mat\"\ncurrent_a = 0.1\n[[run]]\nfile = \"0A4Hz.mat\"\ncurrent_a = 0.0\n");
+  require_rejected(bench / "campaign.toml", {"0A4Hz.mat", "no excitation"});
+}
+
+TEST_CASE("a DAQ acquisition with the actuator at rest is rejected naming the file and the segment") {
+  TempDir dir;
+  // Two 2 s acquisitions at 1 kHz: a 4 Hz, 4 mm stroke, then the actuator at rest.
+  const Eigen::VectorXd rest = at_rest_volts(2000);
+  std::string text = "Header Size:  7\nVersion:  2\nSampling Interval:  0.001\nSampling Rate:  1000\n"
+                     "Sample Count:  4000\nDevice Serial Number:  0\n"
+                     "Sample Number, Date/Time, CHANNEL0, CHANNEL1, Events\n";
+  for (int k = 0; k < 4000; ++k) {
+    const double t = (k % 2000) / 1000.0;
+    const double x = k < 2000 ? 1.5 + 0.4 * std::sin(2 * M_PI * 4.0 * t) : rest[k - 2000];
+    const double force = k < 2000 ? 0.3 * std::cos(2 * M_PI * 4.0 * t) : rest[k - 2000] - 1.49;  // its noise too
+    const char* event = k == 0 ? ", DAQ Start" : k == 1999 || k == 3999 ? ", DAQ Pause" : k == 2000 ? ", DAQ Resume" : "";
+    text += std::to_string(k + 1) + ",   05/13/2022 05:00:29.714 PM, " + volts_text(x) + ", " + volts_text(force) +
+            event + "\n";
+  }
+  write_file(dir / "raw.txt", text);
+  write_file(dir / "campaign.toml",
+             "sample_rate_hz = 1000\n[calibration]\ndisplacement_mm_per_volt = 10.0\nforce_n_per_volt = 980.665\n"
+             "[columns]\ndisplacement = \"CHANNEL0\"\nforce = \"CHANNEL1\"\nevents = \"Events\"\n"
+             "[[run]]\nfile = \"raw.txt\"\nsegment = 0\ncurrent_a = 0.0\n"
+             "[[run]]\nfile = \"raw.txt\"\nsegment = 1\ncurrent_a = 0.5\n");
+  require_rejected(dir / "campaign.toml", {"raw.txt (segment 1)", "no excitation", "did not move"});
+}
+
 TEST_CASE("a run shorter than one stroke cycle is rejected") {
   BenchWithBadRun bench;
   // 150 samples at 800 Hz = 0.19 s, less than the 0.25 s period of the 4 Hz stroke.

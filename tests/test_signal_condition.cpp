@@ -179,6 +179,51 @@ TEST_CASE("stroke period: a random displacement is not a stroke", "[signal][cond
                     Contains(kFile) && Contains("not a periodic stroke") && Contains("without a stroke"));
 }
 
+// Flat random content from 0.2 Hz to band_hz (0.1 Hz apart, random phases),
+// `rms_mm` about 30 mm, plus white noise of `noise_mm`.
+Eigen::VectorXd random_displacement(double band_hz, double rms_mm, double noise_mm, double fs, Eigen::Index n) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> phase(0.0, 2.0 * kPi);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+  int count = 0;
+  for (double f = 0.2; f <= band_hz + 1e-9; f += 0.1, ++count) {
+    const double p = phase(rng);
+    for (Eigen::Index k = 0; k < n; ++k) x[k] += std::sin(2 * kPi * f * static_cast<double>(k) / fs + p);
+  }
+  if (count > 0) x *= rms_mm / std::sqrt(0.5 * count);
+  for (Eigen::Index k = 0; k < n; ++k) x[k] += 30.0 + noise_mm * noise(rng);
+  return x;
+}
+
+TEST_CASE("a record whose displacement is only sensor noise is an actuator at rest", "[signal][condition]") {
+  mrid::RunTrace run = synthetic_run(4000, kStrokeHz, 1000.0);
+  run.file = kFile;
+  run.segment = 3;
+  SECTION("white noise of 3 µm about 30 mm: well above the peak-to-peak floor") {
+    run.displacement_mm = random_displacement(0.0, 0.0, 0.003, 1000.0, 4000);
+    CHECK_THROWS_WITH(mrid::condition_run(run, {}),
+                      Contains(kFile + " (segment 3): no excitation") && Contains("sensor noise") &&
+                          Contains("did not move"));
+  }
+  SECTION("a 16-bit LVDT toggling by one count") {
+    std::mt19937 rng(5);
+    std::bernoulli_distribution up(0.3);
+    for (Eigen::Index k = 0; k < run.displacement_mm.size(); ++k)
+      run.displacement_mm[k] = 29.934 + (up(rng) ? 0.003 : 0.0);
+    CHECK_THROWS_WITH(mrid::condition_run(run, {}), Contains("no excitation") && Contains("did not move"));
+  }
+  SECTION("a white-noise test moves: 1 mm RMS over 50 Hz, with the same sensor noise") {
+    run.displacement_mm = random_displacement(50.0, 1.0, 0.003, 1000.0, 4000);
+    const mrid::ConditionedRun c = mrid::condition_run(run, {});
+    CHECK_FALSE(c.has_stroke);
+  }
+  SECTION("random motion of 0.05 mm RMS up to a fifth of the sample rate still moves") {
+    run.displacement_mm = random_displacement(200.0, 0.05, 0.0, 1000.0, 4000);
+    CHECK_FALSE(mrid::condition_run(run, {}).has_stroke);
+  }
+}
+
 TEST_CASE("stroke period: lead-in at rest and an amplitude ramp are still a stroke", "[signal][condition]") {
   // 1 s at rest, then 4 Hz with the amplitude ramped from 0 over 3 cycles:
   // the ramp's first small cycles miss the crossing hysteresis (one interval

@@ -23,6 +23,16 @@ constexpr Eigen::Index kClipRunSamples = 5;
 // (|mean| + 1 mm): far below any LVDT noise floor, so only dead channels trip it.
 constexpr double kNoExcitationRelative = 1e-6;
 
+// An actuator at rest leaves the displacement channel reading its sensor's
+// and ADC's noise, which the peak-to-peak test above passes (fixtures/real's
+// LVDT toggles by 0.003 mm at rest). Such noise is white: its RMS about the
+// mean equals the σ its second differences give (var Δ²x = 6σ² for white
+// noise), a ratio of 1. Displacement that moves is smooth at the sample rate:
+// random content flat up to a fifth of the sample rate already gives 3.8,
+// a white-noise test's 50 Hz band at 1 kHz 55. A record that is not a
+// periodic stroke (a stroke is never noise) below 3 is an actuator at rest.
+constexpr double kMinMotionOverNoise = 3.0;
+
 // An upward zero crossing counts only after the mean-removed displacement went below
 // this fraction of its amplitude, so noise around zero cannot add crossings.
 constexpr double kHysteresisFraction = 0.10;
@@ -386,7 +396,21 @@ StrokeAnalysis analyse_stroke(const Eigen::VectorXd& x_mm, double sample_rate_hz
       (crossings.back() - crossings.front()) / static_cast<double>(crossings.size() - 1);
   a.crossing_rate_hz = sample_rate_hz / samples_per_cycle;
   a.aperiodic = aperiodic_reason(crossings, sample_rate_hz);
-  if (a.aperiodic.empty()) a.period_s = samples_per_cycle / sample_rate_hz;
+  if (a.aperiodic.empty()) {
+    a.period_s = samples_per_cycle / sample_rate_hz;
+    return a;
+  }
+  if (n >= 3) {
+    const double rms = std::sqrt(centred.squaredNorm() / static_cast<double>(n));
+    const Eigen::VectorXd second = x_mm.segment(2, n - 2) - 2.0 * x_mm.segment(1, n - 2) + x_mm.head(n - 2);
+    const double noise = std::sqrt(second.squaredNorm() / static_cast<double>(n - 2) / 6.0);
+    if (rms < kMinMotionOverNoise * noise)
+      throw Error(file + ": no excitation — the displacement (" + str(peak_to_peak) +
+                  " mm peak-to-peak around a mean of " + str(mean) + " mm) is sensor noise: its RMS " +
+                  str(rms) + " mm is " + str(std::round(10.0 * rms / noise) / 10.0) +
+                  " × the noise of its sample-to-sample changes (" + str(noise) + " mm), a moving "
+                  "actuator's is ≥ " + str(kMinMotionOverNoise) + " ×; the actuator did not move");
+  }
   return a;
 }
 
