@@ -291,6 +291,37 @@ TEST_CASE("a current that switches within a run is kept sample by sample", "[io]
                         Contains("remove current_a"));
 }
 
+// An MR damper coil takes 0 to 3 A: 400 A/V instead of 0.4 A/V makes every
+// current a thousand times too large, which must not be fitted as is.
+TEST_CASE("a current calibration giving kiloamperes names the run, the column and the key", "[io][campaign]") {
+  TempDir dir;
+  std::string manifest = rig_manifest("[[run]]\nfile = \"steady.csv\"\n");
+  manifest.replace(manifest.find("current_a_per_volt = 0.4"), 24, "current_a_per_volt = 400");
+  SECTION("a constant current") {
+    write_rig_export(dir / "steady.csv", [](int k) { return 1.25 + 0.005 * std::sin(0.7 * k); });
+  }
+  SECTION("a switching current") {
+    write_rig_export(dir / "steady.csv", [](int k) { return (k / 250) % 2 ? 1.25 : 0.0; });
+  }
+  write_file(dir / "campaign.toml", manifest);
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains((dir / "steady.csv").string() + ": column 'voltage' (current) reads 50") &&
+                 Contains("calibration.current_a_per_volt = 400") && Contains("campaign.toml"));
+}
+
+TEST_CASE("a .mat run's current variable is held to the same bound", "[io][campaign]") {
+  TempDir dir;
+  const auto v = synthetic_volts(0.0, 800.0);
+  mrid::write_mat(dir / "r.mat", {{"C1V", v.c1v}, {"C2V", v.c2v}, {"I", Eigen::VectorXd::Constant(v.c1v.size(), 2.0)}});
+  const std::string head = "sample_rate_hz = 800\n[columns]\ncurrent = \"I\"\n[calibration]\n";
+  write_file(dir / "campaign.toml", head + "current_a_per_volt = 0.5\n[[run]]\nfile = \"r.mat\"\n");
+  CHECK(mrid::load_campaign(dir.path()).runs.at(0).current_a == 1.0);
+  write_file(dir / "campaign.toml", head + "current_a_per_volt = 500\n[[run]]\nfile = \"r.mat\"\n");
+  CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
+             Contains((dir / "r.mat").string() + ": variable 'I' (current) reads 1000 A") &&
+                 Contains("calibration.current_a_per_volt"));
+}
+
 TEST_CASE("a run without current_a needs a current channel", "[io][campaign]") {
   TempDir dir;
   write_rig_export(dir / "steady.csv", [](int) { return 1.0; });

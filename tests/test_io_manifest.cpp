@@ -298,6 +298,10 @@ TEST_CASE("invalid values are errors naming the file and the key", "[io][manifes
     toml = "sample_rate_hz = 800\n" + kRuns + "[[run]]\nfile = \"c.mat\"\ncurrent_a = -0.1\n";
     expected = {"key 'run[3].current_a': must be >= 0 A, got -0.1"};
   }
+  SECTION("a current in mA typed as A") {
+    toml = "sample_rate_hz = 800\n" + kRuns + "[[run]]\nfile = \"c.mat\"\ncurrent_a = 500\n";
+    expected = {":12: key 'run[3].current_a': must be <= 10 A", "got 500"};
+  }
   SECTION("current of the wrong type") {
     toml = "sample_rate_hz = 800\n[[run]]\nfile = \"a.csv\"\ncurrent_a = \"0.1 A\"\n";
     expected = {"key 'run[1].current_a': expected a number, got a string"};

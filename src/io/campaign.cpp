@@ -203,14 +203,20 @@ Eigen::VectorXd rows_of(const Eigen::VectorXd& column, const Acquisition& rows) 
 // current. A channel that varies (a white-noise test switching the current)
 // is kept per sample in `series` (the run's current_a is then its mean, for
 // labels), and the fit follows it.
-double run_current(const ManifestRun& entry, const Eigen::VectorXd* volts, const Acquisition& rows,
-                   double amps_per_volt, const std::string& kind, const std::string& name,
+double run_current(const Manifest& m, const ManifestRun& entry, const Eigen::VectorXd* volts,
+                   const Acquisition& rows, const std::string& kind, const std::string& name,
                    std::vector<std::string>& warnings, Eigen::VectorXd& series) {
   if (!volts) return *entry.current_a;
   const std::string label = kind + *entry.columns.current + "'";
-  const Eigen::VectorXd amps = rows_of(*volts, rows) * amps_per_volt;
+  const Eigen::VectorXd amps = rows_of(*volts, rows) * m.current_a_per_volt;
   if (amps.size() == 0) throw Error(name + ": " + label + " (current) has no samples");
   const auto [low, high] = percentile_range_1_99({amps.begin(), amps.end()});
+  // The 1st and 99th percentiles, so that a spike does not count.
+  if (const double peak = std::max(std::abs(low), std::abs(high)); peak > kMaxCoilCurrentA)
+    throw Error(name + ": " + label + " (current) reads " + number_text(std::abs(low) > std::abs(high) ? low : high) +
+                " A with calibration.current_a_per_volt = " + number_text(m.current_a_per_volt) + " (" +
+                m.file.string() + "); an MR damper coil takes 0 to 3 A, mrid at most " +
+                number_text(kMaxCoilCurrentA) + " A: check calibration.current_a_per_volt (A per volt of the channel)");
   const double mean = amps.mean();
   // A driver's command is clean; a measured coil current carries ~10 mA of
   // noise and ripple: 20 mA or 5 % of the current is "constant".
@@ -248,8 +254,8 @@ RunTrace load_csv_run(const Manifest& m, const ManifestRun& entry, CsvCache& cac
   run.force_n = rows_of(table.columns[1], rows) * m.force_n_per_volt;
   const std::string name = run_label(entry.file, entry.segment);
   const std::size_t current_column = entry.columns.time ? 3 : 2;
-  run.current_a = run_current(entry, entry.columns.current ? &table.columns[current_column] : nullptr,
-                              rows, m.current_a_per_volt, "column '", name, warnings, run.current_series_a);
+  run.current_a = run_current(m, entry, entry.columns.current ? &table.columns[current_column] : nullptr,
+                              rows, "column '", name, warnings, run.current_series_a);
   if (entry.columns.time) {
     const auto where = [&](Eigen::Index row) {
       return entry.file.string() + ":" +
@@ -311,9 +317,8 @@ RunTrace manifest_mat_run(const Manifest& m, const ManifestRun& entry,
     throw Error(entry.file.string() + ": variable '" + *c.current + "' has " +
                 std::to_string(current->size()) + " samples but '" + c.displacement + "' has " +
                 std::to_string(run.displacement_mm.size()));
-  run.current_a = run_current(entry, current, {0, static_cast<size_t>(run.displacement_mm.size())},
-                              m.current_a_per_volt, "variable '", entry.file.string(), warnings,
-                              run.current_series_a);
+  run.current_a = run_current(m, entry, current, {0, static_cast<size_t>(run.displacement_mm.size())},
+                              "variable '", entry.file.string(), warnings, run.current_series_a);
   if (c.time) {
     const Eigen::VectorXd& time = volts[2];
     check_finite(time, entry.file, "variable '" + *c.time + "'");

@@ -449,6 +449,8 @@ ManifestRun read_run(const Context& ctx, const toml::table& run, const std::stri
   const auto current = number(ctx, run, "current_a", key + ".current_a");
   check(ctx, run, "current_a", key + ".current_a", current, [](double v) { return v >= 0; },
         "must be >= 0 A");
+  check(ctx, run, "current_a", key + ".current_a", current, [](double v) { return v <= kMaxCoilCurrentA; },
+        "must be <= " + general_text(kMaxCoilCurrentA) + " A (an MR damper coil takes 0 to 3 A; a current in mA?)");
   r.current_a = current;
   r.file = resolve_run_file(ctx, run, key + ".file");
   r.columns = read_run_columns(ctx, run, key, m);

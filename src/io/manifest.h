@@ -54,6 +54,11 @@ struct FitSettings {
   std::optional<double> current_lag_hz; // [model] current_lag_hz: the coil's lag η/2π, fixed
 };
 
+// The largest coil current mrid takes [A]. MR damper coils run at 0–3 A
+// (their drivers at most ~5 A); a current beyond 10 A is a wrong unit (mA
+// typed as A) or a wrong current calibration, not a damper test.
+constexpr double kMaxCoilCurrentA = 10.0;
+
 struct Manifest {
   std::filesystem::path file;                // the manifest itself
   std::optional<double> sample_rate_hz;      // or a time column
