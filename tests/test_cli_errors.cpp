@@ -480,7 +480,7 @@ TEST_CASE("mrid tables with a current range beyond the fitted runs refuses or wa
   }
 }
 
-// ---------------------------------------------------------------- fit.json as tables, validate and compare read it
+// ---------------------------------------------------------------- fit.json as tables, validate, compare and report read it
 
 namespace {
 
@@ -538,7 +538,8 @@ TEST_CASE("a fit.json holding null, a string or an infinite number is refused na
          {"tables " + quoted(fit_json) + " -o " + quoted(work / "out"),
           "validate " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench")) + " -o " + quoted(work / "out") +
               " -q",
-          "compare " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench/truth.json"))}) {
+          "compare " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench/truth.json")),
+          "report " + quoted(work / "out") + " --fit-json " + quoted(fit_json) + " -q"}) {
       const auto r = run_mrid(command);
       INFO(command << "\nstderr: " << r.err);
       CHECK(r.exit_code == 2);
@@ -573,7 +574,8 @@ TEST_CASE("a fit.json written by a newer mrid is read with a warning naming the 
          {"tables " + quoted(fit_json) + " -o " + quoted(work / "tables"),
           "compare " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench/truth.json")),
           "validate " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench")) + " -o " +
-              quoted(work / "validation") + " -q"}) {
+              quoted(work / "validation") + " -q",
+          "report " + quoted(work.path()) + " --campaign " + quoted(source_path("fixtures/bench")) + " -q"}) {
       const auto r = run_mrid(command);
       INFO(command << "\nstderr: " << r.err);
       CHECK(r.exit_code == 0);
