@@ -10,7 +10,11 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <functional>
 #include <limits>
+#include <nlohmann/json.hpp>
+#include <random>
 #include <regex>
 
 #include "cli_support.h"
@@ -194,6 +198,82 @@ TEST_CASE("a run without excitation (constant displacement) is rejected") {
   const Eigen::VectorXd f = bench.channel("C2V");
   bench.replace({{"C1V", Eigen::VectorXd::Constant(f.size(), 0.25)}, {"C2V", f}});
   require_rejected(bench.root(), {"0A4Hz.mat", "no excitation"});
+}
+
+// ---------------------------------------------------------------- an actuator at rest
+
+namespace {
+
+// A displacement channel with the actuator at rest: 1.5 V and about one count
+// of a 16-bit ±10 V ADC's noise, as fixtures/real's LVDT reads between strokes.
+Eigen::VectorXd at_rest_volts(Eigen::Index n) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.6);
+  const double count = 20.0 / 65536.0;
+  Eigen::VectorXd v(n);
+  for (Eigen::Index k = 0; k < n; ++k) v[k] = count * std::round(1.5 / count + noise(rng));
+  return v;
+}
+
+std::string volts_text(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9f", v);
+  return text;
+}
+
+}  // namespace
+
+// Its noise passes the peak-to-peak test above; without the noise test it
+// was fitted as a record without a stroke (R² ≈ 0) and entered the joint model.
+TEST_CASE("a bench run with the actuator at rest (only ADC noise) is rejected") {
+  BenchWithBadRun bench;
+  const Eigen::VectorXd f = bench.channel("C2V");
+  bench.replace({{"C1V", at_rest_volts(f.size())}, {"C2V", f}});
+  require_rejected(bench.root(), {"0A4Hz.mat", "no excitation", "sensor noise", "the actuator did not move"});
+}
+
+TEST_CASE("a manifest's CSV run with the actuator at rest is rejected") {
+  CampaignCopy campaign("csv");
+  const Eigen::VectorXd x = at_rest_volts(2500);
+  edit_csv(campaign / "run_300mA.csv", [&](long n, const std::string& line) {
+    if (n == 1) return line;  // time_s,lvdt_V,loadcell_V
+    return line.substr(0, line.find(',') + 1) + volts_text(x[n - 2]) + line.substr(line.rfind(','));
+  });
+  require_rejected(campaign / "campaign.toml", {"run_300mA.csv", "no excitation", "did not move"});
+}
+
+TEST_CASE("a manifest's .mat run with the actuator at rest is rejected") {
+  BenchWithBadRun bench;
+  const Eigen::VectorXd f = bench.channel("C2V");
+  bench.replace({{"C1V", at_rest_volts(f.size())}, {"C2V", f}});
+  write_file(bench / "campaign.toml",
+             "sample_rate_hz = 800\n[calibration]\ndisplacement_mm_per_volt = 1.0\nforce_n_per_volt = 1000.0\n"
+             "[[run]]\nfile = \"0.1A4Hz.mat\"\ncurrent_a = 0.1\n[[run]]\nfile = \"0A4Hz.mat\"\ncurrent_a = 0.0\n");
+  require_rejected(bench / "campaign.toml", {"0A4Hz.mat", "no excitation"});
+}
+
+TEST_CASE("a DAQ acquisition with the actuator at rest is rejected naming the file and the segment") {
+  TempDir dir;
+  // Two 2 s acquisitions at 1 kHz: a 4 Hz, 4 mm stroke, then the actuator at rest.
+  const Eigen::VectorXd rest = at_rest_volts(2000);
+  std::string text = "Header Size:  7\nVersion:  2\nSampling Interval:  0.001\nSampling Rate:  1000\n"
+                     "Sample Count:  4000\nDevice Serial Number:  0\n"
+                     "Sample Number, Date/Time, CHANNEL0, CHANNEL1, Events\n";
+  for (int k = 0; k < 4000; ++k) {
+    const double t = (k % 2000) / 1000.0;
+    const double x = k < 2000 ? 1.5 + 0.4 * std::sin(2 * M_PI * 4.0 * t) : rest[k - 2000];
+    const double force = k < 2000 ? 0.3 * std::cos(2 * M_PI * 4.0 * t) : rest[k - 2000] - 1.49;  // its noise too
+    const char* event = k == 0 ? ", DAQ Start" : k == 1999 || k == 3999 ? ", DAQ Pause" : k == 2000 ? ", DAQ Resume" : "";
+    text += std::to_string(k + 1) + ",   05/13/2022 05:00:29.714 PM, " + volts_text(x) + ", " + volts_text(force) +
+            event + "\n";
+  }
+  write_file(dir / "raw.txt", text);
+  write_file(dir / "campaign.toml",
+             "sample_rate_hz = 1000\n[calibration]\ndisplacement_mm_per_volt = 10.0\nforce_n_per_volt = 980.665\n"
+             "[columns]\ndisplacement = \"CHANNEL0\"\nforce = \"CHANNEL1\"\nevents = \"Events\"\n"
+             "[[run]]\nfile = \"raw.txt\"\nsegment = 0\ncurrent_a = 0.0\n"
+             "[[run]]\nfile = \"raw.txt\"\nsegment = 1\ncurrent_a = 0.5\n");
+  require_rejected(dir / "campaign.toml", {"raw.txt (segment 1)", "no excitation", "did not move"});
 }
 
 TEST_CASE("a run shorter than one stroke cycle is rejected") {
@@ -426,5 +506,112 @@ TEST_CASE("mrid tables with a current range beyond the fitted runs refuses or wa
   } else {
     CHECK_THAT(r.err, Catch::Contains("mrid: warning: ") && Catch::Contains("current") &&
                           Catch::Contains("2 A") && Catch::Contains("1.1 A"));
+  }
+}
+
+// ---------------------------------------------------------------- fit.json as tables, validate, compare and report read it
+
+namespace {
+
+// tests/data's fit.json of the bench campaign (the joint model), edited and
+// written to `file`; `raw` replaces the text "RAW" in the dump, for numbers
+// JSON libraries do not write (1e999).
+void write_edited_fit_json(const fs::path& file, const std::function<void(nlohmann::json&)>& edit,
+                           const std::string& raw = "") {
+  nlohmann::json j = nlohmann::json::parse(read_file(source_path("tests/data/golden_tables/joint/fit.json")));
+  edit(j);
+  std::string text = j.dump(2);
+  if (!raw.empty()) {
+    const auto at = text.find("\"RAW\"");
+    REQUIRE(at != std::string::npos);
+    text.replace(at, 5, raw);
+  }
+  write_file(file, text);
+}
+
+std::string this_version() {
+  const auto r = run_mrid("--version");
+  REQUIRE(r.out.rfind("mrid ", 0) == 0);
+  std::string v = r.out.substr(5);
+  while (!v.empty() && std::isspace(static_cast<unsigned char>(v.back()))) v.pop_back();
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("a fit.json holding null, a string or an infinite number is refused naming the file and the key") {
+  struct Case {
+    std::function<void(nlohmann::json&)> edit;
+    std::string raw, expected;
+  };
+  const std::vector<Case> cases = {
+      {[](nlohmann::json& j) { j["runs"][3]["params"]["alpha"] = nullptr; }, "",
+       "runs[3].params.alpha: expected a number, got null"},
+      {[](nlohmann::json& j) { j["model"]["gamma"] = nullptr; }, "", "model.gamma: expected a number, got null"},
+      {[](nlohmann::json& j) { j["model"]["alpha_poly"][1] = "203.8"; }, "",
+       "model.alpha_poly[1]: expected a number, got a string"},
+      {[](nlohmann::json& j) { j["runs"][0]["current_a"] = true; }, "", "runs[0].current_a: expected a number, got true"},
+      // Beyond the double range: refused while parsing, which cannot say where.
+      {[](nlohmann::json& j) { j["conditioning"]["cutoff_hz"] = "RAW"; }, "1e999",
+       "not valid JSON ([json.exception.out_of_range.406] number overflow parsing '1e999')"},
+      {[](nlohmann::json& j) { j["runs"][2]["stroke"]["amplitude_mm"] = nullptr; }, "",
+       "runs[2].stroke.amplitude_mm: expected a number, got null"},
+      {[](nlohmann::json& j) { j["runs"][5]["span"]["count"] = 2.5; }, "",
+       "runs[5].span.count: expected an integer, got the number 2.5"},
+  };
+  for (const Case& c : cases) {
+    TempDir work;
+    const fs::path fit_json = work / "fit.json";
+    write_edited_fit_json(fit_json, c.edit, c.raw);
+    for (const std::string& command :
+         {"tables " + quoted(fit_json) + " -o " + quoted(work / "out"),
+          "validate " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench")) + " -o " + quoted(work / "out") +
+              " -q",
+          "compare " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench/truth.json")),
+          "report " + quoted(work / "out") + " --fit-json " + quoted(fit_json) + " -q"}) {
+      const auto r = run_mrid(command);
+      INFO(command << "\nstderr: " << r.err);
+      CHECK(r.exit_code == 2);
+      CHECK_THAT(r.err, Catch::StartsWith("mrid: error: " + fit_json.string() + ": " + c.expected));
+      CHECK(files_below(work / "out").empty());
+    }
+  }
+}
+
+TEST_CASE("a truth.json holding null is refused naming the file and the key") {
+  TempDir work;
+  nlohmann::json truth = nlohmann::json::parse(read_file(source_path("fixtures/bench/truth.json")));
+  truth["runs"][2]["alpha"] = nullptr;
+  write_file(work / "truth.json", truth.dump());
+  const auto r = run_mrid("compare " + quoted(source_path("tests/data/golden_tables/joint/fit.json")) + " " +
+                          quoted(work / "truth.json"));
+  INFO("stderr: " << r.err);
+  CHECK(r.exit_code == 2);
+  CHECK_THAT(r.err, Catch::StartsWith("mrid: error: " + (work / "truth.json").string() +
+                                      ": runs[2].alpha: expected a number, got null"));
+}
+
+TEST_CASE("a fit.json written by a newer mrid is read with a warning naming the file and both versions") {
+  const std::string version = this_version();
+  TempDir work;
+  const fs::path fit_json = work / "fit.json";
+  for (const std::string& written : {std::string("99.0.0"), version}) {
+    write_edited_fit_json(fit_json, [&](nlohmann::json& j) { j["tool"]["version"] = written; });
+    const std::string warning = "mrid: warning: " + fit_json.string() + " was written by mrid " + written +
+                                ", newer than this mrid " + version;
+    for (const std::string& command :
+         {"tables " + quoted(fit_json) + " -o " + quoted(work / "tables"),
+          "compare " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench/truth.json")),
+          "validate " + quoted(fit_json) + " " + quoted(source_path("fixtures/bench")) + " -o " +
+              quoted(work / "validation") + " -q",
+          "report " + quoted(work.path()) + " --campaign " + quoted(source_path("fixtures/bench")) + " -q"}) {
+      const auto r = run_mrid(command);
+      INFO(command << "\nstderr: " << r.err);
+      CHECK(r.exit_code == 0);
+      if (written == version)
+        CHECK_THAT(r.err, !Catch::Contains("newer than this mrid"));
+      else
+        CHECK_THAT(r.err, Catch::Contains(warning));
+    }
   }
 }
