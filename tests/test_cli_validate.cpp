@@ -393,7 +393,7 @@ TEST_CASE("mrid validate --traces replaces an earlier set whole, and a run witho
 }
 
 // Holding runs out without editing the campaign: fit some, predict the rest.
-TEST_CASE("--runs / --exclude: a fit of some runs, its report and tables, and validate of the held-out run") {
+TEST_CASE("run selection: a fit of some runs, its report and tables, and validate of the held-out run") {
   TempDir work;
   const std::string bench = quoted(source_path("fixtures/bench"));
   // Runs 1-6 are 0 … 0.5 A; 0.3 A (run 4, 0.3A4Hz.mat) is held out.

@@ -72,7 +72,7 @@ using Names = std::vector<std::string>;
 
 }  // namespace
 
-TEST_CASE("loaded runs keep their manifest number; a bench folder counts in ascending current",
+TEST_CASE("loaded runs keep their manifest number, and a bench folder counts in ascending current",
           "[io][selection]") {
   const Fixture f;
   const mrid::Campaign c = f.load();
@@ -88,7 +88,7 @@ TEST_CASE("loaded runs keep their manifest number; a bench folder counts in asce
   for (std::size_t i = 0; i < bench.runs.size(); ++i) CHECK(bench.runs[i].number == static_cast<int>(i + 1));
 }
 
-TEST_CASE("--runs and --exclude select by number, range, current, file and segment", "[io][selection]") {
+TEST_CASE("run selection (--runs, --exclude) selects by number, range, current, file and segment", "[io][selection]") {
   const Fixture f;
   CHECK(f.kept({}) == Names{"a.txt:0", "b.txt:1", "b.txt:0", "a.txt:2"});
   // Numbers are the manifest's, not the loaded order's.
