@@ -20,6 +20,7 @@
 #include "fit/brief_table.h"
 #include "fit/head_prefit.h"
 #include "fit/noise_level_stop.h"
+#include "fit/outliers.h"
 #include "fit/numeric_util.h"
 #include "fit/residual.h"
 #include "model/boucwen/family.h"
@@ -431,6 +432,9 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
   fit.x_offset_mm = run.x_offset_mm;
   fit.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
   fit.warnings = run.warnings;
+  if (const auto w = outlier_warning(run_name(run), find_outliers(r, path.force_n, fit.span_first, fit.sample_rate_hz,
+                                                                        run.stroke_frequency_hz)))
+    fit.warnings.push_back(*w);
   fit.seconds = seconds_since(t0);
   return fit;
 }

@@ -90,10 +90,6 @@ std::vector<Stroke> distinct_strokes(const std::vector<ConditionedRun>& runs) {
   return out;
 }
 
-std::string run_name(const ConditionedRun& run) {
-  return run.segment ? run.file + " (segment " + std::to_string(*run.segment) + ")" : run.file;
-}
-
 CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSettings& top) {
   CampaignSettings s = base;
   s.filter.cutoff_hz = first_set(top.filter.cutoff_hz, base.filter.cutoff_hz);

@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "fit/fit.h"
 #include "fit/numeric_util.h"
+#include "fit/outliers.h"
 #include "fit/residual.h"
 #include "fit/start_values.h"
 
@@ -173,10 +174,10 @@ Identifiability identifiability(const ShapeCoding& coding, const Solve& s, const
 
 // Standard errors: (JᵀJ)⁻¹ as the bread of a Newey–West sandwich, then the
 // delta method from the solver's coding to (γ, β, A, …).
+// `r`: the residuals (model − measured) at the solution.
 BoucWenParams standard_errors(const FitData& d, const ShapeCoding& coding, const Solve& s,
-                              int substeps, Identifiability& id) {
+                              int substeps, Identifiability& id, Eigen::VectorXd& r) {
   const int ks = coding.size(), p = ks + 4;
-  Eigen::VectorXd r;
   Eigen::MatrixXd J = run_jacobian(d, coding, s.shape.data(), s.lin, substeps, r);
   BoucWenParams se;
   se.gamma = se.beta = se.A = se.c0 = se.k0 = se.alpha = se.f0 = se.n = NAN;
@@ -287,7 +288,8 @@ RunFit fit_run(const ConditionedRun& run, const FitOptions& o) {
   fit.current_a = run.current_a;
   fit.file = run.file;
   fit.params.value = params_of(coding, best);
-  fit.params.std_error = standard_errors(d, coding, best, best_substeps, fit.identifiability);
+  Eigen::VectorXd residual;
+  fit.params.std_error = standard_errors(d, coding, best, best_substeps, fit.identifiability, residual);
   fit.substeps = best_substeps;
   fit.prelude_cycles = o.thesis ? 0 : prelude_cycles;
   fit.span_first = static_cast<long>(run.span.first);
@@ -300,6 +302,10 @@ RunFit fit_run(const ConditionedRun& run, const FitOptions& o) {
   fit.segment = run.segment;
   fit.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
   fit.warnings = run.warnings;
+  if (const auto w = outlier_warning(run_name(run),
+                                     find_outliers(residual, d.f(), fit.span_first, fit.sample_rate_hz,
+                                                   run.stroke_frequency_hz)))
+    fit.warnings.push_back(*w);
   const double ssr = 2.0 * best.summary.final_cost;
   const Eigen::Index n = d.f().size();
   fit.rmse_n = std::sqrt(ssr / n);

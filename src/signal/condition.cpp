@@ -514,11 +514,12 @@ const char* to_string(SpanSource s) {
   return "?";
 }
 
+std::string run_name(const std::string& file, const std::optional<int>& segment) {
+  return segment ? file + " (segment " + std::to_string(*segment) + ")" : file;
+}
+
 ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& options) {
-  // Messages name the acquisition too when the file holds several.
-  const std::string file =
-      run.segment ? run.file.string() + " (segment " + std::to_string(*run.segment) + ")"
-                  : run.file.string();
+  const std::string file = run_name(run.file.string(), run.segment);
   validate_run(run, file);
 
   ConditionedRun out;

@@ -87,6 +87,11 @@ struct ConditionedRun {
   std::vector<std::string> warnings; // "file: …" (no steady part, few steady cycles)
 };
 
+// "FILE" or "FILE (segment K)": how messages name a run (the acquisition too
+// when the file holds several).
+std::string run_name(const std::string& file, const std::optional<int>& segment);
+inline std::string run_name(const ConditionedRun& run) { return run_name(run.file, run.segment); }
+
 // Validates and conditions one run. Throws mrid::Error naming the run's file for
 // NaN/Inf samples, no excitation, fewer samples than one cycle.
 ConditionedRun condition_run(const RunTrace& run, const ConditionOptions& options);
