@@ -32,7 +32,7 @@ function(mrid_fuzz_target target source)
   target_link_libraries(${target} PRIVATE mrid_io_fuzz)
 endfunction()
 
-foreach(target fuzz_csv fuzz_mat fuzz_manifest)
+foreach(target fuzz_csv fuzz_mat fuzz_manifest fuzz_init)
   mrid_fuzz_target(${target} ${target}.cpp)
 endforeach()
 mrid_fuzz_target(fuzz_mat_in_process fuzz_mat.cpp)

@@ -8,6 +8,8 @@
 #include "cli_support.h"
 #include "fit/outliers.h"
 
+#include <nlohmann/json.hpp>
+
 using namespace mrid;
 
 namespace {
@@ -103,4 +105,73 @@ TEST_CASE("mrid fit warns of a spike in the fitted window, naming the run and th
                         Catch::Contains("at t = 1.5 s"));
   CHECK_THAT(r.err, !Catch::Contains("run_400mA.csv: "));  // the clean runs stay quiet
   CHECK_THAT(read_file(work / "fit" / "fit.json"), Catch::Contains("at t = 1.5 s"));
+}
+
+namespace {
+
+// fixtures/csv's 0.5 A run with 30 load-cell spikes of +1000 N (+2 V at 500 N/V)
+// in its fitted span, every 47th sample from t = 0.6 s to 1.963 s (47 does not
+// divide the 250-sample cycle: no two spikes share a phase, as real spikes do not).
+std::filesystem::path spiked_campaign(const mrid::testing::TempDir& work) {
+  using namespace mrid::testing;
+  std::filesystem::copy(source_path("fixtures/csv"), work / "csv");
+  const auto file = work / "csv" / "run_500mA.csv";
+  auto cells = csv_cells(file);
+  for (int k = 0; k < 30; ++k) {
+    auto& cell = cells[601 + 47 * k][2];
+    cell = std::to_string(std::stod(cell) + 2.0);
+  }
+  std::string text;
+  for (const auto& row : cells) {
+    for (std::size_t k = 0; k < row.size(); ++k) text += (k ? "," : "") + row[k];
+    text += "\n";
+  }
+  write_file(file, text);
+  return work / "csv";
+}
+
+nlohmann::json run_at(const std::filesystem::path& fit_json, double current_a) {
+  const auto j = nlohmann::json::parse(mrid::testing::read_file(fit_json));
+  for (const auto& r : j["runs"])
+    if (std::abs(r["current_a"].get<double>() - current_a) < 1e-9) return r["params"];
+  return {};
+}
+
+}  // namespace
+
+// The clean record's least-squares fit is the reference: the same samples
+// without the spikes. Huber's loss at c = 1.345 costs a few per cent of
+// efficiency at Gaussian noise, so the robust fit of the spiked record lands
+// within the clean fit's scatter (k0, the least determined parameter, to
+// 5 %; alpha and c0 to 0.5 %, f0 to 0.5 N), while least squares moves f0
+// by the spikes' mean, about 15 N.
+TEST_CASE("mrid fit --robust recovers the clean fit of a run with 30 spikes, which least squares does not") {
+  using namespace mrid::testing;
+  TempDir work;
+  const auto spiked = spiked_campaign(work);
+  const auto fit = [&](const std::filesystem::path& campaign, const std::string& name, const std::string& flags) {
+    const auto r = run_mrid("fit " + quoted(campaign) + " -o " + quoted(work / name) + " -q --no-report" + flags);
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    return r;
+  };
+  fit(source_path("fixtures/csv"), "clean", "");
+  fit(spiked, "ls", "");
+  const auto robust = fit(spiked, "robust", " --robust");
+  // The spikes are still told of, as least squares met them.
+  CHECK_THAT(robust.err, Catch::Contains("run_500mA.csv: 30 samples in 30 bursts") &&
+                             Catch::Contains("--robust fitted them with a Huber loss"));
+  const auto clean = run_at(work / "clean" / "fit.json", 0.5);
+  const auto ls = run_at(work / "ls" / "fit.json", 0.5);
+  const auto huber = run_at(work / "robust" / "fit.json", 0.5);
+  CHECK(std::abs(ls["f0"].get<double>() - clean["f0"].get<double>()) > 10.0);  // 30 kN·sample over ~2000 samples
+  CHECK(huber["f0"].get<double>() == Approx(clean["f0"].get<double>()).margin(0.5));
+  CHECK(huber["k0"].get<double>() == Approx(clean["k0"].get<double>()).epsilon(0.05));
+  CHECK(huber["alpha"].get<double>() == Approx(clean["alpha"].get<double>()).epsilon(0.005));
+  CHECK(huber["c0"].get<double>() == Approx(clean["c0"].get<double>()).epsilon(0.005));
+  const auto j = nlohmann::json::parse(read_file(work / "robust" / "fit.json"));
+  CHECK(j["conditioning"]["robust"] == "huber");
+  // The other runs have no spikes: the Huber fit stays near least squares.
+  CHECK(run_at(work / "robust" / "fit.json", 0.2)["alpha"].get<double>() ==
+        Approx(run_at(work / "clean" / "fit.json", 0.2)["alpha"].get<double>()).epsilon(0.005));
 }

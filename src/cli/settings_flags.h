@@ -25,6 +25,8 @@ inline void add_settings_flags(CLI::App& cmd, CampaignSettings& s, bool& causal)
   cmd.add_option("--skip-cycles", s.span.skip_cycles, "Start-up cycles to drop (default 1)")
       ->check(CLI::NonNegativeNumber);
   cmd.add_flag("--free-n", s.fit.free_n, "Fit the exponent n too (default n = 2)");
+  cmd.add_flag("--robust", s.fit.robust,
+               "Huber loss: residuals beyond 1.345 robust SDs count linearly (spikes pull the fit less)");
   cmd.add_option("--multistart", s.fit.multistart, "Start points per run")->check(CLI::Range(1, 100000));
   cmd.add_option("--max-iterations", s.fit.max_iterations, "LM iterations per solve")
       ->check(CLI::Range(1, 100000000));

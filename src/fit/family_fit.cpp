@@ -432,9 +432,10 @@ FamilyRunFit fit_family_run(const Family& family, const ConditionedRun& run,
   fit.x_offset_mm = run.x_offset_mm;
   fit.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
   fit.warnings = run.warnings;
-  if (const auto w = outlier_warning(run_name(run), find_outliers(r, path.force_n, fit.span_first, fit.sample_rate_hz,
+  if (const auto w = run.pseudo_observations ? std::nullopt : outlier_warning(run_name(run), find_outliers(r, path.force_n, fit.span_first, fit.sample_rate_hz,
                                                                         run.stroke_frequency_hz)))
     fit.warnings.push_back(*w);
+  fit.residual_n = std::move(r);
   fit.seconds = seconds_since(t0);
   return fit;
 }

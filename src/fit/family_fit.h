@@ -77,6 +77,7 @@ struct FamilyRunFit {
   Stroke stroke;
   Identifiability identifiability;
   std::vector<std::string> warnings;
+  Eigen::VectorXd residual_n;  // model − fitted force over the span (not in fit.json)
 };
 
 // A run with a varying current (a current channel): fitted by the joint

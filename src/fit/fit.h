@@ -86,6 +86,7 @@ struct RunFit {
   Stroke stroke;              // this run's stroke (frequency, amplitude) as measured
   Identifiability identifiability;
   std::vector<std::string> warnings;
+  Eigen::VectorXd residual_n;  // model − fitted force over the span (not in fit.json)
 };
 
 // Cubic (by default) in current, ascending powers: p(I) = c[0] + c[1] I + …

@@ -498,6 +498,7 @@ json to_json(const FitRecord& r) {
       {"campaign", {{"name", r.campaign_name}, {"source", r.campaign_source.string()}}},
       {"conditioning",
        {{"cutoff_hz", r.cutoff_hz}, {"zero_phase", r.zero_phase}, {"thesis", r.thesis},
+        {"robust", r.robust ? json("huber") : json(nullptr)},
         {"filter", "2nd-order Butterworth low-pass"},
         {"velocity", r.thesis ? "backward differences" : "central differences"}}},
       {"gauge", r.thesis ? "none (thesis mode: all seven parameters free)" : kGaugeDescription},
@@ -535,6 +536,7 @@ FitRecord fit_record_from_json(const json& j, const std::string& file) {
   r.cutoff_hz = rd.num(cond, "cutoff_hz", "conditioning.");
   r.zero_phase = rd.boolean_or(cond, "zero_phase", "conditioning.", true);
   r.thesis = rd.boolean_or(cond, "thesis", "conditioning.", false);
+  r.robust = cond.contains("robust") && !cond["robust"].is_null();
   // null: several strokes.
   r.stroke = stroke_from_json(rd, rd.at(j, "stroke", ""), "stroke.").value_or(Stroke{0.0, 0.0});
   if (rd.has(j, "strokes", "")) {

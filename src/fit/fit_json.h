@@ -19,6 +19,7 @@ struct FitRecord {
   double cutoff_hz = 0.0;                 // conditioning actually used (first run's)
   bool zero_phase = true;
   bool thesis = false;
+  bool robust = false;                    // --robust: Huber pseudo-observations (fit/robust.h)
   Stroke stroke;                          // the campaign's stroke (median over runs); zero
                                           // when the runs hold several (see `strokes`)
   std::vector<Stroke> strokes;            // the distinct strokes of the runs

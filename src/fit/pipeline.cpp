@@ -1,4 +1,6 @@
 #include "fit/pipeline.h"
+
+#include "fit/robust.h"
 #include "fit/numeric_util.h"
 
 #include <algorithm>
@@ -99,6 +101,7 @@ CampaignSettings overlay_settings(const CampaignSettings& base, const CampaignSe
   s.span.cycles = first_set(top.span.cycles, base.span.cycles);
   s.span.skip_cycles = first_set(top.span.skip_cycles, base.span.skip_cycles);
   s.fit.free_n = first_set(top.fit.free_n, base.fit.free_n);
+  s.fit.robust = first_set(top.fit.robust, base.fit.robust);
   s.fit.multistart = first_set(top.fit.multistart, base.fit.multistart);
   s.fit.max_iterations = first_set(top.fit.max_iterations, base.fit.max_iterations);
   s.fit.model = first_set(top.fit.model, base.fit.model);
@@ -243,6 +246,23 @@ void check_merged_bounds(const FitSettings& cli, const FitSettings& s, const std
 
 }  // namespace
 
+// Each constant-current run's fitted force becomes its Huber
+// pseudo-observations (fit/robust.h), judged by the chosen family's per-run
+// fit, or the thesis model's (the default, and --model auto's reference).
+// Runs with a varying current have no per-run fit and keep their samples.
+void make_runs_robust(std::vector<ConditionedRun>& runs, const Family* family, const FamilyFitOptions& fo,
+                      const FitOptions& o) {
+  for (ConditionedRun& run : runs) {
+    if (has_varying_current(run)) continue;
+    const RunResidual residual = [&](const ConditionedRun& r) {
+      return family ? fit_family_run(*family, r, fo).residual_n : fit_run(r, o).residual_n;
+    };
+    // The spikes are told of as a least-squares fit would have met them.
+    if (const auto w = outlier_warning(run_name(run), make_robust(run, false, residual).outliers))
+      run.warnings.push_back(*w + "; --robust fitted them with a Huber loss");
+  }
+}
+
 FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
                               const std::string& tool_version) {
   if (campaign.runs.empty()) throw Error(campaign.source.string() + ": the campaign has no runs");
@@ -291,8 +311,14 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
     family = &boucwen_family();
     family_options = family_fit_options(s, *family, campaign.source.string());
   }
+  if (s.fit.robust.value_or(false)) {
+    if (s.thesis)
+      throw Error(campaign.source.string() + ": --robust is not part of the thesis procedure (--thesis fits least squares)");
+    make_runs_robust(runs, family && !automatic ? family : nullptr, family_options, fit_options(s));
+  }
   FitRecord r;
   r.tool_version = tool_version;
+  r.robust = s.fit.robust.value_or(false);
   r.campaign_name = campaign.name;
   // Absolute, so `mrid report` and `mrid tables --from-data` work from any folder.
   r.campaign_source = std::filesystem::weakly_canonical(std::filesystem::absolute(campaign.source));

@@ -302,10 +302,11 @@ RunFit fit_run(const ConditionedRun& run, const FitOptions& o) {
   fit.segment = run.segment;
   fit.stroke = {run.stroke_frequency_hz, run.stroke_amplitude_mm};
   fit.warnings = run.warnings;
-  if (const auto w = outlier_warning(run_name(run),
+  if (const auto w = run.pseudo_observations ? std::nullopt : outlier_warning(run_name(run),
                                      find_outliers(residual, d.f(), fit.span_first, fit.sample_rate_hz,
                                                    run.stroke_frequency_hz)))
     fit.warnings.push_back(*w);
+  fit.residual_n = std::move(residual);
   const double ssr = 2.0 * best.summary.final_cost;
   const Eigen::Index n = d.f().size();
   fit.rmse_n = std::sqrt(ssr / n);

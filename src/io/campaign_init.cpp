@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cctype>
 #include <fstream>
 #include <regex>
@@ -245,11 +246,22 @@ void assign_currents(const InitOptions& o, std::vector<ReadFile>& files) {
   }
 }
 
+// A TOML basic string: quotes, backslashes and control characters escaped
+// (a header cell may hold any byte but a separator).
 std::string quoted(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      char escaped[8];
+      std::snprintf(escaped, sizeof escaped, "\\u%04X", u);
+      out += escaped;
+    } else {
+      out += c;
+    }
   }
   return out + "\"";
 }
@@ -386,9 +398,11 @@ InitResult compose_campaign(const InitOptions& o) {
   std::vector<ReadFile> files;
   for (const fs::path& file : expand_inputs(o.inputs))
     files.push_back(is_mat(file) ? read_mat(o, file) : read_export(o, file));
-  for (const auto& [name, columns] : o.file_columns)
+  for (const auto& entry : o.file_columns) {
+    const std::string& name = entry.first;  // not a structured binding: lambdas capture it (clang 14)
     if (std::none_of(files.begin(), files.end(), [&](const ReadFile& f) { return f.info.path.filename() == name; }))
       throw Error("--file-columns " + name + ": no such file among the recordings given");
+  }
   assign_currents(o, files);
   InitResult result;
   result.manifest_text = compose_text(o, files, result.warnings);

@@ -339,8 +339,9 @@ void read_fit(const Context& ctx, const toml::table& root, Manifest& m) {
   const toml::table* t = section(ctx, root, "fit");
   if (!t) return;
   check_unknown_keys(ctx, *t, "fit",
-                    {"free_n", "multistart", "max_iterations", "start", "lower", "upper"});
+                    {"free_n", "robust", "multistart", "max_iterations", "start", "lower", "upper"});
   m.fit.free_n = boolean(ctx, *t, "free_n", "fit.free_n");
+  m.fit.robust = boolean(ctx, *t, "robust", "fit.robust");
   const auto multistart = integer(ctx, *t, "multistart", "fit.multistart");
   check(ctx, *t, "multistart", "fit.multistart", multistart,
         [](auto v) { return v >= 1 && v <= 100000; }, "must be between 1 and 100000");

@@ -51,6 +51,7 @@ struct FitSettings {
   std::map<std::string, double> lower;  // [fit.lower]  bounds
   std::map<std::string, double> upper;  // [fit.upper]
   std::optional<bool> free_n;           // [fit] free_n
+  std::optional<bool> robust;           // [fit] robust: Huber loss (fit/robust.h)
   std::optional<int> multistart;        // [fit] multistart: number of start points
   std::optional<int> max_iterations;    // [fit] max_iterations
   std::optional<std::string> model;     // [model] family: "boucwen" (default), another family, "auto"

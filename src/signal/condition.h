@@ -84,6 +84,9 @@ struct ConditionedRun {
                                      // k0·x and f0 are separable
   Span span;                         // the samples the fitter uses
   SpanSource span_source = SpanSource::kSteady;
+  // The fitted force over the span is --robust's pseudo-observations
+  // (fit/robust.h), not the measurement: no outliers are judged on it.
+  bool pseudo_observations = false;
   std::vector<std::string> warnings; // "file: …" (no steady part, few steady cycles)
 };
 
