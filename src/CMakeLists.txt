@@ -41,6 +41,22 @@ mrid_stage(model DEPS mrid_core ${MRID_SUNDIALS_LIBRARIES})
 mrid_stage(fit DEPS mrid_signal mrid_model Ceres::ceres nlohmann_json::nlohmann_json)
 mrid_stage(tables DEPS mrid_fit mrid_io)
 mrid_stage(report DEPS mrid_tables)
+# The controller files `mrid tables` writes beside the tables, compiled in as
+# they are in src/tables/c/ (a change there re-runs CMake).
+set(mrid_controller_files ${CMAKE_CURRENT_SOURCE_DIR}/tables/c/mrid_lookup.h
+                          ${CMAKE_CURRENT_SOURCE_DIR}/tables/c/mrid_lookup.m)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${mrid_controller_files})
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/tables/c/mrid_lookup.h MRID_LOOKUP_H_TEXT)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/tables/c/mrid_lookup.m MRID_LOOKUP_M_TEXT)
+configure_file(tables/controller_files.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/controller_files.cpp @ONLY)
+target_sources(mrid_tables PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated/controller_files.cpp)
+# The C99 lookup compiled as the strictest C99 (every warning an error), on
+# tables of doubles: what the tests compare with the C++ lookup and
+# bench_lookup times.
+add_library(mrid_lookup_c99 STATIC tables/c/mrid_lookup_double.c)
+set_target_properties(mrid_lookup_c99 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(mrid_lookup_c99 PRIVATE -Wall -Wextra -Werror -pedantic)
+target_include_directories(mrid_lookup_c99 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tables/c)
 mrid_stage(batch DEPS mrid_report)
 target_include_directories(mrid_batch SYSTEM PRIVATE ${mrid_toml_include})
 # Synthetic campaigns with known truth (`mrid synth`, the fixtures): a side

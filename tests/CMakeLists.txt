@@ -42,6 +42,9 @@ foreach(src ${test_sources})
   catch_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests)
 endforeach()
 
+# The C99 lookup, compiled as strict C99, against the C++ lookup.
+target_link_libraries(test_tables_lookup_c PRIVATE mrid_lookup_c99)
+
 # test_io_mat also writes and reads with matio directly, as the reference.
 target_link_libraries(test_io_mat PRIVATE PkgConfig::MATIO)
 

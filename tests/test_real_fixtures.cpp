@@ -182,3 +182,49 @@ TEST_CASE("real sine recordings: a shear-thinning viscous term predicts the fast
   CHECK(mrid::worst_of(power.nrmse) < 0.13);
   CHECK(m < 0.8);  // shear thinning, not the linear slope (m = 1) it started from
 }
+
+TEST_CASE("real sine recordings: the default table axes hold every velocity and force of the joint model",
+          "[real][tables]") {
+  const RealFit& f = real_fit();
+  mrid::FitRecord record;
+  record.strokes = mrid::distinct_strokes(f.runs);
+  record.summary = f.summary;
+  REQUIRE(record.strokes.size() == 3);
+  const mrid::CurrentModel& m = f.summary.joint.model;
+  for (const mrid::Stroke& stroke : record.strokes) {
+    INFO("stroke " << stroke.frequency_hz << " Hz, " << stroke.amplitude_mm << " mm");
+    mrid::TableOptions options;
+    options.stroke = stroke;
+    mrid::resolve_table_axes(record, stroke, {}, options);
+    const mrid::TableSet t = mrid::build_tables(record, options);
+    // The fitted currents, 0 … 1 A, and nothing beyond them.
+    CHECK(t.current_a.front() == 0.0);
+    CHECK(t.current_a.back() == 1.0);
+    // Independent of the tables' own sampling: the steady loop at 4096
+    // phases per cycle, at every 0.05 A of the fitted range.
+    double f_lo = 1e300, f_hi = -1e300, v_peak = 0;
+    for (int k = 0; k <= 20; ++k) {
+      const mrid::SteadyLoop loop = mrid::steady_state_loop(m.at(0.05 * k), stroke, 4096);
+      f_lo = std::min(f_lo, loop.force_n.minCoeff());
+      f_hi = std::max(f_hi, loop.force_n.maxCoeff());
+      v_peak = std::max(v_peak, loop.v_mm_s.cwiseAbs().maxCoeff());
+    }
+    INFO("loop: |v| <= " << v_peak << " mm/s, F in " << f_lo << " … " << f_hi << " N; axes "
+                         << t.velocity_mm_s.front() << " … " << t.velocity_mm_s.back() << " mm/s, "
+                         << t.force_n.front() << " … " << t.force_n.back() << " N");
+    CHECK(t.velocity_mm_s.front() <= -v_peak);
+    CHECK(t.velocity_mm_s.back() >= v_peak);
+    CHECK(t.force_n.front() <= f_lo);
+    CHECK(t.force_n.back() >= f_hi);
+    // Round steps, and not so coarse that the axes are a handful of cells.
+    CHECK(t.velocity_mm_s.size() > 100);
+    CHECK(t.force_n.size() > 100);
+    CHECK(t.warnings.empty());  // nothing beyond the axes, nothing beyond the fitted currents
+    WARN("stroke " << stroke.frequency_hz << " Hz, " << stroke.amplitude_mm << " mm: axes "
+                   << t.velocity_mm_s.front() << " … " << t.velocity_mm_s.back() << " mm/s ("
+                   << t.velocity_mm_s.size() << "), " << t.current_a.front() << " … " << t.current_a.back()
+                   << " A (" << t.current_a.size() << "), " << t.force_n.front() << " … " << t.force_n.back()
+                   << " N (" << t.force_n.size() << "); saturated inverse cells "
+                   << 100 * mrid::saturated_fraction(t) << " %");
+  }
+}

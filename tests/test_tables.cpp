@@ -376,7 +376,7 @@ TEST_CASE("mrid tables CLI: writes every file, warns beyond fitted currents, wri
   }
   write_fit_json(dir / "fit.json", rec);
   const std::string mrid = MRID_BINARY;
-  CHECK(run(mrid + " tables " + (dir / "fit.json").string() + " -o " + (dir / "out").string()) == 0);
+  CHECK(run(mrid + " tables " + (dir / "fit.json").string() + " -o " + (dir / "out").string() + " --thesis-grid") == 0);
   for (const auto& name : table_file_names()) CHECK(fs::exists(dir / "out" / name));
   const TableSet t = load_table_set(dir / "out");
   REQUIRE(t.warnings.size() == 1);
@@ -385,7 +385,7 @@ TEST_CASE("mrid tables CLI: writes every file, warns beyond fitted currents, wri
   CHECK((t.force_accel_flags(100, 50) & kOutsideRunCurrents) == 0);
 
   CHECK(run(mrid + " tables " + (dir / "fit.json").string() + " -o " + (dir / "bad").string() +
-            " --v-step 0.7") == 2 * 256);
+            " --v-step 0.7 --thesis-grid") == 2 * 256);
   CHECK(!fs::exists(dir / "bad" / "tables.json"));
   CHECK(run(mrid + " tables " + (dir / "fit.json").string() + " -o " + (dir / "small").string() +
             " --i-max 1.0 --i-step 0.1 --f-min -100 --f-max 100 --f-step 50") == 0);
@@ -446,4 +446,83 @@ TEST_CASE("the monotone-column inverse returns exactly what the general scan ret
   }
   CHECK(compared == 200 * 55);
   CHECK(mrid::lookup_detail::strict_monotonicity({1.0, 2.0, 2.0}) == 0);
+}
+
+TEST_CASE("round axes: the seed's ranges give the seed's steps, set members are kept") {
+  const auto same = [](const AxisRange& a, const AxisRange& b) {
+    CAPTURE(a.min, a.max, a.step, b.min, b.max, b.step);
+    CHECK(a.min == Approx(b.min).margin(1e-12));
+    CHECK(a.max == Approx(b.max).margin(1e-12));
+    CHECK(a.step == Approx(b.step).margin(1e-12));
+  };
+  // The bench stroke's ±100.5 mm/s, the runs' 0 … 1.1 A, a force range inside −540 … 480 N.
+  same(round_axis(-100.5, 100.5, {}, kMaxVelocitySteps), {-101, 101, 1});
+  same(round_axis(0.0, 1.1, {}, kMaxCurrentSteps), {0, 1.1, 0.01});
+  same(round_axis(-533.2, 471.9, {}, kMaxForceSteps), {-540, 480, 10});
+  // The real damper's 10 mm / 2 Hz stroke and forces.
+  same(round_axis(-122.8, 122.8, {}, kMaxVelocitySteps), {-123, 123, 1});
+  same(round_axis(-1540.3, 1651.2, {}, kMaxForceSteps), {-1560, 1660, 20});
+  // Set members stay; the others are rounded from them.
+  same(round_axis(-122.8, 122.8, {.step = 5.0}, kMaxVelocitySteps), {-125, 125, 5});
+  same(round_axis(-122.8, 122.8, {.min = -50.0}, kMaxVelocitySteps), {-50, 123, 1});
+  same(round_axis(-122.8, 122.8, {.max = 100.0, .step = 3.0}, kMaxVelocitySteps), {-125, 100, 3});
+  same(round_axis(0.0, 1.0, {.min = 0.0, .max = 2.0, .step = 0.5}, kMaxCurrentSteps), {0, 2, 0.5});
+  for (const AxisRange& a : {round_axis(-1540.3, 1651.2, {}, kMaxForceSteps), round_axis(0.0, 0.7, {}, 128)})
+    CHECK_NOTHROW(axis_values(a, "force"));
+}
+
+TEST_CASE("mrid tables: axes from the fit by default, --thesis-grid the seed's grids byte for byte") {
+  const fs::path dir = fresh_dir("axes");
+  FitRecord rec;
+  rec.tool_version = "test";
+  rec.stroke = kBench;
+  rec.summary.joint.model = truth_model();
+  for (int r = 0; r <= 10; ++r) rec.summary.runs.push_back({.current_a = 0.1 * r, .file = "run.mat"});
+  write_fit_json(dir / "fit.json", rec);
+  const std::string mrid = std::string(MRID_BINARY) + " tables " + (dir / "fit.json").string() + " -o ";
+  REQUIRE(std::system((mrid + (dir / "fit").string() + " > " + (dir / "out.txt").string()).c_str()) == 0);
+  const TableSet fit = load_table_set(dir / "fit");
+  CHECK(fit.velocity_mm_s.front() == -101.0);  // the bench stroke peaks at 100.5 mm/s
+  CHECK(fit.velocity_mm_s.back() == 101.0);
+  CHECK(fit.current_a.front() == 0.0);  // the fitted runs' 0 … 1 A
+  CHECK(fit.current_a.back() == 1.0);
+  double f_lo = 1e300, f_hi = -1e300;
+  for (const Grid* g : {&fit.force_accel_n, &fit.force_decel_n})
+    for (double f : g->values) f_lo = std::min(f_lo, f), f_hi = std::max(f_hi, f);
+  CHECK(fit.force_n.front() <= f_lo);
+  CHECK(fit.force_n.back() >= f_hi);
+  CHECK(fit.force_n.front() > f_lo - 10.0);  // one 10 N step at most
+  CHECK(fit.force_n.back() < f_hi + 10.0);
+  CHECK(fit.warnings.empty());
+  const nlohmann::json j = nlohmann::json::parse(read_text(dir / "fit" / "tables.json"));
+  CHECK(j["provenance"]["options"]["axes_from"] == "fit");
+  CHECK(j["provenance"]["options"]["force_n"]["min"].get<double>() == fit.force_n.front());
+  CHECK(j["saturated_fraction"]["both"].get<double>() == Approx(saturated_fraction(fit)));
+  CHECK_THAT(read_text(dir / "out.txt"), Catch::Contains("saturated inverse cells: ") &&
+                                           Catch::Contains("velocity -101 … 101 mm/s"));
+
+  // --thesis-grid: the files the defaults wrote before, from the same axes in process.
+  REQUIRE(run(mrid + (dir / "thesis").string() + " --thesis-grid") == 0);
+  TableOptions o;
+  o.stroke = kBench;
+  TableProvenance p;
+  p.fit_json = dir / "fit.json";
+  p.model = table_model_json(rec);
+  p.options = o;
+  p.stroke = kBench;
+  p.axes_from = "thesis grid";
+  write_tables(dir / "in_process", build_tables(rec, o), p);
+  for (const std::string& name : table_file_names()) {
+    INFO(name);
+    CHECK(read_text(dir / "thesis" / name) == read_text(dir / "in_process" / name));
+  }
+  CHECK(load_table_set(dir / "thesis").velocity_mm_s.size() == 196);
+
+  // A bad axis: exit 2, the flags named, nothing written.
+  for (const std::string& bad : {" --v-step 0", " --f-min 10 --f-max 0 --f-step 5"}) {
+    INFO(bad);
+    CHECK(std::system((mrid + (dir / "bad").string() + bad + " 2> " + (dir / "err.txt").string()).c_str()) == 2 * 256);
+    CHECK_THAT(read_text(dir / "err.txt"), Catch::Contains(bad.find("--v") != std::string::npos ? "--v-step" : "--f-max"));
+    CHECK_FALSE(fs::exists(dir / "bad" / "tables.json"));
+  }
 }

@@ -72,8 +72,16 @@ void compare_json(const nlohmann::json& a, const nlohmann::json& b, const std::s
   }
   REQUIRE(a.type() == b.type());
   if (a.is_object()) {
-    REQUIRE(a.size() == b.size());
+    // Keys added since the golden files were written: the rest must match.
+    const auto added = [&](const std::string& key) {
+      const std::string at = path + "/" + key;
+      return at == "/saturated_fraction" || at == "/provenance/options/axes_from";
+    };
+    std::size_t new_keys = 0;
+    for (auto it = a.begin(); it != a.end(); ++it) new_keys += added(it.key()) && !b.contains(it.key());
+    REQUIRE(a.size() == b.size() + new_keys);
     for (auto it = a.begin(); it != a.end(); ++it) {
+      if (added(it.key()) && !b.contains(it.key())) continue;
       REQUIRE(b.contains(it.key()));
       if (path + "/" + it.key() == "/provenance/fit_json") continue;  // where the file was
       compare_json(it.value(), b[it.key()], path + "/" + it.key(), n);

@@ -117,7 +117,7 @@ struct ConfigReader {
     for (const auto& [key, node] : t) {
       if (allowed.count(key.str())) continue;
       const std::string full = parent.empty() ? std::string(key.str()) : parent + "." + std::string(key.str());
-      fail(&node, full, "unknown key (a batch config holds thesis, [filter], [span] and [fit])");
+      fail(&node, full, "unknown key (a batch config holds thesis, [model], [filter], [span], [fit] and [tables])");
     }
   }
 
@@ -183,7 +183,7 @@ CampaignSettings parse_batch_config(const fs::path& file) {
   }
   const ConfigReader r{file};
   CampaignSettings s;
-  r.only_keys(root, "", {"thesis", "filter", "span", "fit", "model"});
+  r.only_keys(root, "", {"thesis", "filter", "span", "fit", "model", "tables"});  // [tables]: parse_batch_tables
   if (const toml::table* t = r.section(root, "model", "model")) {
     r.only_keys(*t, "model", {"family", "degrees"});
     if (const toml::node* n = t->get("family")) {
@@ -226,6 +226,48 @@ CampaignSettings parse_batch_config(const fs::path& file) {
     s.fit.upper = r.parameters(*t, "upper");
   }
   return s;
+}
+
+BatchTables parse_batch_tables(const fs::path& file) {
+  toml::table root;
+  try {
+    root = toml::parse_file(file.string());
+  } catch (const toml::parse_error& e) {
+    std::ostringstream m;
+    m << file.string() << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
+      << e.description();
+    throw Error(m.str());
+  }
+  const ConfigReader r{file};
+  BatchTables b;
+  const toml::table* t = r.section(root, "tables", "tables");
+  if (!t) return b;
+  r.only_keys(*t, "tables", {"v_min", "v_max", "v_step", "i_min", "i_max", "i_step", "f_min", "f_max", "f_step",
+                             "thesis_grid", "from_data", "stroke"});
+  const auto axis = [&](const char* prefix, AxisRequest& a) {
+    const std::string p = prefix;
+    a.min = r.number(*t, p + "_min", "tables." + p + "_min");
+    a.max = r.number(*t, p + "_max", "tables." + p + "_max");
+    a.step = r.number(*t, p + "_step", "tables." + p + "_step");
+    if (a.step && !(*a.step > 0)) r.fail(t->get(p + "_step"), "tables." + p + "_step", "must be > 0");
+  };
+  axis("v", b.axes.velocity_mm_s);
+  axis("i", b.axes.current_a);
+  axis("f", b.axes.force_n);
+  b.axes.thesis_grid = r.boolean(*t, "thesis_grid", "tables.thesis_grid").value_or(false);
+  b.from_data = r.boolean(*t, "from_data", "tables.from_data").value_or(false);
+  if (const toml::node* n = t->get("stroke")) {
+    // The bounds of --stroke: far beyond any bench, so that a slip is not taken for a stroke.
+    const toml::array* a = n->as_array();
+    const auto in_range = [](const toml::node& e) {
+      const auto v = e.value<double>();
+      return (e.is_floating_point() || e.is_integer()) && v && *v > 0 && *v <= 1000;
+    };
+    if (!a || a->size() != 2 || !in_range((*a)[0]) || !in_range((*a)[1]))
+      r.fail(n, "tables.stroke", "must be [FREQUENCY_HZ, AMPLITUDE_MM], both > 0 and at most 1000 (e.g. [2, 9.6])");
+    b.stroke = Stroke{*(*a)[0].value<double>(), *(*a)[1].value<double>()};
+  }
+  return b;
 }
 
 nlohmann::json settings_json(const CampaignSettings& s) {
@@ -349,10 +391,14 @@ bool stop_requested(const BatchOptions& o) { return o.stop && o.stop->load(); }
 // What the outputs depend on besides the input bytes.
 nlohmann::json effective_configuration(const BatchOptions& o) {
   const TableOptions& t = o.tables;
-  auto axis = [](const AxisRange& a) { return nlohmann::json{a.min, a.max, a.step}; };
-  nlohmann::json tables = {{"velocity_mm_s", axis(t.velocity_mm_s)},
-                           {"current_a", axis(t.current_a)},
-                           {"force_n", axis(t.force_n)},
+  // The axes as asked for: what they resolve to follows from the fit, which
+  // follows from the inputs and settings.
+  auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
+  auto axis = [&](const AxisRequest& a) { return nlohmann::json{opt(a.min), opt(a.max), opt(a.step)}; };
+  nlohmann::json tables = {{"velocity_mm_s", axis(o.table_axes.velocity_mm_s)},
+                           {"current_a", axis(o.table_axes.current_a)},
+                           {"force_n", axis(o.table_axes.force_n)},
+                           {"axes_from", o.table_axes.thesis_grid ? "thesis grid" : "fit"},
                            {"from_data", t.from_data},
                            {"steps_per_cycle", t.steps_per_cycle}};
   // Only when set, so that the stamps of batches without --stroke still hold.
@@ -511,12 +557,16 @@ Fitted fit_into(const BatchCampaign& bc, const fs::path& out_dir, const BatchOpt
   if (o.tables.stroke || record.has_single_stroke()) {
     TableOptions table_options = o.tables;
     table_options.stroke = table_stroke(record, table_options, fit_json.string());
+    resolve_table_axes(record, *table_options.stroke, o.table_axes, table_options);
     tables = build_tables(record, table_options);
     TableProvenance provenance;
     provenance.fit_json = fit_json;
     provenance.model = table_model_json(record);
     provenance.options = table_options;
+    if (table_options.force_from_forward)
+      provenance.options.force_n = forward_force_axis(*tables, *table_options.force_from_forward);
     provenance.stroke = *table_options.stroke;
+    provenance.axes_from = o.table_axes.thesis_grid ? "thesis grid" : "fit";
     write_tables(out_dir, *tables, provenance);
     f.tables = true;
   } else {

@@ -45,6 +45,18 @@ std::vector<BatchCampaign> discover_campaigns(const std::filesystem::path& root,
 // and wrong types throw mrid::Error naming the file and the key.
 CampaignSettings parse_batch_config(const std::filesystem::path& file);
 
+// A batch configuration file's [tables] section: the table options of
+// `mrid tables` as keys v_min, v_max, v_step, i_min, i_max, i_step, f_min,
+// f_max, f_step (numbers), thesis_grid, from_data (booleans) and stroke
+// ([FREQUENCY_HZ, AMPLITUDE_MM]). Wrong keys or types throw mrid::Error
+// naming the file, line and key.
+struct BatchTables {
+  TableAxesRequest axes;
+  std::optional<Stroke> stroke;
+  bool from_data = false;
+};
+BatchTables parse_batch_tables(const std::filesystem::path& file);
+
 // The settings as JSON (deterministic; part of the up-to-date key). threads
 // is left out: it does not change the result.
 nlohmann::json settings_json(const CampaignSettings& s);
@@ -98,7 +110,8 @@ ReportPolicy parse_report_policy(const std::string& text);
 struct BatchOptions {
   std::filesystem::path root, out_root;
   CampaignSettings settings;     // command line over config file; threads per campaign
-  TableOptions tables;
+  TableOptions tables;            // stroke, from_data; the axes come from table_axes
+  TableAxesRequest table_axes;    // resolved per campaign from its fit (resolve_table_axes)
   ReportPolicy report = ReportPolicy::changed;
   bool allow_unconverged = false;  // an unconverged fit counts as fitted, not failed
   bool force = false;              // refit even up-to-date campaigns

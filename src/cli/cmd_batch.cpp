@@ -13,6 +13,7 @@
 #include "cli/commands.h"
 #include "cli/output_folder.h"
 #include "cli/stroke_flag.h"
+#include "cli/table_flags.h"
 #include "cli/settings_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -32,7 +33,7 @@ struct BatchArgs {
   bool causal = false;
   bool no_report = false;
   std::string report = "changed";
-  std::string stroke;  // "F,X"
+  TableFlags tables;  // over the config's [tables]
   bool list = false;
   std::vector<std::string> only;
   std::optional<std::size_t> index;
@@ -98,7 +99,20 @@ BatchOptions options_from(BatchArgs& a) {
   o.settings = overlay_settings(from_file, a.settings);
   o.report = a.no_report ? ReportPolicy::none : parse_report_policy(a.report);
   o.tool_version = MRID_VERSION;
-  if (!a.stroke.empty()) o.tables.stroke = parse_stroke(a.stroke);
+  const BatchTables from_config = a.config.empty() ? BatchTables{} : parse_batch_tables(a.config);
+  o.tables.stroke = from_config.stroke;
+  if (!a.tables.stroke.empty()) o.tables.stroke = parse_stroke(a.tables.stroke);
+  o.tables.from_data = from_config.from_data || a.tables.from_data;
+  o.table_axes = from_config.axes;
+  o.table_axes.thesis_grid = from_config.axes.thesis_grid || a.tables.axes.thesis_grid;
+  const auto overlay = [](AxisRequest& to, const AxisRequest& flags) {
+    if (flags.min) to.min = flags.min;
+    if (flags.max) to.max = flags.max;
+    if (flags.step) to.step = flags.step;
+  };
+  overlay(o.table_axes.velocity_mm_s, a.tables.axes.velocity_mm_s);
+  overlay(o.table_axes.current_a, a.tables.axes.current_a);
+  overlay(o.table_axes.force_n, a.tables.axes.force_n);
   o.only = a.only;
   if (a.index) {
     const auto all = discover_campaigns(a.root, a.out);
@@ -167,11 +181,13 @@ void add_batch_command(CLI::App& app) {
   cmd->add_option("-j,--jobs", a->options.jobs, "Campaigns fitted at once (default: all cores)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--force", a->options.force, "Refit up-to-date campaigns too");
-  cmd->add_option("--stroke", a->stroke,
+  add_table_flags(cmd, a->tables);
+  cmd->add_option("--stroke", a->tables.stroke,
                   "Tables of every campaign at this stroke FREQUENCY_HZ,AMPLITUDE_MM (default: each "
                   "campaign's own; a campaign of several strokes gets no tables without it)");
   cmd->add_option("--config", a->config,
-                  "TOML file with thesis, [filter], [span], [fit] settings for every campaign")
+                  "TOML file with thesis, [model], [filter], [span], [fit] and [tables] settings for every campaign "
+                  "(flags win over it)")
       ->check(CLI::ExistingFile);
   add_settings_flags(*cmd, a->settings, a->causal);
   cmd->add_option("--threads", a->settings.threads,

@@ -91,14 +91,20 @@ struct BranchState {
   std::vector<double> x, z;
 };
 
+// The forward cells of a branch (and its inverse cells, `inverse`, which
+// need the force axis: with a fitted one they come in a second call).
 void fill_model_branch(const CurrentModel& m, const TableSet& t, const BranchState& s,
                        const std::vector<bool>& clamped, Grid& force, FlagGrid<std::uint8_t>& flags,
-                       Grid& current, FlagGrid<std::uint8_t>& saturation) {
+                       Grid& current, FlagGrid<std::uint8_t>& saturation, bool forward, bool inverse) {
   const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size(), nf = t.force_n.size();
-  force = {ni, nv, std::vector<double>(ni * nv)};
-  flags = {ni, nv, std::vector<std::uint8_t>(ni * nv, kForwardExact)};
-  current = {nv, nf, std::vector<double>(nv * nf)};
-  saturation = {nv, nf, std::vector<std::uint8_t>(nv * nf, kAchieved)};
+  if (forward) {
+    force = {ni, nv, std::vector<double>(ni * nv)};
+    flags = {ni, nv, std::vector<std::uint8_t>(ni * nv, kForwardExact)};
+  }
+  if (inverse) {
+    current = {nv, nf, std::vector<double>(nv * nf)};
+    saturation = {nv, nf, std::vector<std::uint8_t>(nv * nf, kAchieved)};
+  }
   const double lo = t.current_a.front(), hi = t.current_a.back();
   for (std::size_t j = 0; j < nv; ++j) {
     // Beyond the stroke's peak the cell holds the peak-velocity value (the
@@ -107,10 +113,12 @@ void fill_model_branch(const CurrentModel& m, const TableSet& t, const BranchSta
     const double v = std::clamp(t.velocity_mm_s[j], -peak, peak);
     const std::vector<double> c = force_polynomial(m, v, s.x[j], s.z[j]);
     const auto F = [&c](double I) { return eval_poly(c, I); };
-    for (std::size_t i = 0; i < ni; ++i) {
-      force.values[i * nv + j] = F(t.current_a[i]);
-      if (clamped[j]) flags.values[i * nv + j] = kBeyondPeakVelocity;
-    }
+    if (forward)
+      for (std::size_t i = 0; i < ni; ++i) {
+        force.values[i * nv + j] = F(t.current_a[i]);
+        if (clamped[j]) flags.values[i * nv + j] = kBeyondPeakVelocity;
+      }
+    if (!inverse) continue;
     std::vector<double> breaks{lo};
     for (double r : roots_in(derivative(c), lo, hi)) breaks.push_back(r);
     breaks.push_back(hi);
@@ -126,14 +134,11 @@ void fill_model_branch(const CurrentModel& m, const TableSet& t, const BranchSta
 // state x at a velocity is the stroke's, z the shape's), forward cells exact
 // at the grid currents; the inverse inverts F(I) linear between them — the
 // interpolation a controller applies to the forward grid.
-void fill_varying_branch(const CurrentModel& m, TableSet& t, const std::vector<BranchStates>& states,
-                         bool accelerating) {
+void fill_varying_forward(const CurrentModel& m, TableSet& t, const std::vector<BranchStates>& states,
+                          bool accelerating) {
   const std::size_t ni = t.current_a.size(), nv = t.velocity_mm_s.size();
   Grid& force = accelerating ? t.force_accel_n : t.force_decel_n;
   FlagGrid<std::uint8_t>& flags = accelerating ? t.force_accel_flags : t.force_decel_flags;
-  Grid& current = accelerating ? t.current_accel_a : t.current_decel_a;
-  FlagGrid<std::uint8_t>& saturation =
-      accelerating ? t.current_accel_saturation : t.current_decel_saturation;
   force = {ni, nv, std::vector<double>(ni * nv)};
   flags = {ni, nv, std::vector<std::uint8_t>(ni * nv, kForwardExact)};
   const double peak = t.peak_velocity_mm_s;
@@ -148,7 +153,6 @@ void fill_varying_branch(const CurrentModel& m, TableSet& t, const std::vector<B
       if (s.clamped[j]) flags.values[i * nv + j] = kBeyondPeakVelocity;
     }
   }
-  fill_inverse_from_forward(t, force, current, saturation);
 }
 
 void fill_varying_shape(const CurrentModel& m, const Stroke& stroke, const TableOptions& options,
@@ -158,22 +162,31 @@ void fill_varying_shape(const CurrentModel& m, const Stroke& stroke, const Table
   const std::vector<BranchStates> states =
       steady_branch_states(shapes, stroke, t.velocity_mm_s, options.steps_per_cycle);
   // The two branches fill disjoint grids: in parallel where cores allow.
-  parallel_for(2, thread_count(0, 2), [&](std::size_t k) { fill_varying_branch(m, t, states, k == 0); });
+  parallel_for(2, thread_count(0, 2), [&](std::size_t k) { fill_varying_forward(m, t, states, k == 0); });
+  apply_forward_force_axis(t, options);
+  parallel_for(2, thread_count(0, 2), [&](std::size_t k) {
+    if (k == 0) fill_inverse_from_forward(t, t.force_accel_n, t.current_accel_a, t.current_accel_saturation);
+    else fill_inverse_from_forward(t, t.force_decel_n, t.current_decel_a, t.current_decel_saturation);
+  });
 }
 
 }  // namespace
 
-std::vector<double> axis_values(const AxisRange& r, const std::string& name) {
+std::vector<double> axis_values(const AxisRange& r, const std::string& axis) {
+  // The flags (and a batch's [tables] keys) that set the axis, for the message.
+  const std::string prefix = axis == "velocity" ? "v" : axis == "current" ? "i" : axis == "force" ? "f" : "";
+  const std::string name = "'" + axis + "'" +
+      (prefix.empty() ? "" : " (--" + prefix + "-min, --" + prefix + "-max, --" + prefix + "-step)");
   if (!std::isfinite(r.min) || !std::isfinite(r.max) || !std::isfinite(r.step))
-    throw Error("table axis '" + name + "': min, max and step must be finite numbers");
-  if (!(r.step > 0)) throw Error("table axis '" + name + "': step must be positive");
-  if (!(r.max > r.min)) throw Error("table axis '" + name + "': max must exceed min");
+    throw Error("table axis " + name + ": min, max and step must be finite numbers");
+  if (!(r.step > 0)) throw Error("table axis " + name + ": step must be positive");
+  if (!(r.max > r.min)) throw Error("table axis " + name + ": max must exceed min");
   const double steps = (r.max - r.min) / r.step;
   const double whole = std::round(steps);
   if (std::abs(steps - whole) > 1e-6)
-    throw Error("table axis '" + name + "': max − min = " + std::to_string(r.max - r.min) +
+    throw Error("table axis " + name + ": max − min = " + std::to_string(r.max - r.min) +
                 " is not a whole number of steps of " + std::to_string(r.step));
-  if (whole > 1e5) throw Error("table axis '" + name + "': more than 100000 points");
+  if (whole > 1e5) throw Error("table axis " + name + ": more than 100000 points");
   std::vector<double> v(static_cast<std::size_t>(whole) + 1);
   // min + k·step, rounded to 1e-9 so that e.g. 0.07 A reads back as 0.07, not 0.07000000000000001.
   for (std::size_t k = 0; k < v.size(); ++k)
@@ -225,14 +238,23 @@ TableSet build_tables(const CurrentModel& model, const Stroke& stroke,
   // z depends on the shape only, so one steady loop serves every current.
   const BranchStates s =
       steady_branch_states(model.shape, stroke, t.velocity_mm_s, options.steps_per_cycle);
-  parallel_for(2, thread_count(0, 2), [&](std::size_t k) {
-    if (k == 0)
-      fill_model_branch(model, t, {s.x_accel_mm, s.z_accel}, s.clamped, t.force_accel_n,
-                        t.force_accel_flags, t.current_accel_a, t.current_accel_saturation);
-    else
-      fill_model_branch(model, t, {s.x_decel_mm, s.z_decel}, s.clamped, t.force_decel_n,
-                        t.force_decel_flags, t.current_decel_a, t.current_decel_saturation);
-  });
+  const auto fill = [&](bool forward, bool inverse) {
+    parallel_for(2, thread_count(0, 2), [&](std::size_t k) {
+      if (k == 0)
+        fill_model_branch(model, t, {s.x_accel_mm, s.z_accel}, s.clamped, t.force_accel_n, t.force_accel_flags,
+                          t.current_accel_a, t.current_accel_saturation, forward, inverse);
+      else
+        fill_model_branch(model, t, {s.x_decel_mm, s.z_decel}, s.clamped, t.force_decel_n, t.force_decel_flags,
+                          t.current_decel_a, t.current_decel_saturation, forward, inverse);
+    });
+  };
+  if (options.force_from_forward) {
+    fill(true, false);
+    apply_forward_force_axis(t, options);
+    fill(false, true);
+  } else {
+    fill(true, true);
+  }
   return t;
 }
 

@@ -175,6 +175,7 @@ TableSet build_tables_from_data(const std::vector<ConditionedRun>& unsorted,
                     t.force_accel_flags);
   fill_data_forward(runs, t.current_a, false, t.velocity_mm_s, t.force_decel_n,
                     t.force_decel_flags);
+  apply_forward_force_axis(t, options);
   fill_inverse_from_forward(t, t.force_accel_n, t.current_accel_a, t.current_accel_saturation);
   fill_inverse_from_forward(t, t.force_decel_n, t.current_decel_a, t.current_decel_saturation);
   std::vector<double> currents;

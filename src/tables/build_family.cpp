@@ -162,6 +162,7 @@ TableSet build_tables(const FamilyModel& model, const Stroke& stroke, const Tabl
   if (!model.family->exact_steady_branches(thetas, stroke, t.velocity_mm_s, t.force_accel_n.values,
                                            t.force_decel_n.values))
     simulate_forward(model, stroke, options, thetas, t);
+  apply_forward_force_axis(t, options);
   fill_inverse_from_forward(t, t.force_accel_n, t.current_accel_a, t.current_accel_saturation);
   fill_inverse_from_forward(t, t.force_decel_n, t.current_decel_a, t.current_decel_saturation);
   return t;

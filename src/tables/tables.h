@@ -25,10 +25,30 @@ struct AxisRange {
   double min = 0.0, max = 0.0, step = 1.0;
 };
 
+// An axis as asked for (flags, a batch's [tables]): what is unset follows
+// the fit, or the seed's grid (see resolve_table_axes).
+struct AxisRequest {
+  std::optional<double> min, max, step;
+};
+
+struct TableAxesRequest {
+  AxisRequest velocity_mm_s, current_a, force_n;
+  // Unset members from the seed's appendix grids (kThesis*Axis) instead of
+  // the fit: the tables the thesis's controllers were written for.
+  bool thesis_grid = false;
+};
+
+inline constexpr AxisRange kThesisVelocityAxis{-96.0, 99.0, 1.0};
+inline constexpr AxisRange kThesisCurrentAxis{0.0, 1.1, 0.01};
+inline constexpr AxisRange kThesisForceAxis{-540.0, 480.0, 10.0};
+
 struct TableOptions {
-  AxisRange velocity_mm_s{-96.0, 99.0, 1.0};  // the seed's appendix grid
-  AxisRange current_a{0.0, 1.1, 0.01};
-  AxisRange force_n{-540.0, 480.0, 10.0};
+  AxisRange velocity_mm_s = kThesisVelocityAxis;
+  AxisRange current_a = kThesisCurrentAxis;
+  AxisRange force_n = kThesisForceAxis;
+  // Set: force_n is replaced by the axis covering the forward grids' forces
+  // (forward_force_axis), built before the inverse grids that use it.
+  std::optional<AxisRequest> force_from_forward;
   // Forward grids from the measured, conditioned runs (per run: samples split
   // by sign of acceleration, force interpolated at the grid velocities and
   // averaged over cycles; then linear across the runs' currents) instead of the
@@ -47,6 +67,34 @@ struct TableOptions {
 // `fit_json` and listing the strokes when the campaign holds several.
 Stroke table_stroke(const FitRecord& record, const TableOptions& options,
                     const std::string& fit_json);
+
+// The axis over [lo, hi]: the request's members where set; else a round
+// step (1, 2 or 5 × 10^k, the finest with at most `max_intervals` steps
+// across [lo, hi]) and the ends rounded outward to whole steps.
+AxisRange round_axis(double lo, double hi, const AxisRequest& request, int max_intervals);
+
+// Steps at most across a fitted axis: the seed's own grids (195, 110 and
+// 102 steps) come out at its steps for its ranges.
+inline constexpr int kMaxVelocitySteps = 256, kMaxCurrentSteps = 128, kMaxForceSteps = 200;
+
+// The axes `mrid tables` and `mrid batch` build by default, into `options`:
+// velocity over ±`stroke`'s peak velocity, current over the fitted runs'
+// currents, force over the forward grids' forces at those (force_from_forward,
+// resolved by the builder); with request.thesis_grid the seed's grids. Set
+// members of the request are kept as they are.
+void resolve_table_axes(const FitRecord& record, const Stroke& stroke, const TableAxesRequest& request,
+                        TableOptions& options);
+
+// The force axis covering every forward cell of `t` (both branches).
+AxisRange forward_force_axis(const TableSet& t, const AxisRequest& request);
+
+// The builders' step between the forward and the inverse grids: where
+// options.force_from_forward is set, t.force_n becomes forward_force_axis's.
+void apply_forward_force_axis(TableSet& t, const TableOptions& options);
+
+// Saturated inverse cells (code ≠ 0) over all cells, of one branch or both.
+double saturated_fraction(const FlagGrid<std::uint8_t>& saturation);
+double saturated_fraction(const TableSet& t);
 
 // Values of an axis; throws mrid::Error naming `name` when the range is invalid.
 std::vector<double> axis_values(const AxisRange& range, const std::string& name);
@@ -101,8 +149,11 @@ void fill_inverse_from_forward(const TableSet& t, const Grid& force, Grid& curre
 struct TableProvenance {
   std::filesystem::path fit_json;  // may be empty for tables built in code
   nlohmann::json model;            // the model's JSON (fit.json's "joint" model)
-  TableOptions options;
+  TableOptions options;  // force_n: the axis built (forward_force_axis when it was fitted)
   Stroke stroke;
+  // How the axes were chosen: "fit" or "thesis grid" for what the flags left
+  // unset, "options" for axes given in code.
+  std::string axes_from = "options";
 };
 
 // The model as tables.json records it (same keys as fit.json's "model").
@@ -117,7 +168,8 @@ std::vector<std::string> table_file_names();
 inline constexpr const char* kStagedTablePrefix = ".mrid-staged-";
 
 // Writes DataLookup.mat, CurrentLookup.mat, tables.json, force_accel.csv,
-// force_decel.csv, current_accel.csv, current_decel.csv and mrid_tables.h into
+// force_decel.csv, current_accel.csv, current_decel.csv, mrid_tables.h and
+// the controller lookups mrid_lookup.h (C99) and mrid_lookup.m (MATLAB) into
 // `dir` (created if missing). Every file is first written completely into a
 // staging folder inside `dir` and only then renamed into place, so an error
 // leaves the previous outputs untouched.

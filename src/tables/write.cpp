@@ -11,6 +11,7 @@
 #include "core/parallel.h"
 #include "core/text_sink.h"
 #include "io/mat.h"
+#include "tables/controller_files.h"
 #include "tables/table_text.h"
 #include "tables/tables.h"
 
@@ -51,6 +52,13 @@ Eigen::MatrixXd to_matrix(const Grid& g) {
   return m;
 }
 
+Eigen::MatrixXd to_matrix(const FlagGrid<std::uint8_t>& g) {
+  Eigen::MatrixXd m(g.rows, g.cols);
+  for (std::size_t r = 0; r < g.rows; ++r)
+    for (std::size_t c = 0; c < g.cols; ++c) m(r, c) = g(r, c);
+  return m;
+}
+
 Eigen::RowVectorXd row(const std::vector<double>& v) {
   return Eigen::Map<const Eigen::RowVectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
 }
@@ -61,16 +69,22 @@ std::vector<MatVariable> data_lookup(const TableSet& t) {
   const auto nv = static_cast<Eigen::Index>(t.velocity_mm_s.size());
   const Eigen::MatrixXd vq = row(t.velocity_mm_s).replicate(ni, 1);
   const Eigen::MatrixXd iq = row(t.current_a).transpose().replicate(1, nv);
+  // The flags under names no controller of the seed loads into its workspace.
   return {{"vq", vq}, {"iq", iq}, {"Fqa", to_matrix(t.force_accel_n)},
-          {"Fqd", to_matrix(t.force_decel_n)}};
+          {"Fqd", to_matrix(t.force_decel_n)}, {"Fqa_flags", to_matrix(t.force_accel_flags)},
+          {"Fqd_flags", to_matrix(t.force_decel_flags)}};
 }
 
 // The seed's CurrentLookup.mat, so that interp2(Fia, via, Ia, f, v) works.
 std::vector<MatVariable> current_lookup(const TableSet& t) {
   const Eigen::MatrixXd F = row(t.force_n);
   const Eigen::MatrixXd v = row(t.velocity_mm_s).transpose();
+  // The saturation masks too (mrid_lookup.m reads them), under names no
+  // controller of the seed loads into its workspace.
   return {{"Fia", F}, {"Fid", F}, {"via", v}, {"vid", v},
-          {"Ia", to_matrix(t.current_accel_a)}, {"Id", to_matrix(t.current_decel_a)}};
+          {"Ia", to_matrix(t.current_accel_a)}, {"Id", to_matrix(t.current_decel_a)},
+          {"Ia_saturation", to_matrix(t.current_accel_saturation)},
+          {"Id_saturation", to_matrix(t.current_decel_saturation)}};
 }
 
 // Hidden names in `dir` that the new files are written under until all are
@@ -172,7 +186,8 @@ void delete_previous(const std::vector<Placed>& placed) noexcept {
 
 std::vector<std::string> table_file_names() {
   return {"DataLookup.mat",    "CurrentLookup.mat", "tables.json",       "force_accel.csv",
-          "force_decel.csv",   "current_accel.csv", "current_decel.csv", "mrid_tables.h"};
+          "force_decel.csv",   "current_accel.csv", "current_decel.csv", "mrid_tables.h",
+          "mrid_lookup.h",     "mrid_lookup.m"};
 }
 
 // tables.json but for its axes and grids (table_text writes those).
@@ -187,6 +202,9 @@ static json tables_json_meta(const TableSet& t, const TableProvenance& p) {
   j["peak_velocity_mm_s"] = t.peak_velocity_mm_s;
   j["notes"] = notes_json(t);
   j["warnings"] = t.warnings;
+  j["saturated_fraction"] = {{"accelerating", saturated_fraction(t.current_accel_saturation)},
+                             {"decelerating", saturated_fraction(t.current_decel_saturation)},
+                             {"both", saturated_fraction(t)}};
   j["provenance"] = {
       {"fit_json", p.fit_json.string()},
       {"model", p.model},
@@ -195,6 +213,7 @@ static json tables_json_meta(const TableSet& t, const TableProvenance& p) {
        {{"velocity_mm_s", axis_json(p.options.velocity_mm_s)},
         {"current_a", axis_json(p.options.current_a)},
         {"force_n", axis_json(p.options.force_n)},
+        {"axes_from", p.axes_from},
         {"from_data", p.options.from_data},
         {"steps_per_cycle", p.options.steps_per_cycle}}}};
   return j;
@@ -229,7 +248,13 @@ void write_tables(const std::filesystem::path& dir, const TableSet& t, const Tab
       {"force_decel.csv", text([&](TextSink& o, const auto& d) { table_text::forward_csv(o, t, d, false); })},
       {"CurrentLookup.mat", [&](const std::filesystem::path& file) { write_mat(file, current_lookup(t)); }},
       {"current_accel.csv", text([&](TextSink& o, const auto& d) { table_text::inverse_csv(o, t, d, true); })},
-      {"current_decel.csv", text([&](TextSink& o, const auto& d) { table_text::inverse_csv(o, t, d, false); })}};
+      {"current_decel.csv", text([&](TextSink& o, const auto& d) { table_text::inverse_csv(o, t, d, false); })},
+      {"mrid_lookup.h", [](const std::filesystem::path& file) {
+         write_text_atomically(file, [](std::ostream& o) { o << kLookupHeaderC; });
+       }},
+      {"mrid_lookup.m", [](const std::filesystem::path& file) {
+         write_text_atomically(file, [](std::ostream& o) { o << kLookupMatlab; });
+       }}};
   const std::size_t jobs = SharedDigits::kJobs + files.size();
   parallel_for(jobs, thread_count(0, jobs), [&](std::size_t k) {
     if (k < SharedDigits::kJobs) return digits.convert(k);
