@@ -444,3 +444,56 @@ TEST_CASE("mrid batch --list needs no output root, a batch does") {
   CHECK(batch.exit_code == 2);
   CHECK_THAT(batch.err, Contains("-o/--out"));
 }
+
+TEST_CASE("mrid batch takes the table options: flags over a config's [tables], bad keys named") {
+  TempDir t;
+  write_file(t / "tables.toml", "[tables]\ni_step = 0.1\nv_step = 3\nf_min = -600\nf_max = 600\nf_step = 50\n"
+                                "stroke = [4, 4]\n");
+  const BatchTables b = parse_batch_tables(t / "tables.toml");
+  CHECK(b.axes.current_a.step == 0.1);
+  CHECK(b.axes.force_n.min == -600.0);
+  CHECK_FALSE(b.axes.velocity_mm_s.min);
+  CHECK(b.stroke->frequency_hz == 4.0);
+  CHECK_FALSE(b.axes.thesis_grid);
+  write_file(t / "bad.toml", "[tables]\nv_stepp = 3\n");
+  CHECK_THAT(error_of([&] { parse_batch_tables(t / "bad.toml"); }),
+             Contains("bad.toml:2") && Contains("tables.v_stepp") && Contains("unknown key"));
+  write_file(t / "stroke.toml", "[tables]\nstroke = \"4,4\"\n");
+  CHECK_THAT(error_of([&] { parse_batch_tables(t / "stroke.toml"); }),
+             Contains("stroke.toml:2") && Contains("tables.stroke"));
+
+  const fs::path root = t / "archive", out = t / "out";
+  copy_bench(root / "bench");
+  // --thesis-grid and --v-step over the config's v_step; the config's current and force axes.
+  const std::string cmd = "batch " + quoted(root) + " -o " + quoted(out) + kQuick + " --config " +
+                          quoted(t / "tables.toml");
+  const auto r = run_mrid(cmd + " --thesis-grid --v-step 5");
+  INFO(r.out << r.err);
+  REQUIRE(r.exit_code == 0);
+  const TableSet tables = load_table_set(out / "bench");
+  CHECK(tables.velocity_mm_s.front() == -96.0);  // the seed's ends, the flag's step
+  CHECK(tables.velocity_mm_s.size() == 40);
+  CHECK(tables.current_a.size() == 12);
+  CHECK(tables.force_n.front() == -600.0);
+  CHECK(tables.force_n.size() == 25);
+  const nlohmann::json j = read_json(out / "bench" / "tables.json");
+  CHECK(j["provenance"]["options"]["axes_from"] == "thesis grid");
+  // Without --thesis-grid the unset ends follow the fit: a new configuration, refitted.
+  const auto fitted = run_mrid(cmd);
+  REQUIRE(fitted.exit_code == 0);
+  CHECK(statuses(out / "batch.json").at("bench") == "fitted");
+  const TableSet from_fit = load_table_set(out / "bench");
+  CHECK(from_fit.velocity_mm_s.front() == -102.0);  // ±100.5 mm/s by the config's 3 mm/s
+  CHECK(from_fit.velocity_mm_s.back() == 102.0);
+  CHECK(read_json(out / "bench" / "tables.json")["provenance"]["options"]["axes_from"] == "fit");
+  // A bad axis is refused before any campaign starts, naming the flag.
+  const auto bad = run_mrid(cmd + " --v-step 0 --force");
+  CHECK(bad.exit_code == 2);
+  CHECK_THAT(bad.err, Contains("--v-step"));
+  CHECK(statuses(out / "batch.json").at("bench") == "fitted");  // the previous batch.json stands
+  // One that only the fit shows (ends that are no whole number of steps
+  // apart) fails the campaign alone, naming the flags.
+  const auto uneven = run_mrid(cmd + " --v-min -100 --v-max 100 --v-step 7");
+  CHECK(uneven.exit_code == 6);
+  CHECK_THAT(uneven.err, Contains("--v-step"));
+}

@@ -4,6 +4,7 @@
 // interrupted (SIGINT/SIGTERM).
 #include <unistd.h>
 
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -113,6 +114,15 @@ BatchOptions options_from(BatchArgs& a) {
   overlay(o.table_axes.velocity_mm_s, a.tables.axes.velocity_mm_s);
   overlay(o.table_axes.current_a, a.tables.axes.current_a);
   overlay(o.table_axes.force_n, a.tables.axes.force_n);
+  // What is wrong whatever the fit: refused before any campaign starts.
+  for (const auto& [flag, axis] : {std::pair{"v", &o.table_axes.velocity_mm_s}, std::pair{"i", &o.table_axes.current_a},
+                                   std::pair{"f", &o.table_axes.force_n}}) {
+    const std::string f = flag;
+    if (axis->step && !(*axis->step > 0 && std::isfinite(*axis->step)))
+      throw Error("--" + f + "-step (or [tables] " + f + "_step): must be a positive number");
+    if (axis->min && axis->max && !(*axis->max > *axis->min))
+      throw Error("--" + f + "-max (or [tables] " + f + "_max): must exceed --" + f + "-min");
+  }
   o.only = a.only;
   if (a.index) {
     const auto all = discover_campaigns(a.root, a.out);

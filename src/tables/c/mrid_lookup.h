@@ -105,26 +105,31 @@ static inline mrid_real mrid_lookup_current_code(const mrid_lookup_tables* t, mr
   const unsigned char* sat = accelerating ? t->current_accel_saturation : t->current_decel_saturation;
   const mrid_real* fwd = accelerating ? t->force_accel_n : t->force_decel_n;
   const size_t nv = t->n_velocity, nf = t->n_force, ni = t->n_current;
-  mrid_real w, u, best_gap = 0, best_i = t->current_a[0], prev_g = 0;
+  mrid_real w, u = 0, best_gap = 0, best_i = t->current_a[0], prev_g = 0;
   size_t j, j1, n;
   unsigned best_code = MRID_LOOKUP_ACHIEVED;
   v = mrid_lookup_clamp_(v, t->velocity_mm_s, nv);
   j = mrid_lookup_locate_(t->velocity_mm_s, nv, v, &w);
   j1 = j + 1 < nv ? j + 1 : nv - 1;
-  if (f >= t->force_n[0] && f <= t->force_n[nf - 1]) {
-    const size_t k0 = mrid_lookup_locate_(t->force_n, nf, f, &u);
-    const size_t k1 = k0 + 1 < nf ? k0 + 1 : nf - 1;
+  {
+    /* The inverse cells around (v, f); beyond the force axis, its edge cells. */
+    const int inside = f >= t->force_n[0] && f <= t->force_n[nf - 1];
+    const size_t k0 = inside ? mrid_lookup_locate_(t->force_n, nf, f, &u) : f < t->force_n[0] ? 0 : nf - 1;
+    const size_t k1 = inside && k0 + 1 < nf ? k0 + 1 : k0;
     const unsigned s = sat[j * nf + k0];
+    const mrid_real* cur = accelerating ? t->current_accel_a : t->current_decel_a;
     if (s == sat[j * nf + k1] && s == sat[j1 * nf + k0] && s == sat[j1 * nf + k1]) {
-      const mrid_real* cur = accelerating ? t->current_accel_a : t->current_decel_a;
-      if (s == MRID_LOOKUP_ACHIEVED) {
+      if (s == MRID_LOOKUP_ACHIEVED && inside) {
         if (code) *code = s;
         return mrid_lookup_bilinear_(cur, nv, nf, j, w, k0, u);
       }
-      /* All four cells saturated alike at the same end of the current axis:
-       * the demand lies beyond both columns' reach, whose closest force is
-       * at that end, and so is the closest force of any mix of the two. */
-      {
+      /* All four cells saturated alike at the same end of the current axis,
+       * and f at least as far beyond reach as they are (inside the axis, or
+       * beyond its end on their side): the demand lies beyond both columns'
+       * reach, whose closest force is at that end, and so is the closest
+       * force of any mix of the two columns. */
+      if ((inside && s != MRID_LOOKUP_ACHIEVED) || (!inside && k0 == 0 && s == MRID_LOOKUP_BELOW_ACHIEVABLE) ||
+          (!inside && k0 == nf - 1 && s == MRID_LOOKUP_ABOVE_ACHIEVABLE)) {
         const mrid_real c = cur[j * nf + k0];
         if (c == cur[j * nf + k1] && c == cur[j1 * nf + k0] && c == cur[j1 * nf + k1] &&
             (c == t->current_a[0] || c == t->current_a[ni - 1])) {
