@@ -133,3 +133,21 @@ TEST_CASE("mrid init refuses what would not fit, naming the file, and writes not
   CHECK_THAT(again.err, Catch::Contains("campaign.toml: exists; pass --overwrite"));
   CHECK(read_file(work / "campaign.toml") == "# edited by hand\n");
 }
+
+// A TOML document is UTF-8 throughout, comments included: a header cell with
+// a control character or a byte that is not UTF-8 must not make init write a
+// manifest mrid then refuses (found by fuzz_init).
+TEST_CASE("mrid init writes a manifest that parses whatever bytes the header holds") {
+  TempDir work;
+  const std::string rows = "1, 0.5, 1.0, DAQ Start\n2, 0.6, 1.1,\n3, 0.5, 1.0,\n";
+  write_file(work / "odd.txt", "Sampling Rate:  200\nn \x01\xff, CHANNEL0, CHANNEL1, Events\r\n" + rows);
+  const auto ok = run_mrid("init odd.txt --displacement CHANNEL0 --force CHANNEL1 --currents 0 -o campaign.toml", work.path());
+  INFO(ok.err);
+  CHECK(ok.exit_code == 0);  // the odd cell is only in a comment, made printable
+  CHECK_THAT(read_file(work / "campaign.toml"), Catch::Contains("(n ??, CHANNEL0"));
+  write_file(work / "bad.txt", "Sampling Rate:  200\nn, CHANNEL0, CH\xff, Events\n" + rows);
+  const auto bad = run_mrid("init bad.txt --displacement CHANNEL0 --force CH\xff --currents 0 -o bad.toml", work.path());
+  CHECK(bad.exit_code == 2);
+  CHECK_THAT(bad.err, Catch::Contains("bad.txt:2: column name 'CH?' is not UTF-8"));
+  CHECK_FALSE(fs::exists(work / "bad.toml"));
+}

@@ -25,6 +25,9 @@ std::string lower(std::string s) {
   return s;
 }
 
+bool valid_utf8(const std::string& s);
+std::string comment_text(const std::string& s);
+
 bool is_recording(const fs::path& file) {
   const std::string ext = lower(file.extension().string());
   return ext == ".csv" || ext == ".txt" || ext == ".mat";
@@ -71,6 +74,9 @@ std::vector<fs::path> expand_inputs(const std::vector<fs::path>& inputs) {
       throw Error(input.string() + ": no such file or folder");
     }
   }
+  for (const fs::path& file : files)
+    if (!valid_utf8(file.filename().string()))
+      throw Error(comment_text(file.string()) + ": the file name is not UTF-8 text, which a campaign.toml must hold: rename it");
   for (size_t i = 0; i < files.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       if (fs::weakly_canonical(files[i]) == fs::weakly_canonical(files[j]))
@@ -184,6 +190,10 @@ ReadFile read_export(const InitOptions& o, const fs::path& file) {
   r.info.force = force;
   r.events = events_column(header.names);
   r.time = o.time ? o.time : time_column(header.names);
+  for (const std::optional<std::string>& name : {std::optional(displacement), std::optional(force), r.events, r.time})
+    if (name && !valid_utf8(*name))
+      throw Error(file.string() + ":" + std::to_string(header.line) + ": column name '" + comment_text(*name) +
+                  "' is not UTF-8 text, which a campaign.toml must hold: rename it in the export");
   CsvReadOptions read;
   read.numeric = {displacement, force};
   if (r.time) read.numeric.push_back(*r.time);
@@ -246,9 +256,51 @@ void assign_currents(const InitOptions& o, std::vector<ReadFile>& files) {
   }
 }
 
-// A TOML basic string: quotes, backslashes and control characters escaped
-// (a header cell may hold any byte but a separator).
+// The length of the UTF-8 sequence at s[i], 0 when it is not one (TOML
+// documents are UTF-8 throughout, comments included).
+std::size_t utf8_length(const std::string& s, std::size_t i) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = byte(i);
+  const std::size_t n = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+  if (n == 0 || i + n > s.size()) return 0;
+  for (std::size_t k = 1; k < n; ++k)
+    if ((byte(i + k) >> 6) != 0x2) return 0;
+  return n;
+}
+
+bool valid_utf8(const std::string& s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const std::size_t n = utf8_length(s, i);
+    if (n == 0) return false;
+    i += n;
+  }
+  return true;
+}
+
+// Text for a comment line: control characters and bytes that are not UTF-8
+// become '?' (a header's cells may hold anything but a separator).
+std::string comment_text(const std::string& s) {
+  std::string out;
+  for (std::size_t i = 0; i < s.size();) {
+    const std::size_t n = utf8_length(s, i);
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (n == 0 || (n == 1 && (c < 0x20 || c == 0x7f))) {
+      out += '?';
+      ++i;
+    } else {
+      out.append(s, i, n);
+      i += n;
+    }
+  }
+  return out;
+}
+
+// A TOML basic string: quotes, backslashes and control characters escaped.
+// A name that is not UTF-8 cannot be written at all.
 std::string quoted(const std::string& s) {
+  if (!valid_utf8(s))
+    throw Error("'" + comment_text(s) + "' is not UTF-8 text, which a campaign.toml must hold: rename the "
+                "column (or file)");
   std::string out = "\"";
   for (char c : s) {
     const auto u = static_cast<unsigned char>(c);
@@ -295,15 +347,16 @@ std::string run_columns(const ReadFile& f, const Shared& shared) {
 }
 
 void write_file_comment(std::ostream& out, const ReadFile& f) {
-  out << "\n# " << f.info.path.filename().string();
-  if (f.info.header_line) out << ": header on line " << f.info.header_line << " (" << joined(f.info.header) << ")";
+  out << "\n# " << comment_text(f.info.path.filename().string());
+  if (f.info.header_line)
+    out << ": header on line " << f.info.header_line << " (" << comment_text(joined(f.info.header)) << ")";
   out << "\n#   ";
   if (f.info.stated_rate_hz)
     out << general_text(*f.info.stated_rate_hz) << " Hz as its line " << f.info.stated_rate_line << " states; ";
   else if (f.time)
     out << "sample rate from its time column; ";
   out << f.info.acquisitions << (f.info.acquisitions == 1 ? " acquisition" : " acquisitions");
-  if (f.info.acquisitions > 1) out << " (split at its " << *f.events << ")";
+  if (f.info.acquisitions > 1) out << " (split at its " << comment_text(*f.events) << ")";
   if (!f.info.currents_from.empty()) out << "; currents from " << f.info.currents_from;
   out << "\n";
 }
