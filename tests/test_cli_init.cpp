@@ -145,6 +145,12 @@ TEST_CASE("mrid init writes a manifest that parses whatever bytes the header hol
   INFO(ok.err);
   CHECK(ok.exit_code == 0);  // the odd cell is only in a comment, made printable
   CHECK_THAT(read_file(work / "campaign.toml"), Catch::Contains("(n ??, CHANNEL0"));
+  // A control character inside a used name is escaped in the TOML string.
+  write_file(work / "cr.txt", "Sampling Rate:  200\nn, CHANNEL0, CHANNEL1, Events\r1\n" + rows);
+  const auto cr = run_mrid("init cr.txt --displacement CHANNEL0 --force CHANNEL1 --currents 0 -o cr.toml", work.path());
+  INFO(cr.err);
+  CHECK(cr.exit_code == 0);
+  CHECK_THAT(read_file(work / "cr.toml"), Catch::Contains("events = \"Events\\u000D1\""));
   write_file(work / "bad.txt", "Sampling Rate:  200\nn, CHANNEL0, CH\xff, Events\n" + rows);
   const auto bad = run_mrid("init bad.txt --displacement CHANNEL0 --force CH\xff --currents 0 -o bad.toml", work.path());
   CHECK(bad.exit_code == 2);

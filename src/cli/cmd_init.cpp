@@ -21,6 +21,7 @@ struct InitArgs {
   std::vector<std::string> file_columns;
   bool force = false;
   bool quiet = false;
+  bool print = false;
   InitOptions options;
 };
 
@@ -56,6 +57,10 @@ void run_init(InitArgs& a) {
   a.options.manifest = a.out;
   if (!a.currents.empty()) a.options.currents = parse_currents(a.currents);
   for (const std::string& item : a.file_columns) a.options.file_columns.insert(parse_file_columns(item));
+  if (a.print) {  // to look before writing: nothing is written or checked
+    std::cout << compose_campaign(a.options).manifest_text;
+    return;
+  }
   const InitResult result = init_campaign(a.options, a.force);
   for (const std::string& w : result.warnings) std::cerr << "mrid: warning: " << w << "\n";
   if (a.quiet) return;
@@ -103,6 +108,7 @@ void add_init_command(CLI::App& app) {
   cmd->add_option("--name", a->options.name, "Campaign name (default: the recordings' folder)");
   cmd->add_flag("--overwrite", a->force, "Replace an existing manifest");
   cmd->add_flag("-q,--quiet", a->quiet, "No summary");
+  cmd->add_flag("--print", a->print, "Print the manifest instead of writing it");
   cmd->callback([a] { run_init(*a); });
 }
 

@@ -297,7 +297,9 @@ std::string comment_text(const std::string& s) {
 
 // A TOML basic string: quotes, backslashes and control characters escaped.
 // A name that is not UTF-8 cannot be written at all.
-std::string quoted(const std::string& s) {
+// (Not named quoted: std::quoted, found by argument-dependent lookup, takes a
+// non-const string better and escapes only quotes.)
+std::string toml_string(const std::string& s) {
   if (!valid_utf8(s))
     throw Error("'" + comment_text(s) + "' is not UTF-8 text, which a campaign.toml must hold: rename the "
                 "column (or file)");
@@ -336,10 +338,10 @@ struct Shared {
 
 std::string run_columns(const ReadFile& f, const Shared& shared) {
   std::vector<std::string> parts;
-  if (f.info.displacement != shared.displacement) parts.push_back("displacement = " + quoted(f.info.displacement));
-  if (f.info.force != shared.force) parts.push_back("force = " + quoted(f.info.force));
-  if (f.events && f.events != shared.events) parts.push_back("events = " + quoted(*f.events));
-  if (f.time && f.time != shared.time) parts.push_back("time = " + quoted(*f.time));
+  if (f.info.displacement != shared.displacement) parts.push_back("displacement = " + toml_string(f.info.displacement));
+  if (f.info.force != shared.force) parts.push_back("force = " + toml_string(f.info.force));
+  if (f.events && f.events != shared.events) parts.push_back("events = " + toml_string(*f.events));
+  if (f.time && f.time != shared.time) parts.push_back("time = " + toml_string(*f.time));
   if (parts.empty()) return "";
   std::string out = "columns = { ";
   for (size_t i = 0; i < parts.size(); ++i) out += (i ? ", " : "") + parts[i];
@@ -362,7 +364,7 @@ void write_file_comment(std::ostream& out, const ReadFile& f) {
 }
 
 void write_runs(std::ostream& out, const ReadFile& f, const Shared& shared, const fs::path& manifest) {
-  const std::string file = "file = " + quoted(relative_to_manifest(f.info.path, manifest)) + "\n";
+  const std::string file = "file = " + toml_string(relative_to_manifest(f.info.path, manifest)) + "\n";
   const std::string columns = run_columns(f, shared);
   write_file_comment(out, f);
   if (f.info.acquisitions > 1 && !f.info.currents.empty()) {
@@ -394,7 +396,7 @@ std::string compose_text(const InitOptions& o, const std::vector<ReadFile>& file
       << (files.size() == 1 ? "" : "s") << ".\n"
       << "# Fit it as it is: mrid fit " << o.manifest.filename().string() << " -o fit\n"
       << "# Every key is in the campaign.toml reference; a key mrid does not know is an error.\n"
-      << "name = " << quoted(default_name(o, files)) << "\n";
+      << "name = " << toml_string(default_name(o, files)) << "\n";
   const bool bench_mat = std::any_of(files.begin(), files.end(), [](const ReadFile& f) {
     return is_mat(f.info.path) && parse_bench_file_name(f.info.path.filename().string());
   });
@@ -432,11 +434,11 @@ std::string compose_text(const InitOptions& o, const std::vector<ReadFile>& file
               "--force-n-per-volt");
   if (o.current) out << "current_a_per_volt = " << general_text(o.current_a_per_volt.value_or(1.0)) << "\n";
   out << "\n[columns]\n"
-      << "displacement = " << quoted(shared.displacement) << "\n"
-      << "force = " << quoted(shared.force) << "\n";
-  if (shared.events) out << "events = " << quoted(*shared.events) << "   # DAQ Pause / Resume: a file's acquisitions\n";
-  if (shared.time) out << "time = " << quoted(*shared.time) << "   # seconds\n";
-  if (o.current) out << "current = " << quoted(*o.current) << "   # the coil current per sample\n";
+      << "displacement = " << toml_string(shared.displacement) << "\n"
+      << "force = " << toml_string(shared.force) << "\n";
+  if (shared.events) out << "events = " << toml_string(*shared.events) << "   # DAQ Pause / Resume: a file's acquisitions\n";
+  if (shared.time) out << "time = " << toml_string(*shared.time) << "   # seconds\n";
+  if (o.current) out << "current = " << toml_string(*o.current) << "   # the coil current per sample\n";
   for (const ReadFile& f : files) write_runs(out, f, shared, o.manifest);
   return out.str();
 }
