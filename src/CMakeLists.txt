@@ -58,13 +58,15 @@ set_target_properties(mrid_lookup_c99 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIR
 target_compile_options(mrid_lookup_c99 PRIVATE -Wall -Wextra -Werror -pedantic)
 target_include_directories(mrid_lookup_c99 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tables/c)
 mrid_stage(batch DEPS mrid_report)
+# The identified damper as a component (Damper, and its C interface).
+mrid_stage(damper DEPS mrid_fit)
 target_include_directories(mrid_batch SYSTEM PRIVATE ${mrid_toml_include})
 # Synthetic campaigns with known truth (`mrid synth`, the fixtures): a side
 # branch that writes what io/ reads.
 mrid_stage(synthetic DEPS mrid_io mrid_model)
 
 add_library(mrid_all INTERFACE)
-target_link_libraries(mrid_all INTERFACE mrid_batch mrid_synthetic)
+target_link_libraries(mrid_all INTERFACE mrid_batch mrid_synthetic mrid_damper)
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(mrid ${cli_sources})
@@ -83,4 +85,5 @@ mrid_pch_first(mrid_fit <Eigen/Dense> <ceres/ceres.h> <nlohmann/json.hpp>)
 mrid_pch_reuse(mrid_tables mrid_fit)
 mrid_pch_reuse(mrid_report mrid_fit)
 mrid_pch_reuse(mrid_batch mrid_fit)
+mrid_pch_reuse(mrid_damper mrid_fit)
 mrid_pch_first(mrid <CLI/CLI.hpp> <Eigen/Dense> <nlohmann/json.hpp>)

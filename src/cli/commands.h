@@ -19,5 +19,6 @@ void add_batch_command(CLI::App& app);
 void add_synth_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
+void add_simulate_command(CLI::App& app);
 
 }  // namespace mrid::cli

@@ -62,6 +62,7 @@ template <class M>
 struct SaturationZ {
   static constexpr int kStates = 1;
   static constexpr int kStateParams = 2;  // z depends on A and r alone
+  static std::vector<std::string> state_names() { return {"z"}; }
   template <class T>
   static void rest(const T*, T* s) { s[0] = T(0.0); }
   template <class T>

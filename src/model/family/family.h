@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "model/family/interval.h"
 #include "model/family/stroke.h"
 
 namespace mrid {
@@ -132,6 +133,22 @@ class Family {
 
   // How the family's gauge and identifiability are handled (README, report).
   virtual const std::string& gauge() const = 0;
+
+  // The same simulation one sample interval at a time, for a model driven
+  // sample by sample (damper/damper.h: a controller's loop). The step state
+  // is step_state_size() doubles (≤ kMaxStepState, so a caller keeps it in
+  // place and never allocates); its first state_names().size() entries are
+  // the model's internal states, the rest the integrator's own memory (a
+  // Newton guess). Driven along a path — rest_state at sample 0, step_state
+  // into each later sample with θ over the interval, state_force at each
+  // sample — the forces are simulate()'s (and simulate_model()'s, with θ
+  // as it takes them), to rounding.
+  static constexpr int kMaxStepState = 4;
+  virtual int step_state_size() const = 0;
+  virtual const std::vector<std::string>& state_names() const = 0;
+  virtual void rest_state(const double* theta, double* state) const = 0;
+  virtual void step_state(const double* theta, double* state, const Interval& interval) const = 0;
+  virtual double state_force(const double* theta, const double* state, double x_mm, double v_mm_s) const = 0;
 };
 
 // Every registered family, the thesis model first.

@@ -34,6 +34,8 @@ namespace mrid {
 
 template <typename M>
 class StateSpaceFamily final : public Family {
+  static_assert(std::max(1, M::kStates) <= kMaxStepState, "raise Family::kMaxStepState");
+
  public:
   using StartFunction = std::function<std::vector<std::vector<double>>(
       const Family&, const SamplePath&, const double*, double)>;
@@ -106,6 +108,22 @@ class StateSpaceFamily final : public Family {
   std::vector<std::vector<double>> start_candidates(const SamplePath& path, const double* force,
                                                     double amplitude_mm) const override {
     return starts_(*this, path, force, amplitude_mm);
+  }
+
+  int step_state_size() const override { return std::max(1, M::kStates); }
+  const std::vector<std::string>& state_names() const override {
+    static const std::vector<std::string> names = [] {
+      if constexpr (requires { M::state_names(); }) return M::state_names();
+      else return std::vector<std::string>{};
+    }();
+    return names;
+  }
+  void rest_state(const double* theta, double* state) const override { M::rest(theta, state); }
+  void step_state(const double* theta, double* state, const Interval& interval) const override {
+    M::step(theta, state, interval);
+  }
+  double state_force(const double* theta, const double* state, double x_mm, double v_mm_s) const override {
+    return M::force(theta, state, x_mm, v_mm_s);
   }
 
   bool exact_steady_branches(const std::vector<std::vector<double>>& thetas, const Stroke& stroke,

@@ -16,6 +16,7 @@
 #include <atomic>
 #include <cmath>
 #include <optional>
+#include <stdexcept>
 #include <thread>
 #include <type_traits>
 #include <vector>
@@ -126,12 +127,16 @@ struct StepRule {
   // step(dt, v0, v1, count) for each piece of interval k (into sample k).
   template <class Step>
   void pieces(const SamplePath& path, Eigen::Index k, double A, Step&& step) const {
-    const double dt = path.step_s(k), v0 = path.v_mm_s[k - 1], v1 = path.v_mm_s[k];
+    pieces(Interval{path.step_s(k), path.x_mm[k - 1], path.x_mm[k], path.v_mm_s[k - 1], path.v_mm_s[k]}, A, step);
+  }
+  template <class Step>
+  void pieces(const Interval& iv, double A, Step&& step) const {
+    const double dt = iv.dt_s, v0 = iv.v0_mm_s, v1 = iv.v1_mm_s;
     const double turn = v0 * v1 < 0.0 ? turn_time(dt, v0, v1) : 0.0;
     // One piece also where the turn rounds onto an end (|v1| ≪ |v0|): a piece
     // of zero length would divide by its zero step.
     if (!(turn > 0.0 && turn < dt))
-      return step(dt, v0, v1, count(dt, std::abs(path.x_mm[k] - path.x_mm[k - 1]), A));
+      return step(dt, v0, v1, count(dt, std::abs(iv.x1_mm - iv.x0_mm), A));
     step(turn, v0, 0.0, count(turn, 0.5 * std::abs(v0) * turn, A));
     step(dt - turn, 0.0, v1, count(dt - turn, 0.5 * std::abs(v1) * (dt - turn), A));
   }
@@ -600,6 +605,29 @@ class SpencerFamily final : public Family {
             for (int i = 0; i < lanes; ++i) jacobian[(q0 + i) * n + k] = f.v[i];
           });
     }
+  }
+
+  // The step state: u = x − y and z, then the last SDIRK step's rates
+  // (StepRates: Newton's first guesses, carried as run_sdirk carries them).
+  int step_state_size() const override { return 4; }
+  const std::vector<std::string>& state_names() const override {
+    static const std::vector<std::string> names{"u_mm", "z"};
+    return names;
+  }
+  void rest_state(const double*, double* state) const override { std::fill_n(state, 4, 0.0); }
+  void step_state(const double* theta, double* state, const Interval& iv) const override {
+    if (integration_.method != SpencerIntegration::Method::kSdirk)
+      throw std::logic_error("Spencer: stepping sample by sample is SDIRK's only");
+    const StepRule rule{integration_.substep_mm, integration_.substep_rate_hz, integration_.substep_a_travel};
+    StepRates rate{state[2], state[3]};
+    rule.pieces(iv, theta[kA], [&](double dt, double v0, double v1, int count) {
+      step_interval(theta, theta, state, rate, dt, v0, v1, count);
+    });
+    state[2] = rate.du_dt;
+    state[3] = rate.dz_dt;
+  }
+  double state_force(const double* theta, const double* state, double x_mm, double v_mm_s) const override {
+    return force(theta, relative_velocity(theta, state[0], state[1], v_mm_s), x_mm, v_mm_s);
   }
 
   std::vector<std::vector<double>> start_candidates(const SamplePath& path, const double* force,
