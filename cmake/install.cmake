@@ -1,5 +1,5 @@
 # Install rules and the CMake package config, so a controller project can
-#   find_package(mrid REQUIRED)                      # mrid::tables and the stages below it
+#   find_package(mrid REQUIRED)                      # mrid::tables, mrid::damper and the stages below them
 #   find_package(mrid REQUIRED COMPONENTS lookup)    # only mrid::lookup (header-only)
 # and link mrid::lookup (TableSet, load_table_set, force/current lookups; needs
 # nothing but nlohmann-json) or mrid::tables (the table builder and writers).
@@ -24,7 +24,7 @@ install(FILES ${PROJECT_SOURCE_DIR}/src/tables/lookup.h DESTINATION ${MRID_INSTA
 install(EXPORT mridLookupTargets NAMESPACE mrid:: DESTINATION ${MRID_INSTALL_CMAKEDIR})
 
 # mrid_tables and every stage it links (exported as mrid::core … mrid::tables).
-set(MRID_EXPORTED_STAGES core io signal model fit tables)
+set(MRID_EXPORTED_STAGES core io signal model fit tables damper)
 foreach(stage IN LISTS MRID_EXPORTED_STAGES)
   set_target_properties(mrid_${stage} PROPERTIES EXPORT_NAME ${stage})
   # io/matio_api.h is mrid's own loader of matio, which needs matio's headers.
