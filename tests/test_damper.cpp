@@ -241,7 +241,7 @@ TEST_CASE("Damper refuses bad input with a message, and step() from an unstarted
   CHECK_THROWS_WITH(Damper::load("/nonexistent/fit.json"), Catch::Contains("/nonexistent/fit.json"));
 }
 
-TEST_CASE("The C interface: open errors by code and message, step and simulate as the C++ Damper") {
+TEST_CASE("The C interface: open and step errors by code and message (success paths: test_tables_package)") {
   mrid_damper* d = reinterpret_cast<mrid_damper*>(1);
   CHECK(mrid_damper_open("/nonexistent/fit.json", &d) == MRID_DAMPER_ERROR_FIT);
   CHECK(d == nullptr);
