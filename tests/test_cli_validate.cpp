@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iomanip>
 #include <random>
+#include <sstream>
 
 #include "cli_support.h"
 #include "model/boucwen/family.h"
@@ -443,4 +444,98 @@ TEST_CASE("run selection: a fit of some runs, its report and tables, and validat
   CHECK_THAT(none.err, Catch::Contains("mrid: error: ") && Catch::Contains("leave none of its 12 runs"));
   CHECK(files_below(work / "val2").empty());
   CHECK(files_below(work / "fit2").empty());
+}
+
+namespace {
+
+// fixtures/csv copied to `folder` with run_500mA.csv's load cell reading 12 %
+// more and 40 N higher (force = volts × 500 N/V: +0.08 V), as a record of the
+// same damper from another session would.
+void write_drifted_csv_campaign(const fs::path& folder) {
+  fs::copy(source_path("fixtures/csv"), folder, fs::copy_options::recursive);
+  const auto rows = csv_cells(folder / "run_500mA.csv");
+  REQUIRE(rows.size() > 1);
+  REQUIRE(rows[0].at(2) == "loadcell_V");
+  std::ostringstream o;
+  o << "time_s,lvdt_V,loadcell_V\n" << std::setprecision(17);
+  for (std::size_t k = 1; k < rows.size(); ++k)
+    o << rows[k].at(0) << ',' << rows[k].at(1) << ',' << 1.12 * std::stod(rows[k].at(2)) + 40.0 / 500.0 << '\n';
+  write_file(folder / "run_500mA.csv", o.str());
+}
+
+}  // namespace
+
+TEST_CASE("mrid validate diagnoses a record's level: gain, offset and shape error in the table, json and page") {
+  TempDir fit, work;
+  fit_bench(fit);
+  write_drifted_csv_campaign(work / "campaign");
+  const auto r = run_mrid("validate " + quoted(fit / "fit.json") + " " + quoted(work / "campaign") + " -o " +
+                          quoted(work / "val"));
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("shape%") && Catch::Contains("gain") && Catch::Contains("offset N"));
+  CHECK(count(r.err, "than the fitted damper") == 1);
+  CHECK_THAT(r.err, Catch::Contains("run_500mA.csv (0.5 A): the record is 12.0 % stronger") &&
+                        Catch::Contains("the load cell's gain"));
+  const auto j = nlohmann::json::parse(read_file(work / "val" / "validation.json"));
+  REQUIRE(j["runs"].size() == 12);
+  for (const auto& run : j["runs"]) {
+    INFO(run["file"]);
+    const auto& level = run["level"];
+    const bool drifted = run["file"] == "run_500mA.csv";
+    // Truth: 12 % and 40 N; the fit is within 0.05 % of peak of the truth.
+    CHECK(level["gain"].get<double>() == Approx(drifted ? 1.12 : 1.0).epsilon(0.01));
+    CHECK(level["offset_n"].get<double>() == Approx(drifted ? 40.0 : 0.0).margin(2.0));
+    CHECK(level["drifted"] == drifted);
+    // The shape error is the undrifted record's plain error (test_validate: within 1 %).
+    CHECK(level["nrmse_shape"].get<double>() < 1.25 * 3.317 / 450.0);
+  }
+  CHECK(j["worst_nrmse_shape"].get<double>() < 0.01);
+  CHECK(j["worst_nrmse"].get<double>() > 0.05);
+  const std::string html = read_file(work / "val" / "validation.html");
+  CHECK_THAT(html, Catch::Contains("shape NRMSE [%]") && Catch::Contains("<td class=\"bad\">1.1"));
+}
+
+TEST_CASE("mrid validate --calibrate-level fits the level on each record's first seconds and scores the rest") {
+  TempDir fit, work;
+  fit_bench(fit);
+  write_drifted_csv_campaign(work / "campaign");
+  const std::string base = "validate " + quoted(fit / "fit.json") + " " + quoted(work / "campaign");
+  const auto r = run_mrid(base + " -o " + quoted(work / "val") + " --calibrate-level 0.5 --traces");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.out, Catch::Contains("uncal%") && Catch::Contains("first 0.5 s of each window"));
+  CHECK_THAT(r.err, Catch::Contains("run_500mA.csv (0.5 A): the record is 12.0 % stronger"));
+  const auto j = nlohmann::json::parse(read_file(work / "val" / "validation.json"));
+  CHECK(j["calibrate_level_s"] == 0.5);
+  for (const auto& run : j["runs"]) {
+    INFO(run["file"]);
+    const auto& cal = run["calibration"];
+    const bool drifted = run["file"] == "run_500mA.csv";
+    CHECK(cal["window"]["count"] == 500);
+    CHECK(run["window"]["first_sample"] == cal["window"]["first_sample"].get<long>() + 500);
+    CHECK(cal["gain"].get<double>() == Approx(drifted ? 1.12 : 1.0).epsilon(0.01));
+    CHECK(cal["offset_n"].get<double>() == Approx(drifted ? 40.0 : 0.0).margin(2.0));
+    // Calibrated, every run is at the noise floor again (3.3 N on peaks ≥ 450 N).
+    CHECK(run["nrmse"].get<double>() < 1.25 * 3.317 / 450.0);
+  }
+  // The traces hold the calibrated prediction and mark only the rest as scored.
+  const auto rows = csv_cells(work / "val" / "traces" / "06_run_500mA.csv");
+  const auto& run = j["runs"][5];
+  long scored = 0;
+  for (std::size_t k = 1; k < rows.size(); ++k) scored += rows[k].at(6) == "1";
+  CHECK(scored == run["samples"].get<long>());
+
+  // Too long for the shortest record: named, exit 2, nothing written.
+  const auto refused = run_mrid(base + " -o " + quoted(work / "refused") + " --calibrate-level 2.4");
+  CHECK(refused.exit_code == 2);
+  CHECK_THAT(refused.err, Catch::Contains("run_0mA.csv") && Catch::Contains("--calibrate-level 2.4") &&
+                              Catch::Contains("less than one stroke cycle"));
+  CHECK(!fs::exists(work / "refused"));
+  for (const char* bad : {"0", "-1", "x"}) {
+    const auto flag = run_mrid(base + " -o " + quoted(work / "refused") + " --calibrate-level " + bad);
+    CHECK(flag.exit_code == 2);
+    CHECK_THAT(flag.err, Catch::Contains("--calibrate-level"));
+  }
+  CHECK(!fs::exists(work / "refused"));
 }

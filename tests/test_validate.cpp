@@ -1,10 +1,15 @@
 // Validation (fit/validate.h): the score definitions in closed form, a fit
-// predicting campaigns of known truth to their noise floor, and a miscalibrated
-// campaign scored as the miscalibration predicts.
+// predicting campaigns of known truth to their noise floor, a miscalibrated
+// campaign scored as the miscalibration predicts, and the level diagnosis and
+// calibration (fit/level.h) recovering a known drift.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "fit/pipeline.h"
@@ -178,4 +183,238 @@ TEST_CASE("validation.json records the run, its window and the model as fit.json
   CHECK(!r.contains("segment"));
   CHECK(j["runs"][3]["segment"] == 2);
   CHECK(j["worst_nrmse"].get<double>() == Approx(s.worst_nrmse()));
+}
+
+TEST_CASE("fit_level: gain and offset of an exact scaling, and the shape score's invariance") {
+  const Eigen::Index n = 2000;
+  Eigen::VectorXd predicted(n), wobble(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double phase = 2 * M_PI * static_cast<double>(k) / 250.0;
+    predicted[k] = -10.0 + 400.0 * std::sin(phase) + 60.0 * std::cos(3 * phase);
+    wobble[k] = 8.0 * std::sin(5 * phase + 0.3);  // an error in shape, repeating every cycle
+  }
+  const LevelFit exact = fit_level((1.12 * predicted.array() + 40.0).matrix(), predicted, 250);
+  CHECK(exact.gain == Approx(1.12).epsilon(1e-12));
+  CHECK(exact.offset_n == Approx(40.0).epsilon(1e-12));
+  CHECK(exact.nrmse_shape < 1e-12);
+  CHECK(exact.gain_se < 1e-12);
+  CHECK(exact.samples == n);
+
+  // a·measured + c: gain a·g, offset a·b + c and the same shape score (to rounding).
+  const Eigen::VectorXd measured = predicted + wobble;
+  const LevelFit base = fit_level(measured, predicted, 250);
+  const LevelFit moved = fit_level((0.8 * measured.array() - 35.0).matrix(), predicted, 250);
+  CHECK(moved.gain == Approx(0.8 * base.gain).epsilon(1e-12));
+  CHECK(moved.offset_n == Approx(0.8 * base.offset_n - 35.0).epsilon(1e-12));
+  CHECK(moved.nrmse_shape == Approx(base.nrmse_shape).epsilon(1e-12));
+  // The 5th harmonic is orthogonal to the prediction over whole cycles: the
+  // level is untouched and the shape score is the wobble's RMS over the peak.
+  CHECK(base.gain == Approx(1.0).epsilon(1e-12));
+  CHECK(base.nrmse_shape ==
+        Approx(8.0 / std::sqrt(2.0) / (measured.array() - base.offset_n).abs().maxCoeff()).epsilon(1e-9));
+
+  const LevelFit flat = fit_level(measured, Eigen::VectorXd::Constant(n, 3.0));
+  CHECK(!flat.defined());
+  CHECK(!level_drifted(flat));
+  CHECK_THROWS_AS(fit_level(measured, predicted.head(10)), mrid::Error);
+}
+
+TEST_CASE("fit_level's standard errors hold for correlated noise, where iid errors do not") {
+  // Noise correlated over 25 samples (a moving average of white noise) on a
+  // prediction of 250-sample cycles: the gain's spread over 400 records
+  // against the standard errors reported. iid errors understate it ≈ √25 = 5×.
+  const Eigen::Index n = 4000, width = 25;
+  Eigen::VectorXd predicted(n);
+  for (Eigen::Index k = 0; k < n; ++k) predicted[k] = 300.0 * std::sin(2 * M_PI * static_cast<double>(k) / 250.0);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> white(0.0, 10.0);
+  const int records = 400;
+  std::vector<double> gains, ses;
+  double iid_se_sum = 0.0;
+  for (int i = 0; i < records; ++i) {
+    Eigen::VectorXd w(n + width), noise(n);
+    for (double& e : w) e = white(rng);
+    for (Eigen::Index k = 0; k < n; ++k) noise[k] = w.segment(k, width).mean();
+    const LevelFit f = fit_level(predicted + noise, predicted, 250);
+    gains.push_back(f.gain);
+    ses.push_back(f.gain_se);
+    const Eigen::VectorXd r = (predicted + noise).array() - f.gain * predicted.array() - f.offset_n;
+    iid_se_sum += std::sqrt(r.squaredNorm() / (n - 2) / (predicted.array() - predicted.mean()).square().sum());
+  }
+  double mean = 0.0, var = 0.0;
+  for (double g : gains) mean += g / records;
+  for (double g : gains) var += (g - mean) * (g - mean) / (records - 1);
+  std::sort(ses.begin(), ses.end());
+  const double spread = std::sqrt(var), reported = ses[records / 2];
+  INFO("spread " << spread << ", median HAC SE " << reported << ", mean iid SE " << iid_se_sum / records);
+  // 400 records estimate the spread to ≈ 3.5 % (1/√(2·400)); the Bartlett
+  // kernel's bias at this bandwidth is a few per cent more: 20 %.
+  CHECK(reported == Approx(spread).epsilon(0.2));
+  CHECK(iid_se_sum / records < 0.5 * spread);
+  CHECK(std::abs(mean - 1.0) < 4 * spread / std::sqrt(records));
+}
+
+namespace {
+
+// fixtures/csv with run `index`'s force 12 % stronger and 40 N higher: a
+// record of the fitted damper from another session.
+constexpr double kDriftGain = 1.12, kDriftOffsetN = 40.0;
+
+Campaign drifted_csv(std::size_t index) {
+  Campaign c = load_campaign(kCsv);
+  c.runs.at(index).force_n = (kDriftGain * c.runs[index].force_n.array() + kDriftOffsetN).matrix();
+  return c;
+}
+
+std::size_t count_containing(const std::vector<std::string>& lines, const std::string& what) {
+  return static_cast<std::size_t>(
+      std::count_if(lines.begin(), lines.end(), [&](const std::string& l) { return l.find(what) != std::string::npos; }));
+}
+
+}  // namespace
+
+TEST_CASE("a record 12 % stronger and 40 N higher than the fitted damper: gain and offset recovered, shape kept") {
+  const FitRecord& fit = bench_fit();
+  const std::size_t drifted_run = 5;  // run_500mA.csv
+  const ValidationSummary plain = validate_campaign(fit.summary.joint, load_campaign(kCsv), {});
+  const ValidationSummary s = validate_campaign(fit.summary.joint, drifted_csv(drifted_run), {});
+  REQUIRE(s.runs.size() == plain.runs.size());
+  for (std::size_t i = 0; i < s.runs.size(); ++i) {
+    const RunValidation &r = s.runs[i], &p = plain.runs[i];
+    INFO(r.file << ": gain " << r.level.gain << " ± " << r.level.gain_se << ", offset " << r.level.offset_n
+                << " N, shape " << r.level.nrmse_shape << ", plain nrmse " << p.scores.nrmse);
+    const bool drifted = i == drifted_run;
+    // Same truth, other rig: the joint model is within 0.05 % of peak of the
+    // truth and the 3.3 N noise on ≈ 300 N RMS over ≈ 2000 correlated
+    // samples moves the gain by ≈ 1e-4; 0.5 % is far beyond either.
+    CHECK(p.level.gain == Approx(1.0).margin(0.005));
+    CHECK(std::abs(p.level.offset_n) < 1.0);
+    CHECK(!level_drifted(p.level));
+    CHECK(p.level.gain_se > 0);
+    CHECK(p.level.gain_se < 0.005);
+    // An offset and a gain remove at least what the offset alone does; the
+    // shape score's peak is the record's moved by the offset.
+    const ConditionedRun& run = plain.conditioned[i];
+    const double peak = run.force_raw_n.segment(p.window.first, p.window.count).cwiseAbs().maxCoeff();
+    CHECK(p.level.nrmse_shape <=
+          p.scores.nrmse_offset_free * peak / (peak - std::abs(p.level.offset_n)) * (1 + 1e-12));
+    if (!drifted) {
+      CHECK(r.level.gain == p.level.gain);
+      continue;
+    }
+    CHECK(r.level.gain == Approx(kDriftGain).epsilon(0.01));
+    CHECK(r.level.offset_n == Approx(kDriftOffsetN).margin(2.0));
+    CHECK(level_drifted(r.level));
+    CHECK(r.scores.nrmse > 5 * p.scores.nrmse);
+    // Scaling and shifting the measurement leaves the shape score as it was
+    // (fit/level.h), to rounding; …
+    CHECK(r.level.nrmse_shape == Approx(p.level.nrmse_shape).epsilon(1e-9));
+    // … and on the undrifted record removing a gain and offset the model does
+    // not need removes only what fitting two numbers to noise does: the
+    // model's error (< 0.05 % of peak) against the noise (≈ 0.7 %) changes
+    // the RMS by < 0.3 %, the peak moves by |offset| < 1 N of ≈ 450 N: 1 %.
+    CHECK(r.level.nrmse_shape == Approx(p.scores.nrmse).epsilon(0.01));
+  }
+  CHECK(count_containing(s.warnings, "than the fitted damper") == 1);
+  CHECK(count_containing(s.warnings, "run_500mA.csv (0.5 A): the record is 12.0 % stronger") == 1);
+  CHECK(count_containing(plain.warnings, "than the fitted damper") == 0);
+  CHECK(s.worst_nrmse_shape() == Approx(plain.worst_nrmse_shape()).epsilon(1e-9));
+
+  const nlohmann::json j = to_json(s);
+  const nlohmann::json& level = j["runs"][drifted_run]["level"];
+  CHECK(level["gain"].get<double>() == Approx(s.runs[drifted_run].level.gain));
+  CHECK(level["offset_n"].get<double>() == Approx(s.runs[drifted_run].level.offset_n));
+  CHECK(level["gain_se"].get<double>() > 0);
+  CHECK(level["nrmse_shape"].get<double>() == Approx(s.runs[drifted_run].level.nrmse_shape));
+  CHECK(level["drifted"] == true);
+  CHECK(j["runs"][0]["level"]["drifted"] == false);
+  CHECK(j["runs"][0]["calibration"].is_null());
+  CHECK(j["calibrate_level_s"].is_null());
+}
+
+TEST_CASE("a level calibration: the drifted record, calibrated on its first second, scores as the undrifted one") {
+  const FitRecord& fit = bench_fit();
+  const std::size_t drifted_run = 5;
+  const double seconds = 1.0;
+  const ValidationSummary plain = validate_campaign(fit.summary.joint, load_campaign(kCsv), {});
+  const ValidationSummary s = validate_campaign(fit.summary.joint, drifted_csv(drifted_run), {}, seconds);
+  const ValidationSummary undrifted = validate_campaign(fit.summary.joint, load_campaign(kCsv), {}, seconds);
+  REQUIRE(s.runs.size() == plain.runs.size());
+  CHECK(s.calibrate_level_s == seconds);
+  for (std::size_t i = 0; i < s.runs.size(); ++i) {
+    const RunValidation &r = s.runs[i], &p = plain.runs[i];
+    REQUIRE(r.calibration);
+    const LevelCalibration& c = *r.calibration;
+    INFO(r.file << ": calibration gain " << c.fit.gain << ", offset " << c.fit.offset_n << " N; calibrated rmse "
+                << r.scores.rmse_n << " N, uncalibrated " << c.uncalibrated.rmse_n << " N");
+    const auto k = static_cast<Eigen::Index>(std::lround(seconds * r.sample_rate_hz));
+    CHECK(c.window.first == p.window.first);
+    CHECK(c.window.count == k);
+    CHECK(r.window.first == p.window.first + k);
+    CHECK(r.window.count == p.window.count - k);
+    CHECK(r.scores.samples == r.window.count);
+    // The undrifted prediction over the scored rest, as `plain` predicted it.
+    const ConditionedRun& run = plain.conditioned[i];
+    const PredictionScores rest = score_prediction(run.force_raw_n.segment(r.window.first, r.window.count),
+                                                   p.predicted_n.segment(r.window.first, r.window.count));
+    // The calibration of 4 cycles fits gain and offset to ≈ 3e-4 and 0.1 N
+    // (3.3 N noise on ≈ 300 N RMS, ≈ 1000 samples): against 3.3 N of noise
+    // that adds < 1 % to the RMSE. In the model's scale (÷ gain) the
+    // calibrated error is then the undrifted prediction's within 2 %.
+    const bool drifted = i == drifted_run;
+    CHECK(c.fit.gain == Approx(drifted ? kDriftGain : 1.0).epsilon(0.01));
+    CHECK(c.fit.offset_n == Approx(drifted ? kDriftOffsetN : 0.0).margin(2.0));
+    CHECK(r.scores.rmse_n / c.fit.gain == Approx(rest.rmse_n).epsilon(0.02));
+    if (drifted) {
+      CHECK(c.uncalibrated.nrmse > 5 * r.scores.nrmse);
+      // Scaled and shifted, the record calibrates to the scaled gain and
+      // offset and leaves the scaled error: in the model's scale the same.
+      const RunValidation& u = undrifted.runs[i];
+      CHECK(r.scores.rmse_n / c.fit.gain == Approx(u.scores.rmse_n / u.calibration->fit.gain).epsilon(1e-9));
+    } else {
+      CHECK(c.uncalibrated.rmse_n == Approx(rest.rmse_n).epsilon(1e-12));
+    }
+    // Applied, the calibration leaves the rest at the model's level.
+    CHECK(r.level.gain == Approx(1.0).margin(0.005));
+    // The prediction kept is the one scored.
+    CHECK(r.predicted_n[0] == Approx(c.fit.gain * p.predicted_n[0] + c.fit.offset_n));
+  }
+  CHECK(count_containing(s.warnings, "calibrated on the window's first seconds") == 1);
+
+  const nlohmann::json j = to_json(s);
+  CHECK(j["calibrate_level_s"] == seconds);
+  const nlohmann::json& cal = j["runs"][drifted_run]["calibration"];
+  CHECK(cal["seconds"] == seconds);
+  CHECK(cal["window"]["first_sample"] == s.runs[drifted_run].calibration->window.first);
+  CHECK(cal["window"]["count"] == 1000);
+  CHECK(cal["window"]["t1_s"].get<double>() ==
+        Approx(cal["window"]["t0_s"].get<double>() + seconds).epsilon(1e-12));
+  CHECK(cal["gain"].get<double>() == Approx(s.runs[drifted_run].calibration->fit.gain));
+  CHECK(cal["offset_n"].get<double>() == Approx(s.runs[drifted_run].calibration->fit.offset_n));
+  CHECK(cal["uncalibrated"]["nrmse"].get<double>() > 5 * j["runs"][drifted_run]["nrmse"].get<double>());
+  CHECK(j["runs"][drifted_run]["window"]["first_sample"] ==
+        s.runs[drifted_run].calibration->window.first + 1000);
+}
+
+TEST_CASE("a level calibration refuses a calibration that leaves less than a stroke cycle to score, naming the run") {
+  const FitRecord& fit = bench_fit();
+  const ValidationSummary plain = validate_campaign(fit.summary.joint, load_campaign(kCsv), {});
+  const RunValidation& first = plain.runs[0];
+  // Leave half a cycle (4 Hz at 1 kHz: 250 samples) of the first run's window.
+  const double seconds = (static_cast<double>(first.window.count) - 125) / first.sample_rate_hz;
+  try {
+    validate_campaign(fit.summary.joint, load_campaign(kCsv), {}, seconds);
+    FAIL("no error");
+  } catch (const mrid::Error& e) {
+    CHECK_THAT(e.what(), Catch::Contains("run_0mA.csv") && Catch::Contains("--calibrate-level") &&
+                             Catch::Contains("less than one stroke cycle (0.25 s)"));
+  }
+  // One cycle left exactly is enough.
+  const double enough = (static_cast<double>(first.window.count) - 250) / first.sample_rate_hz;
+  Campaign one = load_campaign(kCsv);
+  one.runs.resize(1);
+  CHECK(validate_campaign(fit.summary.joint, one, {}, enough).runs[0].window.count == 250);
+  CHECK_THROWS_WITH(validate_campaign(fit.summary.joint, one, {}, 0.001),
+                    Catch::Contains("run_0mA.csv") && Catch::Contains("at least 3"));
+  CHECK_THROWS_WITH(validate_campaign(fit.summary.joint, one, {}, -1.0), Catch::Contains("--calibrate-level"));
 }

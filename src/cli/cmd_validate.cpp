@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "cli/commands.h"
@@ -32,6 +33,7 @@ struct ValidateArgs {
   ValidationPageOptions page;
   bool quiet = false;
   bool traces = false;
+  std::optional<double> calibrate_level_s;
 };
 
 void run_validate(ValidateArgs& a) {
@@ -43,6 +45,7 @@ void run_validate(ValidateArgs& a) {
   vo.campaign = a.campaign;
   vo.settings = a.settings;
   vo.selection = a.selection;
+  vo.calibrate_level_s = a.calibrate_level_s;
   vo.tool_version = MRID_VERSION;
   const ValidationSummary summary = validate(vo);
   for (const std::string& w : summary.warnings) std::cerr << "mrid: warning: " << w << "\n";
@@ -86,6 +89,11 @@ void add_validate_command(CLI::App& app) {
                   "First sample of the scoring window (0-based)");
   cmd->add_option("--last-sample", a->settings.span.last_sample,
                   "Last sample of the scoring window (inclusive)");
+  cmd->add_option("--calibrate-level", a->calibrate_level_s,
+                  "Fit each run's gain and offset on the first SECONDS of its window and score the "
+                  "prediction, with them, on the rest (re-checking a damper in a new session)")
+      ->type_name("SECONDS")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--gnuplot", a->page.gnuplot, "gnuplot executable (name on PATH or path)")
       ->capture_default_str();
   cmd->add_option("--gnuplot-timeout", a->page.gnuplot_timeout_s,

@@ -271,13 +271,13 @@ Eigen::MatrixXd bartlett_meat(const Eigen::MatrixXd& g, int lags) {
 }  // namespace
 
 Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, Eigen::MatrixXd J,
-                               const Eigen::VectorXd& r) {
+                               const Eigen::VectorXd& r, int min_lags) {
   const Eigen::Index n = J.rows();
   Eigen::MatrixXd& g = J;  // n × p scores g_k = r_k J_k
   g.array().colwise() *= r.array();
   // Newey–West automatic bandwidth 4 (n/100)^(2/9), widened to cover a
   // 2nd-order low-pass's correlation length.
-  const int lags = static_cast<int>(std::ceil(4.0 * std::pow(n / 100.0, 2.0 / 9.0))) + 8;
+  const int lags = std::max(min_lags, static_cast<int>(std::ceil(4.0 * std::pow(n / 100.0, 2.0 / 9.0))) + 8);
   const Eigen::MatrixXd meat = bartlett_meat(g, lags);
   const double dof = static_cast<double>(n) / std::max<double>(1.0, n - J.cols());
   return dof * bread * meat * bread;

@@ -134,7 +134,9 @@ Eigen::MatrixXd normal_pseudo_inverse(const Eigen::MatrixXd& J);
 // filtered noise), and the issue asks for errors that are honest.
 // Takes J by value and turns it into the scores in place (one n × p buffer);
 // the lag sum costs one n × p product (moving window sums), not one per lag.
+// `min_lags`: a correlation length the caller knows of (a stroke cycle, over
+// which a model's error repeats) that the automatic bandwidth must cover.
 Eigen::MatrixXd hac_covariance(const Eigen::MatrixXd& bread, Eigen::MatrixXd J,
-                               const Eigen::VectorXd& r);
+                               const Eigen::VectorXd& r, int min_lags = 0);
 
 }  // namespace mrid::fit_internal

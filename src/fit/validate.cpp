@@ -60,7 +60,18 @@ Eigen::VectorXd predict_force(const FamilyModel& model, const ConditionedRun& ru
   return f;
 }
 
+int cycle_samples(const ConditionedRun& run) {
+  if (!run.has_stroke || !(run.stroke_frequency_hz > 0) || !(run.sample_rate_hz > 0)) return 0;
+  return static_cast<int>(std::lround(run.sample_rate_hz / run.stroke_frequency_hz));
+}
+
 namespace {
+
+void measure_motion(RunValidation& v, const ConditionedRun& run) {
+  const Eigen::Index first = v.window.first, count = v.window.count;
+  v.reach_mm = run.x_mm.segment(first, count).cwiseAbs().maxCoeff();
+  v.peak_speed_mm_s = run.v_mm_s.segment(first, count).cwiseAbs().maxCoeff();
+}
 
 RunValidation score_run(const ConditionedRun& run, Eigen::VectorXd predicted, int substeps) {
   RunValidation v;
@@ -78,12 +89,63 @@ RunValidation score_run(const ConditionedRun& run, Eigen::VectorXd predicted, in
   const Eigen::Index first = run.span.first, count = run.span.count;
   v.scores = score_prediction(run.force_raw_n.segment(first, count),
                               v.predicted_n.segment(first, count));
-  v.reach_mm = run.x_mm.segment(first, count).cwiseAbs().maxCoeff();
-  v.peak_speed_mm_s = run.v_mm_s.segment(first, count).cwiseAbs().maxCoeff();
+  v.level = fit_level(run.force_raw_n.segment(first, count), v.predicted_n.segment(first, count),
+                      cycle_samples(run));
+  measure_motion(v, run);
   return v;
 }
 
 }  // namespace
+
+std::optional<std::string> calibrate_level(RunValidation& v, const ConditionedRun& run, double seconds,
+                                           const std::string& name) {
+  if (v.calibration) throw Error(name + ": the level is calibrated already");
+  if (!(seconds > 0) || !std::isfinite(seconds))
+    throw Error("--calibrate-level " + general_text(seconds, 6) + ": needs a positive, finite number of seconds");
+  const double fs = run.sample_rate_hz;
+  const Eigen::Index first = v.window.first, count = v.window.count;
+  const double wanted = std::round(seconds * fs);
+  const Eigen::Index k = wanted < static_cast<double>(count) ? static_cast<Eigen::Index>(wanted) : count;
+  const auto window_text = [&] {
+    return general_text(static_cast<double>(count) / fs, 4) + " s window (" + std::to_string(count) + " samples at " +
+           general_text(fs, 6) + " Hz)";
+  };
+  if (k < 3)
+    throw Error(name + ": --calibrate-level " + general_text(seconds, 6) + " s holds " + std::to_string(k) +
+                " samples at " + general_text(fs, 6) + " Hz; a gain and an offset need at least 3");
+  const Eigen::Index rest = count - k;
+  const int cycle = cycle_samples(run);
+  // A score over less than one cycle weighs the loop's parts unequally; a
+  // record without a stroke has no cycle, and its score must at least cover
+  // as much as the calibration did.
+  const Eigen::Index needed = cycle > 0 ? cycle : k;
+  if (rest < std::max<Eigen::Index>(needed, 1))
+    throw Error(name + ": --calibrate-level " + general_text(seconds, 6) + " s leaves " +
+                general_text(static_cast<double>(rest) / fs, 4) + " s of its " + window_text() +
+                " to score, less than " +
+                (cycle > 0 ? "one stroke cycle (" + general_text(cycle / fs, 4) + " s)"
+                           : "the calibration itself (the record has no stroke)"));
+  const Eigen::VectorXd& measured = run.force_raw_n;
+  LevelCalibration c;
+  c.seconds = seconds;
+  c.window = {first, k, 0};
+  c.fit = fit_level(measured.segment(first, k), v.predicted_n.segment(first, k), cycle);
+  if (!c.fit.defined())
+    throw Error(name + ": the prediction is constant over the first " + general_text(seconds, 6) +
+                " s of the window; --calibrate-level has no gain to fit there");
+  const Span scored{first + k, rest, 0};
+  c.uncalibrated = score_prediction(measured.segment(scored.first, rest), v.predicted_n.segment(scored.first, rest));
+  v.predicted_n = (c.fit.gain * v.predicted_n.array() + c.fit.offset_n).matrix();
+  v.window = scored;
+  v.scores = score_prediction(measured.segment(scored.first, rest), v.predicted_n.segment(scored.first, rest));
+  v.level = fit_level(measured.segment(scored.first, rest), v.predicted_n.segment(scored.first, rest), cycle);
+  measure_motion(v, run);
+  v.calibration = c;
+  if (cycle > 0 && k < cycle)
+    return name + ": --calibrate-level " + general_text(seconds, 6) + " s is less than one stroke cycle (" +
+           general_text(cycle / fs, 4) + " s): the gain and offset weigh the loop's parts unequally";
+  return std::nullopt;
+}
 
 RunValidation validate_run(const CurrentModel& model, const ConditionedRun& run) {
   return score_run(run, predict_force(model, run), prediction_substeps(model, run));
@@ -113,31 +175,80 @@ double ValidationSummary::worst_nrmse_offset_free() const {
   return worst(runs, &PredictionScores::nrmse_offset_free);
 }
 
+double ValidationSummary::worst_nrmse_shape() const {
+  double w = 0.0;
+  for (const RunValidation& r : runs) {
+    if (std::isnan(r.level.nrmse_shape)) return r.level.nrmse_shape;
+    w = std::max(w, r.level.nrmse_shape);
+  }
+  return w;
+}
+
 std::string ValidationSummary::BriefReport() const {
   std::ostringstream o;
   char line[512];
   const int width = brief_name_width(runs, 20);
-  std::snprintf(line, sizeof line, "%-*s %7s %9s %8s %8s %9s %8s\n", width, "file", "I [A]", "rmse N",
-                "nrmse%", "offfree%", "R2", "rms/sd%");
+  // Calibrated, the level columns are the calibration's (the session's
+  // level) and "uncal%" is the prediction without it over the same samples.
+  const bool calibrated = calibrate_level_s.has_value();
+  std::snprintf(line, sizeof line, "%-*s %7s %9s %8s %8s %8s%s %8s %7s %9s %7s %9s %8s\n", width, "file", "I [A]",
+                "rmse N", "nrmse%", "offfree%", "shape%", calibrated ? "  uncal%" : "", "gain", "se", "offset N",
+                "se N", "R2", "rms/sd%");
   o << line;
   for (const RunValidation& r : runs) {
     const std::string name = brief_run_name(r.file, r.segment);
-    std::snprintf(line, sizeof line, "%-*s %7.3f %9.3f %8.3f %8.3f %9.5f %8.3f\n", width, name.c_str(),
-                  r.current_a, r.scores.rmse_n, 100 * r.scores.nrmse,
-                  100 * r.scores.nrmse_offset_free, r.scores.r2, 100 * r.scores.nrmse_sd);
+    const LevelFit& f = r.calibration ? r.calibration->fit : r.level;
+    char uncal[16] = "";
+    if (calibrated) std::snprintf(uncal, sizeof uncal, " %7.3f", r.calibration ? 100 * r.calibration->uncalibrated.nrmse : NAN);
+    std::snprintf(line, sizeof line, "%-*s %7.3f %9.3f %8.3f %8.3f %8.3f%s %8.4f %7.4f %9.2f %7.2f %9.5f %8.3f\n", width,
+                  name.c_str(), r.current_a, r.scores.rmse_n, 100 * r.scores.nrmse, 100 * r.scores.nrmse_offset_free,
+                  100 * r.level.nrmse_shape, uncal, f.gain, f.gain_se, f.offset_n, f.offset_se_n, r.scores.r2,
+                  100 * r.scores.nrmse_sd);
     o << line;
   }
-  std::snprintf(line, sizeof line, "worst nrmse %.3f %%, offset-free %.3f %% (%zu runs, %.1f ms)\n",
-                100 * worst_nrmse(), 100 * worst_nrmse_offset_free(), runs.size(), 1e3 * seconds);
+  std::snprintf(line, sizeof line, "worst nrmse %.3f %%, offset-free %.3f %%, shape %.3f %% (%zu runs, %.1f ms)\n",
+                100 * worst_nrmse(), 100 * worst_nrmse_offset_free(), 100 * worst_nrmse_shape(), runs.size(),
+                1e3 * seconds);
   o << line;
+  if (calibrated) {
+    std::snprintf(line, sizeof line,
+                  "level calibrated: gain and offset fitted on the first %s s of each window, scores on the rest\n",
+                  general_text(*calibrate_level_s, 6).c_str());
+    o << line;
+  }
   return o.str();
 }
 
 namespace {
 
+std::string run_label(const RunValidation& v) {
+  return v.file + (v.segment ? " (segment " + std::to_string(*v.segment) + ")" : "");
+}
+
+// A record stronger or weaker than the fitted damper as a whole: with a
+// calibration, as its first seconds say; otherwise over the scoring window.
+std::optional<std::string> level_warning(const RunValidation& v) {
+  const LevelFit& f = v.calibration ? v.calibration->fit : v.level;
+  if (!level_drifted(f)) return std::nullopt;
+  char text[400];
+  const double plain = v.calibration ? v.calibration->uncalibrated.nrmse : v.scores.nrmse;
+  const double shape = v.calibration ? v.scores.nrmse : f.nrmse_shape;
+  std::snprintf(text, sizeof text,
+                "the record is %.1f %% %s than the fitted damper (gain %.4f ± %.4f, offset %+.1f ± %.1f N%s; "
+                "nrmse %.2f %% %s, %.2f %% plain)",
+                100 * std::abs(f.gain - 1), f.gain > 1 ? "stronger" : "weaker", f.gain, f.gain_se, f.offset_n,
+                f.offset_se_n, v.calibration ? ", calibrated on the window's first seconds" : "",
+                100 * shape, v.calibration ? "calibrated" : "after them (shape)", 100 * plain);
+  return run_label(v) + " (" + general_text(v.current_a, 4) + " A): " + text +
+         ": a level drift between sessions rather than the model's shape; likely causes: the fluid's "
+         "temperature, particles settled in the fluid, the current driver's calibration (the coil current "
+         "is not the stated one), the load cell's gain (its zero moves the offset)";
+}
+
 template <class Predict>
 ValidationSummary validate_with(const Predict& predict, const Campaign& campaign,
-                                const CampaignSettings& cli, ValidationSummary s) {
+                                const CampaignSettings& cli, std::optional<double> calibrate_level_s,
+                                ValidationSummary s) {
   if (campaign.runs.empty()) throw Error(campaign.source.string() + ": the campaign has no runs");
   const auto start = std::chrono::steady_clock::now();
   s.campaign_name = campaign.name;
@@ -148,8 +259,13 @@ ValidationSummary validate_with(const Predict& predict, const Campaign& campaign
   for (const ConditionedRun& run : s.conditioned) {
     s.warnings.insert(s.warnings.end(), run.warnings.begin(), run.warnings.end());
     s.runs.push_back(predict(run));
-    s.runs.back().file = campaign_relative_name(run.file, campaign.source);
+    RunValidation& v = s.runs.back();
+    v.file = campaign_relative_name(run.file, campaign.source);
+    if (calibrate_level_s)
+      if (auto w = calibrate_level(v, run, *calibrate_level_s, run_label(v))) s.warnings.push_back(std::move(*w));
+    if (auto w = level_warning(v)) s.warnings.push_back(std::move(*w));
   }
+  s.calibrate_level_s = calibrate_level_s;
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return s;
 }
@@ -157,15 +273,15 @@ ValidationSummary validate_with(const Predict& predict, const Campaign& campaign
 }  // namespace
 
 ValidationSummary validate_campaign(const JointFit& joint, const Campaign& campaign,
-                                    const CampaignSettings& cli) {
+                                    const CampaignSettings& cli, std::optional<double> calibrate_level_s) {
   ValidationSummary s;
   s.joint = joint;
   return validate_with([&](const ConditionedRun& run) { return validate_run(joint.model, run); }, campaign,
-                       cli, std::move(s));
+                       cli, calibrate_level_s, std::move(s));
 }
 
 ValidationSummary validate_campaign(const FamilyJointFit& joint, const Campaign& campaign,
-                                    const CampaignSettings& cli) {
+                                    const CampaignSettings& cli, std::optional<double> calibrate_level_s) {
   ValidationSummary s;
   s.family_joint = joint;
   std::optional<std::string> no_lag;
@@ -176,7 +292,7 @@ ValidationSummary validate_campaign(const FamilyJointFit& joint, const Campaign&
                    "the current channel is applied without one";
         return validate_run(joint.model, run, joint.eta_per_s);
       },
-      campaign, cli, std::move(s));
+      campaign, cli, calibrate_level_s, std::move(s));
   if (no_lag) out.warnings.push_back(*no_lag);
   return out;
 }
@@ -272,8 +388,9 @@ ValidationSummary validate(const ValidateOptions& options) {
     throw Error(options.campaign.string() + ": the campaign to validate on does not exist");
   Campaign campaign = load_campaign(options.campaign, options.settings.manifest);
   select_runs(campaign, options.selection);
-  ValidationSummary s = record.family ? validate_campaign(record.family->joint, campaign, options.settings)
-                                      : validate_campaign(record.summary.joint, campaign, options.settings);
+  ValidationSummary s =
+      record.family ? validate_campaign(record.family->joint, campaign, options.settings, options.calibrate_level_s)
+                    : validate_campaign(record.summary.joint, campaign, options.settings, options.calibrate_level_s);
   warn_beyond_fitted_currents(record, s);
   warn_beyond_fitted_motion(record, s);
   if (auto w = newer_writer_warning(record, options.fit_json.string(), options.tool_version))

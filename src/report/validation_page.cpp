@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/number_text.h"
 #include "report/figure_script.h"
 #include "report/html.h"
 #include "report/report_data.h"
@@ -18,6 +19,8 @@ namespace {
 
 // The scoring window's shading (an object behind the traces, and its key entry).
 constexpr const char* kWindowFill = "fc rgb '#fbe7b5' fs solid 0.6 noborder";
+// The level calibration's window (--calibrate-level), before the scored rest.
+constexpr const char* kCalibrationFill = "fc rgb '#cfe3f5' fs solid 0.6 noborder";
 
 // A trace over the whole record, its envelope kept (noise-like and long).
 void write_trace(const fs::path& file, const Eigen::VectorXd& y, double sample_rate_hz,
@@ -41,10 +44,19 @@ void time_figure(Script& sc, const ConditionedRun& run, const RunValidation& v, 
   sc.figure(run_figure(i, "time"), 1000, 280);
   sc() << kLoopKey << "set xlabel 't [s]'\nset ylabel 'F [N]'\nset autoscale xfix\n"
        << "set object 1 rect from " << gp_num(t0) << ", graph 0 to " << gp_num(t1)
-       << ", graph 1 " << kWindowFill << " behind\n"
-       << "plot " << sc.data(measured) << " using 1:2 with lines ls 1 title 'measured (unfiltered)', "
-       << sc.data(predicted) << " using 1:2 with lines ls 2 title 'predicted', "
-       << "NaN with boxes " << kWindowFill << " title 'scoring window'\n";
+       << ", graph 1 " << kWindowFill << " behind\n";
+  if (v.calibration) {
+    const Span& c = v.calibration->window;
+    sc() << "set object 2 rect from " << gp_num(static_cast<double>(c.first) / run.sample_rate_hz) << ", graph 0 to "
+         << gp_num(static_cast<double>(c.first + c.count) / run.sample_rate_hz) << ", graph 1 " << kCalibrationFill
+         << " behind\n";
+  }
+  sc() << "plot " << sc.data(measured) << " using 1:2 with lines ls 1 title 'measured (unfiltered)', "
+       << sc.data(predicted) << " using 1:2 with lines ls 2 title '"
+       << (v.calibration ? "predicted, level calibrated" : "predicted") << "', "
+       << "NaN with boxes " << kWindowFill << " title 'scoring window'"
+       << (v.calibration ? std::string(", NaN with boxes ") + kCalibrationFill + " title 'level calibration'" : "")
+       << "\n";
 }
 
 void loop_figures(Script& sc, const ConditionedRun& run, const RunValidation& v, std::size_t i) {
@@ -114,17 +126,31 @@ void warnings(std::ostream& o, const ValidationSummary& s) {
   o << "</ul></div>\n";
 }
 
+std::string with_error(double value, double se, const char* format) {
+  return fmt(format, value) + " ± " + fmt(format, se);
+}
+
 void score_table(std::ostream& o, const ValidationSummary& s) {
+  const bool calibrated = s.calibrate_level_s.has_value();
   o << "<h2 id=\"scores\">Scores</h2>\n<div class=\"scroll\"><table>\n<tr><th class=\"l\">file</th>"
     << "<th>I [A]</th><th>RMSE [N]</th><th>NRMSE [%]</th><th>offset-free NRMSE [%]</th>"
+    << "<th>shape NRMSE [%]</th>" << (calibrated ? "<th>uncalibrated NRMSE [%]</th>" : "")
+    << "<th>gain</th><th>offset [N]</th>"
     << "<th>R²</th><th>RMSE / SD [%]</th><th>samples</th><th>window [s]</th><th class=\"l\">window</th></tr>\n";
   for (const RunValidation& r : s.runs) {
+    const LevelFit& f = r.calibration ? r.calibration->fit : r.level;
+    const std::string drift = level_drifted(f) ? " class=\"bad\"" : "";
     const double t0 = static_cast<double>(r.window.first) / r.sample_rate_hz;
     const double t1 = static_cast<double>(r.window.first + r.window.count) / r.sample_rate_hz;
     o << "<tr><td class=\"l\">" << html_escape(run_name(r)) << "</td><td>"
       << fmt("%.3g", r.current_a) << "</td><td>" << fmt("%.3f", r.scores.rmse_n) << "</td><td>"
       << fmt("%.3f", 100 * r.scores.nrmse) << "</td><td>"
-      << fmt("%.3f", 100 * r.scores.nrmse_offset_free) << "</td><td>" << fmt("%.5f", r.scores.r2)
+      << fmt("%.3f", 100 * r.scores.nrmse_offset_free) << "</td><td>" << fmt("%.3f", 100 * r.level.nrmse_shape)
+      << "</td>"
+      << (calibrated ? "<td>" + (r.calibration ? fmt("%.3f", 100 * r.calibration->uncalibrated.nrmse) : "") + "</td>"
+                     : "")
+      << "<td" << drift << ">" << with_error(f.gain, f.gain_se, "%.4f") << "</td><td>"
+      << with_error(f.offset_n, f.offset_se_n, "%.2f") << "</td><td>" << fmt("%.5f", r.scores.r2)
       << "</td><td>" << fmt("%.3f", 100 * r.scores.nrmse_sd) << "</td><td>" << r.scores.samples << "</td><td>" << fmt("%.3f", t0) << " – "
       << fmt("%.3f", t1) << "</td><td class=\"l\">" << to_string(r.window_source)
       << "</td></tr>\n";
@@ -133,9 +159,22 @@ void score_table(std::ostream& o, const ValidationSummary& s) {
        "window. NRMSE = RMSE / peak |measured force| in the window; the offset-free NRMSE "
        "removes the mean error first (a load cell's zero moves between sessions); RMSE / SD "
        "divides by the measured force's standard deviation, the score of white-noise tests, "
-       "whose peak is one rare excursion. Worst NRMSE "
+       "whose peak is one rare excursion. Gain and offset: the least-squares fit measured ≈ gain · "
+       "predicted + offset over the window, ± their standard errors (Newey–West, for the model's error "
+       "repeats every cycle); the shape NRMSE is the error left after them, RMS / peak |measured − offset|: "
+       "a record stronger or weaker than the fitted damper as a whole (another session: temperature, "
+       "settled fluid, the current driver's or the load cell's calibration) scores as well there as "
+       "one without drift. A gain whose ≈ 95 % interval (± 2 SE) lies outside 1 ± 5 % is marked and "
+       "warned of. Worst NRMSE "
     << fmt("%.3f", 100 * s.worst_nrmse()) << " %, offset-free "
-    << fmt("%.3f", 100 * s.worst_nrmse_offset_free()) << " %.</p>\n";
+    << fmt("%.3f", 100 * s.worst_nrmse_offset_free()) << " %, shape "
+    << fmt("%.3f", 100 * s.worst_nrmse_shape()) << " %.</p>\n";
+  if (calibrated)
+    o << "<p class=\"se\">Level calibrated: gain and offset fitted on the first "
+      << html_escape(general_text(*s.calibrate_level_s, 6))
+      << " s of each run's window and applied to the prediction; the scores, the shape NRMSE and the "
+         "window are over the rest, the uncalibrated NRMSE is the prediction without them over the same "
+         "samples.</p>\n";
 }
 
 std::string figure(const std::map<std::string, std::string>& svg, const std::string& name,
@@ -153,8 +192,10 @@ void run_sections(std::ostream& o, const ValidationSummary& s,
     << max_points << " points).</p>\n";
   for (std::size_t i = 0; i < s.runs.size(); ++i) {
     const RunValidation& r = s.runs[i];
+    const LevelFit& f = r.calibration ? r.calibration->fit : r.level;
     o << "<h3>" << html_escape(run_name(r)) << " — " << fmt("%.3g", r.current_a) << " A, NRMSE "
-      << fmt("%.3f", 100 * r.scores.nrmse) << " %, R² " << fmt("%.5f", r.scores.r2) << "</h3>\n"
+      << fmt("%.3f", 100 * r.scores.nrmse) << " %, R² " << fmt("%.5f", r.scores.r2) << ", gain "
+      << fmt("%.3f", f.gain) << "</h3>\n"
       << figure(svg, run_figure(i, "time"), "measured and predicted force, scoring window shaded")
       << "<div class=\"grid2\">\n"
       << figure(svg, run_figure(i, "fx"), "force–displacement over the window")

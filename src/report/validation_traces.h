@@ -18,8 +18,10 @@ std::string trace_file_name(const ValidationSummary& summary, std::size_t index)
 // validation left there as a whole (a folder holding anything but traces is
 // refused):
 // t_s, x_mm (filtered, centred: what the model was driven with), v_mm_s,
-// current_a, force_measured_n (calibrated, unfiltered), force_predicted_n,
-// scored (1 inside the scoring window). Returns the paths written.
+// current_a, force_measured_n (calibrated, unfiltered), force_predicted_n
+// (with --calibrate-level: with the run's gain and offset applied), scored (1
+// inside the scoring window; the level calibration's samples are not). Returns
+// the paths written.
 std::vector<std::filesystem::path> write_validation_traces(const ValidationSummary& summary,
                                                            const std::filesystem::path& folder);
 
