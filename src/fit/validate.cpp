@@ -240,9 +240,10 @@ std::optional<std::string> level_warning(const RunValidation& v) {
                 f.offset_se_n, v.calibration ? ", calibrated on the window's first seconds" : "",
                 100 * shape, v.calibration ? "calibrated" : "after them (shape)", 100 * plain);
   return run_label(v) + " (" + general_text(v.current_a, 4) + " A): " + text +
-         ": a level drift between sessions rather than the model's shape; likely causes: the fluid's "
-         "temperature, particles settled in the fluid, the current driver's calibration (the coil current "
-         "is not the stated one), the load cell's gain (its zero moves the offset)";
+         ": a difference in level, apart from the model's error in shape; between sessions the likely causes are "
+         "the fluid's temperature, particles settled in the fluid, the current driver's calibration (the coil "
+         "current is not the stated one) and the load cell's gain (its zero moves the offset); a prediction "
+         "beyond the fitted motion or currents can miss the level too";
 }
 
 template <class Predict>
