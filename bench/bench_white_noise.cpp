@@ -1,4 +1,4 @@
-// White-noise tests with a current channel (issue 13's targets): for each
+// White-noise tests with a current channel, against their targets: for each
 // family named, a synthetic record (3 kHz, 0–50 Hz displacement, command
 // switching among 5 levels, coil lag η = 190 1/s, the bench's noise) fitted on
 // its first 12.3 s (37 000 samples) and predicting the next 10 s. Prints the
