@@ -135,8 +135,9 @@ TEST_CASE("the batch config file sets [filter], [span], [fit] and names bad keys
   TempDir t;
   write_file(t / "ok.toml",
              "thesis = false\n[filter]\ncutoff_hz = 30\nzero_phase = false\n[span]\ncycles = 3\n"
-             "skip_cycles = 1.5\n[fit]\nmultistart = 2\nfree_n = true\n[fit.start]\nc0 = 2.5\n");
+             "skip_cycles = 1.5\n[fit]\nmultistart = 2\nfree_n = true\nrobust = true\n[fit.start]\nc0 = 2.5\n");
   const CampaignSettings s = parse_batch_config(t / "ok.toml");
+  CHECK(s.fit.robust == true);
   CHECK(s.filter.cutoff_hz == 30.0);
   CHECK(s.filter.zero_phase == false);
   CHECK(s.span.cycles == 3);

@@ -169,18 +169,21 @@ struct ConfigReader {
   }
 };
 
-}  // namespace
-
-CampaignSettings parse_batch_config(const fs::path& file) {
-  toml::table root;
+toml::table parse_config_file(const fs::path& file) {
   try {
-    root = toml::parse_file(file.string());
+    return toml::parse_file(file.string());
   } catch (const toml::parse_error& e) {
     std::ostringstream m;
     m << file.string() << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
       << e.description();
     throw Error(m.str());
   }
+}
+
+}  // namespace
+
+CampaignSettings parse_batch_config(const fs::path& file) {
+  const toml::table root = parse_config_file(file);
   const ConfigReader r{file};
   CampaignSettings s;
   r.only_keys(root, "", {"thesis", "filter", "span", "fit", "model", "tables"});  // [tables]: parse_batch_tables
@@ -216,8 +219,9 @@ CampaignSettings parse_batch_config(const fs::path& file) {
       r.fail(t->get("skip_cycles"), "span.skip_cycles", "must be >= 0");
   }
   if (const toml::table* t = r.section(root, "fit", "fit")) {
-    r.only_keys(*t, "fit", {"free_n", "multistart", "max_iterations", "start", "lower", "upper"});
+    r.only_keys(*t, "fit", {"free_n", "robust", "multistart", "max_iterations", "start", "lower", "upper"});
     s.fit.free_n = r.boolean(*t, "free_n", "fit.free_n");
+    s.fit.robust = r.boolean(*t, "robust", "fit.robust");
     if (auto v = r.integer(*t, "multistart", "fit.multistart", 1)) s.fit.multistart = static_cast<int>(*v);
     if (auto v = r.integer(*t, "max_iterations", "fit.max_iterations", 1))
       s.fit.max_iterations = static_cast<int>(*v);
@@ -229,15 +233,7 @@ CampaignSettings parse_batch_config(const fs::path& file) {
 }
 
 BatchTables parse_batch_tables(const fs::path& file) {
-  toml::table root;
-  try {
-    root = toml::parse_file(file.string());
-  } catch (const toml::parse_error& e) {
-    std::ostringstream m;
-    m << file.string() << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
-      << e.description();
-    throw Error(m.str());
-  }
+  const toml::table root = parse_config_file(file);
   const ConfigReader r{file};
   BatchTables b;
   const toml::table* t = r.section(root, "tables", "tables");
