@@ -44,7 +44,7 @@ TEST_CASE("a fit's residual without spikes has no outliers, with 2 N noise and 3
   const Outliers o = find_outliers(r.residual(), r.measured, 0, kRate, kStroke);
   CHECK(o.samples == 0);
   // The threshold follows the noise, not the model error: 6 robust SDs of
-  // what the other cycles leave, a 2 N noise's difference to a median of 19
+  // what the other cycles leave, a 2 N noise's difference to a median of ~19
   // others (~2.1 N) → about 13 N.
   CHECK(o.threshold_n == Approx(6 * 2.0 * std::sqrt(1 + 1.0 / 19 * kPi / 2)).epsilon(0.15));
   CHECK_FALSE(outlier_warning("run.csv", o));

@@ -18,8 +18,12 @@ double median_of(std::vector<double> v) {
 constexpr std::size_t kTimesListed = 5;
 
 // What each sample's residual is judged against: the median of the residuals
-// one, two, … stroke periods away (the same phase in the other cycles), or of
-// its four nearest neighbours when there are fewer than 3 cycles.
+// one, two, … stroke periods away (the same phase in up to kPhaseNeighbours
+// other cycles on each side: a median of 20 is settled, and a long record
+// costs no more per sample), or of its four nearest neighbours when there
+// are fewer than 3 cycles.
+constexpr double kPhaseNeighbours = 10;
+
 Eigen::VectorXd expected_residual(const Eigen::VectorXd& r, double period_samples) {
   const Eigen::Index n = r.size();
   Eigen::VectorXd out(n);
@@ -28,7 +32,7 @@ Eigen::VectorXd expected_residual(const Eigen::VectorXd& r, double period_sample
   for (Eigen::Index i = 0; i < n; ++i) {
     others.clear();
     if (periodic) {
-      for (double k = -std::floor(i / period_samples); ; ++k) {
+      for (double k = std::max(-kPhaseNeighbours, -std::floor(i / period_samples)); k <= kPhaseNeighbours; ++k) {
         const auto j = static_cast<Eigen::Index>(std::llround(static_cast<double>(i) + k * period_samples));
         if (j >= n) break;
         if (j >= 0 && k != 0) others.push_back(r[j]);
