@@ -18,6 +18,11 @@ function(mrid_stage name)
   target_link_libraries(mrid_${name} PUBLIC ${S_DEPS})
   if(MRID_SANITIZE)  # instrumented objects need the sanitizer runtimes wherever they are linked
     target_link_options(mrid_${name} INTERFACE -fsanitize=address,undefined)
+    # and code that shares Eigen objects with them must be compiled alike:
+    # under ASan Eigen allocates with its own aligned malloc, without it with
+    # malloc, and a matrix made on one side and freed on the other is then
+    # freed by the wrong one (the installed package's consumers).
+    target_compile_options(mrid_${name} INTERFACE -fsanitize=address)
   endif()
 endfunction()
 
