@@ -94,7 +94,7 @@ TEST_CASE("no development-log wording in the README and docs") {
   std::vector<fs::path> pages = {source_path("README.md")};
   for (const auto& e : fs::directory_iterator(source_path("docs")))
     if (e.path().extension() == ".md") pages.push_back(e.path());
-  const std::regex journal(R"(latest stop|this stop|previous stop|stop before|earlier stop|previous build)",
+  const std::regex journal(R"((latest|this|previous|earlier) stop|stop +before|previous build)",
                            std::regex::icase);
   for (const fs::path& page : pages) {
     INFO(page.filename().string());

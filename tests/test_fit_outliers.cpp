@@ -92,12 +92,7 @@ TEST_CASE("mrid fit warns of a spike in the fitted window, naming the run and th
   // Row 1501 is t = 1.5 s; +2 V is +1000 N at the fixture's 500 N/V.
   REQUIRE(cells[1501][0] == "1.5");
   cells[1501][2] = std::to_string(std::stod(cells[1501][2]) + 2.0);
-  std::string text;
-  for (const auto& row : cells) {
-    for (std::size_t k = 0; k < row.size(); ++k) text += (k ? "," : "") + row[k];
-    text += "\n";
-  }
-  write_file(file, text);
+  write_csv_cells(file, cells);
   const auto r = run_mrid("fit " + quoted(work / "csv") + " -o " + quoted(work / "fit") + " -q --no-report");
   INFO(r.err);
   CHECK(r.exit_code == 0);
@@ -121,12 +116,7 @@ std::filesystem::path spiked_campaign(const mrid::testing::TempDir& work) {
     auto& cell = cells[601 + 47 * k][2];
     cell = std::to_string(std::stod(cell) + 2.0);
   }
-  std::string text;
-  for (const auto& row : cells) {
-    for (std::size_t k = 0; k < row.size(); ++k) text += (k ? "," : "") + row[k];
-    text += "\n";
-  }
-  write_file(file, text);
+  write_csv_cells(file, cells);
   return work / "csv";
 }
 

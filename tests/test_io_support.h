@@ -62,6 +62,16 @@ inline std::vector<std::vector<std::string>> csv_cells(const std::filesystem::pa
   return rows;
 }
 
+// Writes cells as csv_cells reads them back (comma-separated, one row a line).
+inline void write_csv_cells(const std::filesystem::path& file, const std::vector<std::vector<std::string>>& cells) {
+  std::string text;
+  for (const auto& row : cells) {
+    for (std::size_t k = 0; k < row.size(); ++k) text += (k ? "," : "") + row[k];
+    text += "\n";
+  }
+  write_file(file, text);
+}
+
 // The mrid::Error message `action` throws; "<no error>" when it does not throw,
 // so a Contains() check on the result fails visibly.
 inline std::string error_of(const std::function<void()>& action) {
