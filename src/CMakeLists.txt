@@ -1,6 +1,8 @@
 # One static library per pipeline stage; each links only the stages above it,
 # so the dependency direction (core → io → signal → model → fit → tables → report → batch)
 # is enforced by the build, not by convention.
+set(mrid_fmt_include $<TARGET_PROPERTY:fmt::fmt-header-only,INTERFACE_INCLUDE_DIRECTORIES>)
+
 function(mrid_stage name)
   cmake_parse_arguments(S "" "" "DEPS" ${ARGN})
   file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
@@ -14,6 +16,9 @@ function(mrid_stage name)
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
     $<INSTALL_INTERFACE:include/mrid>)
   target_compile_options(mrid_${name} PRIVATE -Wall -Wextra)
+  # fmt's headers only (core/format.h defines FMT_HEADER_ONLY): nothing to
+  # link, and nothing for projects using the installed mrid to find.
+  target_include_directories(mrid_${name} SYSTEM PRIVATE ${mrid_fmt_include})
   set_target_properties(mrid_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(mrid_${name} PUBLIC ${S_DEPS})
   if(MRID_SANITIZE)  # instrumented objects need the sanitizer runtimes wherever they are linked
@@ -27,10 +32,6 @@ function(mrid_stage name)
 endfunction()
 
 mrid_stage(core DEPS Eigen3::Eigen Threads::Threads)
-# fmt's headers only (number_text.cpp defines FMT_HEADER_ONLY): nothing to
-# link, and nothing for projects using the installed mrid to find.
-target_include_directories(mrid_core SYSTEM PRIVATE
-                           $<TARGET_PROPERTY:fmt::fmt-header-only,INTERFACE_INCLUDE_DIRECTORIES>)
 mrid_stage(io DEPS mrid_core ${CMAKE_DL_LIBS} nlohmann_json::nlohmann_json ZLIB::ZLIB)
 # toml++ header-only (its default), in the two files that parse TOML, rather
 # than its shared library: one C++ shared library fewer to load at every
@@ -78,6 +79,7 @@ add_executable(mrid ${cli_sources})
 target_link_libraries(mrid PRIVATE mrid_all CLI11::CLI11)
 target_compile_definitions(mrid PRIVATE MRID_VERSION="${PROJECT_VERSION}")
 target_compile_options(mrid PRIVATE -Wall -Wextra)
+target_include_directories(mrid SYSTEM PRIVATE ${mrid_fmt_include})
 
 # Flag groups among the stages (cmake/pch.cmake): without Ceres's
 # definitions, and with them.

@@ -1,5 +1,4 @@
 // `mrid tables FIT_JSON -o DIR`: lookup tables from a fit.json.
-#include <cstdio>
 #include <iostream>
 #include <string>
 
@@ -8,6 +7,7 @@
 #include "cli/stroke_flag.h"
 #include "cli/table_flags.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "fit/fit_json.h"
 #include "tables/tables.h"
 
@@ -22,9 +22,7 @@ struct TablesArgs {
 };
 
 std::string percent(double fraction) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.1f %%", 100.0 * fraction);
-  return text;
+  return fmt::format("{:.1f} %", 100.0 * fraction);
 }
 
 void run_tables(TablesArgs args) {

@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <regex>
 #include <string_view>
 
 #include "core/error.h"
+#include "core/format.h"
 #include "core/number_text.h"
 #include "core/statistics.h"
 #include "io/csv.h"
@@ -26,9 +26,7 @@ std::string number_text(double value) { return general_text(value, 10); }
 // MATLAB's num2str for the bench's values: at most 4 decimals, no trailing
 // zeros, so 0.30000000000000004 → "0.3" and 1.0 → "1".
 std::string num2str(double value) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.4f", value);
-  std::string text(buffer);
+  std::string text = fmt::format("{:.4f}", value);
   text.erase(text.find_last_not_of('0') + 1);
   if (text.back() == '.') text.pop_back();
   if (text == "-0") text = "0";

@@ -3,7 +3,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdio>
 #include <cctype>
 #include <fstream>
 #include <regex>
@@ -11,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "core/number_text.h"
 #include "io/campaign.h"
 #include "io/csv.h"
@@ -310,9 +310,7 @@ std::string toml_string(const std::string& s) {
       out += '\\';
       out += c;
     } else if (u < 0x20 || u == 0x7f) {
-      char escaped[8];
-      std::snprintf(escaped, sizeof escaped, "\\u%04X", u);
-      out += escaped;
+      out += fmt::format("\\u{:04X}", u);
     } else {
       out += c;
     }

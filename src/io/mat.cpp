@@ -16,6 +16,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/file_util.h"
+#include "core/format.h"
 #include "core/isolated.h"
 #include "io/mat_v5.h"
 #include "io/matio_api.h"
@@ -101,10 +102,9 @@ MatHeader read_header(const std::filesystem::path& file) {
   if (swapped) version = static_cast<std::uint16_t>((version >> 8) | (version << 8));
   if (version == 0x0100) return {MatVersion::v5, swapped};
   if (version == 0x0200) return {MatVersion::v73, swapped};
-  char hex[8];
-  std::snprintf(hex, sizeof hex, "0x%04x", version);
-  throw Error(file.string() + ": not a MAT file this reader supports (header version " + hex +
-              "; expected 0x0100 for v5/v7 or 0x0200 for v7.3)");
+  throw Error(fmt::format("{}: not a MAT file this reader supports (header version 0x{:04x}; "
+                          "expected 0x0100 for v5/v7 or 0x0200 for v7.3)",
+                          file.string(), version));
 }
 
 // What mrid checks by reading bytes itself before any reader sees the file.

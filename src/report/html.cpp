@@ -1,7 +1,8 @@
 #include "report/html.h"
 
 #include <cmath>
-#include <cstdio>
+
+#include "core/format.h"
 
 namespace mrid::report_internal {
 
@@ -21,12 +22,6 @@ std::string html_escape(const std::string& s) {
   return out;
 }
 
-std::string fmt(const char* format, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
-
 // "191.47 + 35.224·I + 22.781·I² − 1.5337·I³"
 std::string polynomial_text(const Polynomial& p) {
   static const char* powers[] = {"", "·I", "·I²", "·I³", "·I⁴", "·I⁵"};
@@ -35,9 +30,9 @@ std::string polynomial_text(const Polynomial& p) {
     const double c = p.coefficients[k];
     const std::string pow = k < 6 ? powers[k] : "·I^" + std::to_string(k);
     if (k == 0)
-      s += fmt("%.5g", c);
+      s += fmt::format("{:.5g}", c);
     else
-      s += (c < 0 ? " − " : " + ") + fmt("%.5g", std::abs(c)) + pow;
+      s += (c < 0 ? " − " : " + ") + fmt::format("{:.5g}", std::abs(c)) + pow;
   }
   return s;
 }

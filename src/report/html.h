@@ -9,9 +9,6 @@ namespace mrid::report_internal {
 
 std::string html_escape(const std::string& s);
 
-// printf-style formatting of one number ("%.3f").
-std::string fmt(const char* format, double v);
-
 // "191.47 + 35.224·I + 22.781·I² − 1.5337·I³"
 std::string polynomial_text(const Polynomial& p);
 

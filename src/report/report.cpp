@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/format.h"
 #include "core/error.h"
 #include "model/family/family.h"
 #include "report/gnuplot.h"
@@ -29,7 +30,7 @@ using namespace report_internal;
 namespace {
 
 std::string value_with_error(double value, double std_error) {
-  return fmt("%.5g", value) + "<span class=\"se\"> ± " + fmt("%.2g", std_error) + "</span>";
+  return fmt::format("{:.5g}", value) + "<span class=\"se\"> ± " + fmt::format("{:.2g}", std_error) + "</span>";
 }
 
 std::string fit_json_time(const fs::path& file) {
@@ -66,7 +67,7 @@ std::string join(const std::vector<std::string>& parts, const std::string& separ
 }
 
 std::string stroke_text(const Stroke& s) {
-  return fmt("%.4g", s.frequency_hz) + " Hz, amplitude " + fmt("%.4g", s.amplitude_mm) + " mm";
+  return fmt::format("{:.4g}", s.frequency_hz) + " Hz, amplitude " + fmt::format("{:.4g}", s.amplitude_mm) + " mm";
 }
 
 // What one fitted run was conditioned and fitted over: the settings that
@@ -103,7 +104,7 @@ RunConditioning conditioning_of(const Fit& r, const std::string& file, double re
 template <class Fit>
 RunConditioning fitted_run_conditioning(const Fit& r, const std::string& file, double record_cutoff_hz) {
   RunConditioning c = conditioning_of(r, file, record_cutoff_hz);
-  c.current = fmt("%.3g", r.current_a);
+  c.current = fmt::format("{:.3g}", r.current_a);
   c.stroke = stroke_text(r.stroke);
   c.cycles = std::to_string(r.span_cycles);
   return c;
@@ -122,7 +123,7 @@ std::vector<RunConditioning> run_conditioning(const Page& p) {
     out.push_back(fitted_run_conditioning(r, file(out.size()), cutoff));
   for (const FamilyVaryingRun& r : p.record.family->varying) {
     RunConditioning c = conditioning_of(r, file(out.size()), cutoff);
-    c.current = fmt("%.3g", r.current_min_a) + " … " + fmt("%.3g", r.current_max_a);
+    c.current = fmt::format("{:.3g}", r.current_min_a) + " … " + fmt::format("{:.3g}", r.current_max_a);
     c.stroke = r.has_stroke ? stroke_text(r.stroke) : "none";
     c.cycles = "—";
     out.push_back(c);
@@ -133,10 +134,10 @@ std::vector<RunConditioning> run_conditioning(const Page& p) {
 // The one value every run shares, as the page prints it (`format`), or
 // nothing when they differ at that precision.
 std::optional<std::string> shared_value(const std::vector<RunConditioning>& runs,
-                                        double RunConditioning::*field, const char* format) {
+                                        double RunConditioning::*field, fmt::format_string<double> format) {
   std::optional<std::string> shared;
   for (const RunConditioning& r : runs) {
-    const std::string text = fmt(format, r.*field);
+    const std::string text = fmt::vformat(format, fmt::make_format_args(r.*field));
     if (shared && *shared != text) return std::nullopt;
     shared = text;
   }
@@ -148,7 +149,7 @@ std::string per_run_range(const std::vector<RunConditioning>& runs, double RunCo
                           const char* unit) {
   double lo = INFINITY, hi = -INFINITY;
   for (const RunConditioning& r : runs) lo = std::min(lo, r.*field), hi = std::max(hi, r.*field);
-  return fmt("%.4g", lo) + " … " + fmt("%.4g", hi) + " " + unit +
+  return fmt::format("{:.4g}", lo) + " … " + fmt::format("{:.4g}", hi) + " " + unit +
          ", differs per run (see <a href=\"#windows\">Fitted windows</a>)";
 }
 
@@ -168,14 +169,14 @@ void header(std::ostream& o, const Page& p) {
   const std::vector<RunConditioning> runs = run_conditioning(p);
   // A record without runs has only the record's own value to state.
   const std::optional<std::string> cutoff =
-      runs.empty() ? fmt("%.4g", r.cutoff_hz) : shared_value(runs, &RunConditioning::cutoff_hz, "%.4g");
+      runs.empty() ? fmt::format("{:.4g}", r.cutoff_hz) : shared_value(runs, &RunConditioning::cutoff_hz, "{:.4g}");
   std::string cond = "2nd-order Butterworth low-pass" +
                      (cutoff ? " at " + *cutoff + " Hz" : ", cut-off " + per_run_range(runs, &RunConditioning::cutoff_hz, "Hz")) +
                      ", " + (r.zero_phase ? "zero-phase (forward-backward)" : "causal (the seed's filter)");
   cond += r.thesis ? "; velocity by backward differences" : "; velocity by central differences";
   row("Conditioning", cond);
   if (!runs.empty()) {
-    const std::optional<std::string> rate = shared_value(runs, &RunConditioning::sample_rate_hz, "%.4g");
+    const std::optional<std::string> rate = shared_value(runs, &RunConditioning::sample_rate_hz, "{:.4g}");
     row("Sample rate", rate ? *rate + " Hz" : per_run_range(runs, &RunConditioning::sample_rate_hz, "Hz"));
   }
   if (r.family)
@@ -186,14 +187,14 @@ void header(std::ostream& o, const Page& p) {
                           : html_escape(kGaugeDescription));
   if (r.has_single_stroke()) {
     row("Stroke", stroke_text(r.stroke) + ", peak velocity " +
-                      fmt("%.4g", r.stroke.peak_velocity_mm_s()) + " mm/s");
+                      fmt::format("{:.4g}", r.stroke.peak_velocity_mm_s()) + " mm/s");
   } else {
     std::string list;
     for (const Stroke& s : r.strokes) list += (list.empty() ? "" : "; ") + stroke_text(s);
     row("Strokes", std::to_string(r.strokes.size()) + ": " + list +
                        " (tables need <code>mrid tables --stroke F,X</code>)");
   }
-  row("Fit time", fmt("%.3f", r.family ? r.family->seconds : r.summary.seconds) +
+  row("Fit time", fmt::format("{:.3f}", r.family ? r.family->seconds : r.summary.seconds) +
                       " s (fit.json written " + fit_json_time(p.fit_json) + ")");
   row("Runs", std::to_string(runs.size()) +
                   (runs.size() < p.campaign.campaign_runs
@@ -211,7 +212,7 @@ void banners_for(std::ostream& o, const Page& p, const Runs& runs, const Joint& 
     o << "<div class=\"warn\"><h2>⚠ Not every fit converged</h2><ul>\n";
     for (std::size_t i = 0; i < runs.size(); ++i)
       if (const auto& r = runs[i]; !r.converged)
-        o << "<li><b>" << html_escape(p.campaign.runs[i].file) << "</b> (" << fmt("%.3g", r.current_a)
+        o << "<li><b>" << html_escape(p.campaign.runs[i].file) << "</b> (" << fmt::format("{:.3g}", r.current_a)
           << " A): " << html_escape(r.termination) << "</li>\n";
     if (!joint.converged)
       o << "<li><b>joint model</b>: " << html_escape(joint.termination) << "</li>\n";
@@ -220,7 +221,7 @@ void banners_for(std::ostream& o, const Page& p, const Runs& runs, const Joint& 
   std::vector<std::string> poorly;
   for (std::size_t i = 0; i < runs.size(); ++i)
     if (runs[i].identifiability.poor())
-      poorly.push_back(p.campaign.runs[i].file + " (" + fmt("%.3g", runs[i].current_a) +
+      poorly.push_back(p.campaign.runs[i].file + " (" + fmt::format("{:.3g}", runs[i].current_a) +
                        " A): " + join(runs[i].identifiability.problems, "; "));
   if (p.record.family && p.record.family->joint.identifiability.poor())
     poorly.push_back("joint model: " + join(p.record.family->joint.identifiability.problems, "; "));
@@ -271,11 +272,11 @@ void family_parameter_table(std::ostream& o, const Page& p) {
   o << "<th>RMSE [N]</th><th>NRMSE [%]</th><th>R²</th><th>iterations</th><th>converged</th></tr>\n";
   for (std::size_t i = 0; i < s.runs.size(); ++i) {
     const FamilyRunFit& r = s.runs[i];
-    o << "<tr><td>" << fmt("%.3g", r.current_a) << "</td><td class=\"l\">" << html_escape(p.campaign.runs[i].file)
+    o << "<tr><td>" << fmt::format("{:.3g}", r.current_a) << "</td><td class=\"l\">" << html_escape(p.campaign.runs[i].file)
       << "</td>";
     for (std::size_t j = 0; j < r.value.size(); ++j) o << "<td>" << value_with_error(r.value[j], r.std_error[j]) << "</td>";
-    o << "<td>" << fmt("%.3f", r.rmse_n) << "</td><td>" << fmt("%.3f", 100.0 * r.nrmse) << "</td><td>"
-      << fmt("%.5f", r.r2) << "</td><td>" << r.iterations << "</td><td>"
+    o << "<td>" << fmt::format("{:.3f}", r.rmse_n) << "</td><td>" << fmt::format("{:.3f}", 100.0 * r.nrmse) << "</td><td>"
+      << fmt::format("{:.5f}", r.r2) << "</td><td>" << r.iterations << "</td><td>"
       << (r.converged ? "<span class=\"ok\">yes</span>" : "<span class=\"bad\">NO</span>") << "</td></tr>\n";
   }
   o << "</table></div>\n<p class=\"se\">± values are standard errors (Newey–West corrected "
@@ -298,15 +299,15 @@ void parameter_table(std::ostream& o, const Page& p) {
     const RunFit& r = s.runs[i];
     const BoucWenParams& v = r.params.value;
     const BoucWenParams& e = r.params.std_error;
-    o << "<tr><td>" << fmt("%.3g", r.current_a) << "</td><td class=\"l\">"
+    o << "<tr><td>" << fmt::format("{:.3g}", r.current_a) << "</td><td class=\"l\">"
       << html_escape(p.campaign.runs[i].file)
       << "</td><td>" << value_with_error(v.gamma, e.gamma) << "</td><td>"
       << value_with_error(v.beta, e.beta) << "</td><td>" << value_with_error(v.A, e.A) << "</td>";
     if (show_n) o << "<td>" << value_with_error(v.n, e.n) << "</td>";
     o << "<td>" << value_with_error(v.c0, e.c0) << "</td><td>" << value_with_error(v.k0, e.k0)
       << "</td><td>" << value_with_error(v.alpha, e.alpha) << "</td><td>"
-      << value_with_error(v.f0, e.f0) << "</td><td>" << fmt("%.3f", r.rmse_n) << "</td><td>"
-      << fmt("%.3f", 100.0 * r.nrmse) << "</td><td>" << fmt("%.5f", r.r2) << "</td><td>"
+      << value_with_error(v.f0, e.f0) << "</td><td>" << fmt::format("{:.3f}", r.rmse_n) << "</td><td>"
+      << fmt::format("{:.3f}", 100.0 * r.nrmse) << "</td><td>" << fmt::format("{:.5f}", r.r2) << "</td><td>"
       << r.iterations << "</td><td>"
       << (r.converged ? "<span class=\"ok\">yes</span>" : "<span class=\"bad\">NO</span>")
       << "</td></tr>\n";
@@ -327,10 +328,10 @@ void window_table(std::ostream& o, const Page& p) {
   for (const RunConditioning& r : runs) {
     o << "<tr><td>" << r.current << "</td><td class=\"l\">" << html_escape(r.file) << "</td>";
     if (segments) o << "<td>" << (r.segment ? std::to_string(*r.segment) : "—") << "</td>";
-    o << "<td>" << r.stroke << "</td><td>" << fmt("%.4g", r.sample_rate_hz) << "</td><td>"
-      << fmt("%.4g", r.cutoff_hz) << "</td><td class=\"l\">" << html_escape(r.window) << "</td><td>"
-      << fmt("%.3f", r.t0_s) << "</td><td>" << fmt("%.3f", r.t1_s) << "</td><td>" << r.cycles
-      << "</td><td>" << fmt("%.4g", r.x_offset_mm) << "</td></tr>\n";
+    o << "<td>" << r.stroke << "</td><td>" << fmt::format("{:.4g}", r.sample_rate_hz) << "</td><td>"
+      << fmt::format("{:.4g}", r.cutoff_hz) << "</td><td class=\"l\">" << html_escape(r.window) << "</td><td>"
+      << fmt::format("{:.3f}", r.t0_s) << "</td><td>" << fmt::format("{:.3f}", r.t1_s) << "</td><td>" << r.cycles
+      << "</td><td>" << fmt::format("{:.4g}", r.x_offset_mm) << "</td></tr>\n";
   }
   o << "</table></div>\n<p class=\"se\">The window is the run's steady stroke cycles found "
        "in the displacement envelope (lead-in, amplitude ramps and pauses left out), unless "
@@ -352,13 +353,13 @@ void family_joint_model(std::ostream& o, const Page& p) {
     // With a current channel: the parameter at each level visited, ± 1 standard error.
     std::string at_levels;
     for (const FamilyJointFit::Level& l : j.levels)
-      at_levels += (at_levels.empty() ? "" : "; ") + fmt("%.3g", l.current_a) + " A: " +
-                   fmt("%.5g", l.value[static_cast<std::size_t>(k)]) + " ± " +
-                   fmt("%.2g", l.std_error[static_cast<std::size_t>(k)]);
+      at_levels += (at_levels.empty() ? "" : "; ") + fmt::format("{:.3g}", l.current_a) + " A: " +
+                   fmt::format("{:.5g}", l.value[static_cast<std::size_t>(k)]) + " ± " +
+                   fmt::format("{:.2g}", l.std_error[static_cast<std::size_t>(k)]);
     if (!at_levels.empty()) o << "<br><span class=\"se\">" << html_escape(at_levels) << "</span>";
     o << "</td></tr>\n";
   }
-  o << "<tr><td>fit</td><td>RMSE " << fmt("%.3f", j.rmse_n) << " N over all runs, " << j.iterations
+  o << "<tr><td>fit</td><td>RMSE " << fmt::format("{:.3f}", j.rmse_n) << " N over all runs, " << j.iterations
     << " iterations, "
     << (j.converged ? "<span class=\"ok\">converged</span>" : "<span class=\"bad\">NOT converged</span>")
     << "</td></tr>\n</table>\n";
@@ -372,21 +373,21 @@ void joint_model(std::ostream& o, const Page& p) {
   o << "<h3>Joint current-dependent model</h3>\n<table class=\"meta\">\n";
   if (j.model.shape_varies()) {
     o << "<tr><td>shape</td><td>A(I) = exp(" << polynomial_text(j.model.log_A)
-      << "), r = (γ − β)/A = " << fmt("%.5g", (sh.gamma - sh.beta) / sh.A)
-      << ", n = " << fmt("%.4g", sh.n) << " (at 0 A: γ = " << fmt("%.5g", sh.gamma)
-      << ", β = " << fmt("%.5g", sh.beta) << ", A = " << fmt("%.5g", sh.A) << ")</td></tr>\n"
+      << "), r = (γ − β)/A = " << fmt::format("{:.5g}", (sh.gamma - sh.beta) / sh.A)
+      << ", n = " << fmt::format("{:.4g}", sh.n) << " (at 0 A: γ = " << fmt::format("{:.5g}", sh.gamma)
+      << ", β = " << fmt::format("{:.5g}", sh.beta) << ", A = " << fmt::format("{:.5g}", sh.A) << ")</td></tr>\n"
       << "<tr><td>c0(I) [N·s/mm], f0</td><td>" << polynomial_text(j.model.c0_poly)
-      << "; f0 = " << fmt("%.5g", j.model.f0) << " N</td></tr>\n";
+      << "; f0 = " << fmt::format("{:.5g}", j.model.f0) << " N</td></tr>\n";
   } else {
-    o << "<tr><td>shape</td><td>γ = " << fmt("%.5g", sh.gamma) << ", β = " << fmt("%.5g", sh.beta)
-      << ", A = " << fmt("%.5g", sh.A) << ", n = " << fmt("%.4g", sh.n) << "</td></tr>\n"
-      << "<tr><td>c0, f0</td><td>c0 = " << fmt("%.5g", j.model.c0)
-      << " N·s/mm, f0 = " << fmt("%.5g", j.model.f0) << " N</td></tr>\n";
+    o << "<tr><td>shape</td><td>γ = " << fmt::format("{:.5g}", sh.gamma) << ", β = " << fmt::format("{:.5g}", sh.beta)
+      << ", A = " << fmt::format("{:.5g}", sh.A) << ", n = " << fmt::format("{:.4g}", sh.n) << "</td></tr>\n"
+      << "<tr><td>c0, f0</td><td>c0 = " << fmt::format("{:.5g}", j.model.c0)
+      << " N·s/mm, f0 = " << fmt::format("{:.5g}", j.model.f0) << " N</td></tr>\n";
   }
   o
     << "<tr><td>α(I) [N]</td><td>" << polynomial_text(j.model.alpha) << "</td></tr>\n"
     << "<tr><td>k0(I) [N/mm]</td><td>" << polynomial_text(j.model.k0) << "</td></tr>\n"
-    << "<tr><td>fit</td><td>RMSE " << fmt("%.3f", j.rmse_n) << " N over all runs, "
+    << "<tr><td>fit</td><td>RMSE " << fmt::format("{:.3f}", j.rmse_n) << " N over all runs, "
     << j.iterations << " iterations, "
     << (j.converged ? "<span class=\"ok\">converged</span>"
                     : "<span class=\"bad\">NOT converged</span>")
@@ -415,16 +416,16 @@ void varying_run_headings(std::ostream& o, const Page& p) {
   const FamilyJointFit& j = s.joint;
   o << "<p>Runs with a current channel are fitted by the joint model only, their parameters "
        "following the coil current u(t), which lags the driver's current i by u̇ = −η(u − i): η = "
-    << fmt("%.4g", j.eta_per_s) << " 1/s (corner " << fmt("%.4g", j.eta_per_s / (2 * M_PI)) << " Hz), "
-    << (j.eta_fixed ? "fixed by the user" : "fitted, standard error " + fmt("%.2g", j.eta_std_error) + " 1/s")
+    << fmt::format("{:.4g}", j.eta_per_s) << " 1/s (corner " << fmt::format("{:.4g}", j.eta_per_s / (2 * M_PI)) << " Hz), "
+    << (j.eta_fixed ? "fixed by the user" : "fitted, standard error " + fmt::format("{:.2g}", j.eta_std_error) + " 1/s")
     << ". Their loops show the joint model along the record.</p>\n";
   for (std::size_t k = 0; k < s.varying.size(); ++k) {
     const FamilyVaryingRun& r = s.varying[k];
     const std::size_t i = s.runs.size() + k;
-    o << "<h3>" << html_escape(p.campaign.runs[i].file) << " — current " << fmt("%.3g", r.current_min_a)
-      << " … " << fmt("%.3g", r.current_max_a) << " A"
-      << (r.has_stroke ? "" : ", no periodic stroke") << ", RMSE " << fmt("%.3f", r.rmse_n) << " N, R² "
-      << fmt("%.5f", r.r2) << "</h3>\n"
+    o << "<h3>" << html_escape(p.campaign.runs[i].file) << " — current " << fmt::format("{:.3g}", r.current_min_a)
+      << " … " << fmt::format("{:.3g}", r.current_max_a) << " A"
+      << (r.has_stroke ? "" : ", no periodic stroke") << ", RMSE " << fmt::format("{:.3f}", r.rmse_n) << " N, R² "
+      << fmt::format("{:.5f}", r.r2) << "</h3>\n"
       << "<div class=\"grid3\">\n"
       << figure(p, run_figure(i, "fx"), "force–displacement")
       << figure(p, run_figure(i, "fv"), "force–velocity")
@@ -454,8 +455,8 @@ template <class Runs>
 void run_headings(std::ostream& o, const Page& p, const Runs& runs) {
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const auto& r = runs[i];
-    o << "<h3>" << html_escape(p.campaign.runs[i].file) << " — " << fmt("%.3g", r.current_a) << " A, RMSE "
-      << fmt("%.3f", r.rmse_n) << " N, R² " << fmt("%.5f", r.r2)
+    o << "<h3>" << html_escape(p.campaign.runs[i].file) << " — " << fmt::format("{:.3g}", r.current_a) << " A, RMSE "
+      << fmt::format("{:.3f}", r.rmse_n) << " N, R² " << fmt::format("{:.5f}", r.r2)
       << (r.converged ? "" : " <span class=\"bad\">NOT converged</span>") << "</h3>\n"
       << "<div class=\"grid3\">\n"
       << figure(p, run_figure(i, "fx"), "force–displacement")
@@ -488,7 +489,7 @@ void table_section(std::ostream& o, const Page& p) {
     << t.force_n.size() << " forces. ";
   const double v_lo = t.velocity_mm_s.front(), v_hi = t.velocity_mm_s.back();
   if (-t.peak_velocity_mm_s > v_lo || t.peak_velocity_mm_s < v_hi)
-    o << "Dashed lines: ±" << fmt("%.4g", t.peak_velocity_mm_s)
+    o << "Dashed lines: ±" << fmt::format("{:.4g}", t.peak_velocity_mm_s)
       << " mm/s, the stroke's peak velocity, beyond which the table holds the value at the "
          "peak. ";
   o << "Inverse cells the damper cannot reach (saturated): accelerating "
@@ -519,13 +520,13 @@ void degree_section(std::ostream& o, const DegreeSearch& d, const std::string& f
   o << "<p>Degrees in I of " << html_escape(family)
     << "'s polynomials, by the same cross-validation: each round lowers one parameter's degree by one "
        "or to 0 and keeps the lowest mean held-out NRMSE when it is within 1 % of the best so far ("
-    << d.trials.size() << " trials, " << fmt("%.2f", d.seconds) << " s"
+    << d.trials.size() << " trials, " << fmt::format("{:.2f}", d.seconds) << " s"
     << (d.fixed.empty() ? std::string() : "; set by the user, not searched: " + html_escape(comma_list(d.fixed)))
     << ").</p>\n<div class=\"scroll\"><table>\n<tr><th class=\"l\">step</th><th class=\"l\">degrees (others 0)</th>"
        "<th>joint coefficients</th><th>held-out NRMSE [%] (mean)</th><th>held-out NRMSE [%] (worst)</th></tr>\n";
   auto row = [&](const std::string& step, const std::string& layout, int coefficients, double mean, double worst) {
     o << "<tr><td class=\"l\">" << step << "</td><td class=\"l\">" << layout << "</td><td>" << coefficients
-      << "</td><td>" << fmt("%.3f", 100 * mean) << "</td><td>" << fmt("%.3f", 100 * worst) << "</td></tr>\n";
+      << "</td><td>" << fmt::format("{:.3f}", 100 * mean) << "</td><td>" << fmt::format("{:.3f}", 100 * worst) << "</td></tr>\n";
   };
   row("start (the family's)", layout_cell(d.start, family), d.start_coefficients, d.start_cv_nrmse,
       d.start_cv_nrmse_worst);
@@ -554,9 +555,9 @@ void selection_section(std::ostream& o, const Page& p) {
       o << "<td colspan=\"7\" class=\"l\">not scored: " << html_escape(s.error) << "</td><td></td></tr>\n";
       continue;
     }
-    o << "<td>" << s.parameters << "</td><td>" << s.coefficients << "</td><td>" << fmt("%.3f", 100 * s.fit_nrmse)
-      << "</td><td>" << fmt("%.3f", s.fit_rmse_n) << "</td><td>" << fmt("%.3f", 100 * s.cv_nrmse) << "</td><td>"
-      << fmt("%.3f", 100 * s.cv_nrmse_worst) << "</td><td>" << fmt("%.2f", s.seconds) << "</td><td class=\"l\">"
+    o << "<td>" << s.parameters << "</td><td>" << s.coefficients << "</td><td>" << fmt::format("{:.3f}", 100 * s.fit_nrmse)
+      << "</td><td>" << fmt::format("{:.3f}", s.fit_rmse_n) << "</td><td>" << fmt::format("{:.3f}", 100 * s.cv_nrmse) << "</td><td>"
+      << fmt::format("{:.3f}", 100 * s.cv_nrmse_worst) << "</td><td>" << fmt::format("{:.2f}", s.seconds) << "</td><td class=\"l\">"
       << (s.family == m.chosen ? "<b>chosen</b>" : "") << (s.converged ? "" : " <span class=\"bad\">not all converged</span>")
       << "</td></tr>\n";
   }

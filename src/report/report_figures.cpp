@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <vector>
 
 #include "core/error.h"
+#include "core/format.h"
 #include "report/figure_script.h"
 
 namespace mrid::report_internal {
@@ -36,9 +36,7 @@ void loop_figures(Script& sc, std::size_t i, const LoopCurves& c, int width_px, 
 namespace {
 
 std::string exact(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  return fmt::format("{:.17g}", v);
 }
 
 // The polynomial as a gnuplot expression in x (Horner form).

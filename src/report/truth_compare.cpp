@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/format.h"
 #include "core/error.h"
 #include "fit/json_reader.h"
 #include "report/html.h"
@@ -224,70 +225,44 @@ WhiteNoiseFidelity compare_with_white_noise_truth(const FitRecord& fit, const Wh
 }
 
 std::string WhiteNoiseFidelity::Report() const {
-  using report_internal::fmt;
-  std::ostringstream o;
-  char cell[64];
-  o << "white-noise truth (" << family->name() << "): eta " << fmt("%.4g", eta_per_s) << " 1/s, truth "
-    << fmt("%.4g", eta_truth_per_s) << " (";
-  std::snprintf(cell, sizeof cell, "%+.2f %%", 100 * (eta_per_s / eta_truth_per_s - 1));
-  o << cell << ")\n";
-  o << "parameter errors in % of the truth (absolute where the truth is 0), joint model at each level:\n";
-  std::snprintf(cell, sizeof cell, "%7s", "I [A]");
-  o << cell;
-  for (const ParameterSpec& p : family->parameters()) {
-    std::snprintf(cell, sizeof cell, " %9s", p.name.c_str());
-    o << cell;
-  }
-  o << (stroke ? "   loop err%" : "") << "\n";
+  fmt::memory_buffer o;
+  const auto out = std::back_inserter(o);
+  fmt::format_to(out, "white-noise truth ({}): eta {:.4g} 1/s, truth {:.4g} ({:+.2f} %)\n", family->name(), eta_per_s,
+                 eta_truth_per_s, 100 * (eta_per_s / eta_truth_per_s - 1));
+  fmt::format_to(out, "parameter errors in % of the truth (absolute where the truth is 0), joint model at each level:\n");
+  fmt::format_to(out, "{:>7}", "I [A]");
+  for (const ParameterSpec& p : family->parameters()) fmt::format_to(out, " {:>9}", p.name);
+  fmt::format_to(out, "{}\n", stroke ? "   loop err%" : "");
   for (const Level& l : levels) {
-    std::snprintf(cell, sizeof cell, "%7.3f", l.current_a);
-    o << cell;
-    for (std::size_t k = 0; k < l.error.size(); ++k) {
-      std::snprintf(cell, sizeof cell, " %+9.3f", l.truth[k] != 0.0 ? 100 * l.error[k] : l.error[k]);
-      o << cell;
-    }
-    if (stroke) {
-      std::snprintf(cell, sizeof cell, " %11.4f", 100 * l.loop_error);
-      o << cell;
-    }
-    o << "\n";
+    fmt::format_to(out, "{:7.3f}", l.current_a);
+    for (std::size_t k = 0; k < l.error.size(); ++k)
+      fmt::format_to(out, " {:+9.3f}", l.truth[k] != 0.0 ? 100 * l.error[k] : l.error[k]);
+    if (stroke) fmt::format_to(out, " {:11.4f}", 100 * l.loop_error);
+    fmt::format_to(out, "\n");
   }
-  if (stroke) {
-    std::snprintf(cell, sizeof cell, "%.4f", 100 * worst_loop_error);
-    o << "worst steady-loop error " << cell << " % of peak at the stroke " << fmt("%.4g", stroke->frequency_hz)
-      << " Hz, " << fmt("%.4g", stroke->amplitude_mm) << " mm\n";
-  } else {
-    o << "(steady loops need a stroke: white noise has none; pass --stroke F,X)\n";
-  }
-  return o.str();
+  if (stroke)
+    fmt::format_to(out, "worst steady-loop error {:.4f} % of peak at the stroke {:.4g} Hz, {:.4g} mm\n",
+                   100 * worst_loop_error, stroke->frequency_hz, stroke->amplitude_mm);
+  else
+    fmt::format_to(out, "(steady loops need a stroke: white noise has none; pass --stroke F,X)\n");
+  return fmt::to_string(o);
 }
 
 std::string Fidelity::Report() const {
-  std::ostringstream o;
-  char line[256];
-  std::snprintf(line, sizeof line, "%7s %14s %14s %14s %14s\n", "I [A]", "run loop err%",
-                "joint loop %", "k0 err N/mm", "ampl. err %");
-  o << line;
+  fmt::memory_buffer o;
+  const auto out = std::back_inserter(o);
+  fmt::format_to(out, "{:>7} {:>14} {:>14} {:>14} {:>14}\n", "I [A]", "run loop err%", "joint loop %", "k0 err N/mm",
+                 "ampl. err %");
   const bool thesis = !runs.empty() && std::isfinite(runs.front().k0_error);
-  auto cell = [](double v) {
-    char c[32];
-    if (std::isfinite(v))
-      std::snprintf(c, sizeof c, "%14.4f", v);
-    else
-      std::snprintf(c, sizeof c, "%14s", "-");
-    return std::string(c);
-  };
-  for (const RunFidelity& r : runs) {
-    std::snprintf(line, sizeof line, "%7.3f %14.4f %14.4f", r.current_a, 100 * r.run_loop_error,
-                  100 * r.joint_loop_error);
-    o << line << " " << cell(r.k0_error) << " " << cell(100 * r.amplitude_error) << "\n";
-  }
-  std::snprintf(line, sizeof line, "%7s %14.4f %14.4f", "worst", 100 * worst_run_loop_error,
-                100 * worst_joint_loop_error);
-  o << line << " " << cell(thesis ? worst_abs_k0_error : NAN) << " "
-    << cell(thesis ? 100 * worst_abs_amplitude_error : NAN) << "\n";
-  if (runs.empty()) o << "(no runs to compare)\n";
-  return o.str();
+  auto cell = [](double v) { return std::isfinite(v) ? fmt::format("{:14.4f}", v) : fmt::format("{:>14}", "-"); };
+  for (const RunFidelity& r : runs)
+    fmt::format_to(out, "{:7.3f} {:14.4f} {:14.4f} {} {}\n", r.current_a, 100 * r.run_loop_error,
+                   100 * r.joint_loop_error, cell(r.k0_error), cell(100 * r.amplitude_error));
+  fmt::format_to(out, "{:>7} {:14.4f} {:14.4f} {} {}\n", "worst", 100 * worst_run_loop_error,
+                 100 * worst_joint_loop_error, cell(thesis ? worst_abs_k0_error : NAN),
+                 cell(thesis ? 100 * worst_abs_amplitude_error : NAN));
+  if (runs.empty()) fmt::format_to(out, "(no runs to compare)\n");
+  return fmt::to_string(o);
 }
 
 }  // namespace mrid

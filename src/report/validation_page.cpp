@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/format.h"
 #include "core/number_text.h"
 #include "report/figure_script.h"
 #include "report/html.h"
@@ -104,9 +105,9 @@ void header(std::ostream& o, const ValidationSummary& s) {
     }
   } else {
     const CurrentModel& m = s.joint.model;
-    row("Model shape", "γ = " + fmt("%.5g", m.shape.gamma) + ", β = " + fmt("%.5g", m.shape.beta) +
-                           ", A = " + fmt("%.5g", m.shape.A) + ", n = " + fmt("%.4g", m.shape.n));
-    row("c0, f0", "c0 = " + fmt("%.5g", m.c0) + " N·s/mm, f0 = " + fmt("%.5g", m.f0) + " N");
+    row("Model shape", "γ = " + fmt::format("{:.5g}", m.shape.gamma) + ", β = " + fmt::format("{:.5g}", m.shape.beta) +
+                           ", A = " + fmt::format("{:.5g}", m.shape.A) + ", n = " + fmt::format("{:.4g}", m.shape.n));
+    row("c0, f0", "c0 = " + fmt::format("{:.5g}", m.c0) + " N·s/mm, f0 = " + fmt::format("{:.5g}", m.f0) + " N");
     row("α(I) [N]", polynomial_text(m.alpha));
     row("k0(I) [N/mm]", polynomial_text(m.k0));
   }
@@ -126,8 +127,8 @@ void warnings(std::ostream& o, const ValidationSummary& s) {
   o << "</ul></div>\n";
 }
 
-std::string with_error(double value, double se, const char* format) {
-  return fmt(format, value) + " ± " + fmt(format, se);
+std::string with_error(double value, double se, fmt::format_string<double> format) {
+  return fmt::vformat(format, fmt::make_format_args(value)) + " ± " + fmt::vformat(format, fmt::make_format_args(se));
 }
 
 void score_table(std::ostream& o, const ValidationSummary& s) {
@@ -143,16 +144,16 @@ void score_table(std::ostream& o, const ValidationSummary& s) {
     const double t0 = static_cast<double>(r.window.first) / r.sample_rate_hz;
     const double t1 = static_cast<double>(r.window.first + r.window.count) / r.sample_rate_hz;
     o << "<tr><td class=\"l\">" << html_escape(run_name(r)) << "</td><td>"
-      << fmt("%.3g", r.current_a) << "</td><td>" << fmt("%.3f", r.scores.rmse_n) << "</td><td>"
-      << fmt("%.3f", 100 * r.scores.nrmse) << "</td><td>"
-      << fmt("%.3f", 100 * r.scores.nrmse_offset_free) << "</td><td>" << fmt("%.3f", 100 * r.level.nrmse_shape)
+      << fmt::format("{:.3g}", r.current_a) << "</td><td>" << fmt::format("{:.3f}", r.scores.rmse_n) << "</td><td>"
+      << fmt::format("{:.3f}", 100 * r.scores.nrmse) << "</td><td>"
+      << fmt::format("{:.3f}", 100 * r.scores.nrmse_offset_free) << "</td><td>" << fmt::format("{:.3f}", 100 * r.level.nrmse_shape)
       << "</td>"
-      << (calibrated ? "<td>" + (r.calibration ? fmt("%.3f", 100 * r.calibration->uncalibrated.nrmse) : "") + "</td>"
+      << (calibrated ? "<td>" + (r.calibration ? fmt::format("{:.3f}", 100 * r.calibration->uncalibrated.nrmse) : "") + "</td>"
                      : "")
-      << "<td" << drift << ">" << with_error(f.gain, f.gain_se, "%.4f") << "</td><td>"
-      << with_error(f.offset_n, f.offset_se_n, "%.2f") << "</td><td>" << fmt("%.5f", r.scores.r2)
-      << "</td><td>" << fmt("%.3f", 100 * r.scores.nrmse_sd) << "</td><td>" << r.scores.samples << "</td><td>" << fmt("%.3f", t0) << " – "
-      << fmt("%.3f", t1) << "</td><td class=\"l\">" << to_string(r.window_source)
+      << "<td" << drift << ">" << with_error(f.gain, f.gain_se, "{:.4f}") << "</td><td>"
+      << with_error(f.offset_n, f.offset_se_n, "{:.2f}") << "</td><td>" << fmt::format("{:.5f}", r.scores.r2)
+      << "</td><td>" << fmt::format("{:.3f}", 100 * r.scores.nrmse_sd) << "</td><td>" << r.scores.samples << "</td><td>" << fmt::format("{:.3f}", t0) << " – "
+      << fmt::format("{:.3f}", t1) << "</td><td class=\"l\">" << to_string(r.window_source)
       << "</td></tr>\n";
   }
   o << "</table></div>\n<p class=\"se\">Against the calibrated, unfiltered force over each run's "
@@ -166,9 +167,9 @@ void score_table(std::ostream& o, const ValidationSummary& s) {
        "settled fluid, the current driver's or the load cell's calibration) scores as well there as "
        "one without drift. A gain whose ≈ 95 % interval (± 2 SE) lies outside 1 ± 5 % is marked and "
        "warned of. Worst NRMSE "
-    << fmt("%.3f", 100 * s.worst_nrmse()) << " %, offset-free "
-    << fmt("%.3f", 100 * s.worst_nrmse_offset_free()) << " %, shape "
-    << fmt("%.3f", 100 * s.worst_nrmse_shape()) << " %.</p>\n";
+    << fmt::format("{:.3f}", 100 * s.worst_nrmse()) << " %, offset-free "
+    << fmt::format("{:.3f}", 100 * s.worst_nrmse_offset_free()) << " %, shape "
+    << fmt::format("{:.3f}", 100 * s.worst_nrmse_shape()) << " %.</p>\n";
   if (calibrated)
     o << "<p class=\"se\">Level calibrated: gain and offset fitted on the first "
       << html_escape(general_text(*s.calibrate_level_s, 6))
@@ -193,9 +194,9 @@ void run_sections(std::ostream& o, const ValidationSummary& s,
   for (std::size_t i = 0; i < s.runs.size(); ++i) {
     const RunValidation& r = s.runs[i];
     const LevelFit& f = r.calibration ? r.calibration->fit : r.level;
-    o << "<h3>" << html_escape(run_name(r)) << " — " << fmt("%.3g", r.current_a) << " A, NRMSE "
-      << fmt("%.3f", 100 * r.scores.nrmse) << " %, R² " << fmt("%.5f", r.scores.r2) << ", gain "
-      << fmt("%.3f", f.gain) << "</h3>\n"
+    o << "<h3>" << html_escape(run_name(r)) << " — " << fmt::format("{:.3g}", r.current_a) << " A, NRMSE "
+      << fmt::format("{:.3f}", 100 * r.scores.nrmse) << " %, R² " << fmt::format("{:.5f}", r.scores.r2) << ", gain "
+      << fmt::format("{:.3f}", f.gain) << "</h3>\n"
       << figure(svg, run_figure(i, "time"), "measured and predicted force, scoring window shaded")
       << "<div class=\"grid2\">\n"
       << figure(svg, run_figure(i, "fx"), "force–displacement over the window")

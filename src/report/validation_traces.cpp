@@ -1,11 +1,11 @@
 #include "report/validation_traces.h"
 
 #include <cctype>
-#include <cstdio>
 #include <string>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "core/number_text.h"
 
 namespace mrid {
@@ -14,9 +14,7 @@ namespace fs = std::filesystem;
 
 std::string trace_file_name(const ValidationSummary& summary, std::size_t index) {
   const RunValidation& run = summary.runs.at(index);
-  char prefix[32];
-  std::snprintf(prefix, sizeof prefix, "%02zu_", index + 1);
-  std::string name = prefix + fs::path(run.file).stem().string();
+  std::string name = fmt::format("{:02}_{}", index + 1, fs::path(run.file).stem().string());
   if (run.segment) name += "_seg" + std::to_string(*run.segment);
   return name + ".csv";
 }

@@ -6,6 +6,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "io/csv.h"
 #include "model/family/varying.h"
 #include "synthetic/family_synth.h"
@@ -131,16 +132,13 @@ void write_white_noise_campaign(const FamilyModel& truth, const WhiteNoiseOption
   write_csv(dir / "white-noise.csv", {"time_s", "C1V", "C2V", "command_v"},
             {t.t_s, run.C1V, run.C2V, t.command_a / o.command_a_per_volt});
   const auto manifest = [&](const std::string& purpose, double t0, double t1) {
-    char text[1024];
-    std::snprintf(text, sizeof text,
-                  "# %s of a synthetic white-noise test (mrid synth --white-noise; truth.json)\n"
-                  "name = \"%s-white-noise\"\n\n[columns]\ndisplacement = \"C1V\"\nforce = \"C2V\"\n"
+    return fmt::format("# {} of a synthetic white-noise test (mrid synth --white-noise; truth.json)\n"
+                  "name = \"{}-white-noise\"\n\n[columns]\ndisplacement = \"C1V\"\nforce = \"C2V\"\n"
                   "time = \"time_s\"\ncurrent = \"command_v\"\n\n[calibration]\n"
-                  "displacement_mm_per_volt = %.10g\nforce_n_per_volt = %.10g\ncurrent_a_per_volt = %.10g\n\n"
-                  "[model]\nfamily = \"%s\"\n\n[[run]]\nfile = \"white-noise.csv\"\nwindow_s = [%.10g, %.10g]\n",
-                  purpose.c_str(), truth.family->name().c_str(), noise.mm_per_volt, noise.newton_per_volt,
-                  o.command_a_per_volt, truth.family->name().c_str(), t0, t1);
-    return std::string(text);
+                  "displacement_mm_per_volt = {:.10g}\nforce_n_per_volt = {:.10g}\ncurrent_a_per_volt = {:.10g}\n\n"
+                  "[model]\nfamily = \"{}\"\n\n[[run]]\nfile = \"white-noise.csv\"\nwindow_s = [{:.10g}, {:.10g}]\n",
+                       purpose, truth.family->name(), noise.mm_per_volt, noise.newton_per_volt,
+                       o.command_a_per_volt, truth.family->name(), t0, t1);
   };
   const std::string fit = manifest("The fit window", 0.0, o.fit_until_s);
   const std::string held = manifest("The held-out window", o.fit_until_s, o.duration_s);

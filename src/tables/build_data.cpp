@@ -1,12 +1,12 @@
 // Building the grids from measured, conditioned runs (the seed's appendix
 // method, made cycle-aware), and from a fit.json record.
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
 #include <iostream>
 #include <sstream>
 
 #include "core/error.h"
+#include "core/format.h"
 #include "fit/pipeline.h"
 #include "io/campaign.h"
 #include "tables/tables.h"
@@ -194,15 +194,12 @@ void check_axes_cover(TableSet& t) {
   if (t.velocity_mm_s.empty() || t.force_n.empty()) return;
   const double v_lo = t.velocity_mm_s.front(), v_hi = t.velocity_mm_s.back();
   const double peak = t.peak_velocity_mm_s;
-  char text[320];
   // 10 % of slack: the thesis bench's own stroke peaks at 100.5 mm/s, just
   // beyond its 99 mm/s axis, by the thesis's choice.
   if (peak > 0 && (peak > 1.1 * v_hi || -peak < 1.1 * v_lo)) {
-    std::snprintf(text, sizeof text,
-                  "the stroke's peak velocity %.4g mm/s lies beyond the velocity axis (%.4g … %.4g mm/s): "
+    warn(t, fmt::format("the stroke's peak velocity {:.4g} mm/s lies beyond the velocity axis ({:.4g} … {:.4g} mm/s): "
                   "faster motion is looked up at the axis's edge; widen it with --v-min/--v-max",
-                  peak, v_lo, v_hi);
-    warn(t, text);
+                        peak, v_lo, v_hi));
   }
   double f_lo = INFINITY, f_hi = -INFINITY;
   for (const Grid* g : {&t.force_accel_n, &t.force_decel_n})
@@ -211,11 +208,9 @@ void check_axes_cover(TableSet& t) {
   const double a_lo = t.force_n.front(), a_hi = t.force_n.back();
   const double step = t.force_n.size() > 1 ? t.force_n[1] - t.force_n[0] : 0.0;
   if (f_lo < a_lo - step || f_hi > a_hi + step) {
-    std::snprintf(text, sizeof text,
-                  "the forward forces reach %.4g … %.4g N, beyond the inverse grids' force axis "
-                  "(%.4g … %.4g N): stronger demands are not in the tables; widen it with --f-min/--f-max",
-                  f_lo, f_hi, a_lo, a_hi);
-    warn(t, text);
+    warn(t, fmt::format("the forward forces reach {:.4g} … {:.4g} N, beyond the inverse grids' force axis "
+                  "({:.4g} … {:.4g} N): stronger demands are not in the tables; widen it with --f-min/--f-max",
+                        f_lo, f_hi, a_lo, a_hi));
   }
 }
 
@@ -228,24 +223,18 @@ void check_stroke_within_fit(TableSet& t, const FitRecord& record, const Stroke&
   const bool faster = fitted->faster(stroke.peak_velocity_mm_s());
   const bool larger = fitted->larger(stroke.amplitude_mm);
   if (!faster && !larger) return;
-  char text[360];
-  std::snprintf(text, sizeof text,
-                "the tables' stroke (%.4g Hz, %.4g mm: %.4g mm/s) is %s than any fitted stroke (at most %.4g mm, "
-                "%.4g mm/s): its loops extrapolate the model",
+  warn(t, fmt::format("the tables' stroke ({:.4g} Hz, {:.4g} mm: {:.4g} mm/s) is {} than any fitted stroke (at most {:.4g} mm, "
+                "{:.4g} mm/s): its loops extrapolate the model",
                 stroke.frequency_hz, stroke.amplitude_mm, stroke.peak_velocity_mm_s(),
                 faster && larger ? "faster and larger" : (faster ? "faster" : "larger"), fitted->amplitude_mm,
-                fitted->peak_speed_mm_s);
-  warn(t, text);
+                      fitted->peak_speed_mm_s));
 }
 
 // "F,X; F,X" as --stroke takes them.
 std::string stroke_list(const std::vector<Stroke>& strokes) {
   std::string list;
   for (const Stroke& s : strokes) {
-    char text[64];
-    std::snprintf(text, sizeof text, "%s%.4g,%.4g", list.empty() ? "" : "; ", s.frequency_hz,
-                  s.amplitude_mm);
-    list += text;
+    list += fmt::format("{}{:.4g},{:.4g}", list.empty() ? "" : "; ", s.frequency_hz, s.amplitude_mm);
   }
   return list;
 }
