@@ -167,10 +167,9 @@ TEST_CASE("the write_ functions write what the append_ functions append, within 
   CHECK(overruns == 0);
 }
 
-// decimal_digits comes from fmt's Dragonbox (an entry point in fmt's detail
-// namespace); std::to_chars (libstdc++'s Ryu) is the independent reference
-// for the shortest round-trip digits. Both are exact algorithms, so any
-// difference is a bug: one in a million is one too many.
+// decimal_digits takes std::to_chars's shortest round-trip text apart into
+// digits and exponent; recomposed, they must give that text back for every
+// value (the printf tests above check what is derived from them).
 TEST_CASE("decimal_digits gives the shortest round-trip digits, as std::to_chars does") {
   std::vector<double> values = sample_values();
   std::mt19937_64 rng(20261217);
@@ -180,7 +179,7 @@ TEST_CASE("decimal_digits gives the shortest round-trip digits, as std::to_chars
     std::memcpy(&d, &bits, sizeof d);
     if (std::isfinite(d)) values.push_back(d);
   }
-  // Every power of two and its neighbours: a zero mantissa takes Dragonbox's
+  // Every power of two and its neighbours: a zero mantissa takes the shortest-digit algorithms'
   // shorter-interval path, which random bit patterns almost never reach.
   for (int e = -1074; e <= 1023; ++e) {
     const double p = std::ldexp(1.0, e);

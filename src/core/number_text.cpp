@@ -1,14 +1,6 @@
 #include "core/number_text.h"
 
-// fmt's Dragonbox, compiled into this file alone: shortest digits in ~20 ns
-// against ~50 for std::to_chars (the tables' largest single cost). Its
-// entry point is in fmt's detail namespace; a test holds its digits equal to
-// std::to_chars's on 10^6 values, so a change of fmt would show.
-#define FMT_HEADER_ONLY 1
-#include <fmt/format.h>
-
 #include <algorithm>
-#include <bit>
 #include <charconv>
 #include <cstdint>
 #include <cmath>
@@ -137,60 +129,6 @@ char* write_g(char* out, const DecimalDigits& d, int p, bool keep_point) {
   return t.p;
 }
 
-// Decimal digits of 0 < s < 10^17 (what Dragonbox gives a double): from its
-// bit length (log10(2) ≈ 1233/4096), corrected by one comparison.
-int digit_count(std::uint64_t s) {
-  static constexpr std::uint64_t kPowers[] = {1ull, 10ull, 100ull, 1000ull, 10000ull, 100000ull,
-                                              1000000ull, 10000000ull, 100000000ull, 1000000000ull,
-                                              10000000000ull, 100000000000ull, 1000000000000ull,
-                                              10000000000000ull, 100000000000000ull,
-                                              1000000000000000ull, 10000000000000000ull,
-                                              100000000000000000ull};
-  const int t = std::bit_width(s) * 1233 >> 12;
-  return t + 1 - (s < kPowers[t] ? 1 : 0);
-}
-
-constexpr char kPairs[] =
-    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
-    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
-    "8081828384858687888990919293949596979899";
-
-void put_pair(char* p, std::uint32_t v) {  // v < 100
-  p[0] = kPairs[2 * v];
-  p[1] = kPairs[2 * v + 1];
-}
-
-// s's n digits at out. The low eight digits in 32-bit arithmetic, as four
-// independent pairs (a 64-bit division per pair was this function's cost).
-void write_digits(char* out, std::uint64_t s, int n) {
-  char buf[24];
-  char* const end = buf + sizeof buf;
-  char* p = end;
-  if (s >= 100000000) {
-    const auto low = static_cast<std::uint32_t>(s % 100000000);
-    s /= 100000000;
-    const std::uint32_t a = low / 10000, b = low % 10000;
-    p -= 8;
-    put_pair(p, a / 100);
-    put_pair(p + 2, a % 100);
-    put_pair(p + 4, b / 100);
-    put_pair(p + 6, b % 100);
-  }
-  auto rest = static_cast<std::uint32_t>(s);  // < 10^9 for s < 10^17
-  while (rest >= 100) {
-    p -= 2;
-    put_pair(p, rest % 100);
-    rest /= 100;
-  }
-  if (rest >= 10) {
-    p -= 2;
-    put_pair(p, rest);
-  } else {
-    *--p = static_cast<char>('0' + rest);
-  }
-  copy_short(out, end - n, static_cast<std::size_t>(n));
-}
-
 }  // namespace
 
 DecimalDigits decimal_digits(double v) {
@@ -203,11 +141,18 @@ DecimalDigits decimal_digits(double v) {
     d.count = 1;
     return d;
   }
-  const auto dec = fmt::detail::dragonbox::to_decimal(std::abs(v));
-  const int n = digit_count(dec.significand);
-  write_digits(d.digits, dec.significand, n);
-  d.count = n;
-  d.exponent = dec.exponent + n - 1;
+  // The shortest round-trip digits in scientific form, "d.ddde±XX": the
+  // standard library's own (Ryu), no format to parse but its fixed layout.
+  char text[kMaxNumberChars];
+  const char* end = chars_or_throw(std::to_chars(text, text + sizeof text, std::abs(v), std::chars_format::scientific));
+  const char* e = static_cast<const char*>(std::memchr(text, 'e', static_cast<std::size_t>(end - text)));
+  int n = 0;
+  for (const char* c = text; c < e; ++c)
+    if (*c != '.') d.digits[n++] = *c;
+  d.count = static_cast<std::int8_t>(n);
+  int exponent = 0;
+  std::from_chars(e + (e[1] == '+' ? 2 : 1), end, exponent);
+  d.exponent = static_cast<std::int16_t>(exponent);
   return d;
 }
 

@@ -1,7 +1,7 @@
 // Numbers as text at the speed of the numbers. printf and iostreams parse a
 // format and consult the locale for every value, and a table set holds ~10^5
 // of them, written three ways (CSV, C header, JSON). Here one shortest
-// round-trip conversion (fmt's Dragonbox) per value yields its digits,
+// round-trip conversion (std::to_chars) per value yields its digits,
 // from which each format is derived exactly; printf's rounding is reproduced
 // (the rare tie cases fall back to std::to_chars with a precision, which is
 // exact). Each function writes exactly what its printf counterpart writes in
