@@ -5,7 +5,6 @@
 
 #include "cli/commands.h"
 #include "cli/fit_json_arg.h"
-#include "cli/stroke_flag.h"
 #include "cli/table_flags.h"
 #include "core/error.h"
 #include "fit/fit_json.h"
@@ -28,12 +27,8 @@ std::string percent(double fraction) {
 }
 
 void run_tables(TablesArgs args) {
-  TableOptions options;
-  options.from_data = args.flags.from_data;
-  if (!args.flags.stroke.empty()) options.stroke = parse_stroke(args.flags.stroke);
   const FitRecord record = read_fit_record(args.fit_json);
-  options.stroke = table_stroke(record, options, args.fit_json);
-  resolve_table_axes(record, *options.stroke, args.flags.axes, options);
+  const TableOptions options = table_options(record, args.flags, args.fit_json);
   const TableSet tables = build_tables(record, options);
   TableProvenance provenance;
   provenance.fit_json = args.fit_json;

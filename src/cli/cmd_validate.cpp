@@ -12,8 +12,7 @@
 #include "cli/commands.h"
 #include "cli/fit_json_arg.h"
 #include "cli/output_folder.h"
-#include "cli/selection_flags.h"
-#include "cli/settings_flags.h"
+#include "cli/validate_flags.h"
 #include "core/atomic_file.h"
 #include "fit/validate_json.h"
 #include "report/validation_page.h"
@@ -27,25 +26,21 @@ struct ValidateArgs {
   std::string fit_json;
   std::string campaign;
   std::string out;
-  CampaignSettings settings;
-  RunSelection selection;
-  bool causal = false;
+  ValidateFlags flags;
   ValidationPageOptions page;
   bool quiet = false;
   bool traces = false;
-  std::optional<double> calibrate_level_s;
 };
 
 void run_validate(ValidateArgs& a) {
   check_output_folder(a.out);
   if (a.traces) check_traces_folder(std::filesystem::path(a.out) / "traces");
-  if (a.causal) a.settings.filter.zero_phase = false;
   ValidateOptions vo;
   vo.fit_json = a.fit_json;
   vo.campaign = a.campaign;
-  vo.settings = a.settings;
-  vo.selection = a.selection;
-  vo.calibrate_level_s = a.calibrate_level_s;
+  vo.settings = validate_settings(a.flags);
+  vo.selection = a.flags.selection;
+  vo.calibrate_level_s = a.flags.calibrate_level_s;
   vo.tool_version = MRID_VERSION;
   const ValidationSummary summary = validate(vo);
   for (const std::string& w : summary.warnings) std::cerr << "mrid: warning: " << w << "\n";
@@ -83,17 +78,7 @@ void add_validate_command(CLI::App& app) {
       ->required();
   cmd->add_option("-o,--out", a->out, "Output folder (validation.json, validation.html)")
       ->required();
-  add_settings_flags(*cmd, a->settings, a->causal);
-  add_selection_flags(*cmd, a->selection);
-  cmd->add_option("--first-sample", a->settings.span.first_sample,
-                  "First sample of the scoring window (0-based)");
-  cmd->add_option("--last-sample", a->settings.span.last_sample,
-                  "Last sample of the scoring window (inclusive)");
-  cmd->add_option("--calibrate-level", a->calibrate_level_s,
-                  "Fit each run's gain and offset on the first SECONDS of its window and score the "
-                  "prediction, with them, on the rest (re-checking a damper in a new session)")
-      ->type_name("SECONDS")
-      ->check(CLI::PositiveNumber);
+  add_validate_flags(*cmd, a->flags);
   cmd->add_option("--gnuplot", a->page.gnuplot, "gnuplot executable (name on PATH or path)")
       ->capture_default_str();
   cmd->add_option("--gnuplot-timeout", a->page.gnuplot_timeout_s,

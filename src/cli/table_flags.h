@@ -6,6 +6,8 @@
 #include <sstream>
 #include <string>
 
+#include "cli/stroke_flag.h"
+#include "fit/fit_json.h"
 #include "tables/tables.h"
 
 namespace mrid::cli {
@@ -37,6 +39,18 @@ inline void add_table_flags(CLI::App* cmd, TableFlags& f) {
                 "-540…480 N by 10) instead of the fit's stroke, currents and forces");
   cmd->add_flag("--from-data", f.from_data,
                 "forward grids from the measured, conditioned runs instead of the model");
+}
+
+// The options `mrid tables` builds a record's tables with: the flags' stroke
+// (else the record's single stroke) and axes (unset ones from the fit).
+// `fit_json` names the record in errors.
+inline TableOptions table_options(const FitRecord& record, const TableFlags& f, const std::string& fit_json) {
+  TableOptions options;
+  options.from_data = f.from_data;
+  if (!f.stroke.empty()) options.stroke = parse_stroke(f.stroke);
+  options.stroke = table_stroke(record, options, fit_json);
+  resolve_table_axes(record, *options.stroke, f.axes, options);
+  return options;
 }
 
 }  // namespace mrid::cli

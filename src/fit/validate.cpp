@@ -384,7 +384,10 @@ void warn_beyond_fitted_motion(const FitRecord& record, ValidationSummary& s) {
 ValidationSummary validate(const ValidateOptions& options) {
   if (!fs::exists(options.fit_json))
     throw Error(options.fit_json.string() + ": no fit record here (run `mrid fit` first)");
-  const FitRecord record = read_fit_json(options.fit_json);
+  return validate(read_fit_json(options.fit_json), options);
+}
+
+ValidationSummary validate(const FitRecord& record, const ValidateOptions& options) {
   if (!fs::exists(options.campaign))
     throw Error(options.campaign.string() + ": the campaign to validate on does not exist");
   Campaign campaign = load_campaign(options.campaign, options.settings.manifest);

@@ -146,5 +146,7 @@ ValidationSummary validate_campaign(const FamilyJointFit& joint, const Campaign&
 // mrid::Error naming the fit record or the campaign when either is missing
 // or invalid.
 ValidationSummary validate(const ValidateOptions& options);
+// The same with the record already in memory (options.fit_json only names it).
+ValidationSummary validate(const FitRecord& record, const ValidateOptions& options);
 
 }  // namespace mrid

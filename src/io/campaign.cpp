@@ -508,6 +508,68 @@ std::string bench_file_name(double current_a, double frequency_hz) {
   return num2str(current_a) + "A" + num2str(frequency_hz) + "Hz.mat";
 }
 
+namespace {
+
+// Manifest order as each run's number, then ascending current (stable).
+void order_runs(Campaign& campaign) {
+  for (std::size_t i = 0; i < campaign.runs.size(); ++i) campaign.runs[i].number = static_cast<int>(i + 1);
+  std::stable_sort(campaign.runs.begin(), campaign.runs.end(),
+                   [](const RunTrace& a, const RunTrace& b) { return a.current_a < b.current_a; });
+}
+
+RunTrace array_run(ArrayRun&& a, const std::string& campaign_name, std::size_t index) {
+  const std::string where = campaign_name + ": run " + std::to_string(index + 1) + " ('" + a.name + "')";
+  if (a.name.empty()) throw Error(campaign_name + ": run " + std::to_string(index + 1) + " has no name");
+  if (!std::isfinite(a.current_a) || a.current_a < 0 || a.current_a > kMaxCoilCurrentA)
+    throw Error(where + ": current " + number_text(a.current_a) + " A; a coil current is finite, >= 0 and at most " +
+                number_text(kMaxCoilCurrentA) + " A");
+  RunTrace run;
+  run.file = a.name;
+  run.current_a = a.current_a;
+  check_finite(a.displacement_mm, a.name, "x (displacement)");
+  check_finite(a.force_n, a.name, "F (force)");
+  run.displacement_mm = std::move(a.displacement_mm);
+  run.force_n = std::move(a.force_n);
+  check_channels(run, "x (displacement)", "F (force)");
+  if (a.time_s.size() > 0 && a.sample_rate_hz)
+    throw Error(where + ": give the sample times or the sample rate, not both");
+  if (a.time_s.size() > 0) {
+    check_finite(a.time_s, a.name, "t (time)");
+    if (a.time_s.size() != run.displacement_mm.size())
+      throw Error(where + ": t (time) has " + std::to_string(a.time_s.size()) + " samples but x (displacement) has " +
+                  std::to_string(run.displacement_mm.size()));
+    const auto sample = [&](Eigen::Index i) { return a.name + ": t (time) sample " + std::to_string(i) + " (0-based)"; };
+    run.sample_rate_hz = sample_rate_from_time(a.time_s, a.name, sample);
+  } else if (a.sample_rate_hz && std::isfinite(*a.sample_rate_hz) && *a.sample_rate_hz > 0) {
+    run.sample_rate_hz = *a.sample_rate_hz;
+  } else {
+    throw Error(where + (a.sample_rate_hz ? ": sample rate " + number_text(*a.sample_rate_hz) + " Hz; expected above 0"
+                                          : ": no sample times and no sample rate"));
+  }
+  return run;
+}
+
+}  // namespace
+
+Campaign array_campaign(const std::string& name, std::vector<ArrayRun> runs,
+                        std::optional<double> stroke_frequency_hz, std::optional<double> stroke_amplitude_mm) {
+  Campaign campaign;
+  campaign.source = name;
+  campaign.name = name;
+  const auto positive = [&](std::optional<double> v, const char* what) {
+    if (v && !(std::isfinite(*v) && *v > 0))
+      throw Error(name + ": stroke " + what + " " + number_text(*v) + "; expected above 0");
+  };
+  positive(stroke_frequency_hz, "frequency");
+  positive(stroke_amplitude_mm, "amplitude");
+  campaign.stroke_frequency_hz = stroke_frequency_hz;
+  campaign.stroke_amplitude_mm = stroke_amplitude_mm;
+  if (runs.empty()) throw Error(name + ": the campaign has no runs");
+  for (std::size_t i = 0; i < runs.size(); ++i) campaign.runs.push_back(array_run(std::move(runs[i]), name, i));
+  order_runs(campaign);
+  return campaign;
+}
+
 Campaign load_campaign(const std::filesystem::path& path, const ManifestOptions& options) {
   std::error_code ec;
   const auto status = fs::status(path, ec);
@@ -524,9 +586,7 @@ Campaign load_campaign(const std::filesystem::path& path, const ManifestOptions&
                 ": expected a folder (of bench .mat files, or with a campaign.toml) or a .toml "
                 "manifest");
   }
-  for (std::size_t i = 0; i < campaign.runs.size(); ++i) campaign.runs[i].number = static_cast<int>(i + 1);
-  std::stable_sort(campaign.runs.begin(), campaign.runs.end(),
-                   [](const RunTrace& a, const RunTrace& b) { return a.current_a < b.current_a; });
+  order_runs(campaign);
   return campaign;
 }
 

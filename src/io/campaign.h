@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <Eigen/Core>
 #include <vector>
 
 #include "io/manifest.h"
@@ -55,6 +56,27 @@ struct Acquisition {
 // (the first one likewise, from row 0). A pause on the last row leaves no
 // empty acquisition behind. No events: one acquisition, every row.
 std::vector<Acquisition> split_acquisitions(const std::vector<std::string>& events);
+
+// One run handed over in memory (the Python module's fit_arrays), already in
+// mm, N and A: what a loader makes of a recorded run.
+struct ArrayRun {
+  std::string name;                // stands for the run's file in errors and in fit.json
+  Eigen::VectorXd time_s;          // sample times, uniform as a time column must be; or empty …
+  std::optional<double> sample_rate_hz;  // … and the rate instead
+  Eigen::VectorXd displacement_mm;
+  Eigen::VectorXd force_n;
+  double current_a = 0.0;          // the run's constant coil current
+};
+
+// A campaign of array runs, checked as loaded runs are (finite samples, as
+// many displacement as force samples and at least 2, a uniform time axis
+// within 1 %, a current from 0 to kMaxCoilCurrentA) and ordered as
+// load_campaign orders them (ascending current, numbered as given). `name`
+// names the campaign and stands for its source in errors. Throws
+// mrid::Error naming the run.
+Campaign array_campaign(const std::string& name, std::vector<ArrayRun> runs,
+                        std::optional<double> stroke_frequency_hz = std::nullopt,
+                        std::optional<double> stroke_amplitude_mm = std::nullopt);
 
 // `path` is a folder (containing campaign.toml, or bench .mat files) or a
 // manifest file. Throws mrid::Error naming the offending file.
