@@ -11,6 +11,7 @@ endif()
 
 option(MRID_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(MRID_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(MRID_BUILD_PYTHON "Build the Python module (python/; setup.py turns it on)" OFF)
 
 # Link only the shared libraries a binary really uses: matio's HDF5 drags in
 # curl, gnutls, krb5 and ldap, whose loading cost ~25 ms at every start.
@@ -95,6 +96,9 @@ if(MRID_BUILD_TESTS)
 endif()
 if(MRID_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(MRID_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # Install rules and the CMake package config (find_package(mrid)) for controller projects.

@@ -61,3 +61,20 @@ foreach(scale_test slurm_refit parallel_refit)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scale/${scale_test}.sh $<TARGET_FILE:mrid> ${PROJECT_SOURCE_DIR})
   set_tests_properties(scale_${scale_test} PROPERTIES LABELS scale RUN_SERIAL TRUE TIMEOUT 600)
 endforeach()
+
+# The Python module (python/), built and installed into a virtual environment
+# the way its users install it, then its pytest tests (tests/python/) against
+# this build's mrid. Not in the sanitized pass: the module is loaded by the
+# Python interpreter, which is not built with the sanitizers. RUN_SERIAL: the
+# module's own CMake build (first run: every stage) wants both cores.
+if(NOT MRID_SANITIZE AND EXISTS /usr/bin/python3)
+  add_test(NAME python_module
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/run_pytest.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+                   $<TARGET_FILE:mrid>)
+  set(mrid_python_cmake_args "")
+  if(CMAKE_CXX_COMPILER_LAUNCHER)
+    set(mrid_python_cmake_args "-DCMAKE_CXX_COMPILER_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER}")
+  endif()
+  set_tests_properties(python_module PROPERTIES LABELS python RUN_SERIAL TRUE TIMEOUT 1800
+                       ENVIRONMENT "CMAKE_ARGS=${mrid_python_cmake_args}")
+endif()
