@@ -84,6 +84,7 @@ struct ThesisKernel final : Damper::Kernel {
 bool finite(double a) { return std::isfinite(a); }
 
 static_assert(Family::kMaxStepState == 4, "Damper::state_ holds Family::kMaxStepState values");
+static_assert(Damper::Kernel::kMaxTheta == 16, "Damper::theta_ holds Kernel::kMaxTheta values");
 
 }  // namespace
 
@@ -152,14 +153,22 @@ void Damper::reset(const double* state) {
 
 void Damper::state(double* out) const { std::copy_n(state_.data(), state_names_.size(), out); }
 
+const double* Damper::theta_at(double current_a) {
+  if (current_a != theta_current_a_) {  // θ is a function of the current alone
+    kernel_->theta(current_a, theta_.data());
+    theta_current_a_ = current_a;
+  }
+  return theta_.data();
+}
+
 double Damper::step(double x, double v, double i, double dt) {
   if (!finite(x) || !finite(v) || !finite(i))
     throw Error("Damper::step: displacement, velocity and current must be finite numbers");
-  double th[Kernel::kMaxTheta];
+  const double* th = nullptr;
   if (!started_) {
     // The coil settled at the driver's first current (lag_current's u[0]).
     coil_a_ = i;
-    kernel_->theta(coil_a_, th);
+    th = theta_at(coil_a_);
     if (!state_given_) kernel_->rest(th, state_.data());
     started_ = true;
   } else {
@@ -170,10 +179,9 @@ double Damper::step(double x, double v, double i, double dt) {
       const double eh = eta_per_s_ * dt, a = std::exp(-eh), b = 1.0 - a, ramp = 1.0 - b / eh;
       u = a * coil_a_ + b * i_prev_ + ramp * (i - i_prev_);
     }
-    kernel_->theta(0.5 * (coil_a_ + u), th);
-    kernel_->step(th, state_.data(), Interval{dt, x_prev_, x, v_prev_, v}, rk4_substeps_);
+    kernel_->step(theta_at(0.5 * (coil_a_ + u)), state_.data(), Interval{dt, x_prev_, x, v_prev_, v}, rk4_substeps_);
     coil_a_ = u;
-    kernel_->theta(coil_a_, th);
+    th = theta_at(coil_a_);
   }
   x_prev_ = x;
   v_prev_ = v;

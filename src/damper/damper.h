@@ -102,6 +102,12 @@ class Damper {
   double eta_per_s_ = std::numeric_limits<double>::infinity();
   std::unique_ptr<Kernel> kernel_;
   int rk4_substeps_ = 0;
+  // The parameters at the last current they were evaluated at: a current
+  // that holds from sample to sample (most signals, most of the time) costs
+  // one evaluation of the polynomials, not two per step.
+  std::array<double, 16> theta_{};
+  double theta_current_a_ = std::numeric_limits<double>::quiet_NaN();
+  const double* theta_at(double current_a);
   // The step state (Family::kMaxStepState doubles) and the previous sample.
   std::array<double, 4> state_{};
   bool started_ = false, state_given_ = false;
