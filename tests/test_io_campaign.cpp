@@ -2,6 +2,7 @@
 // MAT runs, calibration, sample-rate detection and per-run validation.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -725,4 +726,60 @@ TEST_CASE("a file block is one run per acquisition at the rate the export states
   write_file(dir / "campaign.toml", head + "[[file]]\nfile = \"raw.txt\"\ncurrents_a = [0, 1]\n");
   CHECK_THAT(error_of([&] { mrid::load_campaign(dir.path()); }),
              Contains("raw.txt: no sample rate") && Contains("sample_rate_hz"));
+}
+
+// The runs of fixtures/csv as arrays: what its manifest's loader made of them,
+// with the time axis the files hold (1 kHz, printed to 1 ms).
+static std::vector<mrid::ArrayRun> csv_fixture_arrays(const mrid::Campaign& loaded) {
+  std::vector<mrid::ArrayRun> runs;
+  for (const mrid::RunTrace& r : loaded.runs) {
+    mrid::ArrayRun a;
+    a.name = r.file.filename().string();
+    a.time_s = Eigen::VectorXd::LinSpaced(r.displacement_mm.size(), 0.0, 0.001 * static_cast<double>(r.displacement_mm.size() - 1));
+    a.displacement_mm = r.displacement_mm;
+    a.force_n = r.force_n;
+    a.current_a = r.current_a;
+    runs.push_back(std::move(a));
+  }
+  return runs;
+}
+
+TEST_CASE("runs given as arrays become the campaign a loader makes of the same runs", "[io][campaign]") {
+  const mrid::Campaign loaded = mrid::load_campaign(fs::path(MRID_SOURCE_DIR) / "fixtures" / "csv");
+  std::vector<mrid::ArrayRun> arrays = csv_fixture_arrays(loaded);
+  std::reverse(arrays.begin(), arrays.end());  // given in descending current: ordered as loaded
+  const mrid::Campaign c = mrid::array_campaign("arrays", arrays, 4.0, 4.0);
+  REQUIRE(c.runs.size() == loaded.runs.size());
+  CHECK(c.name == "arrays");
+  CHECK(c.stroke_frequency_hz == 4.0);
+  for (std::size_t k = 0; k < c.runs.size(); ++k) {
+    CHECK(c.runs[k].current_a == loaded.runs[k].current_a);
+    CHECK(c.runs[k].file == loaded.runs[k].file.filename());
+    CHECK(c.runs[k].number == static_cast<int>(c.runs.size() - k));  // their place as given
+    CHECK(c.runs[k].displacement_mm == loaded.runs[k].displacement_mm);
+    // Both rates from uniform 1 ms steps (mean step of the axis): the same to rounding.
+    CHECK(c.runs[k].sample_rate_hz == Approx(loaded.runs[k].sample_rate_hz).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("bad array runs are errors naming the run", "[io][campaign]") {
+  const mrid::Campaign loaded = mrid::load_campaign(fs::path(MRID_SOURCE_DIR) / "fixtures" / "csv");
+  const auto error = [&](const std::function<void(std::vector<mrid::ArrayRun>&)>& spoil) {
+    std::vector<mrid::ArrayRun> runs = csv_fixture_arrays(loaded);
+    spoil(runs);
+    return error_of([&] { mrid::array_campaign("arrays", runs); });
+  };
+  CHECK_THAT(error([](auto& r) { r[1].force_n[7] = std::numeric_limits<double>::infinity(); }),
+             Contains("run_100mA.csv: F (force): sample 7 (0-based) is inf"));
+  CHECK_THAT(error([](auto& r) { r[2].force_n.conservativeResize(100); }),
+             Contains("run_200mA.csv: x (displacement) has 2500 samples but F (force) has 100"));
+  CHECK_THAT(error([](auto& r) { r[0].time_s[50] += 0.0004; }),
+             Contains("run_0mA.csv: t (time) sample 50 (0-based): time step"));
+  CHECK_THAT(error([](auto& r) { r[3].sample_rate_hz = 1000.0; }),
+             Contains("arrays: run 4 ('run_300mA.csv'): give the sample times or the sample rate, not both"));
+  CHECK_THAT(error([](auto& r) { r[3].time_s.resize(0); r[3].sample_rate_hz = -5.0; }),
+             Contains("arrays: run 4 ('run_300mA.csv'): sample rate -5 Hz; expected above 0"));
+  CHECK_THAT(error([](auto& r) { r[4].current_a = 12.0; }),
+             Contains("arrays: run 5 ('run_400mA.csv'): current 12 A; a coil current is finite, >= 0 and at most 10 A"));
+  CHECK_THAT(error_of([] { mrid::array_campaign("arrays", {}); }), Contains("arrays: the campaign has no runs"));
 }
