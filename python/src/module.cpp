@@ -74,11 +74,23 @@ std::string option_names(const CLI::App& app) {
   return out;
 }
 
+// The arguments of one option's value: a list or tuple repeats the flag, a
+// dict gives NAME=VALUE items (--start, --degree).
+void add_arguments(std::vector<std::string>& args, const std::string& flag, const std::string& key,
+                   const py::handle& value) {
+  if (py::isinstance<py::dict>(value)) {
+    for (const auto& [name, v] : value.cast<py::dict>())
+      args.push_back(flag + "=" + py::str(name).cast<std::string>() + "=" + argument_text(v, key));
+  } else if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
+    for (const py::handle& v : value) args.push_back(flag + "=" + argument_text(v, key));
+  } else {
+    args.push_back(flag + "=" + argument_text(value, key));
+  }
+}
+
 // Keyword arguments as the flags of `app`: name_with_underscores=value is
 // --name-with-underscores=VALUE (one argument: a negative value is not taken
-// for a flag); True sets a switch (False and None leave an
-// option unset); a list or tuple repeats the flag; a dict gives NAME=VALUE
-// items (--start, --degree).
+// for a flag); True sets a switch; False and None leave an option unset.
 std::vector<std::string> flag_arguments(const CLI::App& app, const py::dict& options, const std::string& function) {
   std::vector<std::string> args;
   for (const auto& [k, value] : options) {
@@ -90,18 +102,12 @@ std::vector<std::string> flag_arguments(const CLI::App& app, const py::dict& opt
       throw py::type_error(function + "() got an unexpected keyword argument '" + key + "' (its options: " +
                            option_names(app) + ")");
     if (value.is_none()) continue;
-    if (option->get_expected_max() == 0) {  // a switch
-      if (!py::isinstance<py::bool_>(value)) throw py::type_error("option '" + key + "' is a switch: True or False");
-      if (value.cast<bool>()) args.push_back(flag);
-      continue;
-    }
-    if (py::isinstance<py::dict>(value)) {
-      for (const auto& [name, v] : value.cast<py::dict>())
-        args.push_back(flag + "=" + py::str(name).cast<std::string>() + "=" + argument_text(v, key));
-    } else if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
-      for (const py::handle& v : value) args.push_back(flag + "=" + argument_text(v, key));
-    } else {
-      args.push_back(flag + "=" + argument_text(value, key));
+    if (option->get_expected_max() != 0) {
+      add_arguments(args, flag, key, value);
+    } else if (!py::isinstance<py::bool_>(value)) {
+      throw py::type_error("option '" + key + "' is a switch: True or False");
+    } else if (value.cast<bool>()) {
+      args.push_back(flag);
     }
   }
   return args;
