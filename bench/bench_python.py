@@ -73,8 +73,8 @@ def main():
         python_ms.append(statistics.median(timed(lambda: mrid.fit(bench, threads=args.threads), args.reps)))
         cli_ms.append(cli_in_process_ms(args.bench_fit, args.threads, args.reps))
         ratios.append(python_ms[-1] / cli_ms[-1])
-    print(f"mrid.fit(fixtures/bench), rounds' medians: {summary(python_ms, "rounds")}")
-    print(f"bench_fit's load + fit_campaign_record, rounds' medians: {summary(cli_ms, "rounds")}")
+    print(f"mrid.fit(fixtures/bench), rounds' medians: {summary(python_ms, 'rounds')}")
+    print(f"bench_fit's load + fit_campaign_record, rounds' medians: {summary(cli_ms, 'rounds')}")
     ratio = statistics.median(ratios)
     fit_ok = ratio <= 1.10
     print(f"  ratio mrid.fit / in-process mrid fit: median {ratio:.3f}, min {min(ratios):.3f}, max {max(ratios):.3f} "
