@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "cli/fit_flags.h"
+#include "cli/fit_json_arg.h"
 #include "cli/fit_messages.h"
 #include "cli/table_flags.h"
 #include "cli/validate_flags.h"
@@ -209,15 +210,11 @@ Fit fit_arrays(const py::sequence& runs, const std::string& name, std::optional<
   return finish_fit(std::move(record), {}, allow_unconverged);
 }
 
-// A fit.json, or the output folder of `mrid fit` holding one.
-fs::path fit_json_in(const std::string& path) {
-  const fs::path p(path);
-  if (fs::is_directory(p)) {
-    if (!fs::exists(p / "fit.json")) throw Error(path + ": a folder without fit.json (run `mrid fit` first, or name the file)");
-    return p / "fit.json";
-  }
-  if (!fs::exists(p)) throw Error(path + ": no fit record here (run `mrid fit` first)");
-  return p;
+// A fit.json, or the output folder of `mrid fit` holding one: the commands'
+// own check of their FIT argument.
+fs::path fit_json_in(std::string path) {
+  if (const std::string problem = cli::fit_json_path()(path); !problem.empty()) throw Error(problem);
+  return path;
 }
 
 Fit load_fit(const std::string& path) {
