@@ -69,9 +69,13 @@ target_include_directories(mrid_batch SYSTEM PRIVATE ${mrid_toml_include})
 # Synthetic campaigns with known truth (`mrid synth`, the fixtures): a side
 # branch that writes what io/ reads.
 mrid_stage(synthetic DEPS mrid_io mrid_model)
+# The closed loop (`mrid loop`): the identified Damper as the plant of a
+# seat, the tables in its controllers, and a report page.
+mrid_stage(loop DEPS mrid_damper mrid_report)
+target_include_directories(mrid_loop SYSTEM PRIVATE ${mrid_toml_include})
 
 add_library(mrid_all INTERFACE)
-target_link_libraries(mrid_all INTERFACE mrid_batch mrid_synthetic mrid_damper)
+target_link_libraries(mrid_all INTERFACE mrid_batch mrid_synthetic mrid_damper mrid_loop)
 
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(mrid ${cli_sources})
@@ -91,4 +95,5 @@ mrid_pch_reuse(mrid_tables mrid_fit)
 mrid_pch_reuse(mrid_report mrid_fit)
 mrid_pch_reuse(mrid_batch mrid_fit)
 mrid_pch_reuse(mrid_damper mrid_fit)
+mrid_pch_reuse(mrid_loop mrid_fit)
 mrid_pch_first(mrid <CLI/CLI.hpp> <Eigen/Dense> <nlohmann/json.hpp>)

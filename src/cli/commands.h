@@ -20,5 +20,6 @@ void add_synth_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
+void add_loop_command(CLI::App& app);
 
 }  // namespace mrid::cli

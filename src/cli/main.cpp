@@ -22,10 +22,11 @@ constexpr Command kCommands[] = {
     {"init", mrid::cli::add_init_command},       {"fit", mrid::cli::add_fit_command},         {"tables", mrid::cli::add_tables_command},
     {"synth", mrid::cli::add_synth_command},     {"compare", mrid::cli::add_compare_command},
     {"validate", mrid::cli::add_validate_command}, {"simulate", mrid::cli::add_simulate_command},
+    {"loop", mrid::cli::add_loop_command},
     {"report", mrid::cli::add_report_command},
     {"batch", mrid::cli::add_batch_command}};
 
-// Only the command named first gets its options built (building all nine
+// Only the command named first gets its options built (building all ten
 // cost every start ~0.4 ms, a fiftieth of `mrid tables`); anything else
 // (--help, --version, a misspelt name) meets all of them, as CLI11 expects.
 void add_commands(CLI::App& app, std::string_view first_argument) {
