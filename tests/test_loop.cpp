@@ -13,6 +13,7 @@
 #include "fit/fit_json.h"
 #include "loop/controllers.h"
 #include "loop/excitation.h"
+#include "loop/loop.h"
 #include "loop/metrics.h"
 #include "loop/plant.h"
 #include "loop/simulate.h"
@@ -221,4 +222,61 @@ TEST_CASE("a random base acceleration has the RMS its PSD gives and is reproduci
   // ẏ and y are ÿ's integrals: check by central differences inside.
   const std::size_t k = m.size() / 2;
   CHECK((m.v_mm_s[k + 1] - m.v_mm_s[k - 1]) / 2e-3 == Approx(m.a_mm_s2[k]).margin(10.0));  // (ωh)²/6 ≤ 0.3 % at 20 Hz of ~600 mm/s² RMS
+}
+
+namespace {
+
+// The thesis damper (NOTES.md's truth, fitted currents 0 … 1.1 A) with the
+// tables `mrid tables` builds for it at the bench stroke, and the loop of
+// `controllers` under `excitations`.
+ClosedLoopSummary thesis_loop(const std::vector<std::string>& controllers,
+                              const std::vector<std::string>& excitations) {
+  const FitRecord record = thesis_record();
+  Damper damper(record);
+  TableOptions t;
+  t.stroke = Stroke{4.0, 4.0};
+  resolve_table_axes(record, *t.stroke, {}, t);
+  const TableSet tables = build_tables(record, t);
+  ClosedLoopOptions o;
+  o.controllers.clear();
+  o.excitations.clear();
+  for (const std::string& c : controllers) o.controllers.push_back(parse_controller(c));
+  for (const std::string& e : excitations) o.excitations.push_back(parse_excitation(e));
+  return run_closed_loop(damper, tables, o);
+}
+
+}  // namespace
+
+// The seed's Table 6.1 has constant minimum current three times below
+// maximum at 4 Hz (0.045 g against 0.145 g). The identified dynamic model
+// does not give that, and this test holds what it gives instead, so that a
+// change to the plant that alters it is seen: the thesis damper's viscous
+// part alone (c0 = 2.33 N·s/mm) exceeds the seat's critical damping
+// 2√(km) = 2.04 N·s/mm, and its 0 A yield force (~100 N) exceeds the
+// seat's inertia force at 0.12 g (94 N), so at every current the seat rides
+// with the base: transmissibility 1.03 (0.124 g of 0.12 g), min and max
+// within 2 % of each other. docs/loop.md gives the numbers side by side.
+TEST_CASE("the thesis damper at 0.12 g and 4 Hz: the seat rides with the base at minimum and maximum current") {
+  const ClosedLoopSummary s = thesis_loop({"min", "max"}, {"harmonic:f=4,g=0.12"});
+  const double lo = s.runs[0].metrics.accel_at_frequency_g, hi = s.runs[1].metrics.accel_at_frequency_g;
+  INFO("min " << lo << " g, max " << hi << " g");
+  CHECK(lo / 0.12 == Approx(1.0).margin(0.05));
+  CHECK(hi / 0.12 == Approx(1.0).margin(0.05));
+  CHECK(lo / hi == Approx(1.0).margin(0.02));
+  // The stroke stays in the damper's pre-yield range (its z reaches half
+  // its 4.4 saturation within ~0.1 mm of travel).
+  CHECK(s.runs[0].metrics.stroke_peak_mm < 0.5);
+}
+
+// The seed's other finding holds, if narrowly: under the 50 mm step the
+// highest constant current leaves the least stroke. The step's 10 ms rise
+// drives ṡ to ~7.8 m/s, where c0·ṡ (~18 kN) dwarfs the current's share of
+// the force (α from 44 to 58 N), so the lead is a fraction of a percent.
+TEST_CASE("the thesis damper under the 50 mm step: maximum current leaves the least stroke") {
+  const ClosedLoopSummary s = thesis_loop({"min", "constant=0.5", "max"}, {"step:mm=50"});
+  const double low = s.runs[0].metrics.stroke_peak_mm, mid = s.runs[1].metrics.stroke_peak_mm;
+  const double high = s.runs[2].metrics.stroke_peak_mm;
+  INFO("peak stroke: min " << low << ", 0.5 A " << mid << ", max " << high << " mm");
+  CHECK(high < mid);
+  CHECK(mid < low);
 }
