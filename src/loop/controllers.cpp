@@ -32,11 +32,16 @@ struct TableController : Controller {
   }
   // The demand clipped to what the damper can give at ṡ (the forward
   // table at the range's ends), turned into a current by the inverse table.
+  // A demand clipped to an end is that end's current (no inverse lookup
+  // needed: the lookup would return it, or a lower current giving the same
+  // force where F(I) has flattened).
   Command for_force(const Sensors& s, double wanted_n) const {
     const bool acc = s.sdd_mm_s2 > 0.0;
-    const double f = clip(wanted_n, force(s.sd_mm_s, range.min_a, acc), force(s.sd_mm_s, range.max_a, acc));
-    const double i = std::clamp(tables.current(f, s.sd_mm_s, acc), range.min_a, range.max_a);
-    return {i, f};
+    const double f_lo = force(s.sd_mm_s, range.min_a, acc), f_hi = force(s.sd_mm_s, range.max_a, acc);
+    const double f = clip(wanted_n, f_lo, f_hi);
+    if (f == f_lo) return {range.min_a, f};
+    if (f == f_hi) return {range.max_a, f};
+    return {std::clamp(tables.current(f, s.sd_mm_s, acc), range.min_a, range.max_a), f};
   }
 };
 

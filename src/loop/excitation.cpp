@@ -32,6 +32,7 @@ BaseMotion harmonic(const ExcitationSpec& spec, double dt_s, double f_hz) {
   const double Y = harmonic_amplitude_mm(spec, f_hz), w = kTwoPi * f_hz;
   BaseMotion m{dt_s, {}, {}, {}};
   const std::size_t n = grid_samples(spec, dt_s);
+  for (auto* v : {&m.y_mm, &m.v_mm_s, &m.a_mm_s2}) v->reserve(n);
   for (std::size_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * dt_s;
     m.y_mm.push_back(Y * std::sin(w * t));
@@ -47,6 +48,7 @@ BaseMotion step(const ExcitationSpec& spec, double dt_s) {
   if (!(spec.rise_s > 0.0)) throw Error("excitation '" + spec.name + "': the step's rise time must be positive");
   BaseMotion m{dt_s, {}, {}, {}};
   const std::size_t n = grid_samples(spec, dt_s);
+  for (auto* v : {&m.y_mm, &m.v_mm_s, &m.a_mm_s2}) v->reserve(n);
   const double H = spec.step_mm, r = spec.rise_s, w = std::numbers::pi / r;
   for (std::size_t k = 0; k < n; ++k) {
     const double tau = static_cast<double>(k) * dt_s - spec.step_at_s;

@@ -16,30 +16,36 @@ namespace {
 
 double step_s(const LoopOptions& o) { return 1.0 / (o.controller_rate_hz * o.substeps); }
 
-LoopRun run_one(PlantDamper& plant, const ControllerSpec& c, const ExcitationSpec& e, const TableSet& tables,
-                const LoopOptions& o) {
-  LoopRun run{c.name, e.name, {}, {}, {}};
+// Every controller under one excitation, the base motion made once for all
+// of them (a sweep: once per frequency).
+std::vector<LoopRun> run_excitation(PlantDamper& plant, const std::vector<ControllerSpec>& controllers,
+                                    const ExcitationSpec& e, const TableSet& tables, const LoopOptions& o) {
+  std::vector<LoopRun> runs;
+  for (const ControllerSpec& c : controllers) runs.push_back({c.name, e.name, {}, {}, {}});
   const double h = step_s(o);
   if (e.kind != ExcitationKind::sweep) {
-    run.series = simulate_loop(plant, c, tables, base_motion(e, h), o);
+    const BaseMotion base = base_motion(e, h);
     const double f = e.kind == ExcitationKind::harmonic ? e.frequency_hz : 0.0;
-    run.metrics = loop_metrics(run.series, e.settle_s, f);
-    return run;
+    for (std::size_t c = 0; c < controllers.size(); ++c) {
+      runs[c].series = simulate_loop(plant, controllers[c], tables, base, o);
+      runs[c].metrics = loop_metrics(runs[c].series, e.settle_s, f);
+    }
+    return runs;
   }
   for (const double f : sweep_frequencies(e)) {
     const BaseMotion base = base_motion(e, h, f);
-    LoopSeries s = simulate_loop(plant, c, tables, base, o);
-    TransmissibilityPoint p;
-    p.frequency_hz = f;
-    p.metrics = loop_metrics(s, e.settle_s, f);
-    // The base's first harmonic from the same window (its amplitude by construction).
-    const double base_g = 1000.0 * std::pow(2.0 * M_PI * f, 2) * harmonic_amplitude_mm(e, f) * 1e-3 / kStandardGravity;
-    p.transmissibility = p.metrics.accel_at_frequency_g / base_g;
-    run.sweep.push_back(p);
-    run.metrics = p.metrics;
-    run.series = std::move(s);
+    const double base_g = std::pow(2.0 * M_PI * f, 2) * harmonic_amplitude_mm(e, f) / kStandardGravity;
+    for (std::size_t c = 0; c < controllers.size(); ++c) {
+      TransmissibilityPoint p;
+      p.frequency_hz = f;
+      runs[c].series = simulate_loop(plant, controllers[c], tables, base, o);
+      p.metrics = loop_metrics(runs[c].series, e.settle_s, f);
+      p.transmissibility = p.metrics.accel_at_frequency_g / base_g;
+      runs[c].sweep.push_back(p);
+      runs[c].metrics = p.metrics;
+    }
   }
-  return run;
+  return runs;
 }
 
 CurrentRange damper_range(const Damper& d) { return {d.current_min_a(), d.current_max_a()}; }
@@ -75,8 +81,11 @@ ClosedLoopSummary run_closed_loop(Damper& damper, const TableSet& tables, const 
   TableDamper table(tables);
   PlantDamper& plant = options.table_plant ? static_cast<PlantDamper&>(table) : model;
   s.plant = options.table_plant ? "tables" : "model";
-  for (const ControllerSpec& c : s.controllers)
-    for (const ExcitationSpec& e : s.excitations) s.runs.push_back(run_one(plant, c, e, tables, o));
+  std::vector<std::vector<LoopRun>> by_excitation;
+  for (const ExcitationSpec& e : s.excitations)
+    by_excitation.push_back(run_excitation(plant, s.controllers, e, tables, o));
+  for (std::size_t c = 0; c < s.controllers.size(); ++c)
+    for (auto& runs : by_excitation) s.runs.push_back(std::move(runs[c]));
   return s;
 }
 

@@ -93,7 +93,10 @@ LoopSeries simulate_loop(PlantDamper& damper, const ControllerSpec& spec, const 
   double aw = wk(q.a);
   LoopSeries out;
   const std::size_t n = base.size();
-  out.t_s.reserve(n / static_cast<std::size_t>(o.substeps) + 1);
+  const std::size_t samples = n / static_cast<std::size_t>(o.substeps) + 1;
+  for (auto* v : {&out.t_s, &out.y_mm, &out.x_mm, &out.a_mm_s2, &out.aw_m_s2, &out.demanded_n, &out.delivered_n,
+                  &out.current_a})
+    v->reserve(samples);
   for (std::size_t k = 0;; ++k) {
     if (k % static_cast<std::size_t>(o.substeps) == 0) {
       const double t = static_cast<double>(k) * base.dt_s;
