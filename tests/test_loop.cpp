@@ -252,7 +252,7 @@ ClosedLoopSummary thesis_loop(const std::vector<std::string>& controllers,
 // does not give that, and this test holds what it gives instead, so that a
 // change to the plant that alters it is seen: the thesis damper's viscous
 // part alone (c0 = 2.33 N·s/mm) exceeds the seat's critical damping
-// 2√(km) = 2.04 N·s/mm, and its 0 A yield force (~100 N) exceeds the
+// 2√(km) = 2.04 N·s/mm, and its 0 A yield force (α·z_max = 191 N) exceeds the
 // seat's inertia force at 0.12 g (94 N), so at every current the seat rides
 // with the base: transmissibility 1.03 (0.124 g of 0.12 g), min and max
 // within 2 % of each other. docs/loop.md gives the numbers side by side.

@@ -16,7 +16,7 @@ struct LoopPageOptions {
   std::string gnuplot = "gnuplot";
   double gnuplot_timeout_s = 120.0;
   double time_window_s = 1.5;  // harmonic traces: this much after settling
-  int max_points_per_trace = 1000;
+  int max_points_per_trace = 500;
 };
 
 void write_loop_page(const std::filesystem::path& file, const ClosedLoopSummary& s,
