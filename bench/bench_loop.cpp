@@ -1,12 +1,13 @@
 // Times `mrid loop`'s simulation (loop/loop.h): 60 s of the seed's seat
 // under 0.12 g at 4 Hz with all seven default controllers (min, max,
 // skyhook-onoff, skyhook, groundhook, clipped-optimal, fuzzy), controller
-// at 1 kHz, integration at 10 kHz (the defaults), for the thesis model and
+// at 1 kHz, integration at 5 kHz (the defaults), for the thesis model and
 // every family's default truth (synthetic/family_synth.h), tables built at
 // the 4 mm, 4 Hz stroke. Best of 3 passes; seconds for all seven
 // controllers, and per simulated second of one controller.
 //
-//   build/bench/bench_loop [MODEL]   (MODEL: "thesis" or a family's name; default all)
+//   build/bench/bench_loop [MODEL [SUBSTEPS]]   (MODEL: "thesis", a family's name or "all";
+//                                                SUBSTEPS: integration steps per 1 ms sample, default 5)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -45,13 +46,14 @@ mrid::FitRecord thesis_record() {
   return r;
 }
 
-void time(const char* name, const mrid::FitRecord& record) {
+void time(const char* name, const mrid::FitRecord& record, int substeps) {
   mrid::TableOptions t;
   t.stroke = mrid::Stroke{4.0, 4.0};
   mrid::resolve_table_axes(record, *t.stroke, {}, t);
   const mrid::TableSet tables = mrid::build_tables(record, t);
   mrid::Damper damper(record);
   mrid::ClosedLoopOptions o;
+  o.loop.substeps = substeps;
   mrid::ExcitationSpec e = mrid::default_excitations().front();
   e.duration_s = 60.0;
   o.excitations = {e};
@@ -70,11 +72,12 @@ void time(const char* name, const mrid::FitRecord& record) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string only = argc > 1 ? argv[1] : "";
+  const std::string only = argc > 1 && std::string(argv[1]) != "all" ? argv[1] : "";
+  const int substeps = argc > 2 ? std::stoi(argv[2]) : mrid::LoopOptions{}.substeps;
   std::printf("%-16s %10s %18s\n", "model", "7 ctrl [s]", "ms per sim. s");
-  if (only.empty() || only == "thesis") time("boucwen (thesis)", thesis_record());
+  if (only.empty() || only == "thesis") time("boucwen (thesis)", thesis_record(), substeps);
   for (const mrid::Family* family : mrid::model_families())
     if (only.empty() || only == family->name())
-      time(family->name().c_str(), family_record(mrid::default_family_truth(*family)));
+      time(family->name().c_str(), family_record(mrid::default_family_truth(*family)), substeps);
   return 0;
 }

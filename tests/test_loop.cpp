@@ -84,7 +84,7 @@ TEST_CASE("W_k weighting factors match ISO 2631-1 Table 3 within 1 percent from 
 }
 
 TEST_CASE("the discrete W_k filter's measured gain on sines matches the table within 1 percent") {
-  const double fs = 10000.0;  // the loop's default integration rate
+  const double fs = 5000.0;  // the loop's default integration rate
   for (std::size_t i = 0; i < std::size(kCentresHz); ++i) {
     const double f = kCentresHz[i];
     WkFilter wk(fs);
@@ -119,13 +119,13 @@ TEST_CASE("the seat on a linear viscous damper has the closed-form base-excitati
     e.frequency_hz = f;
     e.amplitude_mm = 2.0;
     e.duration_s = 12.0;
-    const LoopSeries s = simulate_loop(damper, parse_controller("min"), tables, base_motion(e, 1e-4), o);
+    const LoopSeries s = simulate_loop(damper, parse_controller("min"), tables, base_motion(e, 2e-4), o);
     // After 8 s the start transient has decayed by e^{−ζωn·8} = 1e-9; the
-    // second-order step's phase error at ωh ≤ 5e-3 is below 1e-5: allow 1e-4.
+    // second-order step's phase error at ωh ≤ 1e-2 is below 1e-4: allow 2e-4.
     const LoopMetrics m = loop_metrics(s, 8.0, f);
     const double Y_accel_g = 2.0 * std::pow(2.0 * kPi * f, 2) / kStandardGravity;
     INFO(f << " Hz");
-    CHECK(m.accel_at_frequency_g / Y_accel_g == Approx(transmissibility(2.0 * kPi * f / wn, zeta)).epsilon(1e-4));
+    CHECK(m.accel_at_frequency_g / Y_accel_g == Approx(transmissibility(2.0 * kPi * f / wn, zeta)).epsilon(2e-4));
   }
 }
 
@@ -137,7 +137,7 @@ TEST_CASE("every exported sample satisfies the equation of motion and the seat s
   LoopOptions o;
   o.current = {0.0, 1.0};
   ExcitationSpec e = with_default_timing(default_excitations()[0]);
-  const LoopSeries s = simulate_loop(damper, parse_controller("skyhook-onoff"), tables, base_motion(e, 1e-4), o);
+  const LoopSeries s = simulate_loop(damper, parse_controller("skyhook-onoff"), tables, base_motion(e, 2e-4), o);
   double peak = 0.0, worst = 0.0;
   for (std::size_t k = 0; k < s.size(); ++k) {
     peak = std::max(peak, std::abs(s.delivered_n[k]));

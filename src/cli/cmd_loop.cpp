@@ -186,7 +186,7 @@ void add_loop_command(CLI::App& app) {
   cmd->add_option("--mass", a->mass_kg, "seat mass [kg] (default 80)");
   cmd->add_option("--stiffness", a->stiffness_n_mm, "seat spring [N/mm] (default 13)");
   cmd->add_option("--rate", a->rate_hz, "controller rate [Hz] (default 1000)");
-  cmd->add_option("--substeps", a->substeps, "integration steps per controller sample (default 10)");
+  cmd->add_option("--substeps", a->substeps, "integration steps per controller sample (default 5: 5 kHz)");
   cmd->add_option("--current-range", a->current_range, "MIN_A,MAX_A the controllers may command (default: the fit's)");
   cmd->add_option("--compare", a->compare_dir, "an earlier `mrid loop` output folder: print each metric's change");
   cmd->add_option("--max-change", a->max_change_percent,

@@ -2,7 +2,7 @@
 // controllers and excitations `mrid loop` runs (docs/loop.md):
 //
 //   rate_hz = 1000            # controller rate
-//   substeps = 10             # integration steps per controller sample
+//   substeps = 5              # integration steps per controller sample
 //   current_range = [0, 1]    # A; default: the fitted runs' currents
 //   controllers = ["min", "max", "skyhook:alpha=0.9", "clipped-optimal:q=100;1,r=0.1"]
 //   excitations = ["harmonic:f=4,g=0.12", "step:mm=50"]

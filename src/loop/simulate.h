@@ -2,15 +2,15 @@
 // its damper's current set by a controller (controllers.h) sampled at the
 // controller rate with a zero-order hold.
 //
-// Integration: a fixed step h = 1/(rate·substeps) (default 0.1 ms). Each
+// Integration: a fixed step h = 1/(rate·substeps) (default 0.2 ms). Each
 // step predicts the seat's (x, ẋ) from its acceleration, advances the
 // damper once to the predicted stroke with Damper::step (its internal
 // states, and the coil's lag, integrated along that path), and corrects
 // (x, ẋ) with the trapezoidal rule on the accelerations at both ends: a
 // second-order predictor-corrector that needs one damper step per step, as
 // the Damper advances its state only forward. Error O(h²): at the default
-// step the seat's period (0.5 s) and the 5 Hz excitation span 5000 and
-// 2000 steps (tests/test_loop.cpp checks it against the closed form).
+// step the seat's period (0.5 s) and the 5 Hz excitation span 2500 and
+// 1000 steps (tests/test_loop.cpp checks it against the closed form).
 #pragma once
 #include <string>
 #include <vector>
@@ -24,7 +24,7 @@ namespace mrid {
 struct LoopOptions {
   Seat seat;
   double controller_rate_hz = 1000.0;
-  int substeps = 10;  // integration steps per controller sample
+  int substeps = 5;  // integration steps per controller sample: 5 kHz
   CurrentRange current;
 };
 

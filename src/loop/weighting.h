@@ -6,8 +6,8 @@
 // The time-domain filter is that product of four s-domain biquads, each
 // discretised by the bilinear transform prewarped at its own corner, so the
 // corners are exact at any sample rate and the rest of the curve is warped
-// by f_d = (fs/π)·atan(π f/fs): 0.02 % in frequency at 80 Hz for the loop's
-// default 10 kHz.
+// by f_d = (fs/π)·atan(π f/fs): 0.08 % in frequency at 80 Hz for the loop's
+// default 5 kHz.
 #pragma once
 #include <array>
 #include <complex>
