@@ -40,6 +40,14 @@ void write_traces(Script& sc, const std::string& file, const LoopSeries& s, cons
   d.close();
 }
 
+// One solid colour per controller (the house styles have five, two of them
+// alike): up to ten controllers distinct, then repeating.
+std::string trace_style(std::size_t i) {
+  static const char* colours[] = {"#8c8c8c", "#d62728", "#1f77b4", "#2ca02c", "#ff7f0e",
+                                  "#9467bd", "#17becf", "#8c564b", "#e377c2", "#000000"};
+  return std::string("lc rgb '") + colours[i % std::size(colours)] + "' lw 1.3";
+}
+
 std::string figure_id(const std::string& what, std::size_t e) { return what + "_" + std::to_string(e); }
 
 void time_figures(Script& sc, const ClosedLoopSummary& s, const LoopPageOptions& o) {
@@ -62,8 +70,8 @@ void time_figures(Script& sc, const ClosedLoopSummary& s, const LoopPageOptions&
       sc.figure(figure_id(p.what, e), 1000, 260);
       sc() << kLoopKey << "set xlabel 't [s]'\nset ylabel '" << p.ylabel << "'\nset autoscale xfix\nplot ";
       for (std::size_t c = 0; c < files.size(); ++c)
-        sc() << (c ? ", " : "") << sc.data(files[c].second) << " using 1:" << p.column << " with lines ls "
-             << c + 1 << " title " << gp_quote(files[c].first);
+        sc() << (c ? ", " : "") << sc.data(files[c].second) << " using 1:" << p.column << " with lines "
+             << trace_style(c) << " title " << gp_quote(files[c].first);
       sc() << "\n";
     }
   }
@@ -89,7 +97,7 @@ void bar_figure(Script& sc, const ClosedLoopSummary& s) {
     sc() << ")\nplot ";
     for (std::size_t e = 0; e < s.excitations.size(); ++e)
       sc() << (e ? ", " : "") << sc.data("bars.dat") << " every " << s.excitations.size() << "::" << e << " using ($1+"
-           << gp_num((static_cast<double>(e) - (n - 1) / 2) * 0.8 / n) << "):" << column << " with boxes ls " << e + 1 << " title "
+           << gp_num((static_cast<double>(e) - (n - 1) / 2) * 0.8 / n) << "):" << column << " with boxes " << trace_style(e) << " title "
            << gp_quote(s.excitations[e].name);
     sc() << "\n";
   }
@@ -109,7 +117,7 @@ void tracking_figure(Script& sc, const ClosedLoopSummary& s) {
     for (std::size_t k = range.first; k + 1 < range.last; k += range.stride)
       d.row(r->series.demanded_n[k], r->series.delivered_n[k + 1]);
     d.close();
-    sc() << sc.data(file) << " using 1:2 with points ls " << c + 1 << " pt 7 ps 0.3 title " << gp_quote(r->controller)
+    sc() << sc.data(file) << " using 1:2 with points " << trace_style(c) << " pt 7 ps 0.3 title " << gp_quote(r->controller)
          << ", ";
   }
   sc() << "x with lines lc rgb '#888888' dt 2 title 'delivered = demanded'\n";
@@ -128,7 +136,7 @@ bool transmissibility_figure(Script& sc, const ClosedLoopSummary& s) {
       DataFile d(sc.path(file));
       for (const TransmissibilityPoint& p : r->sweep) d.row(p.frequency_hz, p.transmissibility);
       d.close();
-      sc() << (c ? ", " : "") << sc.data(file) << " using 1:2 with linespoints ls " << c + 1 << " title "
+      sc() << (c ? ", " : "") << sc.data(file) << " using 1:2 with linespoints " << trace_style(c) << " pt 7 ps 0.5 title "
            << gp_quote(r->controller);
     }
     sc() << "\n";
