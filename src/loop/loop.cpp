@@ -16,6 +16,22 @@ namespace {
 
 double step_s(const LoopOptions& o) { return 1.0 / (o.controller_rate_hz * o.substeps); }
 
+// simulate_loop's errors (a diverging seat reaches Damper::step's check of
+// finite inputs) with the run they come from.
+LoopSeries simulate_named(PlantDamper& plant, const ControllerSpec& c, const ExcitationSpec& e,
+                          const TableSet& tables, const BaseMotion& base, const LoopOptions& o) {
+  try {
+    return simulate_loop(plant, c, tables, base, o);
+  } catch (const Error& err) {
+    const std::string what = err.what();
+    const bool diverged = what.find("finite") != std::string::npos;
+    throw Error("controller '" + c.name + "' under excitation '" + e.name + "': " + what +
+                (diverged ? " (the seat's motion diverged: the integration step is too coarse for this seat and "
+                            "damper; raise --substeps)"
+                          : ""));
+  }
+}
+
 // Every controller under one excitation, the base motion made once for all
 // of them (a sweep: once per frequency).
 std::vector<LoopRun> run_excitation(PlantDamper& plant, const std::vector<ControllerSpec>& controllers,
@@ -27,7 +43,7 @@ std::vector<LoopRun> run_excitation(PlantDamper& plant, const std::vector<Contro
     const BaseMotion base = base_motion(e, h);
     const double f = e.kind == ExcitationKind::harmonic ? e.frequency_hz : 0.0;
     for (std::size_t c = 0; c < controllers.size(); ++c) {
-      runs[c].series = simulate_loop(plant, controllers[c], tables, base, o);
+      runs[c].series = simulate_named(plant, controllers[c], e, tables, base, o);
       runs[c].metrics = loop_metrics(runs[c].series, e.settle_s, f);
     }
     return runs;
@@ -38,7 +54,7 @@ std::vector<LoopRun> run_excitation(PlantDamper& plant, const std::vector<Contro
     for (std::size_t c = 0; c < controllers.size(); ++c) {
       TransmissibilityPoint p;
       p.frequency_hz = f;
-      runs[c].series = simulate_loop(plant, controllers[c], tables, base, o);
+      runs[c].series = simulate_named(plant, controllers[c], e, tables, base, o);
       p.metrics = loop_metrics(runs[c].series, e.settle_s, f);
       p.transmissibility = p.metrics.accel_at_frequency_g / base_g;
       runs[c].sweep.push_back(p);
