@@ -47,14 +47,14 @@ TEST_CASE("mrid loop writes loop.json, series CSVs satisfying the equation of mo
   CHECK(j["runs"][0]["metrics"]["aw_rms_m_s2"].get<double>() > 0.0);
   const auto rows = csv_cells(out / "loop" / j["runs"][1]["series_csv"].get<std::string>());
   REQUIRE(rows.size() > 3000);
-  CHECK(rows[0] == std::vector<std::string>{"t_s", "y_mm", "x_mm", "xdd_mm_s2", "aw_m_s2", "demanded_n",
-                                            "delivered_n", "current_a"});
+  CHECK(rows[0] == std::vector<std::string>{"t_s", "y_mm", "x_mm", "xd_mm_s", "xdd_mm_s2", "aw_m_s2",
+                                            "demanded_n", "delivered_n", "current_a"});
   // m·ẍ + k·(x − y) + F = 0 in every row, to 1e-6 of the peak force (the
   // CSV's 12 digits carry it to ~1e-10).
   double peak = 0.0, worst = 0.0;
   for (std::size_t k = 1; k < rows.size(); ++k) {
-    const double y = std::stod(rows[k][1]), x = std::stod(rows[k][2]), a = std::stod(rows[k][3]);
-    const double f = std::stod(rows[k][6]);
+    const double y = std::stod(rows[k][1]), x = std::stod(rows[k][2]), a = std::stod(rows[k][4]);
+    const double f = std::stod(rows[k][7]);
     peak = std::max(peak, std::abs(f));
     worst = std::max(worst, std::abs(80.0 * 1e-3 * a + 13.0 * (x - y) + f));
   }

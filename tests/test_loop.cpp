@@ -280,3 +280,40 @@ TEST_CASE("the thesis damper under the 50 mm step: maximum current leaves the le
   CHECK(high < mid);
   CHECK(mid < low);
 }
+
+// Energy: with E = ½mẋ² + ½ks², the equation of motion gives
+// dE/dt = −F·ṡ − (k·s + F)·ẏ, so over any span ΔE + ∫F·ṡ dt + ∫(k·s + F)·ẏ dt = 0.
+// The exported 1 kHz series integrated by the trapezoidal rule must close
+// that balance; the rule's own error at ωh = 0.025 is ~(ωh)²/12 = 5e-5 of the
+// power integrals: allow 1e-3 of the dissipated energy.
+TEST_CASE("the seat's energy balance closes: stored energy, the damper's dissipation and the base's work") {
+  const Seat seat;
+  LinearDamper damper(0.8);
+  const TableSet tables = linear_tables(0.8);
+  LoopOptions o;
+  o.current = {0.0, 1.0};
+  ExcitationSpec e = with_default_timing(default_excitations()[0]);
+  const BaseMotion base = base_motion(e, 1.0 / (o.controller_rate_hz * o.substeps));
+  const LoopSeries s = simulate_loop(damper, parse_controller("min"), tables, base, o);
+  const auto step = static_cast<std::size_t>(o.substeps);
+  // In N·mm: kg·mm²/s² is 1e-3 N·mm.
+  const auto energy = [&](std::size_t k) {
+    const double sk = s.x_mm[k] - s.y_mm[k];
+    return 0.5e-3 * seat.mass_kg * s.v_mm_s[k] * s.v_mm_s[k] + 0.5 * seat.stiffness_n_mm * sk * sk;
+  };
+  double dissipated = 0.0, base_work = 0.0;
+  for (std::size_t k = 0; k + 1 < s.size(); ++k) {
+    const double dt = s.t_s[k + 1] - s.t_s[k];
+    const auto power = [&](std::size_t j, bool dissipation) {
+      const double yd = base.v_mm_s[j * step], sd = s.v_mm_s[j] - yd;
+      const double sj = s.x_mm[j] - s.y_mm[j];
+      return dissipation ? s.delivered_n[j] * sd : (seat.stiffness_n_mm * sj + s.delivered_n[j]) * yd;
+    };
+    dissipated += 0.5 * dt * (power(k, true) + power(k + 1, true));
+    base_work += 0.5 * dt * (power(k, false) + power(k + 1, false));
+  }
+  const double residual = energy(s.size() - 1) - energy(0) + dissipated + base_work;
+  INFO("dissipated " << dissipated << " N·mm, residual " << residual);
+  CHECK(dissipated > 0.0);
+  CHECK(std::abs(residual) <= 1e-3 * dissipated);
+}

@@ -175,8 +175,8 @@ nlohmann::json controller_json(const ControllerSpec& c) {
 
 void write_series(const std::filesystem::path& file, const LoopSeries& s) {
   const auto col = [](const std::vector<double>& v) { return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())).eval(); };
-  write_csv(file, {"t_s", "y_mm", "x_mm", "xdd_mm_s2", "aw_m_s2", "demanded_n", "delivered_n", "current_a"},
-            {col(s.t_s), col(s.y_mm), col(s.x_mm), col(s.a_mm_s2), col(s.aw_m_s2), col(s.demanded_n),
+  write_csv(file, {"t_s", "y_mm", "x_mm", "xd_mm_s", "xdd_mm_s2", "aw_m_s2", "demanded_n", "delivered_n", "current_a"},
+            {col(s.t_s), col(s.y_mm), col(s.x_mm), col(s.v_mm_s), col(s.a_mm_s2), col(s.aw_m_s2), col(s.demanded_n),
              col(s.delivered_n), col(s.current_a)},
             12);
 }

@@ -69,7 +69,7 @@ std::vector<MetricChange> compare_loop(const nlohmann::json& old_loop, const nlo
 // Runs everything. The damper is the plant (reset before every run).
 ClosedLoopSummary run_closed_loop(Damper& damper, const TableSet& tables, const ClosedLoopOptions& options);
 
-// loop.json, loop_<controller>_<excitation>.csv (t_s, y_mm, x_mm, xdd_mm_s2,
+// loop.json, loop_<controller>_<excitation>.csv (t_s, y_mm, x_mm, xd_mm_s, xdd_mm_s2,
 // aw_m_s2, demanded_n, delivered_n, current_a) and, for sweeps,
 // transmissibility_<controller>_<excitation>.csv; each file atomically.
 // `provenance` goes into loop.json as it is (fit and tables used).

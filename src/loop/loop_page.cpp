@@ -64,14 +64,16 @@ void time_figures(Script& sc, const ClosedLoopSummary& s, const LoopPageOptions&
       const char* what;
       const char* ylabel;
       int column;
-    } plots[] = {{"accel", "seat acceleration [m/s²]", 2}, {"stroke", "stroke x − y (from rest) [mm]", 3},
-                 {"current", "commanded current [A]", 4}};
+    } plots[] = {{"accel", "seat acceleration [m/s²]", 2}, {"displacement", "seat x and base y [mm]", 6},
+                 {"stroke", "stroke x − y (from rest) [mm]", 3}, {"current", "commanded current [A]", 4}};
     for (const auto& p : plots) {
       sc.figure(figure_id(p.what, e), 1000, 260);
       sc() << kLoopKey << "set xlabel 't [s]'\nset ylabel '" << p.ylabel << "'\nset autoscale xfix\nplot ";
       for (std::size_t c = 0; c < files.size(); ++c)
         sc() << (c ? ", " : "") << sc.data(files[c].second) << " using 1:" << p.column << " with lines "
              << trace_style(c) << " title " << gp_quote(files[c].first);
+      if (p.column == 6 && !files.empty())
+        sc() << ", " << sc.data(files.front().second) << " using 1:5 with lines lc rgb '#000000' lw 1 dt 2 title 'base y'";
       sc() << "\n";
     }
   }
@@ -203,7 +205,7 @@ void write_loop_page(const std::filesystem::path& file, const ClosedLoopSummary&
   o << "<h2>a_w and VDV per controller</h2>\n" << svg["bars_aw"] << svg["bars_vdv"] << "\n";
   for (std::size_t e = 0; e < s.excitations.size(); ++e) {
     o << "<h2>" << html_escape(s.excitations[e].name) << "</h2>\n";
-    for (const char* what : {"accel", "stroke", "current"}) o << svg[figure_id(what, e)] << "\n";
+    for (const char* what : {"accel", "displacement", "stroke", "current"}) o << svg[figure_id(what, e)] << "\n";
     if (sweeps && svg.count(figure_id("transmissibility", e))) o << svg[figure_id("transmissibility", e)] << "\n";
   }
   if (!s.excitations.empty())

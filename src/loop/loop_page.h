@@ -1,5 +1,5 @@
 // loop.html: one self-contained page of a `mrid loop` run — acceleration,
-// stroke and current over time per excitation, a_w and VDV per controller,
+// displacement, stroke and current over time per excitation, a_w and VDV per controller,
 // transmissibility of sweeps, the force-tracking scatter, every metric, and
 // the comparison with an earlier run when there is one. Drawn with gnuplot
 // (the report stage's helpers), written atomically.

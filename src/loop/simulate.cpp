@@ -60,6 +60,7 @@ void record(LoopSeries& out, double t, const SeatState& q, const BaseMotion& bas
   out.t_s.push_back(t);
   out.y_mm.push_back(base.y_mm[k]);
   out.x_mm.push_back(q.x);
+  out.v_mm_s.push_back(q.v);
   out.a_mm_s2.push_back(q.a);
   out.aw_m_s2.push_back(1e-3 * aw_mm_s2);
   out.demanded_n.push_back(c.demanded_force_n);
@@ -94,7 +95,7 @@ LoopSeries simulate_loop(PlantDamper& damper, const ControllerSpec& spec, const 
   LoopSeries out;
   const std::size_t n = base.size();
   const std::size_t samples = n / static_cast<std::size_t>(o.substeps) + 1;
-  for (auto* v : {&out.t_s, &out.y_mm, &out.x_mm, &out.a_mm_s2, &out.aw_m_s2, &out.demanded_n, &out.delivered_n,
+  for (auto* v : {&out.t_s, &out.y_mm, &out.x_mm, &out.v_mm_s, &out.a_mm_s2, &out.aw_m_s2, &out.demanded_n, &out.delivered_n,
                   &out.current_a})
     v->reserve(samples);
   for (std::size_t k = 0;; ++k) {

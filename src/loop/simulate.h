@@ -31,7 +31,7 @@ struct LoopOptions {
 // The run at the controller's sample times t_k = k/rate (SI for the
 // weighted acceleration as ISO 2631 states it, mm elsewhere).
 struct LoopSeries {
-  std::vector<double> t_s, y_mm, x_mm, a_mm_s2, aw_m_s2;
+  std::vector<double> t_s, y_mm, x_mm, v_mm_s, a_mm_s2, aw_m_s2;
   std::vector<double> demanded_n, delivered_n, current_a;
   std::size_t size() const { return t_s.size(); }
 };
