@@ -126,6 +126,11 @@ TEST_CASE("the seat on a linear viscous damper has the closed-form base-excitati
     const double Y_accel_g = 2.0 * std::pow(2.0 * kPi * f, 2) / kStandardGravity;
     INFO(f << " Hz");
     CHECK(m.accel_at_frequency_g / Y_accel_g == Approx(transmissibility(2.0 * kPi * f / wn, zeta)).epsilon(2e-4));
+    // The forward table as the plant (--table-plant): F = c·v is linear, so
+    // the table's interpolation is exact and the answer the same.
+    TableDamper table_plant(tables);
+    const LoopSeries t = simulate_loop(table_plant, parse_controller("min"), tables, base_motion(e, 2e-4), o);
+    CHECK(loop_metrics(t, 8.0, f).accel_at_frequency_g == Approx(m.accel_at_frequency_g).epsilon(1e-9));
   }
 }
 

@@ -72,10 +72,15 @@ ClosedLoopOptions options_from(const LoopArgs& a) {
   if (!(o.loop.controller_rate_hz >= 10.0) || o.loop.substeps < 1 ||
       !(o.loop.controller_rate_hz * o.loop.substeps >= 1000.0))
     throw Error("--rate must be at least 10 Hz and --rate × --substeps at least 1000 Hz (the W_k band reaches 100 Hz)");
+  // Runs are found by their names (loop.json, --compare, the file names).
   for (std::size_t i = 0; i < o.controllers.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (o.controllers[i].name == o.controllers[j].name)
         throw Error("controller '" + o.controllers[i].name + "' is given twice");
+  for (std::size_t i = 0; i < o.excitations.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (file_stem(o.excitations[i].name) == file_stem(o.excitations[j].name))
+        throw Error("excitation '" + o.excitations[i].name + "' is given twice");
   return o;
 }
 
