@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -84,6 +85,17 @@ ClosedLoopOptions options_from(const LoopArgs& a) {
   return o;
 }
 
+// OLD_DIR/loop.json for --compare.
+nlohmann::json read_old_loop(const fs::path& file) {
+  std::ifstream in(file);
+  if (!in) throw Error(file.string() + ": cannot open it (--compare wants a folder `mrid loop` wrote)");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(file.string() + ": not valid JSON: " + e.what());
+  }
+}
+
 // The tables of --tables, or those `mrid tables FIT` would build.
 TableSet tables_for(const LoopArgs& a, nlohmann::json& provenance) {
   if (!a.tables_dir.empty()) {
@@ -91,7 +103,9 @@ TableSet tables_for(const LoopArgs& a, nlohmann::json& provenance) {
     provenance["tables"] = file.string();
     try {
       return load_table_set(file);
-    } catch (const std::runtime_error& e) {
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {  // the lookup's errors name the file and key
       throw Error(e.what());
     }
   }
@@ -140,13 +154,7 @@ void run_loop(const LoopArgs& a) {
   const ClosedLoopOptions options = options_from(a);
   std::optional<nlohmann::json> old_loop;
   const fs::path old_file = a.compare_dir.empty() ? fs::path() : fs::path(a.compare_dir) / "loop.json";
-  if (!a.compare_dir.empty()) {
-    try {
-      old_loop = read_tables_json(old_file);  // plain JSON reading, errors naming the file
-    } catch (const std::runtime_error& e) {
-      throw Error(std::string(e.what()) + " (--compare wants a folder `mrid loop` wrote)");
-    }
-  }
+  if (!a.compare_dir.empty()) old_loop = read_old_loop(old_file);
   nlohmann::json provenance{{"fit", a.fit_json}, {"mrid", MRID_VERSION}};
   const TableSet tables = tables_for(a, provenance);
   Damper damper = Damper::load(a.fit_json);
@@ -161,6 +169,10 @@ void run_loop(const LoopArgs& a) {
               summary.runs.size());
   if (!old_loop) return;
   const double largest = print_changes(changes, old_file.string());
+  // A guard that compared nothing must not pass.
+  if (changes.empty() && a.max_change_percent)
+    throw Error(old_file.string() + ": shares no controller, excitation and metric with this run; --max-change "
+                "has nothing to compare");
   if (a.max_change_percent && largest > *a.max_change_percent) {
     std::cerr << "mrid: loop: a metric moved by " << largest << " %, more than --max-change " << *a.max_change_percent
               << " %\n";

@@ -236,8 +236,8 @@ std::vector<MetricChange> compare_loop(const nlohmann::json& old_loop, const nlo
     const std::string c = run.at("controller"), e = run.at("excitation");
     const nlohmann::json* old_run = nullptr;
     for (const auto& o : old_loop["runs"])
-      if (o.value("controller", "") == c && o.value("excitation", "") == e) old_run = &o;
-    if (!old_run || !old_run->contains("metrics")) continue;
+      if (o.is_object() && o.value("controller", "") == c && o.value("excitation", "") == e) old_run = &o;
+    if (!old_run || !old_run->contains("metrics") || !(*old_run)["metrics"].is_object()) continue;
     for (const auto& [name, value] : run.at("metrics").items()) {
       const nlohmann::json& old_metrics = (*old_run)["metrics"];
       if (!value.is_number() || !old_metrics.contains(name) || !old_metrics[name].is_number()) continue;
