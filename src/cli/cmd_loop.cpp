@@ -213,6 +213,8 @@ void add_loop_command(CLI::App& app) {
   cmd->add_flag("--no-report", a->no_report, "write no loop.html");
   cmd->callback([a] {
     if (a->max_change_percent && a->compare_dir.empty()) throw Error("--max-change needs --compare OLD_DIR");
+    if (!a->stroke.empty() && !a->tables_dir.empty())
+      throw Error("--stroke sets the stroke of tables built in memory; the tables of --tables have their own");
     run_loop(*a);
   });
 }
