@@ -10,6 +10,8 @@
 #include <algorithm>
 
 #include "fit/fit_json.h"
+#include "fit/folds.h"
+#include "fit/model_choice.h"
 #include "fit/pipeline.h"
 #include "fit/validate.h"
 #include "model/boucwen/family.h"
@@ -285,17 +287,87 @@ TEST_CASE("a synthetic white-noise test of the Spencer model: eta, parameters an
   CHECK_THROWS_WITH(read_fit_json(dir / "bad.json"), Catch::Contains((dir / "bad.json").string()));
 }
 
-TEST_CASE("a varying current in the thesis mode or in model auto is refused, naming the campaign") {
+TEST_CASE("a varying current in the thesis mode is refused, naming the campaign") {
   testing::TempDir dir;
   write_short_white_noise(dir, 2.0, 1.0);
   CampaignSettings thesis;
   thesis.thesis = true;
   CHECK_THROWS_WITH(fit_campaign_record(load_campaign(dir / "campaign.toml"), thesis, "test"),
                     Catch::Contains("white-noise.csv") && Catch::Contains("sinusoidal strokes"));
-  CampaignSettings automatic;
-  automatic.fit.model = "auto";
-  CHECK_THROWS_WITH(fit_campaign_record(load_campaign(dir / "campaign.toml"), automatic, "test"),
-                    Catch::Contains("campaign.toml") && Catch::Contains("mrid validate"));
+}
+
+TEST_CASE("time-block folds: each fold predicts one block from the rest of the record, spans disjoint") {
+  testing::TempDir dir;
+  write_short_white_noise(dir, 8.0, 6.0);
+  CampaignSettings cli;
+  cli.fit.model = "boucwen";
+  const Campaign c = load_campaign(dir / "campaign.toml");
+  std::vector<ConditionedRun> runs{condition_run(c.runs.at(0), ConditionOptions{})};
+  ConditionedRun sine = runs[0];  // a stroke run rides along, fitted whole in every fold
+  sine.has_stroke = true;
+  sine.current_series_a.resize(0);
+  runs.push_back(sine);
+  const Span whole = runs[0].span;
+  const std::vector<Fold> folds = time_block_folds(runs, 5, 1.0);
+  REQUIRE(folds.size() == 5);
+  std::vector<int> scored(static_cast<std::size_t>(whole.first + whole.count), 0);
+  for (const Fold& f : folds) {
+    REQUIRE(f.test.size() == 1);
+    const Span t = f.test[0].span;
+    CHECK(t.count >= whole.count / 5);
+    for (Eigen::Index k = t.first; k < t.first + t.count; ++k) ++scored[static_cast<std::size_t>(k)];
+    // Training pieces of the record: outside the scored block, and with it the whole span.
+    Eigen::Index trained = 0;
+    int strokes = 0;
+    for (const ConditionedRun& r : f.train) {
+      if (r.has_stroke) {
+        ++strokes;
+        CHECK(r.span.count == sine.span.count);
+        continue;
+      }
+      const bool before = r.span.first + r.span.count <= t.first, after = r.span.first >= t.first + t.count;
+      CHECK((before || after));
+      CHECK(r.span.first >= whole.first);
+      CHECK(r.span.first + r.span.count <= whole.first + whole.count);
+      trained += r.span.count;
+    }
+    CHECK(strokes == 1);
+    CHECK(trained + t.count == whole.count);
+  }
+  // Every sample of the span is scored exactly once over the folds.
+  for (Eigen::Index k = whole.first; k < whole.first + whole.count; ++k) CHECK(scored[static_cast<std::size_t>(k)] == 1);
+  CHECK_THROWS_WITH(time_block_folds(runs, 5, 2.0), Catch::Contains("white-noise.csv") && Catch::Contains("too short"));
+}
+
+TEST_CASE("model auto on a white-noise record cross-validates by time blocks and picks the generating family") {
+  // A boucwen-tanh damper (its c2·tanh(ẋ/v0) branch is what boucwen and tanh
+  // lack; boucwen-power nests it and ties, losing on coefficients by the
+  // choice rule). 6 s at 1 kHz: five 1.2 s blocks.
+  testing::TempDir dir;
+  WhiteNoiseOptions wn;
+  wn.sample_rate_hz = 1000.0;
+  wn.duration_s = 12.0;
+  wn.fit_until_s = 6.0;
+  write_white_noise_campaign(default_family_truth(*find_family("boucwen-tanh")), wn, SynthOptions{}, dir.path());
+  CampaignSettings cli;
+  cli.fit.model = "auto";
+  const FitRecord r = fit_campaign_record(load_campaign(dir / "campaign.toml"), cli, "test");
+  REQUIRE(r.selection);
+  CHECK(r.selection->method == "5 time blocks");
+  CHECK(r.selection->folds == 5);
+  CHECK(r.selection->chosen == "boucwen-tanh");
+  for (const FamilyScore& s : r.selection->scores) {
+    INFO(s.family << ": " << s.error);
+    CHECK(s.error.empty());  // every family is scored
+    CHECK(std::isfinite(s.cv_nrmse));
+  }
+  REQUIRE(r.family);
+  CHECK(r.family->family->name() == "boucwen-tanh");
+  // The chosen joint model predicts the held-out 6 s as a fit of that family alone does:
+  // within noise (load cell 3 N against ~250 N peaks: 1.2 %) plus model error.
+  const ValidationSummary held = validate_campaign(r.family->joint, load_campaign(dir / "validate.toml"), cli);
+  REQUIRE(held.runs.size() == 1);
+  CHECK(held.runs[0].scores.nrmse < 0.02);
 }
 
 TEST_CASE("mrid fit and validate run in the campaign's folder on a white-noise record") {

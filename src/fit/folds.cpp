@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/error.h"
+#include "core/number_text.h"
 #include "fit/pipeline.h"
 #include "fit/validate.h"
 
@@ -36,6 +38,37 @@ Fold cycle_fold(const std::vector<ConditionedRun>& runs) {
     f.test.push_back(std::move(test));
   }
   return f;
+}
+
+bool blocked_run(const ConditionedRun& run) { return !run.has_stroke || has_varying_current(run); }
+
+std::vector<Fold> time_block_folds(const std::vector<ConditionedRun>& runs, int blocks, double min_block_s) {
+  for (const ConditionedRun& r : runs)
+    if (blocked_run(r) && r.span.count < blocks * min_block_s * r.sample_rate_hz)
+      throw Error(run_name(r) + ": its fitted window of " + general_text(r.span.count / r.sample_rate_hz) +
+                  " s is too short for " + std::to_string(blocks) + " cross-validation blocks of at least " +
+                  general_text(min_block_s) + " s");
+  std::vector<Fold> folds(static_cast<std::size_t>(blocks));
+  for (std::size_t b = 0; b < folds.size(); ++b)
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const ConditionedRun& r = runs[i];
+      if (!blocked_run(r)) {
+        folds[b].train.push_back(r);
+        continue;
+      }
+      const Eigen::Index size = r.span.count / blocks, first = r.span.first;
+      const Eigen::Index from = first + static_cast<Eigen::Index>(b) * size;
+      const Eigen::Index to = b + 1 == folds.size() ? first + r.span.count : from + size;
+      const auto piece = [&](Eigen::Index a, Eigen::Index z) {
+        ConditionedRun p = r;
+        p.span = {a, z - a, 0};
+        return p;
+      };
+      folds[b].test.push_back(piece(from, to));
+      if (from > first) folds[b].train.push_back(piece(first, from));
+      if (to < first + r.span.count) folds[b].train.push_back(piece(to, first + r.span.count));
+    }
+  return folds;
 }
 
 namespace {

@@ -22,6 +22,18 @@ std::vector<Fold> stroke_folds(const std::vector<ConditionedRun>& runs);
 // rest (predicted).
 Fold cycle_fold(const std::vector<ConditionedRun>& runs);
 
+// Time blocks, for records without a stroke or with a varying current (white
+// noise, a current channel): each such run's span cut into `blocks`
+// contiguous blocks; fold b predicts block b of every such run from a fit on
+// the spans before and after it (two training pieces, each simulated from the
+// record's start, so the state is warmed up and no held-out force is used).
+// Stroke runs at a constant current are fitted whole in every fold. Throws
+// when a span is too short for `blocks` blocks of `min_block_s` seconds.
+std::vector<Fold> time_block_folds(const std::vector<ConditionedRun>& runs, int blocks, double min_block_s);
+
+// Whether a run is cross-validated by time blocks rather than by strokes.
+bool blocked_run(const ConditionedRun& run);
+
 struct FoldResult {
   FamilyModel model;                     // the fold's joint model
   std::vector<FamilyRunFit> train_fits;  // the per-run fits it started from

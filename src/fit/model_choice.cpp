@@ -72,21 +72,40 @@ std::string degree_report(const DegreeSearch& d, const std::string& chosen) {
   return o.str();
 }
 
+// Records without a stroke, or with a varying current, are cut into this
+// many time blocks of at least a second each: many times the slowest
+// dynamics a family has (the current driver's lag, ~5 ms), and the band of a
+// white-noise stroke (≥ 0.5 Hz) visited within each.
+constexpr int kTimeBlocks = 5;
+constexpr double kMinBlockSeconds = 1.0;
+
+std::vector<Fold> choice_folds(const std::vector<ConditionedRun>& runs, std::string& method) {
+  const bool strokes_only = std::none_of(runs.begin(), runs.end(), blocked_run);
+  const bool blocks_only = std::all_of(runs.begin(), runs.end(), blocked_run);
+  std::vector<Fold> folds;
+  if (!strokes_only) {
+    folds = time_block_folds(runs, kTimeBlocks, kMinBlockSeconds);
+    method = std::to_string(kTimeBlocks) + " time blocks";
+    if (blocks_only) return folds;
+    method += " and ";
+  }
+  if (distinct_strokes(runs).size() > 1) {
+    method += "leave one stroke out";
+    for (Fold& f : stroke_folds(runs)) folds.push_back(std::move(f));
+  } else {
+    method += "held-out cycles";
+    folds.push_back(cycle_fold(runs));
+  }
+  return folds;
+}
+
 }  // namespace
 
 ModelSelection choose_model(const std::vector<ConditionedRun>& runs, const FamilyFitOptions& o,
                             std::vector<FamilyFitSummary>& fits) {
   const auto t0 = std::chrono::steady_clock::now();
   ModelSelection sel;
-  const std::vector<Stroke> strokes = distinct_strokes(runs);
-  std::vector<Fold> folds;
-  if (strokes.size() > 1) {
-    sel.method = "leave one stroke out";
-    folds = stroke_folds(runs);
-  } else {
-    sel.method = "held-out cycles";
-    folds = {cycle_fold(runs)};
-  }
+  const std::vector<Fold> folds = choice_folds(runs, sel.method);
   sel.folds = static_cast<int>(folds.size());
   const auto& families = model_families();
   fits.assign(families.size(), FamilyFitSummary{});

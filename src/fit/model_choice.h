@@ -6,7 +6,9 @@
 // Folds: leave one stroke out when the campaign holds several strokes (the
 // joint model fitted to the other strokes' runs predicts the held-out runs);
 // otherwise held-out cycles (each run's span split in two: the joint model
-// fitted to the first half of every run predicts the second). Predictions
+// fitted to the first half of every run predicts the second); for records
+// without a stroke or with a varying current, time blocks (fit/folds.h), and
+// for a campaign mixing both kinds of run, both kinds of fold. Predictions
 // start from the model's rest state at the record's first sample (as
 // `mrid validate`) and are scored as NRMSE over the held-out window.
 #pragma once
@@ -33,7 +35,7 @@ struct FamilyScore {
 };
 
 struct ModelSelection {
-  std::string method;  // "leave one stroke out" or "held-out cycles"
+  std::string method;  // "leave one stroke out", "held-out cycles", "5 time blocks" or "5 time blocks and …"
   int folds = 0;
   std::vector<FamilyScore> scores;  // in registry order
   std::string chosen;

@@ -299,10 +299,6 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
   if (beyond_strokes && s.thesis)
     throw Error(campaign.source.string() + ": the thesis mode fits constant-current sinusoidal strokes "
                 "only; this campaign has runs with a varying current or without a stroke");
-  if (beyond_strokes && automatic)
-    throw Error(campaign.source.string() + ": --model auto cross-validates strokes and cycles; this "
-                "campaign has runs with a varying current or without a stroke: fit each family "
-                "with --model NAME and compare them with mrid validate on a held-out window");
   if (beyond_strokes && !family) {
     if (!s.fit.degrees.empty() || thesis_only_options(s))
       throw Error(campaign.source.string() + ": runs with a varying current or without a stroke are "
@@ -352,7 +348,8 @@ FitRecord fit_campaign_record(Campaign campaign, const CampaignSettings& cli,
       DegreeSearch& d = *r.selection->degrees;
       if (families[k] == &boucwen_family() && d.changed() && thesis_only_options(s))
         d.revert("free n and multistart are options of the thesis model's fitter, whose degrees are its own");
-      if (families[k] != &boucwen_family() || d.changed()) r.family = fits[k];
+      // Runs beyond strokes are the family fitter's alone.
+      if (families[k] != &boucwen_family() || d.changed() || beyond_strokes) r.family = fits[k];
     }
     if (r.family) {
       relative_names(*r.family, campaign.source);
