@@ -16,6 +16,7 @@
 #include "cli/output_folder.h"
 #include "cli/stroke_flag.h"
 #include "core/error.h"
+#include "core/format.h"
 #include "damper/damper.h"
 #include "loop/loop.h"
 #include "loop/loop_manifest.h"
@@ -127,11 +128,9 @@ void print_summary(const ClosedLoopSummary& s) {
               "a(f) g", "stroke mm", "force N", "I rms A", "track N");
   for (const LoopRun& r : s.runs) {
     const LoopMetrics& m = r.metrics;
-    char force[32];
-    std::snprintf(force, sizeof force, "%.0f/%.0f", m.force_min_n, m.force_max_n);
-    std::printf("  %-18s %-18s %9.4f %9.4f %9.4f %9.3f %11s %9.3f %9.1f\n", r.controller.c_str(),
-                r.excitation.c_str(), m.aw_rms_m_s2, m.vdv_m_s175, m.accel_at_frequency_g, m.stroke_peak_mm, force,
-                m.current_rms_a, m.tracking_rms_n);
+    fmt::print("  {:<18} {:<18} {:9.4f} {:9.4f} {:9.4f} {:9.3f} {:>11} {:9.3f} {:9.1f}\n", r.controller, r.excitation,
+               m.aw_rms_m_s2, m.vdv_m_s175, m.accel_at_frequency_g, m.stroke_peak_mm,
+               fmt::format("{:.0f}/{:.0f}", m.force_min_n, m.force_max_n), m.current_rms_a, m.tracking_rms_n);
   }
 }
 

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/format.h"
 #include "report/figure_script.h"
 #include "report/html.h"
 
@@ -146,7 +147,9 @@ bool transmissibility_figure(Script& sc, const ClosedLoopSummary& s) {
   return any;
 }
 
-std::string cell(double v, const char* format) { return std::isfinite(v) ? fmt(format, v) : "—"; }
+std::string cell(double v, fmt::format_string<double> format) {
+  return std::isfinite(v) ? fmt::vformat(format, fmt::make_format_args(v)) : "—";
+}
 
 void metrics_table(std::ostream& o, const ClosedLoopSummary& s) {
   o << "<h2 id=\"metrics\">Metrics</h2>\n<div class=\"scroll\"><table>\n<tr><th class=\"l\">controller</th>"
@@ -156,13 +159,13 @@ void metrics_table(std::ostream& o, const ClosedLoopSummary& s) {
   for (const LoopRun& r : s.runs) {
     const LoopMetrics& m = r.metrics;
     o << "<tr><td class=\"l\">" << html_escape(r.controller) << "</td><td class=\"l\">" << html_escape(r.excitation)
-      << "</td><td>" << cell(m.aw_rms_m_s2, "%.4f") << "</td><td>" << cell(m.vdv_m_s175, "%.4f") << "</td><td>"
-      << cell(m.crest_factor, "%.2f") << "</td><td>" << cell(m.mtvv_m_s2, "%.4f") << "</td><td>"
-      << cell(m.accel_at_frequency_g, "%.4f") << "</td><td>" << cell(m.mass_amplitude_mm, "%.3f") << "</td><td>"
-      << cell(m.stroke_peak_mm, "%.3f") << "</td><td>" << cell(m.stroke_rms_mm, "%.3f") << "</td><td>"
-      << cell(m.force_min_n, "%.0f") << " / " << cell(m.force_max_n, "%.0f") << "</td><td>"
-      << cell(m.current_rms_a, "%.3f") << "</td><td>" << cell(m.tracking_rms_n, "%.1f") << " / "
-      << cell(m.tracking_worst_n, "%.1f") << "</td></tr>\n";
+      << "</td><td>" << cell(m.aw_rms_m_s2, "{:.4f}") << "</td><td>" << cell(m.vdv_m_s175, "{:.4f}") << "</td><td>"
+      << cell(m.crest_factor, "{:.2f}") << "</td><td>" << cell(m.mtvv_m_s2, "{:.4f}") << "</td><td>"
+      << cell(m.accel_at_frequency_g, "{:.4f}") << "</td><td>" << cell(m.mass_amplitude_mm, "{:.3f}") << "</td><td>"
+      << cell(m.stroke_peak_mm, "{:.3f}") << "</td><td>" << cell(m.stroke_rms_mm, "{:.3f}") << "</td><td>"
+      << cell(m.force_min_n, "{:.0f}") << " / " << cell(m.force_max_n, "{:.0f}") << "</td><td>"
+      << cell(m.current_rms_a, "{:.3f}") << "</td><td>" << cell(m.tracking_rms_n, "{:.1f}") << " / "
+      << cell(m.tracking_worst_n, "{:.1f}") << "</td></tr>\n";
   }
   o << "</table></div>\n";
 }
@@ -174,8 +177,8 @@ void changes_table(std::ostream& o, const std::vector<MetricChange>& changes) {
     << "<th>before</th><th>now</th><th>change [%]</th></tr>\n";
   for (const MetricChange& c : changes)
     o << "<tr><td class=\"l\">" << html_escape(c.controller) << "</td><td class=\"l\">" << html_escape(c.excitation)
-      << "</td><td class=\"l\">" << html_escape(c.metric) << "</td><td>" << cell(c.old_value, "%.6g") << "</td><td>"
-      << cell(c.new_value, "%.6g") << "</td><td>" << cell(c.percent, "%+.2f") << "</td></tr>\n";
+      << "</td><td class=\"l\">" << html_escape(c.metric) << "</td><td>" << cell(c.old_value, "{:.6g}") << "</td><td>"
+      << cell(c.new_value, "{:.6g}") << "</td><td>" << cell(c.percent, "{:+.2f}") << "</td></tr>\n";
   o << "</table></div>\n";
 }
 
@@ -194,12 +197,12 @@ void write_loop_page(const std::filesystem::path& file, const ClosedLoopSummary&
   std::ostringstream o;
   o << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\">\n<title>mrid loop — " << html_escape(s.family)
     << " damper</title>\n<style>" << kPageStyle << "</style></head><body>\n<h1>Closed loop: " << html_escape(s.family)
-    << " damper in the seat</h1>\n<table class=\"meta\">\n<tr><td>Seat</td><td>" << fmt("%g", s.seat.mass_kg)
-    << " kg on " << fmt("%g", s.seat.stiffness_n_mm) << " N/mm</td></tr>\n<tr><td>Currents</td><td>"
-    << fmt("%g", s.current.min_a) << " … " << fmt("%g", s.current.max_a) << " A</td></tr>\n<tr><td>Controller rate</td><td>"
-    << fmt("%g", s.controller_rate_hz) << " Hz, zero-order hold; integration step " << fmt("%g", 1000.0 * s.step_s)
-    << " ms</td></tr>\n<tr><td>LQR gain (clipped-optimal)</td><td>K = [" << fmt("%.5g", s.lqr_gain[0]) << " N/m, "
-    << fmt("%.5g", s.lqr_gain[1]) << " N·s/m]</td></tr>\n</table>\n";
+    << " damper in the seat</h1>\n<table class=\"meta\">\n<tr><td>Seat</td><td>" << fmt::format("{:g}", s.seat.mass_kg)
+    << " kg on " << fmt::format("{:g}", s.seat.stiffness_n_mm) << " N/mm</td></tr>\n<tr><td>Currents</td><td>"
+    << fmt::format("{:g}", s.current.min_a) << " … " << fmt::format("{:g}", s.current.max_a) << " A</td></tr>\n<tr><td>Controller rate</td><td>"
+    << fmt::format("{:g}", s.controller_rate_hz) << " Hz, zero-order hold; integration step " << fmt::format("{:g}", 1000.0 * s.step_s)
+    << " ms</td></tr>\n<tr><td>LQR gain (clipped-optimal)</td><td>K = [" << fmt::format("{:.5g}", s.lqr_gain[0]) << " N/m, "
+    << fmt::format("{:.5g}", s.lqr_gain[1]) << " N·s/m]</td></tr>\n</table>\n";
   metrics_table(o, s);
   changes_table(o, changes);
   o << "<h2>a_w and VDV per controller</h2>\n" << svg["bars_aw"] << svg["bars_vdv"] << "\n";
