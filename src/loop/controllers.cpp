@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "loop/spec_text.h"
 #include "tables/lookup.h"
 
 namespace mrid {
@@ -197,31 +198,11 @@ Eigen::RowVector2d lqr_gain(const Eigen::Matrix2d& A, const Eigen::Vector2d& B, 
 namespace {
 
 std::map<std::string, std::string> options_of(const std::string& text, std::size_t colon) {
-  std::map<std::string, std::string> kv;
-  if (colon == std::string::npos) return kv;
-  std::stringstream in(text.substr(colon + 1));
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    const std::size_t eq = item.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw Error("controller '" + text + "': '" + item + "' is not KEY=VALUE");
-    kv[item.substr(0, eq)] = item.substr(eq + 1);
-  }
-  return kv;
+  if (colon == std::string::npos) return {};
+  return loop_spec::options("controller", text, text.substr(colon + 1));
 }
 
-double number(const std::string& text, const std::string& value) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(value, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != value.size() || !std::isfinite(v))
-    throw Error("controller '" + text + "': '" + value + "' is not a number");
-  return v;
-}
+double number(const std::string& text, const std::string& value) { return loop_spec::number("controller", text, "", value); }
 
 }  // namespace
 

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "io/csv.h"
+#include "loop/spec_text.h"
 
 namespace mrid {
 
@@ -211,30 +212,11 @@ BaseMotion base_motion(const ExcitationSpec& spec, double dt_s) { return base_mo
 namespace {
 
 std::map<std::string, std::string> key_values(const std::string& text, const std::string& body) {
-  std::map<std::string, std::string> kv;
-  std::stringstream in(body);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (item.empty()) continue;
-    const std::size_t eq = item.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw Error("excitation '" + text + "': '" + item + "' is not KEY=VALUE");
-    kv[item.substr(0, eq)] = item.substr(eq + 1);
-  }
-  return kv;
+  return loop_spec::options("excitation", text, body);
 }
 
 double number_of(const std::string& text, const std::string& key, const std::string& value) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(value, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != value.size() || !std::isfinite(v))
-    throw Error("excitation '" + text + "': " + key + "=" + value + " is not a number");
-  return v;
+  return loop_spec::number("excitation", text, key, value);
 }
 
 // "1:0.01;20:0.01" → frequencies and levels.
